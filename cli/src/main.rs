@@ -1,0 +1,3 @@
+//! The `adversar` command line.
+
+fn main() {}

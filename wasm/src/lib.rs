@@ -1,0 +1,3 @@
+//! The browser facade over the adversar core (grows with the page issue).
+
+pub use adversar::Map;
