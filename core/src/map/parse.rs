@@ -86,10 +86,9 @@ impl fmt::Display for MapError {
             MapErrorKind::TooLarge { rows, cols } => {
                 write!(f, "the map is {rows}x{cols}; at most {MAX_SIDE}x{MAX_SIDE} is allowed")
             }
-            MapErrorKind::UnknownChar(ch) => write!(
-                f,
-                "unknown character {ch:?} (use '#' wall, ' ' floor, '1'-'9' agents, 'A'-'H' targets)"
-            ),
+            MapErrorKind::UnknownChar(ch) => {
+                write!(f, "unknown character {ch:?} (use '#' wall, ' ' floor, '1'-'9' agents, 'A'-'H' targets)")
+            }
             MapErrorKind::Ragged { len, expected } => {
                 write!(f, "ragged row: {len} cells, the first row has {expected}")
             }
@@ -236,8 +235,7 @@ impl Map {
         for (i, &p) in self.starts.iter().chain(&self.targets).enumerate() {
             let (r, c) = (p.row as usize, p.col as usize);
             if !self.is_free(p) {
-                let kind =
-                    if i < self.starts.len() { MapErrorKind::StartBlocked } else { MapErrorKind::TargetBlocked };
+                let kind = if i < self.starts.len() { MapErrorKind::StartBlocked } else { MapErrorKind::TargetBlocked };
                 errors.push(MapError::at(r, c, kind));
             } else if !seen.insert(p) {
                 errors.push(MapError::at(r, c, MapErrorKind::Overlap));
