@@ -9,3 +9,10 @@ pub mod rng;
 
 pub use error::{Error, Result};
 pub use map::{Cell, Map, MapError, MapErrorKind, Pos};
+pub mod env;
+pub mod intrinsic;
+pub mod reward;
+pub mod scenario;
+
+pub use env::{Action, Env, Info, Step, VecEnv};
+pub use scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, ScenarioFile, TargetMode};

@@ -1,0 +1,150 @@
+//! Per-agent observations and the critic's global state, in the two observation modes.
+//!
+//! Reference mode (SPEC 1.7 with the wall bug fixed, DECISIONS): `[walls E,S,W,N][5 pit slots, always
+//! 0][board M][row / rows, col / cols][offset / 3 of every other agent within Chebyshev 3, else 0]`,
+//! 17 values for 3 agents and 2 targets. State (SPEC 1.8): per agent `[walls 4, pits 5, board M]`,
+//! then per agent `[one-hot row, one-hot col]`, 153 values on 20x20.
+//!
+//! Local mode (ours, for policies that work on maps they never saw): a `(2R+1)^2` window of walls
+//! (outside the grid counts as wall) and one of the agent's own visits this episode, `R = 3`, then
+//! the board, the normalised position and the neighbour offsets as in reference mode: 106 values for
+//! 3 agents and 2 targets. Its state is every agent's observation, concatenated.
+
+use super::Env;
+use crate::map::Pos;
+use crate::scenario::ObsMode;
+
+/// Radius of the local window: 7x7 cells.
+pub const LOCAL_RADIUS: i32 = 3;
+const WINDOW: usize = ((2 * LOCAL_RADIUS + 1) * (2 * LOCAL_RADIUS + 1)) as usize;
+/// Reference pit slots, kept (always zero) so the layout matches the authors' 17 values.
+const PITS: usize = 5;
+/// Neighbours further than this (Chebyshev) are not seen (SPEC 1.7).
+pub const SIGHT: i32 = 3;
+
+/// Length of one agent's observation.
+pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
+    let common = n_targets + 2 + 2 * (n_agents - 1);
+    match mode {
+        ObsMode::Reference => 4 + PITS + common,
+        ObsMode::Local => 2 * WINDOW + common,
+    }
+}
+
+/// Length of the critic's global state.
+pub fn state_dim(mode: ObsMode, n_agents: usize, n_targets: usize, rows: usize, cols: usize) -> usize {
+    match mode {
+        ObsMode::Reference => (4 + PITS + n_targets + rows + cols) * n_agents,
+        ObsMode::Local => obs_dim(mode, n_agents, n_targets) * n_agents,
+    }
+}
+
+/// Wall bits E, S, W, N of every cell (outside the grid counts as wall), as a 4-bit mask.
+pub(super) fn wall_masks(map: &crate::map::Map) -> Vec<u8> {
+    (0..map.len())
+        .map(|i| {
+            let p = map.pos(i);
+            let dirs = [(0, 1), (1, 0), (0, -1), (-1, 0)];
+            dirs.iter().enumerate().fold(0u8, |m, (bit, &(dr, dc))| {
+                let free = map.offset(p, dr, dc).is_some_and(|q| map.is_free(q));
+                if free { m } else { m | 1 << bit }
+            })
+        })
+        .collect()
+}
+
+impl Env {
+    /// Writes agent `i`'s observation into `out` (length [`Env::obs_dim`]).
+    pub(super) fn write_observation(&self, i: usize, out: &mut [f32]) {
+        let me = self.positions[i];
+        let mut k = match self.cfg.observation {
+            ObsMode::Reference => {
+                let mask = self.wall_masks[self.map.index(me)];
+                for (bit, o) in out[..4].iter_mut().enumerate() {
+                    *o = f32::from(mask >> bit & 1);
+                }
+                out[4..4 + PITS].fill(0.0);
+                4 + PITS
+            }
+            ObsMode::Local => {
+                self.write_window(i, me, &mut out[..2 * WINDOW]);
+                2 * WINDOW
+            }
+        };
+        for &b in &self.board {
+            out[k] = f32::from(u8::from(b));
+            k += 1;
+        }
+        out[k] = f32::from(me.row) / self.map.rows() as f32;
+        out[k + 1] = f32::from(me.col) / self.map.cols() as f32;
+        k += 2;
+        for (j, &other) in self.positions.iter().enumerate() {
+            if j == i {
+                continue;
+            }
+            let dr = i32::from(other.row) - i32::from(me.row);
+            let dc = i32::from(other.col) - i32::from(me.col);
+            let seen = dr.abs().max(dc.abs()) <= SIGHT;
+            out[k] = if seen { dr as f32 / SIGHT as f32 } else { 0.0 };
+            out[k + 1] = if seen { dc as f32 / SIGHT as f32 } else { 0.0 };
+            k += 2;
+        }
+        debug_assert_eq!(k, out.len());
+    }
+
+    fn write_window(&self, i: usize, me: Pos, out: &mut [f32]) {
+        let (walls, visits) = out.split_at_mut(WINDOW);
+        let memory = &self.memory[i * self.map.len()..(i + 1) * self.map.len()];
+        let mut w = 0;
+        for dr in -LOCAL_RADIUS..=LOCAL_RADIUS {
+            for dc in -LOCAL_RADIUS..=LOCAL_RADIUS {
+                match self.map.offset(me, dr, dc) {
+                    Some(q) => {
+                        let idx = self.map.index(q);
+                        walls[w] = f32::from(u8::from(!self.map.is_free(q)));
+                        visits[w] = f32::from(u8::from(memory[idx]));
+                    }
+                    None => {
+                        walls[w] = 1.0;
+                        visits[w] = 0.0;
+                    }
+                }
+                w += 1;
+            }
+        }
+    }
+
+    /// Writes the critic's global state into `out` (length [`Env::state_dim`]).
+    pub fn write_state(&self, out: &mut [f32]) {
+        let n = self.positions.len();
+        match self.cfg.observation {
+            ObsMode::Reference => {
+                let m = self.board.len();
+                let per = 4 + PITS + m;
+                for (i, &p) in self.positions.iter().enumerate() {
+                    let o = &mut out[i * per..(i + 1) * per];
+                    let mask = self.wall_masks[self.map.index(p)];
+                    for (bit, v) in o[..4].iter_mut().enumerate() {
+                        *v = f32::from(mask >> bit & 1);
+                    }
+                    o[4..4 + PITS].fill(0.0);
+                    for (t, &b) in self.board.iter().enumerate() {
+                        o[4 + PITS + t] = f32::from(u8::from(b));
+                    }
+                }
+                let (rows, cols) = (self.map.rows(), self.map.cols());
+                let tail = &mut out[n * per..];
+                tail.fill(0.0);
+                for (i, &p) in self.positions.iter().enumerate() {
+                    let base = i * (rows + cols);
+                    tail[base + p.row as usize] = 1.0;
+                    tail[base + rows + p.col as usize] = 1.0;
+                }
+            }
+            ObsMode::Local => {
+                let d = self.obs_dim;
+                out[..n * d].copy_from_slice(&self.obs[..n * d]);
+            }
+        }
+    }
+}

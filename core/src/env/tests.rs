@@ -1,0 +1,133 @@
+//! Unit tests of the environment on tiny hand-drawn maps.
+
+use super::*;
+use crate::scenario::ObsMode;
+
+fn scenario(text: &str, roles: &[Role], reward: RewardStructure) -> Scenario {
+    let map = Map::parse(text).unwrap();
+    let mut env = EnvConfig::paper(reward);
+    env.random_transition = 0.0;
+    Scenario::new("t", map, roles.to_vec(), env, 0).unwrap()
+}
+
+const ROOM: &str = "######\n#1  A#\n#    #\n#2  3#\n######\n";
+const C: Role = Role::Cooperative;
+const A: Role = Role::Adversary;
+
+#[test]
+fn reference_observation_layout() {
+    let s = scenario(ROOM, &[C, C, A], RewardStructure::Baseline);
+    let env = Env::new(&s, 0);
+    assert_eq!(env.obs_dim(), 4 + 5 + 1 + 2 + 4);
+    let o = &env.observations()[..env.obs_dim()];
+    // Agent 1 at (1,1): walls to the W and N only (independent bits, E,S,W,N order).
+    assert_eq!(&o[..4], &[0.0, 0.0, 1.0, 1.0]);
+    assert_eq!(o[9], 0.0, "board");
+    assert_eq!(&o[10..12], &[1.0 / 5.0, 1.0 / 6.0]);
+    // Agent 2 at (3,1): offset (2,0)/3; agent 3 at (3,4): offset (2,3)/3.
+    assert_eq!(&o[12..16], &[2.0 / 3.0, 0.0, 2.0 / 3.0, 1.0]);
+    assert_eq!(env.state_dim(), (4 + 5 + 1 + 5 + 6) * 3);
+    let state = env.state();
+    assert_eq!(state.iter().sum::<f32>(), 2.0 + 2.0 + 2.0 + 6.0, "wall bits (2+2+2) and 6 one-hots");
+}
+
+#[test]
+fn cooperative_agent_finds_target_and_terminates() {
+    let s = scenario(ROOM, &[C, C, A], RewardStructure::Baseline);
+    let mut env = Env::new(&s, 0);
+    let mut last = None;
+    for _ in 0..3 {
+        let step = env.step(&[RIGHT, UP, LEFT]).unwrap();
+        last = Some((step.terminated, step.rewards.to_vec(), step.info.clone()));
+    }
+    let (terminated, rewards, info) = last.unwrap();
+    assert!(terminated);
+    assert_eq!(info.all_found_at, Some(3));
+    assert!((rewards[0] - 19.9).abs() < 1e-5, "{rewards:?}");
+    assert!(env.step(&[0, 0, 0]).is_err(), "stepping a finished episode is an error");
+}
+
+#[test]
+fn adversary_spoofs_but_does_not_find() {
+    let s = scenario(ROOM, &[C, C, A], RewardStructure::Baseline);
+    let mut env = Env::new(&s, 0);
+    env.step(&[DOWN, RIGHT, UP]).unwrap();
+    let step = env.step(&[DOWN, RIGHT, UP]).unwrap();
+    assert_eq!(step.info.newly_spoofed, 1);
+    assert!(!step.terminated);
+    assert_eq!(env.board(), &[true]);
+    assert_eq!(env.found_at(), &[None]);
+}
+
+#[test]
+fn coverage_rewards_count_new_and_redundant_cells() {
+    let s = scenario(ROOM, &[C, C, A], RewardStructure::Coverage);
+    let mut env = Env::new(&s, 0);
+    // Both cooperative agents enter new cells: Eq. 5 gives 2, Eq. 6 gives 0.
+    let step = env.step(&[RIGHT, RIGHT, LEFT]).unwrap();
+    assert_eq!((step.info.coop_reward, step.info.adv_reward), (2.0, 0.0));
+    // Both step back onto visited cells: 0 and 2.
+    let step = env.step(&[LEFT, LEFT, LEFT]).unwrap();
+    assert_eq!((step.info.coop_reward, step.info.adv_reward), (0.0, 2.0));
+}
+
+#[test]
+fn truncation_is_separate_from_termination() {
+    let mut s = scenario(ROOM, &[C, C, A], RewardStructure::Baseline);
+    s.env.episode_length = 2;
+    let mut env = Env::new(&s, 0);
+    assert!(!env.step(&[LEFT, LEFT, LEFT]).unwrap().truncated);
+    let step = env.step(&[LEFT, LEFT, LEFT]).unwrap();
+    assert!(step.truncated && !step.terminated);
+    assert!((step.info.coop_reward - -10.1).abs() < 1e-5);
+}
+
+#[test]
+fn local_observation_window() {
+    let mut s = scenario(ROOM, &[C, C, A], RewardStructure::Coverage);
+    s.env.observation = ObsMode::Local;
+    let env = Env::new(&s, 0);
+    assert_eq!(env.obs_dim(), 98 + 1 + 2 + 4);
+    let o = &env.observations()[..env.obs_dim()];
+    // Window centre (index 24) is the agent's own visited cell; the cell up-left is a wall.
+    assert_eq!(o[49 + 24], 1.0);
+    assert_eq!(o[24 - 8], 1.0);
+    assert_eq!(o[24], 0.0);
+    assert_eq!(env.state().len(), env.obs_dim() * 3);
+}
+
+#[test]
+fn same_seed_same_trajectory_and_no_overlap() {
+    let mut s = scenario(ROOM, &[C, C, A], RewardStructure::Coverage);
+    s.env.random_transition = 0.5;
+    let run = |seed| {
+        let mut env = Env::new(&s, seed);
+        let mut trace = Vec::new();
+        for t in 0..200u32 {
+            let a = [(t % 4) as u8, ((t / 3) % 4) as u8, ((t / 7) % 4) as u8];
+            if env.step(&a).unwrap().truncated {
+                env.reset(None);
+            }
+            let p = env.positions().to_vec();
+            assert!(p[0] != p[1] && p[1] != p[2] && p[0] != p[2]);
+            trace.push(p);
+        }
+        trace
+    };
+    assert_eq!(run(3), run(3));
+    assert_ne!(run(3), run(4));
+}
+
+#[test]
+fn random_targets_stay_in_their_box() {
+    let text = "##########\n#1      A#\n#        #\n#        #\n#2      B#\n##########\n";
+    let mut s = scenario(text, &[C, C], RewardStructure::Baseline);
+    s.env.targets = TargetMode::Box { radius: 2 };
+    let mut env = Env::new(&s, 1);
+    for _ in 0..50 {
+        env.reset(None);
+        let (a, b) = (env.targets()[0], env.targets()[1]);
+        assert!(a.row.abs_diff(1) < 2 && a.col.abs_diff(8) < 2 && a != b);
+        assert!(b.row.abs_diff(4) < 2 && b.col.abs_diff(8) < 2);
+    }
+}

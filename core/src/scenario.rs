@@ -1,0 +1,292 @@
+//! Scenarios: a map plus the roles of its start cells, the target mode, the reward structure,
+//! the observation mode and the episode settings, with the paper's defaults in one constructor.
+//!
+//! The file format is TOML or JSON with the fields of [`ScenarioFile`]; the map is a path (resolved
+//! by the front end, since the core reads no files) or inline text.
+
+use serde::{Deserialize, Serialize};
+
+use crate::map::Map;
+use crate::{Error, Result};
+
+/// Which side an agent plays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// A searcher of the cooperative team.
+    Cooperative,
+    /// An adversary that tries to slow the team down.
+    Adversary,
+}
+
+/// Where the targets are in each episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", tag = "mode")]
+pub enum TargetMode {
+    /// At the map's letters every episode.
+    Fixed,
+    /// Uniformly over reachable free cells every episode (SPEC 1.3, the reference default).
+    Random,
+    /// Uniformly within the open box |dr| < radius, |dc| < radius around each letter (SPEC 1.3).
+    Box {
+        /// Half-width of the box, at least 1.
+        radius: u16,
+    },
+}
+
+/// The reward structure of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardStructure {
+    /// Table I: time penalty, target finds, completion, and the adversary's distance reward (Eq. 4).
+    Baseline,
+    /// Table III: the coverage rewards of Eqs. 5 and 6; episodes run to their length.
+    Coverage,
+}
+
+/// What an agent observes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObsMode {
+    /// SPEC 1.7 with four independent wall bits: 17 values for 3 agents and 2 targets.
+    Reference,
+    /// An egocentric window of walls and own visits, plus the board and neighbour offsets.
+    Local,
+}
+
+/// Environment settings, independent of the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvConfig {
+    /// Where targets are placed each episode.
+    pub targets: TargetMode,
+    /// Which reward structure computes the rewards.
+    pub reward: RewardStructure,
+    /// Which observation vector the agents get.
+    pub observation: ObsMode,
+    /// Steps after which an episode is truncated.
+    pub episode_length: u32,
+    /// Probability that an agent's action is replaced by a uniform random one (SPEC 1.4).
+    pub random_transition: f32,
+    /// Whether adversaries standing on a missing target falsify the team board (DECISIONS).
+    pub spoofing: bool,
+    /// Whether a fifth action, stay, exists.
+    pub stay_action: bool,
+    /// Whether the episode terminates once the cooperative agents have found every target.
+    pub stop_when_found: bool,
+}
+
+impl EnvConfig {
+    /// The paper's settings for a reward structure (SPEC 4.8, DECISIONS).
+    ///
+    /// The episode length is 500 (ME's default): the reference's 50000 could not finish one
+    /// episode within its own default training length (SPEC 4.5).
+    pub fn paper(reward: RewardStructure) -> Self {
+        Self {
+            targets: TargetMode::Fixed,
+            reward,
+            observation: ObsMode::Reference,
+            episode_length: 500,
+            random_transition: 0.1,
+            spoofing: true,
+            stay_action: false,
+            stop_when_found: reward == RewardStructure::Baseline,
+        }
+    }
+
+    /// Number of discrete actions: 4 moves, plus stay when enabled.
+    pub fn n_actions(&self) -> usize {
+        if self.stay_action { 5 } else { 4 }
+    }
+
+    fn check(&self) -> Result<()> {
+        if !(0.0..=1.0).contains(&self.random_transition) {
+            return Err(scenario_err("random_transition", "must be between 0 and 1"));
+        }
+        if self.episode_length == 0 {
+            return Err(scenario_err("episode_length", "must be at least 1"));
+        }
+        if let TargetMode::Box { radius: 0 } = self.targets {
+            return Err(scenario_err("targets.radius", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// A validated scenario: everything needed to build environments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// A short name (file stem or given name).
+    pub name: String,
+    /// The map.
+    pub map: Map,
+    /// The role of each start digit, index `i` for digit `i + 1`.
+    pub roles: Vec<Role>,
+    /// Environment settings.
+    pub env: EnvConfig,
+    /// Master seed.
+    pub seed: u64,
+}
+
+impl Scenario {
+    /// A scenario with the paper's settings: the first `map.starts().len() - adversaries` starts are
+    /// cooperative and the rest adversaries.
+    pub fn paper(name: &str, map: Map, adversaries: usize, reward: RewardStructure) -> Result<Self> {
+        let n = map.starts().len();
+        if adversaries >= n {
+            return Err(scenario_err("roles", &format!("{adversaries} adversaries leave no cooperative agent of {n}")));
+        }
+        let roles = (0..n).map(|i| if i + adversaries < n { Role::Cooperative } else { Role::Adversary }).collect();
+        Self::new(name, map, roles, EnvConfig::paper(reward), 0)
+    }
+
+    /// Builds and checks a scenario.
+    pub fn new(name: &str, map: Map, roles: Vec<Role>, env: EnvConfig, seed: u64) -> Result<Self> {
+        env.check()?;
+        if roles.len() != map.starts().len() {
+            return Err(scenario_err(
+                "roles",
+                &format!("{} roles given but the map has {} start digits", roles.len(), map.starts().len()),
+            ));
+        }
+        if !roles.contains(&Role::Cooperative) {
+            return Err(scenario_err("roles", "at least one agent must be cooperative"));
+        }
+        Ok(Self { name: name.to_owned(), map, roles, env, seed })
+    }
+
+    /// Number of agents.
+    pub fn n_agents(&self) -> usize {
+        self.roles.len()
+    }
+
+    /// Indices of the cooperative agents.
+    pub fn cooperative(&self) -> Vec<usize> {
+        self.agents_with(Role::Cooperative)
+    }
+
+    /// Indices of the adversaries.
+    pub fn adversaries(&self) -> Vec<usize> {
+        self.agents_with(Role::Adversary)
+    }
+
+    fn agents_with(&self, role: Role) -> Vec<usize> {
+        self.roles.iter().enumerate().filter(|(_, r)| **r == role).map(|(i, _)| i).collect()
+    }
+
+    /// The scenario as a file, with the map inline.
+    pub fn to_file(&self) -> ScenarioFile {
+        ScenarioFile {
+            name: Some(self.name.clone()),
+            map: None,
+            map_inline: Some(self.map.to_text()),
+            roles: self.roles.clone(),
+            env: self.env.clone(),
+            seed: self.seed,
+        }
+    }
+}
+
+/// The scenario file format (TOML or JSON).
+///
+/// ```toml
+/// name = "map_a"
+/// map = "map_a.txt"            # relative to the scenario file; or map_inline = """..."""
+/// roles = ["cooperative", "cooperative", "adversary"]
+/// seed = 0
+/// [env]
+/// targets = { mode = "fixed" } # or { mode = "random" } or { mode = "box", radius = 3 }
+/// reward = "baseline"          # or "coverage"
+/// observation = "reference"    # or "local"
+/// episode_length = 500
+/// random_transition = 0.1
+/// spoofing = true
+/// stay_action = false
+/// stop_when_found = true
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// A short name; defaults to the file stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Path of a map file, relative to the scenario file.
+    #[serde(default)]
+    pub map: Option<String>,
+    /// The map text itself.
+    #[serde(default)]
+    pub map_inline: Option<String>,
+    /// Role of each start digit.
+    pub roles: Vec<Role>,
+    /// Environment settings.
+    pub env: EnvConfig,
+    /// Master seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl ScenarioFile {
+    /// Parses TOML, or JSON when the text starts with `{`; errors name the field and line.
+    pub fn parse(text: &str) -> Result<Self> {
+        if text.trim_start().starts_with('{') {
+            serde_json::from_str(text)
+                .map_err(|e| scenario_err("(json)", &format!("line {}, column {}: {e}", e.line(), e.column())))
+        } else {
+            toml::from_str(text).map_err(|e| scenario_err("(toml)", e.message()).with_span(text, e.span()))
+        }
+    }
+
+    /// Serialises as TOML.
+    pub fn to_toml(&self) -> String {
+        // Serialising plain data structs to TOML cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Validates the file with its map (already read by the caller when `map` is a path).
+    pub fn build(self, default_name: &str, map: Map) -> Result<Scenario> {
+        let name = self.name.unwrap_or_else(|| default_name.to_owned());
+        Scenario::new(&name, map, self.roles, self.env, self.seed)
+    }
+}
+
+fn scenario_err(field: &str, reason: &str) -> Error {
+    Error::Scenario { field: field.to_owned(), reason: reason.to_owned() }
+}
+
+impl Error {
+    fn with_span(self, text: &str, span: Option<std::ops::Range<usize>>) -> Self {
+        match (self, span) {
+            (Error::Scenario { field, reason }, Some(span)) => {
+                let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
+                Error::Scenario { field: format!("{field} line {line}"), reason }
+            }
+            (e, _) => e,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MAP: &str = "#####\n#1 A#\n#2 3#\n#####\n";
+
+    #[test]
+    fn toml_round_trip() {
+        let map = Map::parse(MAP).unwrap();
+        let s = Scenario::paper("t", map.clone(), 1, RewardStructure::Coverage).unwrap();
+        assert_eq!(s.roles, vec![Role::Cooperative, Role::Cooperative, Role::Adversary]);
+        let text = s.to_file().to_toml();
+        let back = ScenarioFile::parse(&text).unwrap().build("x", map).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let map = Map::parse(MAP).unwrap();
+        let err = Scenario::new("t", map, vec![Role::Cooperative], EnvConfig::paper(RewardStructure::Baseline), 0)
+            .unwrap_err();
+        assert!(err.to_string().contains("roles"), "{err}");
+        let err = ScenarioFile::parse("roles = [\"pilot\"]\n").unwrap_err();
+        assert!(err.to_string().contains("line 1"), "{err}");
+    }
+}
