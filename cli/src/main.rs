@@ -1,3 +1,41 @@
-//! The `adversar` command line.
+//! The `adversar` command line: check and show maps, evaluate policies, benchmark, and (as the
+//! issues land) train, reproduce the paper and serve the page.
 
-fn main() {}
+use clap::{Parser, Subcommand};
+
+mod bench;
+mod cmd_map;
+mod load;
+
+/// Adversarial search and rescue with multi-agent reinforcement learning.
+#[derive(Debug, Parser)]
+#[command(name = "adversar", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate and render maps.
+    #[command(subcommand)]
+    Map(cmd_map::MapCommand),
+    /// Measure speed against reference figures.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Map(cmd) => cmd_map::run(cmd),
+        Command::Bench(cmd) => bench::run(cmd),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

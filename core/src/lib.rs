@@ -3,6 +3,8 @@
 //! Everything here is pure: no files, clocks, threads, printing or web types.
 //! Randomness comes in as seeded generators, time as step counts.
 
+#![warn(clippy::unwrap_used)]
+
 pub mod error;
 pub mod map;
 pub mod rng;
