@@ -29,7 +29,6 @@ pub fn map_files(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// The text of a file; the test crate may read files, only `core` must not.
-#[expect(clippy::disallowed_methods, reason = "tests read map files; the ban protects core")]
 pub fn read_text(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
 }

@@ -73,7 +73,10 @@ pub struct Env {
     found_at: Vec<Option<u32>>,
     board: Vec<bool>,
     team_visits: Vec<u32>,
-    memory: Vec<bool>,
+    /// Each agent's visits this episode, 1.0 or 0.0, on the padded grid (agent-major).
+    memory: Vec<f32>,
+    padded_walls: Vec<f32>,
+    padded_len: usize,
     over: bool,
     // Output buffers.
     obs: Vec<f32>,
@@ -93,6 +96,7 @@ impl Env {
         let target_candidates =
             map.free_cells().filter(|&p| reach.get(&map, p).is_some() && !map.starts().contains(&p)).collect();
         let obs_dim = obs_dim(scenario.env.observation, n, m);
+        let padded = observe::padded_walls(&map);
         let mut env = Self {
             wall_masks: observe::wall_masks(&map),
             target_candidates,
@@ -103,7 +107,9 @@ impl Env {
             found_at: vec![None; m],
             board: vec![false; m],
             team_visits: vec![0; map.len()],
-            memory: vec![false; n * map.len()],
+            memory: vec![0.0; n * padded.len()],
+            padded_len: padded.len(),
+            padded_walls: padded,
             over: false,
             obs: vec![0.0; n * obs_dim],
             rewards: vec![0.0; n],
@@ -128,7 +134,7 @@ impl Env {
         self.found_at.fill(None);
         self.board.fill(false);
         self.team_visits.fill(0);
-        self.memory.fill(false);
+        self.memory.fill(0.0);
         self.over = false;
         self.info = Info::default();
         for i in 0..self.positions.len() {
@@ -167,8 +173,9 @@ impl Env {
 
     /// Records that agent `i` stands on its cell: own memory, and the team count if cooperative.
     fn visit(&mut self, i: usize) {
-        let idx = self.map.index(self.positions[i]);
-        self.memory[i * self.map.len() + idx] = true;
+        let p = self.positions[i];
+        let idx = self.map.index(p);
+        self.memory[i * self.padded_len + observe::padded_index(&self.map, p)] = 1.0;
         if self.roles[i] == Role::Cooperative {
             self.team_visits[idx] += 1;
         }
@@ -339,7 +346,7 @@ impl Env {
 
     /// Whether agent `i` has stood on `p` this episode (its own memory).
     pub fn visited(&self, i: usize, p: Pos) -> bool {
-        self.memory[i * self.map.len() + self.map.index(p)]
+        self.memory[i * self.padded_len + observe::padded_index(&self.map, p)] > 0.0
     }
 
     /// Flow-time bookkeeping of the last step.

@@ -39,6 +39,23 @@ pub fn state_dim(mode: ObsMode, n_agents: usize, n_targets: usize, rows: usize, 
     }
 }
 
+/// The wall grid padded by [`LOCAL_RADIUS`] on every side, 1 for wall or outside.
+pub(super) fn padded_walls(map: &crate::map::Map) -> Vec<f32> {
+    let pad = LOCAL_RADIUS as usize;
+    let stride = map.cols() + 2 * pad;
+    let mut out = vec![1.0; (map.rows() + 2 * pad) * stride];
+    for p in map.free_cells() {
+        out[padded_index(map, p)] = 0.0;
+    }
+    out
+}
+
+/// Index of `p` in a grid padded by [`LOCAL_RADIUS`].
+pub(super) fn padded_index(map: &crate::map::Map, p: Pos) -> usize {
+    let pad = LOCAL_RADIUS as usize;
+    (p.row as usize + pad) * (map.cols() + 2 * pad) + p.col as usize + pad
+}
+
 /// Wall bits E, S, W, N of every cell (outside the grid counts as wall), as a 4-bit mask.
 pub(super) fn wall_masks(map: &crate::map::Map) -> Vec<u8> {
     (0..map.len())
@@ -93,24 +110,15 @@ impl Env {
     }
 
     fn write_window(&self, i: usize, me: Pos, out: &mut [f32]) {
+        // Both grids are padded by the radius, so each window row is one contiguous copy.
         let (walls, visits) = out.split_at_mut(WINDOW);
-        let memory = &self.memory[i * self.map.len()..(i + 1) * self.map.len()];
-        let mut w = 0;
-        for dr in -LOCAL_RADIUS..=LOCAL_RADIUS {
-            for dc in -LOCAL_RADIUS..=LOCAL_RADIUS {
-                match self.map.offset(me, dr, dc) {
-                    Some(q) => {
-                        let idx = self.map.index(q);
-                        walls[w] = f32::from(u8::from(!self.map.is_free(q)));
-                        visits[w] = f32::from(u8::from(memory[idx]));
-                    }
-                    None => {
-                        walls[w] = 1.0;
-                        visits[w] = 0.0;
-                    }
-                }
-                w += 1;
-            }
+        let side = (2 * LOCAL_RADIUS + 1) as usize;
+        let stride = self.map.cols() + 2 * LOCAL_RADIUS as usize;
+        let memory = &self.memory[i * self.padded_len..(i + 1) * self.padded_len];
+        for r in 0..side {
+            let start = (me.row as usize + r) * stride + me.col as usize;
+            walls[r * side..(r + 1) * side].copy_from_slice(&self.padded_walls[start..start + side]);
+            visits[r * side..(r + 1) * side].copy_from_slice(&memory[start..start + side]);
         }
     }
 

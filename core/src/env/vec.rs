@@ -60,11 +60,13 @@ impl VecEnv {
         &self.envs[e]
     }
 
-    /// Steps environment `e` and counts its cooperative agents' new cells.
-    pub fn step(&mut self, e: usize, actions: &[Action]) -> Result<()> {
-        self.envs[e].step(actions)?;
+    /// Steps environment `e`, counts its cooperative agents' cells, and returns
+    /// `(terminated, truncated)`.
+    pub fn step(&mut self, e: usize, actions: &[Action]) -> Result<(bool, bool)> {
+        let step = self.envs[e].step(actions)?;
+        let flags = (step.terminated, step.truncated);
         self.count_visits(e);
-        Ok(())
+        Ok(flags)
     }
 
     /// Resets environment `e` (continuing its stream) and counts the start cells.

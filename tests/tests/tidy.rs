@@ -1,0 +1,87 @@
+//! Tidy checks that keep the architecture invariants of ARCHITECTURE.md true.
+
+use std::path::{Path, PathBuf};
+
+use adversar_tests::{read_text, workspace_root};
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+        let path = entry.unwrap().path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if path.is_dir() && !matches!(name, "target" | "node_modules" | "pkg") && !name.starts_with('.') {
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+fn files_in(crate_dir: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    rust_files(&workspace_root().join(crate_dir), &mut out);
+    assert!(!out.is_empty(), "no Rust files under {crate_dir}");
+    out
+}
+
+/// Architecture Invariant: core has no platform code.
+#[test]
+fn core_is_pure() {
+    let forbidden = [
+        "wasm_bindgen",
+        "web_sys",
+        "js_sys",
+        "Instant::now",
+        "SystemTime",
+        "std::fs",
+        "std::net",
+        "std::process",
+        "println!",
+        "eprintln!",
+        "print!(",
+        "dbg!(",
+        "thread::spawn",
+        "thread_rng",
+        "rand::rng()",
+        "cfg(target_arch",
+        "std::env::var",
+    ];
+    let mut hits = Vec::new();
+    for file in files_in("core/src") {
+        for (n, line) in read_text(&file).lines().enumerate() {
+            for word in forbidden {
+                if line.contains(word) && !line.trim_start().starts_with("//") {
+                    hits.push(format!("{}:{}: `{word}`", file.display(), n + 1));
+                }
+            }
+        }
+    }
+    assert!(hits.is_empty(), "core must stay pure:\n{}", hits.join("\n"));
+}
+
+/// Every Rust file opens with a `//!` line saying what it is.
+#[test]
+fn every_file_has_a_module_doc() {
+    let mut missing = Vec::new();
+    for dir in ["core", "cli", "wasm", "tests"] {
+        for file in files_in(dir) {
+            let text = read_text(&file);
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+            if !first.starts_with("//!") {
+                missing.push(file.display().to_string());
+            }
+        }
+    }
+    assert!(missing.is_empty(), "files without a `//!` first line:\n{}", missing.join("\n"));
+}
+
+/// Architecture Invariant: only the wasm crate depends on wasm-bindgen, js-sys or web-sys.
+#[test]
+fn only_wasm_touches_the_web() {
+    for krate in ["core", "cli", "tests"] {
+        let manifest = read_text(&workspace_root().join(krate).join("Cargo.toml"));
+        for dep in ["wasm-bindgen", "js-sys", "web-sys", "serde-wasm-bindgen"] {
+            let uses = manifest.lines().any(|l| l.trim_start().starts_with(dep) && !l.contains("cli-support"));
+            assert!(!uses, "{krate}/Cargo.toml depends on {dep}");
+        }
+    }
+}
