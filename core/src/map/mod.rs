@@ -112,6 +112,11 @@ impl Map {
         Self::new(self.rows, self.cols, self.cells.clone(), self.starts.clone(), targets)
     }
 
+    /// The same terrain and targets with other start cells.
+    pub fn with_starts(&self, starts: Vec<Pos>) -> Result<Self, Vec<MapError>> {
+        Self::new(self.rows, self.cols, self.cells.clone(), starts, self.targets.clone())
+    }
+
     /// Flat index of a position (row-major).
     pub fn index(&self, p: Pos) -> usize {
         p.row as usize * self.cols + p.col as usize

@@ -1,0 +1,88 @@
+//! The paper's case studies (Table "Case studies", DECISIONS "Evaluation") as scenario transforms.
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{RewardStructure, Role, Scenario, TargetMode};
+use crate::{Error, Result};
+
+/// One of the four case studies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Case {
+    /// Coverage reward, 2 cooperative agents in training and inference.
+    I,
+    /// Coverage reward, 3 cooperative in training; at inference agent 3 is the case IV adversary.
+    Ii,
+    /// Baseline reward, 2 cooperative + 1 adversary, fixed targets in training.
+    Iii,
+    /// Coverage reward, 2 cooperative + 1 adversary, alternating training.
+    Iv,
+}
+
+impl Case {
+    /// Parses `i`, `ii`, `iii`, `iv` (any case).
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "i" | "1" => Ok(Case::I),
+            "ii" | "2" => Ok(Case::Ii),
+            "iii" | "3" => Ok(Case::Iii),
+            "iv" | "4" => Ok(Case::Iv),
+            other => Err(Error::Config { field: "case", reason: format!("`{other}` is not one of i, ii, iii, iv") }),
+        }
+    }
+
+    /// The Roman numeral.
+    pub fn name(self) -> &'static str {
+        match self {
+            Case::I => "I",
+            Case::Ii => "II",
+            Case::Iii => "III",
+            Case::Iv => "IV",
+        }
+    }
+
+    /// The training scenario of this case on a map with at least 3 start digits (2 for case I).
+    pub fn training(self, base: &Scenario) -> Result<Scenario> {
+        let (n, adversaries, reward) = match self {
+            Case::I => (2, 0, RewardStructure::Coverage),
+            Case::Ii => (3, 0, RewardStructure::Coverage),
+            Case::Iii => (3, 1, RewardStructure::Baseline),
+            Case::Iv => (3, 1, RewardStructure::Coverage),
+        };
+        let mut s = with_agents(base, n, adversaries)?;
+        s.env.reward = reward;
+        // Coverage training ignores targets and runs to the episode length (paper Section IV-B).
+        s.env.stop_when_found = reward == RewardStructure::Baseline;
+        if self == Case::Iii {
+            s.env.targets = TargetMode::Fixed;
+        }
+        Ok(s)
+    }
+
+    /// The inference scenario on an evaluation map: the team must find the targets; the adversary
+    /// is present where the case has one (case II: agent 3 becomes the adversary).
+    pub fn inference(self, base: &Scenario) -> Result<Scenario> {
+        let (n, adversaries) = match self {
+            Case::I => (2, 0),
+            Case::Ii | Case::Iii | Case::Iv => (3, 1),
+        };
+        let mut s = with_agents(base, n, adversaries)?;
+        s.env.reward = RewardStructure::Baseline;
+        s.env.stop_when_found = true;
+        Ok(s)
+    }
+}
+
+/// `base` with its first `n` start digits, the last `adversaries` of them adversaries.
+fn with_agents(base: &Scenario, n: usize, adversaries: usize) -> Result<Scenario> {
+    let starts = base.map.starts();
+    if starts.len() < n {
+        return Err(Error::Scenario {
+            field: "map".into(),
+            reason: format!("the case needs {n} start digits, the map has {}", starts.len()),
+        });
+    }
+    let map = base.map.with_starts(starts[..n].to_vec()).map_err(Error::Map)?;
+    let roles = (0..n).map(|i| if i + adversaries < n { Role::Cooperative } else { Role::Adversary }).collect();
+    Scenario::new(&base.name, map, roles, base.env.clone(), base.seed)
+}
