@@ -9,8 +9,11 @@ pub mod rng;
 
 pub use error::{Error, Result};
 pub use map::{Cell, Map, MapError, MapErrorKind, Pos};
+pub mod baseline;
 pub mod env;
+pub mod eval;
 pub mod intrinsic;
+pub mod oracle;
 pub mod reward;
 pub mod scenario;
 

@@ -1,0 +1,86 @@
+//! A coordinated frontier planner with a shared map: the team pools what it has seen and each agent
+//! claims a different frontier cell.
+
+use super::Policy;
+use super::plan::{PathTree, StuckGuard, random_action};
+use crate::env::{Action, Env};
+use crate::map::Pos;
+use crate::rng::Rng;
+
+/// Classical frontier exploration (Yamauchi 1998) with greedy task allocation.
+///
+/// The shared map is the cooperative team's union of visited cells (`env.team_visits() > 0`); the
+/// frontier is every free, unvisited cell beside a visited one. Every step the controlled agents
+/// are assigned greedily: the (agent, frontier cell) pair with the smallest BFS distance is fixed,
+/// its cell is claimed, and so on until every agent has a goal; when there are fewer frontier cells
+/// than agents the rest head for their nearest one regardless of claims. Ties go to the lower agent
+/// index and the cell first in row-major order. Agents plan around the agents beside them, and
+/// deadlocks are broken, as in
+/// [`NearestUnvisited`](super::NearestUnvisited); once the frontier is empty agents walk at random.
+#[derive(Debug, Clone, Default)]
+pub struct Frontier {
+    stuck: StuckGuard,
+}
+
+impl Frontier {
+    /// The current frontier: free cells the team has not visited, next to one it has.
+    pub fn frontier(env: &Env) -> Vec<Pos> {
+        let map = env.map();
+        let seen = |p: Pos| env.team_visits()[map.index(p)] > 0;
+        map.free_cells().filter(|&p| !seen(p) && map.neighbours(p).any(seen)).collect()
+    }
+}
+
+impl Policy for Frontier {
+    fn name(&self) -> &str {
+        "frontier"
+    }
+
+    fn reset(&mut self, env: &Env) {
+        self.stuck.reset(env.roles().len());
+    }
+
+    fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
+        let map = env.map();
+        let mut planners = Vec::with_capacity(agents.len());
+        for &i in agents {
+            let p = env.positions()[i];
+            if self.stuck.is_stuck(i, p) {
+                out[i] = random_action(env, rng);
+            } else {
+                planners.push((i, PathTree::for_agent(env, i)));
+            }
+        }
+        let frontier = Self::frontier(env);
+        let mut claimed = vec![false; frontier.len()];
+        let mut goal: Vec<Option<Pos>> = vec![None; planners.len()];
+        // Greedy allocation: repeatedly fix the globally nearest free (agent, cell) pair.
+        for _ in 0..planners.len() {
+            let mut best: Option<(u32, usize, usize)> = None;
+            for (a, (_, tree)) in planners.iter().enumerate() {
+                if goal[a].is_some() {
+                    continue;
+                }
+                for (f, &cell) in frontier.iter().enumerate() {
+                    if claimed[f] {
+                        continue;
+                    }
+                    if let Some(d) = tree.dist(map, cell)
+                        && best.is_none_or(|(bd, _, _)| d < bd)
+                    {
+                        best = Some((d, a, f));
+                    }
+                }
+            }
+            let Some((_, a, f)) = best else { break };
+            goal[a] = Some(frontier[f]);
+            claimed[f] = true;
+        }
+        for (a, (i, tree)) in planners.iter().enumerate() {
+            let target = goal[a].or_else(|| {
+                frontier.iter().copied().filter(|&c| tree.dist(map, c).is_some()).min_by_key(|&c| tree.dist(map, c))
+            });
+            out[*i] = target.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
+        }
+    }
+}

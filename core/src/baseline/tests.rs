@@ -1,0 +1,139 @@
+//! Unit tests of the classical policies on small hand-drawn maps.
+
+use super::*;
+use crate::map::Map;
+use crate::rng;
+use crate::scenario::{EnvConfig, RewardStructure, Role, Scenario, TargetMode};
+
+const C: Role = Role::Cooperative;
+const A: Role = Role::Adversary;
+
+/// A 10x10 room with an inner wall and two targets far from the starts.
+const ROOMS: &str = "\
+############
+#1         #
+#2         #
+#          #
+#  ######  #
+#       #  #
+#       #  #
+#  ###  #  #
+#    #    B#
+#3   #   A #
+#    #     #
+############
+";
+
+fn scenario(text: &str, roles: &[Role], random_transition: f32) -> Scenario {
+    let mut env = EnvConfig::paper(RewardStructure::Baseline);
+    env.random_transition = random_transition;
+    env.episode_length = 100_000;
+    Scenario::new("t", Map::parse(text).unwrap(), roles.to_vec(), env, 0).unwrap()
+}
+
+/// Steps until every target is found (or `cap`), cooperative agents by `coop`, adversaries by `adv`.
+fn flow_time(s: &Scenario, coop: &mut dyn Policy, adv: &mut dyn Policy, seed: u64, cap: u32) -> u32 {
+    let mut env = Env::new(s, seed);
+    let mut r = rng::stream(seed, 99);
+    coop.reset(&env);
+    adv.reset(&env);
+    let mut actions = vec![0; s.n_agents()];
+    while env.info().t < cap {
+        coop.act(&env, &s.cooperative(), &mut r, &mut actions);
+        adv.act(&env, &s.adversaries(), &mut r, &mut actions);
+        if env.step(&actions).unwrap().terminated {
+            return env.info().t;
+        }
+    }
+    cap
+}
+
+fn mean_flow(name: &str, s: &Scenario, seeds: std::ops::Range<u64>) -> f64 {
+    let n = seeds.end - seeds.start;
+    let total: u32 = seeds.map(|seed| flow_time(s, &mut *by_name(name).unwrap(), &mut Still, seed, 5000)).sum();
+    total as f64 / n as f64
+}
+
+#[test]
+fn factory_knows_every_name() {
+    for name in NAMES {
+        assert_eq!(by_name(name).unwrap().name(), name);
+    }
+    assert!(by_name("oracle").is_none());
+}
+
+#[test]
+fn planners_find_targets_quickly_and_beat_random() {
+    let mut s = scenario(ROOMS, &[C, C, A], 0.1);
+    s.env.targets = TargetMode::Random;
+    let random = mean_flow("random", &s, 0..10);
+    let nearest = mean_flow("nearest", &s, 0..10);
+    let frontier = mean_flow("frontier", &s, 0..10);
+    // The room has 84 free cells; a planner covers it in a few hundred steps at worst.
+    assert!(nearest < 200.0 && frontier < 200.0, "nearest {nearest}, frontier {frontier}");
+    assert!(nearest < random && frontier < random, "random {random}, nearest {nearest}, frontier {frontier}");
+}
+
+#[test]
+fn nearest_unvisited_sweeps_a_corridor_without_waste() {
+    // One agent, no noise: it walks straight to the far end, so it finds A in 8 steps.
+    let s = scenario("###########\n#1       A#\n###########\n", &[C], 0.0);
+    assert_eq!(flow_time(&s, &mut NearestUnvisited::default(), &mut Still, 0, 100), 8);
+    assert_eq!(flow_time(&s, &mut Frontier::default(), &mut Still, 0, 100), 8);
+}
+
+#[test]
+fn frontier_agents_split_up() {
+    // Two agents in the middle of a corridor with targets at both ends: coordinated, each goes its
+    // own way (4 steps each); one agent alone would need 4 + 9 = 13.
+    let s = scenario("############\n#A   12   B#\n############\n", &[C, C], 0.0);
+    assert_eq!(flow_time(&s, &mut Frontier::default(), &mut Still, 0, 100), 4);
+}
+
+#[test]
+fn agents_beside_each_other_do_not_deadlock() {
+    // Side by side in a corridor, agent 2's nearest unvisited cell (first in BFS order) is agent 1's
+    // side. Planning on the bare terrain they push at each other for ever (264 steps here before
+    // the stuck guard's random moves sorted it out); planning around the neighbour, each takes
+    // its own side: 3 steps.
+    let s = scenario("##########\n#A  12  B#\n##########\n", &[C, C], 0.0);
+    assert_eq!(flow_time(&s, &mut NearestUnvisited::default(), &mut Still, 0, 1000), 3);
+}
+
+#[test]
+fn shadow_stays_close_to_a_cooperative_agent() {
+    let mut s = scenario(ROOMS, &[C, C, A], 0.0);
+    s.env.stop_when_found = false;
+    let mut env = Env::new(&s, 3);
+    let (mut coop, mut shadow) = (Random, Shadow);
+    let mut r = rng::stream(3, 0);
+    let mut actions = vec![0; 3];
+    let mut close = 0;
+    for t in 0..300 {
+        coop.act(&env, &[0, 1], &mut r, &mut actions);
+        shadow.act(&env, &[2], &mut r, &mut actions);
+        env.step(&actions).unwrap();
+        let p = env.positions();
+        let d = p[2].manhattan(p[0]).min(p[2].manhattan(p[1]));
+        if t >= 30 && d <= 2 {
+            close += 1;
+        }
+    }
+    // After catching up (the start is 7 rows away) it is within two cells nearly all the time.
+    assert!(close >= 250, "{close} of 270 steps close");
+}
+
+#[test]
+fn still_adversary_does_not_move() {
+    let s = scenario(ROOMS, &[C, C, A], 0.0);
+    let mut env = Env::new(&s, 0);
+    let start = env.positions()[2];
+    let mut r = rng::stream(0, 0);
+    let mut actions = vec![0; 3];
+    for _ in 0..50 {
+        Random.act(&env, &[0, 1], &mut r, &mut actions);
+        Still.act(&env, &[2], &mut r, &mut actions);
+        env.step(&actions).unwrap();
+        assert_eq!(env.positions()[2], start);
+    }
+}
