@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod cmd_eval;
 mod cmd_map;
 mod load;
 
@@ -20,6 +21,8 @@ enum Command {
     /// Validate and render maps.
     #[command(subcommand)]
     Map(cmd_map::MapCommand),
+    /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
+    Eval(cmd_eval::EvalArgs),
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -29,6 +32,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),
+        Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Bench(cmd) => bench::run(cmd),
     };
     match result {

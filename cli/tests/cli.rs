@@ -1,0 +1,66 @@
+//! End-to-end tests of the `adversar` binary: exit codes, messages that name the place, JSON.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn adversar() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_adversar"));
+    cmd.current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."));
+    cmd
+}
+
+fn scratch(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("adversar-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn map_check_reports_every_bad_cell_with_file_row_and_column() {
+    let bad = scratch("bad.txt", "#####\n#1x1#\n#  #\n#####\n");
+    let out = adversar().args(["map", "check", "maps/map_a.txt"]).arg(&bad).output().unwrap();
+    assert!(!out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("ok  maps/map_a.txt"), "{text}");
+    assert!(text.contains("bad.txt: row 1, column 2: unknown character 'x'"), "{text}");
+    assert!(text.contains("row 1, column 3: agent 1 appears twice"), "{text}");
+    assert!(text.contains("row 2, column 4: ragged row"), "{text}");
+    assert!(text.contains("1 of 2 maps valid"), "{text}");
+}
+
+#[test]
+fn eval_json_has_every_policy_and_the_oracle_is_a_lower_bound() {
+    let out = adversar()
+        .args(["eval", "--scenario", "maps/map_a.txt", "--adversaries", "1", "--envs", "4", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let reports = reports.as_array().unwrap();
+    assert_eq!(reports.len(), 3);
+    for r in reports {
+        let flows = r["flow_times"].as_array().unwrap();
+        let oracle = r["oracle"].as_array().unwrap();
+        assert_eq!(flows.len(), 4);
+        for (f, o) in flows.iter().zip(oracle) {
+            if let (Some(f), Some(o)) = (f.as_u64(), o.as_u64()) {
+                assert!(o <= f, "oracle {o} above flow time {f} for {}", r["cooperative"]);
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_flags_and_files_get_clear_errors() {
+    let out = adversar().args(["eval", "--scenario", "maps/nope.txt"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read map maps/nope.txt"));
+    let out = adversar().args(["eval", "--scenario", "maps/map_a.txt", "--policy", "genius"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--policy: `genius`"));
+    let scenario = scratch("s.toml", "roles = [\"cooperative\"]\nmap = \"x.txt\"\n[env]\nreward = \"baseline\"\n");
+    let out = adversar().arg("eval").arg("--scenario").arg(&scenario).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("s.toml") && err.contains("missing field"), "{err}");
+}
