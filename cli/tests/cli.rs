@@ -64,3 +64,18 @@ fn bad_flags_and_files_get_clear_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("s.toml") && err.contains("missing field"), "{err}");
 }
+
+#[test]
+fn every_shipped_scenario_evaluates() {
+    for entry in std::fs::read_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        let out = adversar()
+            .args(["eval", "--policy", "nearest", "--envs", "2", "--cap", "2000", "--json", "--scenario"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+        let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2, "{}", path.display());
+    }
+}
