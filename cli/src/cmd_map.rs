@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use adversar::map::{GenerateConfig, generate};
 use adversar::{Map, Pos};
 use anyhow::Result;
 use clap::Subcommand;
@@ -20,6 +21,27 @@ pub enum MapCommand {
     Show {
         /// A map file.
         file: PathBuf,
+    },
+    /// Generate random solvable maps (walled room, random wall bars, every free cell reachable).
+    Generate {
+        /// Seed: map k of seed s is always the same map.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// How many maps.
+        #[arg(long, default_value_t = 1)]
+        count: usize,
+        /// Size as ROWSxCOLS, border included.
+        #[arg(long, default_value = "20x20")]
+        size: String,
+        /// Agent start cells.
+        #[arg(long, default_value_t = 3)]
+        agents: usize,
+        /// Targets.
+        #[arg(long, default_value_t = 2)]
+        targets: usize,
+        /// Folder to write `gen_<seed>_<k>.txt` into; without it the maps are printed.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -46,6 +68,28 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
             }
             println!("{} of {} maps valid", files.len() - bad, files.len());
             Ok(if bad == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        MapCommand::Generate { seed, count, size, agents, targets, out } => {
+            let (rows, cols) = size
+                .split_once('x')
+                .and_then(|(r, c)| Some((r.trim().parse().ok()?, c.trim().parse().ok()?)))
+                .ok_or_else(|| anyhow::anyhow!("--size: `{size}` is not ROWSxCOLS, e.g. 20x20"))?;
+            let cfg = GenerateConfig { rows, cols, agents, targets, ..GenerateConfig::paper() };
+            if let Some(dir) = &out {
+                std::fs::create_dir_all(dir)?;
+            }
+            for k in 0..count {
+                let map = generate(&cfg, &mut adversar::rng::stream(seed, k as u64))?;
+                match &out {
+                    Some(dir) => {
+                        let path = dir.join(format!("gen_{seed}_{k}.txt"));
+                        std::fs::write(&path, map.to_text())?;
+                        println!("{}", path.display());
+                    }
+                    None => println!("{}", map.to_text()),
+                }
+            }
+            Ok(ExitCode::SUCCESS)
         }
         MapCommand::Show { file } => {
             let map = crate::load::map(&file)?;

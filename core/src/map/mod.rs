@@ -5,9 +5,11 @@
 //! Our own rule: the outermost ring must be walls, so a row never ends in floor that trailing
 //! whitespace stripping could lose, and reading what we write gives the same map back.
 
+mod generate;
 mod parse;
 mod path;
 
+pub use generate::{GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
 pub use path::{Distances, bfs};
 
