@@ -51,3 +51,9 @@ pub type Result<T> = std::result::Result<T, Error>;
 fn format_map_errors(errors: &[MapError]) -> String {
     errors.iter().map(|e| format!("  {e}")).collect::<Vec<_>>().join("\n")
 }
+
+impl From<candle_core::Error> for Error {
+    fn from(e: candle_core::Error) -> Self {
+        Error::Tensor(e.to_string())
+    }
+}

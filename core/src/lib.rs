@@ -6,6 +6,7 @@
 pub mod error;
 pub mod map;
 pub mod rng;
+pub mod sac;
 
 pub use error::{Error, Result};
 pub use map::{Cell, Map, MapError, MapErrorKind, Pos};

@@ -1,0 +1,111 @@
+//! Adam exactly as PyTorch's `torch.optim.Adam` steps it, with *coupled* L2 weight decay, plus
+//! gradient-norm clipping and the soft target update.
+//!
+//! candle-nn only has `AdamW`, whose decay is decoupled (`p -= lr * wd * p`); the reference's
+//! critic uses torch `Adam(weight_decay = 1e-3)`, which adds `wd * p` to the gradient before the
+//! moments (SPEC 4.2). The two differ, so the optimizer is written out here.
+
+use candle_core::{Tensor, Var};
+
+use crate::Result;
+
+/// Adam state for a fixed list of variables.
+#[derive(Debug, Clone)]
+pub struct Adam {
+    /// Learning rate.
+    pub lr: f64,
+    /// Coupled L2 weight decay (`grad += weight_decay * param`).
+    pub weight_decay: f64,
+    eps: f64,
+    beta1: f64,
+    beta2: f64,
+    t: i32,
+    m: Vec<Tensor>,
+    v: Vec<Tensor>,
+}
+
+impl Adam {
+    /// Zeroed moments for `vars`; betas are torch's (0.9, 0.999).
+    pub fn new(vars: &[&Var], lr: f64, eps: f64, weight_decay: f64) -> Result<Self> {
+        let zeros = vars.iter().map(|v| v.as_tensor().zeros_like()).collect::<candle_core::Result<Vec<_>>>()?;
+        Ok(Self { lr, weight_decay, eps, beta1: 0.9, beta2: 0.999, t: 0, m: zeros.clone(), v: zeros })
+    }
+
+    /// One step of every variable with its gradient (same order as at construction).
+    pub fn step(&mut self, vars: &[&Var], grads: &[Tensor]) -> Result<()> {
+        self.t += 1;
+        let bc1 = 1.0 - self.beta1.powi(self.t);
+        let bc2 = 1.0 - self.beta2.powi(self.t);
+        let step_size = self.lr / bc1;
+        for (i, (var, g)) in vars.iter().zip(grads).enumerate() {
+            let p = var.as_tensor();
+            let g = if self.weight_decay != 0.0 { (g + (p * self.weight_decay)?)? } else { g.clone() };
+            self.m[i] = ((&self.m[i] * self.beta1)? + (&g * (1.0 - self.beta1))?)?;
+            self.v[i] = ((&self.v[i] * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?;
+            // torch: denom = sqrt(v) / sqrt(bc2) + eps; p -= lr / bc1 * m / denom.
+            let denom = ((self.v[i].sqrt()? / bc2.sqrt())? + self.eps)?;
+            let new_p = (p - ((&self.m[i] / denom)? * step_size)?)?;
+            var.set(&new_p)?;
+        }
+        Ok(())
+    }
+
+    /// A copy of the moments and step count (to restore after a failed update).
+    pub fn snapshot(&self) -> Self {
+        self.clone()
+    }
+}
+
+/// The squared L2 norm of each gradient summed, as an f64 (torch's `clip_grad_norm_` total norm).
+pub fn grad_norm(grads: &[Tensor]) -> Result<f64> {
+    let mut total = 0.0f64;
+    for g in grads {
+        total += f64::from(g.sqr()?.sum_all()?.to_scalar::<f32>()?);
+    }
+    Ok(total.sqrt())
+}
+
+/// Scales `grads` so their global norm is at most `max_norm` (torch's `clip_grad_norm_`:
+/// `coef = max_norm / (norm + 1e-6)`, clamped to 1). Returns the norm before clipping.
+pub fn clip_grad_norm(grads: &mut [Tensor], max_norm: f64) -> Result<f64> {
+    let norm = grad_norm(grads)?;
+    let coef = max_norm / (norm + 1e-6);
+    if coef < 1.0 {
+        for g in grads.iter_mut() {
+            *g = (&*g * coef)?;
+        }
+    }
+    Ok(norm)
+}
+
+/// Soft target update `dest = (1 - tau) * dest + tau * src` for matching variable lists.
+pub fn track(dest: &[&Var], src: &[&Var], tau: f64) -> Result<()> {
+    for (d, s) in dest.iter().zip(src) {
+        let new = ((d.as_tensor() * (1.0 - tau))? + (s.as_tensor() * tau)?)?;
+        d.set(&new)?;
+    }
+    Ok(())
+}
+
+/// Per-group clipping for stacked variables whose leading dimension is a multiple of `groups`
+/// (one group per agent): each agent's gradients are clipped to `max_norm` on their own, as if
+/// each agent had its own optimizer (SPEC 4.4, "each agent's policy is stepped separately").
+pub fn clip_grad_norm_grouped(grads: &mut [Tensor], groups: usize, max_norm: f64) -> Result<Vec<f64>> {
+    let mut sq = vec![0.0f64; groups];
+    for g in grads.iter() {
+        let per: Vec<f32> = g.reshape((groups, ()))?.sqr()?.sum(1)?.to_vec1()?;
+        for (s, p) in sq.iter_mut().zip(per) {
+            *s += f64::from(p);
+        }
+    }
+    let norms: Vec<f64> = sq.iter().map(|s| s.sqrt()).collect();
+    let coefs: Vec<f32> = norms.iter().map(|n| (max_norm / (n + 1e-6)).min(1.0) as f32).collect();
+    if coefs.iter().any(|&c| c < 1.0) {
+        let coef = Tensor::from_vec(coefs, (groups, 1), &candle_core::Device::Cpu)?;
+        for g in grads.iter_mut() {
+            let shape = g.shape().clone();
+            *g = g.reshape((groups, ()))?.broadcast_mul(&coef)?.reshape(shape)?;
+        }
+    }
+    Ok(norms)
+}

@@ -1,0 +1,98 @@
+//! One team's central critic: a shared state encoder and every (kind, head, agent) Q-network
+//! fused into a few large matmuls (SPEC 4.2).
+
+use candle_core::{Tensor, Var};
+
+use super::config::{SacConfig, TeamShape};
+use super::init::{StackedLinear, scale_grad, torch_uniform};
+use crate::Result;
+use crate::rng::Rng;
+
+/// Encoder `Linear(state, C) -> ReLU`; per net `n = (kind * H + head) * T + agent` a
+/// `Linear(A * (N - 1) + C, C) -> ReLU -> Linear(C, A)` on `[one-hot others, encoding]` (SPEC 4.2).
+///
+/// The first layer of every net is split by input: the encoding part of all nets is one GEMM
+/// `enc [B, C] @ fc1_state [C, n_nets * C]`, the one-hot part a batched matmul
+/// `[n_nets, B, A(N-1)] @ [n_nets, A(N-1), C]`; the second layer is batched `[n_nets, C, A]`.
+#[derive(Debug)]
+pub struct Critic {
+    /// `[S, C]`.
+    pub encoder_w: Var,
+    /// `[1, C]`.
+    pub encoder_b: Var,
+    /// `[C, n_nets * C]`: the encoding columns of every net's first layer.
+    pub fc1_state: Var,
+    /// `[n_nets, A(N-1), C]`: the one-hot columns of every net's first layer.
+    pub fc1_others: Var,
+    /// `[n_nets, 1, C]`.
+    pub fc1_b: Var,
+    /// `[n_nets, C, A]`.
+    pub fc2: StackedLinear,
+    n_nets: usize,
+    hidden: usize,
+    encoder_grad_scale: f64,
+}
+
+impl Critic {
+    /// Fresh weights drawn from `rng` in the order of [`Critic::named_vars`].
+    pub fn new(cfg: &SacConfig, shape: &TeamShape, rng: &mut Rng) -> Result<Self> {
+        let (c, n, d) = (cfg.critic_hidden, shape.n_nets(), shape.others_dim());
+        Ok(Self {
+            encoder_w: torch_uniform(&[shape.state_dim, c], shape.state_dim, rng)?,
+            encoder_b: torch_uniform(&[1, c], shape.state_dim, rng)?,
+            fc1_state: torch_uniform(&[c, n * c], d + c, rng)?,
+            fc1_others: torch_uniform(&[n, d, c], d + c, rng)?,
+            fc1_b: torch_uniform(&[n, 1, c], d + c, rng)?,
+            fc2: StackedLinear::new(n, c, shape.n_actions, rng)?,
+            n_nets: n,
+            hidden: c,
+            // SPEC 4.2: the reference divides the encoder's gradient by the number of nets using it.
+            encoder_grad_scale: if cfg.scale_shared_grads { 1.0 / n as f64 } else { 1.0 },
+        })
+    }
+
+    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and the others' one-hot actions
+    /// `[n_nets, B, A(N-1)]`.
+    pub fn forward(&self, state: &Tensor, others: &Tensor) -> Result<Tensor> {
+        let (n, c) = (self.n_nets, self.hidden);
+        let b = state.dim(0)?;
+        let enc = state.matmul(self.encoder_w.as_tensor())?.broadcast_add(self.encoder_b.as_tensor())?;
+        let enc = scale_grad(&enc.relu()?, self.encoder_grad_scale)?;
+        let from_state = enc.matmul(self.fc1_state.as_tensor())?.reshape((b, n, c))?.transpose(0, 1)?;
+        let from_others = others.matmul(self.fc1_others.as_tensor())?;
+        let h = (from_others + from_state)?.broadcast_add(self.fc1_b.as_tensor())?.relu()?;
+        self.fc2.forward(&h)
+    }
+
+    /// The variables in the order of [`Self::named_vars`].
+    pub fn vars(&self) -> Vec<&Var> {
+        self.named_vars().into_iter().map(|(_, v)| v).collect()
+    }
+
+    /// The variables with their stable names, in a fixed order.
+    pub fn named_vars(&self) -> Vec<(&'static str, &Var)> {
+        vec![
+            ("encoder.weight", &self.encoder_w),
+            ("encoder.bias", &self.encoder_b),
+            ("fc1_state.weight", &self.fc1_state),
+            ("fc1_others.weight", &self.fc1_others),
+            ("fc1.bias", &self.fc1_b),
+            ("fc2.weight", &self.fc2.weight),
+            ("fc2.bias", &self.fc2.bias),
+        ]
+    }
+
+    /// A copy with its own storage (the hard-copied target critic).
+    pub fn deep_clone(&self) -> Result<Self> {
+        use super::init::copy_var;
+        Ok(Self {
+            encoder_w: copy_var(&self.encoder_w)?,
+            encoder_b: copy_var(&self.encoder_b)?,
+            fc1_state: copy_var(&self.fc1_state)?,
+            fc1_others: copy_var(&self.fc1_others)?,
+            fc1_b: copy_var(&self.fc1_b)?,
+            fc2: self.fc2.deep_clone()?,
+            ..*self
+        })
+    }
+}

@@ -1,0 +1,167 @@
+//! One team's learner state: policies, critic, their targets and optimizers; acting and
+//! saving to safetensors bytes.
+
+use std::collections::HashMap;
+
+use candle_core::{D, Device, Tensor, Var};
+use rand::Rng as _;
+
+use super::adam::Adam;
+use super::config::{SacConfig, TeamShape};
+use super::critic::Critic;
+use super::policy::Policy;
+use crate::rng::Rng;
+use crate::{Error, Result};
+
+/// A team's networks and optimizer state (paper Algorithm 1: each team has its own critic,
+/// policies and optimizers, DECISIONS "Adversarial training").
+#[derive(Debug)]
+pub struct Team {
+    /// Hyperparameters.
+    pub cfg: SacConfig,
+    /// Sizes and the agents this team controls.
+    pub shape: TeamShape,
+    /// Current policies of every team agent.
+    pub policy: Policy,
+    /// Target policies, soft-updated.
+    pub policy_target: Policy,
+    /// Central critic.
+    pub qf: Critic,
+    /// Target critic, soft-updated.
+    pub qf_target: Critic,
+    pub(crate) q_optimizer: Adam,
+    pub(crate) policy_optimizer: Adam,
+    /// `ln(alpha)`, learned when `cfg.autotune` is set.
+    pub(crate) log_alpha: f64,
+    pub(crate) alpha_adam: [f64; 3],
+    /// Updates done so far.
+    pub n_updates: u64,
+}
+
+impl Team {
+    /// Fresh networks from `rng`: policy then critic; targets are hard copies (SPEC 4.1, 4.2).
+    pub fn new(cfg: &SacConfig, shape: &TeamShape, rng: &mut Rng) -> Result<Self> {
+        cfg.validate()?;
+        shape.validate()?;
+        let policy = Policy::new(cfg, shape, rng)?;
+        let qf = Critic::new(cfg, shape, rng)?;
+        let policy_target = policy.deep_clone()?;
+        let qf_target = qf.deep_clone()?;
+        let q_optimizer = Adam::new(&qf.vars(), cfg.q_lr, cfg.adam_eps, cfg.q_decay)?;
+        let policy_optimizer = Adam::new(&policy.vars(), cfg.pi_lr, cfg.adam_eps, 0.0)?;
+        Ok(Self {
+            cfg: cfg.clone(),
+            shape: shape.clone(),
+            policy,
+            policy_target,
+            qf,
+            qf_target,
+            q_optimizer,
+            policy_optimizer,
+            log_alpha: cfg.alpha.ln(),
+            alpha_adam: [0.0; 3],
+            n_updates: 0,
+        })
+    }
+
+    /// The entropy coefficient now.
+    pub fn alpha(&self) -> f64 {
+        self.log_alpha.exp()
+    }
+
+    /// Action probabilities `[T, A]` of head `head` for one observation row per team agent `[T, O]`.
+    pub fn probs(&self, obs: &[f32], head: usize) -> Result<Vec<f32>> {
+        let (t, o, h) = (self.shape.n_team(), self.shape.obs_dim, self.shape.n_heads);
+        if obs.len() != t * o || head >= h {
+            return Err(Error::Config {
+                field: "act",
+                reason: format!("need {t} x {o} observations and head < {h}, got {} and {head}", obs.len()),
+            });
+        }
+        let x = Tensor::from_slice(obs, (t, 1, o), &Device::Cpu)?;
+        let logits = self.policy.forward(&x)?.narrow(1, head, 1)?; // [T, 1, 1, A]
+        let probs = candle_nn::ops::softmax(&logits, D::Minus1)?;
+        Ok(probs.flatten_all()?.to_vec1()?)
+    }
+
+    /// One action per team agent from head `head`: sampled from the softmax with `rng`, or the
+    /// argmax when `greedy`.
+    pub fn act(&self, obs: &[f32], head: usize, greedy: bool, rng: &mut Rng) -> Result<Vec<u32>> {
+        let a = self.shape.n_actions;
+        let probs = self.probs(obs, head)?;
+        Ok(probs
+            .chunks(a)
+            .map(|p| if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) })
+            .collect())
+    }
+
+    /// Every variable with its stable safetensors name, e.g. `policy.trunk.weight`, `qf_target.fc2.bias`.
+    pub fn named_vars(&self) -> Vec<(String, &Var)> {
+        let mut out = Vec::new();
+        for (prefix, p) in [("policy", &self.policy), ("policy_target", &self.policy_target)] {
+            out.extend(p.named_vars().into_iter().map(|(n, v)| (format!("{prefix}.{n}"), v)));
+        }
+        for (prefix, q) in [("qf", &self.qf), ("qf_target", &self.qf_target)] {
+            out.extend(q.named_vars().into_iter().map(|(n, v)| (format!("{prefix}.{n}"), v)));
+        }
+        out
+    }
+
+    /// All weights as safetensors bytes (optimizer moments are not saved).
+    pub fn to_safetensors(&self) -> Result<Vec<u8>> {
+        let tensors: Vec<(String, Tensor)> =
+            self.named_vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
+        safetensors::serialize(tensors, None).map_err(|e| Error::Weights(e.to_string()))
+    }
+
+    /// Loads weights saved by [`Team::to_safetensors`]; nothing changes unless every tensor fits.
+    pub fn load_safetensors(&mut self, bytes: &[u8]) -> Result<()> {
+        let loaded: HashMap<String, Tensor> =
+            candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(|e| Error::Weights(e.to_string()))?;
+        let vars = self.named_vars();
+        for (name, var) in &vars {
+            let Some(t) = loaded.get(name) else {
+                return Err(Error::Weights(format!("missing tensor `{name}`")));
+            };
+            if t.dims() != var.dims() || t.dtype() != var.dtype() {
+                return Err(Error::Weights(format!(
+                    "tensor `{name}`: expected {:?} {:?}, found {:?} {:?}",
+                    var.dtype(),
+                    var.dims(),
+                    t.dtype(),
+                    t.dims()
+                )));
+            }
+        }
+        for (name, var) in &vars {
+            if let Some(t) = loaded.get(name) {
+                var.set(t)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The index whose cumulative probability first exceeds `u` in `[0, 1)`; the last index if
+/// rounding leaves the total below `u` (`torch.multinomial` on one row).
+pub fn sample_categorical(p: &[f32], u: f32) -> u32 {
+    let mut acc = 0.0f32;
+    for (i, &pi) in p.iter().enumerate() {
+        acc += pi;
+        if u < acc {
+            return i as u32;
+        }
+    }
+    p.len().saturating_sub(1) as u32
+}
+
+/// The index of the largest entry (the first on ties).
+pub fn argmax(p: &[f32]) -> u32 {
+    let mut best = 0;
+    for (i, &v) in p.iter().enumerate() {
+        if v > p[best] {
+            best = i;
+        }
+    }
+    best as u32
+}
