@@ -3,11 +3,13 @@
 
 use std::path::PathBuf;
 
-use adversar::RewardStructure;
 use adversar::baseline::{self, Policy};
 use adversar::eval::{EvalConfig, EvalReport, evaluate};
+use adversar::{RewardStructure, Role, Scenario};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
+
+use crate::policy_dir;
 
 /// Options of `adversar eval`.
 #[derive(Debug, Args)]
@@ -59,11 +61,27 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 }
 
 /// The cooperative and adversary policies for a `--policy` entry and `--adversary`.
-fn policies(spec: &str, adversary: &str, _scenario: &adversar::Scenario) -> Result<(Box<dyn Policy>, Box<dyn Policy>)> {
-    let coop = baseline::by_name(spec)
-        .ok_or_else(|| anyhow!("--policy: `{spec}` is not a classical policy (random, nearest, frontier)"))?;
-    let adv = baseline::by_name(adversary)
-        .ok_or_else(|| anyhow!("--adversary: `{adversary}` is not one of shadow, random, none"))?;
+fn policies(spec: &str, adversary: &str, scenario: &Scenario) -> Result<(Box<dyn Policy>, Box<dyn Policy>)> {
+    let learned = policy_dir::is_policy_dir(spec);
+    let coop: Box<dyn Policy> = if learned {
+        Box::new(policy_dir::load(spec, scenario, Role::Cooperative)?)
+    } else {
+        baseline::by_name(spec).ok_or_else(|| {
+            anyhow!("--policy: `{spec}` is neither a classical policy (random, nearest, frontier) nor a policy folder")
+        })?
+    };
+    let adv: Box<dyn Policy> = if adversary == "learned" {
+        if !learned {
+            return Err(anyhow!("--adversary learned needs a trained policy folder in --policy"));
+        }
+        Box::new(policy_dir::load(spec, scenario, Role::Adversary)?)
+    } else if policy_dir::is_policy_dir(adversary) {
+        Box::new(policy_dir::load(adversary, scenario, Role::Adversary)?)
+    } else {
+        baseline::by_name(adversary).ok_or_else(|| {
+            anyhow!("--adversary: `{adversary}` is not one of shadow, random, none, learned, or a policy folder")
+        })?
+    };
     Ok((coop, adv))
 }
 

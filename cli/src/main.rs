@@ -4,9 +4,12 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod checkpoint;
 mod cmd_eval;
 mod cmd_map;
+mod cmd_train;
 mod load;
+mod policy_dir;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
 #[derive(Debug, Parser)]
@@ -23,6 +26,8 @@ enum Command {
     Map(cmd_map::MapCommand),
     /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
     Eval(cmd_eval::EvalArgs),
+    /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
+    Train(cmd_train::TrainArgs),
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -33,6 +38,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Bench(cmd) => bench::run(cmd),
     };
     match result {

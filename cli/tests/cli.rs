@@ -58,7 +58,7 @@ fn bad_flags_and_files_get_clear_errors() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read map maps/nope.txt"));
     let out = adversar().args(["eval", "--scenario", "maps/map_a.txt", "--policy", "genius"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--policy: `genius`"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--policy: `genius` is neither"));
     let scenario = scratch("s.toml", "roles = [\"cooperative\"]\nmap = \"x.txt\"\n[env]\nreward = \"baseline\"\n");
     let out = adversar().arg("eval").arg("--scenario").arg(&scenario).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

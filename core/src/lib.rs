@@ -5,20 +5,20 @@
 
 #![warn(clippy::unwrap_used)]
 
-pub mod error;
-pub mod map;
-pub mod rng;
-pub mod sac;
-
-pub use error::{Error, Result};
-pub use map::{Cell, Map, MapError, MapErrorKind, Pos};
 pub mod baseline;
 pub mod env;
+pub mod error;
 pub mod eval;
 pub mod intrinsic;
+pub mod map;
 pub mod oracle;
 pub mod reward;
+pub mod rng;
+pub mod sac;
 pub mod scenario;
+pub mod train;
 
 pub use env::{Action, Env, Info, Step, VecEnv};
+pub use error::{Error, Result};
+pub use map::{Cell, Map, MapError, MapErrorKind, Pos};
 pub use scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, ScenarioFile, TargetMode};

@@ -107,3 +107,19 @@ impl VecEnv {
         Ok(())
     }
 }
+
+impl VecEnv {
+    /// Restores every environment's episode state and the pooled counts (when resuming training).
+    pub fn restore(&mut self, snapshots: &[super::EnvSnapshot], counts: Vec<u32>) -> Result<()> {
+        if snapshots.len() != self.envs.len() {
+            return Err(Error::Config {
+                field: "envs",
+                reason: format!("{} snapshots for {} environments", snapshots.len(), self.envs.len()),
+            });
+        }
+        for (env, s) in self.envs.iter_mut().zip(snapshots) {
+            env.restore(s)?;
+        }
+        self.set_counts(counts)
+    }
+}

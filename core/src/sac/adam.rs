@@ -19,9 +19,9 @@ pub struct Adam {
     eps: f64,
     beta1: f64,
     beta2: f64,
-    t: i32,
-    m: Vec<Tensor>,
-    v: Vec<Tensor>,
+    pub(super) t: i32,
+    pub(super) m: Vec<Tensor>,
+    pub(super) v: Vec<Tensor>,
 }
 
 impl Adam {
@@ -38,6 +38,11 @@ impl Adam {
         let bc2 = 1.0 - self.beta2.powi(self.t);
         let step_size = self.lr / bc1;
         for (i, (var, g)) in vars.iter().zip(grads).enumerate() {
+            // Empty weights (a lone agent has no others' actions) have nothing to step, and candle
+            // sees every empty storage as the same one.
+            if var.elem_count() == 0 {
+                continue;
+            }
             let p = var.as_tensor();
             let g = if self.weight_decay != 0.0 { (g + (p * self.weight_decay)?)? } else { g.clone() };
             self.m[i] = ((&self.m[i] * self.beta1)? + (&g * (1.0 - self.beta1))?)?;
@@ -81,6 +86,9 @@ pub fn clip_grad_norm(grads: &mut [Tensor], max_norm: f64) -> Result<f64> {
 /// Soft target update `dest = (1 - tau) * dest + tau * src` for matching variable lists.
 pub fn track(dest: &[&Var], src: &[&Var], tau: f64) -> Result<()> {
     for (d, s) in dest.iter().zip(src) {
+        if d.elem_count() == 0 {
+            continue;
+        }
         let new = ((d.as_tensor() * (1.0 - tau))? + (s.as_tensor() * tau)?)?;
         d.set(&new)?;
     }

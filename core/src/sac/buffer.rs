@@ -74,22 +74,22 @@ pub struct Batch {
 /// Fixed-capacity FIFO ring of transitions.
 #[derive(Debug, Clone)]
 pub struct ReplayBuffer {
-    capacity: usize,
-    n_agents: usize,
-    obs_dim: usize,
-    state_dim: usize,
-    len: usize,
-    next: usize,
-    state: Vec<f32>,
-    next_state: Vec<f32>,
-    obs: Vec<f32>,
-    next_obs: Vec<f32>,
-    actions: Vec<u8>,
-    coop_reward: Vec<f32>,
-    adv_reward: Vec<f32>,
-    done: Vec<u8>,
-    next_pos: Vec<[u16; 2]>,
-    env: Vec<u16>,
+    pub(super) capacity: usize,
+    pub(super) n_agents: usize,
+    pub(super) obs_dim: usize,
+    pub(super) state_dim: usize,
+    pub(super) len: usize,
+    pub(super) next: usize,
+    pub(super) state: Vec<f32>,
+    pub(super) next_state: Vec<f32>,
+    pub(super) obs: Vec<f32>,
+    pub(super) next_obs: Vec<f32>,
+    pub(super) actions: Vec<u8>,
+    pub(super) coop_reward: Vec<f32>,
+    pub(super) adv_reward: Vec<f32>,
+    pub(super) done: Vec<u8>,
+    pub(super) next_pos: Vec<[u16; 2]>,
+    pub(super) env: Vec<u16>,
 }
 
 impl ReplayBuffer {

@@ -74,11 +74,7 @@ impl SacConfig {
     /// The same method at a size for quick runs and the browser: batch 256, buffer 50 000
     /// (about 83 MB for the reference sizes instead of 1.66 GB); networks unchanged.
     pub fn quick() -> Self {
-        Self {
-            batch_size: 256,
-            buffer_size: 50_000,
-            ..Self::paper()
-        }
+        Self { batch_size: 256, buffer_size: 50_000, ..Self::paper() }
     }
 
     /// Checks that every value is in range.
@@ -157,7 +153,7 @@ impl TeamShape {
     /// Checks that the indices and sizes fit together.
     pub fn validate(&self) -> Result<()> {
         let bad = |field, reason: String| Err(Error::Config { field, reason });
-        if self.n_agents < 2 || self.obs_dim == 0 || self.state_dim == 0 || self.n_actions < 2 {
+        if self.n_agents < 1 || self.obs_dim == 0 || self.state_dim == 0 || self.n_actions < 2 {
             return bad("n_agents", format!("sizes too small: {self:?}"));
         }
         if self.n_heads == 0 {
@@ -166,9 +162,7 @@ impl TeamShape {
         if self.team_agents.is_empty() {
             return bad("team_agents", "a team needs at least one agent".into());
         }
-        if !self.team_agents.windows(2).all(|w| w[0] < w[1])
-            || self.team_agents.iter().any(|&i| i >= self.n_agents)
-        {
+        if !self.team_agents.windows(2).all(|w| w[0] < w[1]) || self.team_agents.iter().any(|&i| i >= self.n_agents) {
             return bad("team_agents", format!("must ascend below {}: {:?}", self.n_agents, self.team_agents));
         }
         Ok(())

@@ -59,8 +59,13 @@ impl Critic {
         let enc = state.matmul(self.encoder_w.as_tensor())?.broadcast_add(self.encoder_b.as_tensor())?;
         let enc = scale_grad(&enc.relu()?, self.encoder_grad_scale)?;
         let from_state = enc.matmul(self.fc1_state.as_tensor())?.reshape((b, n, c))?.transpose(0, 1)?;
-        let from_others = others.matmul(self.fc1_others.as_tensor())?;
-        let h = (from_others + from_state)?.broadcast_add(self.fc1_b.as_tensor())?.relu()?;
+        // A lone agent has no other agents' actions to condition on.
+        let pre = if others.dim(2)? == 0 {
+            from_state.contiguous()?
+        } else {
+            (others.matmul(self.fc1_others.as_tensor())? + from_state)?
+        };
+        let h = pre.broadcast_add(self.fc1_b.as_tensor())?.relu()?;
         self.fc2.forward(&h)
     }
 

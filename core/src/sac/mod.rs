@@ -25,6 +25,7 @@ pub mod critic;
 pub mod init;
 pub mod policy;
 pub mod selector;
+mod state;
 pub mod team;
 pub mod unbatched;
 pub mod update;

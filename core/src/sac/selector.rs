@@ -6,7 +6,7 @@ use rand::Rng as _;
 use crate::rng::Rng;
 
 /// Running mean and variance of returns (baselines' `RunningMeanStd`, which the reference uses).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct RunningMeanStd {
     mean: f64,
     var: f64,
@@ -33,7 +33,7 @@ impl RunningMeanStd {
 }
 
 /// Softmax head selector `pi = softmax(phi)` (SPEC 4.7).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeadSelector {
     /// The logits `phi`, initialised `randn * 0.01`.
     pub phi: Vec<f64>,

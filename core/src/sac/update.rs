@@ -159,7 +159,11 @@ impl Team {
         let qf_a_values = qf_values.gather(&own_actions(&sh, &batch.actions, b)?, 2)?.reshape((k_n, h_n, t_n, b))?;
         let diff = (qf_a_values - &next_q_value)?;
         let qf_loss_t = diff.narrow(0, 0, 1)?.sqr()?.mean(D::Minus1)?.sum_all()?;
-        let qf_int_loss_t = if sh.intrinsic { huber(&diff.narrow(0, 1, 1)?)?.mean(D::Minus1)?.sum_all()? } else { qf_loss_t.zeros_like()? };
+        let qf_int_loss_t = if sh.intrinsic {
+            huber(&diff.narrow(0, 1, 1)?)?.mean(D::Minus1)?.sum_all()?
+        } else {
+            qf_loss_t.zeros_like()?
+        };
         let qf_loss = scalar(&qf_loss_t)?;
         let qf_int_loss = scalar(&qf_int_loss_t)?;
         let nonfinite = |what: &str| Error::NonFinite { what: what.into(), update: self.n_updates, step };

@@ -26,12 +26,13 @@ impl Intrinsic {
 
     /// Raw (unnormalised) rewards `[H, T]` for one joint position, from pooled counts.
     ///
-    /// `counts(i)` gives agent `i`'s pooled counts; `cell_of(k)` the cell index of team agent `k`.
-    pub fn raw(&self, counts: &dyn Fn(usize) -> &[u32], cell_of: &dyn Fn(usize) -> usize, out: &mut [f32]) {
+    /// `counts` holds every agent's pooled counts, agent-major over `cells` cells; `cell_of(k)` is
+    /// the cell index of team agent `k`.
+    pub fn raw(&self, counts: &[u32], cells: usize, cell_of: impl Fn(usize) -> usize, out: &mut [f32]) {
         let t = self.agents.len();
         let mut nov = vec![0.0f32; t * t];
         for (j, &agent_j) in self.agents.iter().enumerate() {
-            let c = counts(agent_j);
+            let c = &counts[agent_j * cells..(agent_j + 1) * cells];
             for k in 0..t {
                 nov[j * t + k] = novelty(c[cell_of(k)], self.decay);
             }

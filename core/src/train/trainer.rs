@@ -7,12 +7,12 @@ use rand::SeedableRng;
 
 use super::config::TrainConfig;
 use super::relabel::Intrinsic;
+use crate::Result;
 use crate::env::VecEnv;
 use crate::intrinsic;
 use crate::rng::{Rng, stream};
 use crate::sac::{Batch, HeadSelector, Losses, OtherTeam, ReplayBuffer, RewardOf, Team, TeamShape, Transition};
 use crate::scenario::Scenario;
-use crate::Result;
 
 /// Statistics of one finished episode.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -93,9 +93,9 @@ impl Trainer {
         } else {
             Some(Team::new(&cfg.sac, &shape(adv_agents, 1, false), &mut init)?)
         };
-        let mut selector = HeadSelector::new(cfg.heads.len(), &mut init);
+        let selector = HeadSelector::new(cfg.heads.len(), &mut init);
         let mut rng = Rng::seed_from_u64(crate::rng::stream_seed(seed, u64::MAX - 1));
-        let head = if cfg.uniform_heads { uniform_head(cfg.heads.len(), &mut rng) } else { selector.sample(&mut rng) };
+        let head = if cfg.uniform_heads { uniform_head(cfg.heads.len(), &mut rng) } else { selector.current() };
         let buffer = ReplayBuffer::new(cfg.sac.buffer_size, scenario.n_agents(), env.obs_dim(), env.state_dim())?;
         let intrinsic = Intrinsic::new(cfg.heads.clone(), coop_agents, cfg.novelty_decay);
         let n = cfg.n_envs;
@@ -177,9 +177,13 @@ impl Trainer {
             let d = env.obs_dim();
             let obs = env.observations().to_vec();
             let state = env.state();
-            let rows = |agents: &[usize]| agents.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect::<Vec<f32>>();
+            let rows = |agents: &[usize]| {
+                agents.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect::<Vec<f32>>()
+            };
             let mut actions = vec![0u32; n];
-            for (&i, a) in coop_agents.iter().zip(self.coop.act(&rows(&coop_agents), self.head, false, &mut self.rng)?) {
+            for (&i, a) in
+                coop_agents.iter().zip(self.coop.act(&rows(&coop_agents), self.head, false, &mut self.rng)?)
+            {
                 actions[i] = a;
             }
             if let Some(adv) = &self.adv {
@@ -206,9 +210,8 @@ impl Trainer {
             })?;
             let mut raw = vec![0.0; self.intrinsic.rms.len()];
             let map = env.map();
-            let counts = |i: usize| self.venv.counts(i);
             let cell_of = |k: usize| map.index(env.positions()[coop_agents[k]]);
-            self.intrinsic.raw(&counts, &cell_of, &mut raw);
+            self.intrinsic.raw(self.venv.all_counts(), map.len(), cell_of, &mut raw);
             raw_per_env.push(raw);
 
             self.coop_return[e] += info.coop_reward;
@@ -302,12 +305,11 @@ impl Trainer {
         let mut raw = vec![0.0; h * t];
         let cols = self.scenario.map.cols();
         for s in 0..b {
-            let counts = |i: usize| self.venv.counts(i);
             let cell_of = |k: usize| {
                 let [r, c] = batch.next_pos[self.intrinsic.agents[k] * b + s];
                 r as usize * cols + c as usize
             };
-            self.intrinsic.raw(&counts, &cell_of, &mut raw);
+            self.intrinsic.raw(self.venv.all_counts(), self.scenario.map.len(), cell_of, &mut raw);
             self.intrinsic.normalise(&mut raw);
             for hh in 0..h {
                 for k in 0..t {
@@ -334,4 +336,3 @@ fn mean_losses(all: &[Losses]) -> Losses {
         alpha: sum(|l| l.alpha),
     }
 }
-

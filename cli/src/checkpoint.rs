@@ -1,0 +1,59 @@
+//! Atomic checkpoint files: write everything into a fresh folder, then rename it into place, so an
+//! interruption or a full disk never leaves a half-written checkpoint where the last good one was.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+const DIR: &str = "checkpoint";
+
+/// Writes `files` as `out/checkpoint/` atomically (old checkpoint kept until the new one is whole).
+pub fn write(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
+    let tmp = out.join(format!("{DIR}.tmp"));
+    let old = out.join(format!("{DIR}.old"));
+    let dest = out.join(DIR);
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    for (name, bytes) in files {
+        let path = tmp.join(name);
+        let mut f = std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
+        f.write_all(bytes)
+            .and_then(|()| f.sync_all())
+            .with_context(|| format!("cannot write {} (the previous checkpoint is intact)", path.display()))?;
+    }
+    if dest.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+        std::fs::rename(&dest, &old).with_context(|| format!("cannot move {} aside", dest.display()))?;
+    }
+    std::fs::rename(&tmp, &dest).with_context(|| format!("cannot rename {} into place", tmp.display()))?;
+    let _ = std::fs::remove_dir_all(&old);
+    Ok(())
+}
+
+/// Reads `out/checkpoint/` (or the previous one if a crash interrupted the swap), if any.
+pub fn read(out: &Path) -> Result<Option<Vec<(String, Vec<u8>)>>> {
+    let dir = [out.join(DIR), out.join(format!("{DIR}.old"))].into_iter().find(|d| d.is_dir());
+    let Some(dir) = dir else { return Ok(None) };
+    let mut files = Vec::new();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("cannot list {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    paths.sort();
+    for path in paths {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_owned();
+        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        files.push((name, bytes));
+    }
+    Ok(Some(files))
+}
+
+/// Writes one file atomically: a temporary sibling, then rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    f.write_all(bytes).and_then(|()| f.sync_all()).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot rename into {}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,30 @@
+//! Trained policy folders (`manifest.json` + `policy.safetensors`) as evaluation policies, with
+//! errors that name the folder and what does not fit.
+
+use std::path::Path;
+
+use adversar::train::{LearnedPolicy, PolicyManifest};
+use adversar::{Role, Scenario};
+use anyhow::{Context, Result};
+
+/// True when `spec` names a folder with a `manifest.json`.
+pub fn is_policy_dir(spec: &str) -> bool {
+    Path::new(spec).join("manifest.json").is_file()
+}
+
+/// Reads a policy folder's manifest.
+pub fn manifest(dir: &Path) -> Result<PolicyManifest> {
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not a policy manifest", path.display()))
+}
+
+/// Loads `role`'s team of the policy in folder `spec` for `scenario`.
+pub fn load(spec: &str, scenario: &Scenario, role: Role) -> Result<LearnedPolicy> {
+    let dir = Path::new(spec);
+    let manifest = manifest(dir)?;
+    let weights_path = dir.join("policy.safetensors");
+    let weights = std::fs::read(&weights_path).with_context(|| format!("cannot read {}", weights_path.display()))?;
+    LearnedPolicy::load(&manifest, &weights, role, scenario, spec)
+        .with_context(|| format!("loading {}", weights_path.display()))
+}

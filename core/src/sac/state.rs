@@ -1,0 +1,211 @@
+//! Saving and restoring a learner exactly (weights, targets, optimizer moments, counters) and the
+//! replay buffer, as safetensors bytes, so interrupted training resumes bit for bit.
+
+use std::collections::HashMap;
+
+use candle_core::{DType, Device, Tensor};
+use safetensors::tensor::{Dtype, TensorView};
+
+use super::adam::Adam;
+use super::buffer::ReplayBuffer;
+use super::team::Team;
+use crate::{Error, Result};
+
+fn weights_err(e: impl std::fmt::Display) -> Error {
+    Error::Weights(e.to_string())
+}
+
+fn meta_get<T: std::str::FromStr>(meta: &HashMap<String, String>, key: &str) -> Result<T> {
+    meta.get(key)
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| Error::Weights(format!("checkpoint metadata `{key}` missing or malformed")))
+}
+
+impl Adam {
+    fn push_state(&self, prefix: &str, out: &mut Vec<(String, Tensor)>, meta: &mut HashMap<String, String>) {
+        meta.insert(format!("{prefix}.t"), self.t.to_string());
+        for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
+            out.push((format!("{prefix}.m.{i}"), m.clone()));
+            out.push((format!("{prefix}.v.{i}"), v.clone()));
+        }
+    }
+
+    fn load_state(&mut self, prefix: &str, t: &HashMap<String, Tensor>, meta: &HashMap<String, String>) -> Result<()> {
+        let get = |name: String, like: &Tensor| -> Result<Tensor> {
+            let x = t.get(&name).ok_or_else(|| Error::Weights(format!("missing tensor `{name}`")))?;
+            if x.dims() != like.dims() {
+                return Err(Error::Weights(format!(
+                    "tensor `{name}`: expected {:?}, found {:?}",
+                    like.dims(),
+                    x.dims()
+                )));
+            }
+            Ok(x.clone())
+        };
+        let m = (0..self.m.len()).map(|i| get(format!("{prefix}.m.{i}"), &self.m[i])).collect::<Result<Vec<_>>>()?;
+        let v = (0..self.v.len()).map(|i| get(format!("{prefix}.v.{i}"), &self.v[i])).collect::<Result<Vec<_>>>()?;
+        self.t = meta_get(meta, &format!("{prefix}.t"))?;
+        self.m = m;
+        self.v = v;
+        Ok(())
+    }
+}
+
+impl Team {
+    /// Everything this learner needs to continue exactly: weights, targets, Adam moments, counters.
+    pub fn state_to_safetensors(&self) -> Result<Vec<u8>> {
+        let mut tensors: Vec<(String, Tensor)> =
+            self.named_vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
+        let mut meta = HashMap::new();
+        self.q_optimizer.push_state("adam_q", &mut tensors, &mut meta);
+        self.policy_optimizer.push_state("adam_pi", &mut tensors, &mut meta);
+        meta.insert("n_updates".into(), self.n_updates.to_string());
+        meta.insert("log_alpha".into(), format!("{:e}", self.log_alpha));
+        for (i, a) in self.alpha_adam.iter().enumerate() {
+            meta.insert(format!("alpha_adam.{i}"), format!("{a:e}"));
+        }
+        safetensors::serialize(tensors, Some(meta)).map_err(weights_err)
+    }
+
+    /// Restores [`Team::state_to_safetensors`]; on any mismatch nothing is changed.
+    pub fn load_state_safetensors(&mut self, bytes: &[u8]) -> Result<()> {
+        let (_, header) = safetensors::SafeTensors::read_metadata(bytes).map_err(weights_err)?;
+        let meta = header.metadata().clone().unwrap_or_default();
+        let tensors = candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(weights_err)?;
+        let mut q = self.q_optimizer.clone();
+        let mut pi = self.policy_optimizer.clone();
+        q.load_state("adam_q", &tensors, &meta)?;
+        pi.load_state("adam_pi", &tensors, &meta)?;
+        let n_updates = meta_get(&meta, "n_updates")?;
+        let log_alpha = meta_get(&meta, "log_alpha")?;
+        let alpha_adam =
+            [meta_get(&meta, "alpha_adam.0")?, meta_get(&meta, "alpha_adam.1")?, meta_get(&meta, "alpha_adam.2")?];
+        self.load_safetensors(bytes)?;
+        self.q_optimizer = q;
+        self.policy_optimizer = pi;
+        self.n_updates = n_updates;
+        self.log_alpha = log_alpha;
+        self.alpha_adam = alpha_adam;
+        Ok(())
+    }
+
+    /// The policy weights only, under `prefix.` (what a trained policy file holds).
+    pub fn policy_tensors(&self, prefix: &str) -> Vec<(String, Tensor)> {
+        self.policy.named_vars().into_iter().map(|(n, v)| (format!("{prefix}.{n}"), v.as_tensor().clone())).collect()
+    }
+
+    /// Loads policy weights saved by [`Team::policy_tensors`] (targets get the same values).
+    pub fn load_policy_tensors(&mut self, prefix: &str, tensors: &HashMap<String, Tensor>) -> Result<()> {
+        let vars = self.policy.named_vars();
+        for (n, var) in &vars {
+            let name = format!("{prefix}.{n}");
+            let t = tensors.get(&name).ok_or_else(|| Error::Weights(format!("missing tensor `{name}`")))?;
+            if t.dims() != var.dims() || t.dtype() != DType::F32 {
+                return Err(Error::Weights(format!(
+                    "tensor `{name}`: this scenario needs f32 {:?}, the file has {:?} {:?}",
+                    var.dims(),
+                    t.dtype(),
+                    t.dims()
+                )));
+            }
+        }
+        for (n, var) in &vars {
+            if let Some(t) = tensors.get(&format!("{prefix}.{n}")) {
+                var.set(t)?;
+            }
+        }
+        let src = self.policy.named_vars();
+        for ((_, dst), (_, s)) in self.policy_target.named_vars().into_iter().zip(src) {
+            dst.set(s.as_tensor())?;
+        }
+        Ok(())
+    }
+}
+
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn bytes_f32(b: &[u8]) -> Vec<f32> {
+    b.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+}
+
+impl ReplayBuffer {
+    /// The filled part of the buffer and its ring position as safetensors bytes.
+    pub fn to_safetensors(&self) -> Result<Vec<u8>> {
+        let n = self.len;
+        let (s, o, a) = (self.state_dim, self.obs_dim, self.n_agents);
+        let pos: Vec<u16> = self.next_pos[..n * a].iter().flatten().copied().collect();
+        let owned: Vec<(&str, Dtype, Vec<usize>, Vec<u8>)> = vec![
+            ("state", Dtype::F32, vec![n, s], f32_bytes(&self.state[..n * s])),
+            ("next_state", Dtype::F32, vec![n, s], f32_bytes(&self.next_state[..n * s])),
+            ("obs", Dtype::F32, vec![n, a * o], f32_bytes(&self.obs[..n * a * o])),
+            ("next_obs", Dtype::F32, vec![n, a * o], f32_bytes(&self.next_obs[..n * a * o])),
+            ("actions", Dtype::U8, vec![n, a], self.actions[..n * a].to_vec()),
+            ("coop_reward", Dtype::F32, vec![n], f32_bytes(&self.coop_reward[..n])),
+            ("adv_reward", Dtype::F32, vec![n], f32_bytes(&self.adv_reward[..n])),
+            ("done", Dtype::U8, vec![n], self.done[..n].to_vec()),
+            ("next_pos", Dtype::U16, vec![n, a, 2], pos.iter().flat_map(|x| x.to_le_bytes()).collect()),
+            ("env", Dtype::U16, vec![n], self.env[..n].iter().flat_map(|x| x.to_le_bytes()).collect()),
+        ];
+        let views = owned
+            .iter()
+            .map(|(name, dt, shape, data)| Ok((*name, TensorView::new(*dt, shape.clone(), data).map_err(weights_err)?)))
+            .collect::<Result<Vec<_>>>()?;
+        let mut meta = HashMap::new();
+        meta.insert("len".to_owned(), n.to_string());
+        meta.insert("next".to_owned(), self.next.to_string());
+        meta.insert("capacity".to_owned(), self.capacity.to_string());
+        safetensors::serialize(views, Some(meta)).map_err(weights_err)
+    }
+
+    /// Restores [`ReplayBuffer::to_safetensors`] into a buffer of the same sizes.
+    pub fn load_safetensors(&mut self, bytes: &[u8]) -> Result<()> {
+        let st = safetensors::SafeTensors::deserialize(bytes).map_err(weights_err)?;
+        let (_, header) = safetensors::SafeTensors::read_metadata(bytes).map_err(weights_err)?;
+        let meta = header.metadata().clone().unwrap_or_default();
+        let (n, next, capacity): (usize, usize, usize) =
+            (meta_get(&meta, "len")?, meta_get(&meta, "next")?, meta_get(&meta, "capacity")?);
+        if capacity != self.capacity || n > capacity || next >= capacity.max(1) {
+            return Err(Error::Weights(format!("buffer of capacity {capacity} cannot fill one of {}", self.capacity)));
+        }
+        let (s, o, a) = (self.state_dim, self.obs_dim, self.n_agents);
+        let get = |name: &str, len: usize| -> Result<Vec<u8>> {
+            let t = st.tensor(name).map_err(weights_err)?;
+            if t.data().len() != len {
+                return Err(Error::Weights(format!(
+                    "buffer tensor `{name}` has {} bytes, expected {len}",
+                    t.data().len()
+                )));
+            }
+            Ok(t.data().to_vec())
+        };
+        let state = bytes_f32(&get("state", 4 * n * s)?);
+        let next_state = bytes_f32(&get("next_state", 4 * n * s)?);
+        let obs = bytes_f32(&get("obs", 4 * n * a * o)?);
+        let next_obs = bytes_f32(&get("next_obs", 4 * n * a * o)?);
+        let actions = get("actions", n * a)?;
+        let coop_reward = bytes_f32(&get("coop_reward", 4 * n)?);
+        let adv_reward = bytes_f32(&get("adv_reward", 4 * n)?);
+        let done = get("done", n)?;
+        let pos = get("next_pos", 4 * n * a)?;
+        let env = get("env", 2 * n)?;
+        self.state[..n * s].copy_from_slice(&state);
+        self.next_state[..n * s].copy_from_slice(&next_state);
+        self.obs[..n * a * o].copy_from_slice(&obs);
+        self.next_obs[..n * a * o].copy_from_slice(&next_obs);
+        self.actions[..n * a].copy_from_slice(&actions);
+        self.coop_reward[..n].copy_from_slice(&coop_reward);
+        self.adv_reward[..n].copy_from_slice(&adv_reward);
+        self.done[..n].copy_from_slice(&done);
+        for (i, c) in pos.chunks_exact(4).enumerate() {
+            self.next_pos[i] = [u16::from_le_bytes([c[0], c[1]]), u16::from_le_bytes([c[2], c[3]])];
+        }
+        for (i, c) in env.chunks_exact(2).enumerate() {
+            self.env[i] = u16::from_le_bytes([c[0], c[1]]);
+        }
+        self.len = n;
+        self.next = next;
+        Ok(())
+    }
+}

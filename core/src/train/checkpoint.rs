@@ -1,0 +1,118 @@
+//! Checkpoints as named byte blobs (the front end writes them atomically): the trainer's
+//! counters, streams, environments and statistics as JSON, each team's full learner state and the
+//! replay buffer as safetensors. Restoring one continues the run bit for bit.
+
+use serde::{Deserialize, Serialize};
+
+use super::config::TrainConfig;
+use super::relabel::Intrinsic;
+use super::trainer::Trainer;
+use crate::env::{EnvSnapshot, RngState};
+use crate::map::Map;
+use crate::sac::HeadSelector;
+use crate::scenario::ScenarioFile;
+use crate::{Error, Result};
+
+/// Version of the checkpoint layout.
+pub const CHECKPOINT_VERSION: u32 = 1;
+const TRAINER: &str = "trainer.json";
+const COOP: &str = "coop.safetensors";
+const ADVERSARY: &str = "adversary.safetensors";
+const BUFFER: &str = "buffer.safetensors";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct TrainerState {
+    version: u32,
+    cfg: TrainConfig,
+    scenario: ScenarioFile,
+    seed: u64,
+    head: usize,
+    global_step: u64,
+    n_cycles: u64,
+    since_update: u64,
+    active: Vec<bool>,
+    coop_return: Vec<f32>,
+    adv_return: Vec<f32>,
+    discounted: Vec<f32>,
+    discount: Vec<f32>,
+    selector: HeadSelector,
+    intrinsic: Intrinsic,
+    rng: RngState,
+    envs: Vec<EnvSnapshot>,
+    counts: Vec<u32>,
+}
+
+impl Trainer {
+    /// Every file of a checkpoint, `(name, bytes)`.
+    pub fn checkpoint(&self) -> Result<Vec<(String, Vec<u8>)>> {
+        let state = TrainerState {
+            version: CHECKPOINT_VERSION,
+            cfg: self.cfg.clone(),
+            scenario: self.scenario.to_file(),
+            seed: self.scenario.seed,
+            head: self.head,
+            global_step: self.global_step,
+            n_cycles: self.n_cycles,
+            since_update: self.since_update,
+            active: self.active.clone(),
+            coop_return: self.coop_return.clone(),
+            adv_return: self.adv_return.clone(),
+            discounted: self.discounted.clone(),
+            discount: self.discount.clone(),
+            selector: self.selector.clone(),
+            intrinsic: self.intrinsic.clone(),
+            rng: RngState::of(&self.rng),
+            envs: self.venv.envs().iter().map(|e| e.snapshot()).collect(),
+            counts: self.venv.all_counts().to_vec(),
+        };
+        let json = serde_json::to_vec(&state).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
+        let mut files = vec![(TRAINER.to_owned(), json), (COOP.to_owned(), self.coop.state_to_safetensors()?)];
+        if let Some(adv) = &self.adv {
+            files.push((ADVERSARY.to_owned(), adv.state_to_safetensors()?));
+        }
+        files.push((BUFFER.to_owned(), self.buffer.to_safetensors()?));
+        Ok(files)
+    }
+
+    /// A trainer continuing from [`Trainer::checkpoint`]'s files.
+    pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
+        let file = |name: &str| {
+            files
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, b)| b.as_slice())
+                .ok_or_else(|| Error::Weights(format!("checkpoint has no `{name}`")))
+        };
+        let state: TrainerState =
+            serde_json::from_slice(file(TRAINER)?).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
+        if state.version != CHECKPOINT_VERSION {
+            return Err(Error::Weights(format!(
+                "{TRAINER}: checkpoint version {} but this build reads {CHECKPOINT_VERSION}",
+                state.version
+            )));
+        }
+        let map_text = state.scenario.map_inline.clone().unwrap_or_default();
+        let map = Map::parse(&map_text).map_err(Error::Map)?;
+        let scenario = state.scenario.build("checkpoint", map)?;
+        let mut t = Trainer::new(state.cfg, scenario, state.seed)?;
+        t.coop.load_state_safetensors(file(COOP)?)?;
+        if let Some(adv) = &mut t.adv {
+            adv.load_state_safetensors(file(ADVERSARY)?)?;
+        }
+        t.buffer.load_safetensors(file(BUFFER)?)?;
+        t.venv.restore(&state.envs, state.counts)?;
+        t.head = state.head;
+        t.global_step = state.global_step;
+        t.n_cycles = state.n_cycles;
+        t.since_update = state.since_update;
+        t.active = state.active;
+        t.coop_return = state.coop_return;
+        t.adv_return = state.adv_return;
+        t.discounted = state.discounted;
+        t.discount = state.discount;
+        t.selector = state.selector;
+        t.intrinsic = state.intrinsic;
+        t.rng = state.rng.restore();
+        Ok(t)
+    }
+}

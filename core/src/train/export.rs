@@ -1,0 +1,223 @@
+//! Trained policies as files: the policy weights of both teams as safetensors and a JSON manifest
+//! saying how they were trained and what they expect, and [`LearnedPolicy`], which plays them in
+//! the evaluation and on the page.
+
+use std::collections::HashMap;
+
+use candle_core::Device;
+use serde::{Deserialize, Serialize};
+
+use super::config::TrainConfig;
+use super::trainer::Trainer;
+use crate::baseline::Policy;
+use crate::env::{Action, Env};
+use crate::intrinsic::IntrinsicKind;
+use crate::rng::Rng;
+use crate::sac::{Team, TeamShape};
+use crate::scenario::{ObsMode, Role, Scenario, ScenarioFile};
+use crate::{Error, Result};
+
+/// The manifest's format tag and version.
+pub const POLICY_FORMAT: &str = "adversar-policy/1";
+
+/// What a policy file holds and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyManifest {
+    /// Always [`POLICY_FORMAT`].
+    pub format: String,
+    /// The version of adversar that trained it.
+    pub code_version: String,
+    /// The training scenario, map inline.
+    pub scenario: ScenarioFile,
+    /// The paper's case study, if trained as one.
+    pub case: Option<String>,
+    /// The training settings.
+    pub train: TrainConfig,
+    /// Master seed.
+    pub seed: u64,
+    /// Environment steps trained.
+    pub steps: u64,
+    /// Observation mode the policy reads.
+    pub observation: ObsMode,
+    /// Agents in the training environment, both teams.
+    pub n_agents: usize,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// State length (for the record: policies do not read the state).
+    pub state_dim: usize,
+    /// Actions.
+    pub n_actions: usize,
+    /// The cooperative heads, in order.
+    pub heads: Vec<IntrinsicKind>,
+    /// Global indices of the cooperative agents in training.
+    pub coop_agents: Vec<usize>,
+    /// Global indices of the adversaries in training (empty: no adversary weights).
+    pub adversary_agents: Vec<usize>,
+    /// The head selector's probabilities at the end of training.
+    pub head_probs: Vec<f64>,
+    /// Evaluation figures added after training (free-form JSON).
+    #[serde(default)]
+    pub evaluation: Option<serde_json::Value>,
+}
+
+impl Trainer {
+    /// The trained policies as safetensors bytes and their manifest.
+    pub fn export(&self, code_version: &str) -> Result<(Vec<u8>, PolicyManifest)> {
+        let mut tensors = self.coop.policy_tensors("coop");
+        if let Some(adv) = &self.adv {
+            tensors.extend(adv.policy_tensors("adversary"));
+        }
+        let bytes = safetensors::serialize(tensors, None).map_err(|e| Error::Weights(e.to_string()))?;
+        let env = self.venv.env(0);
+        let manifest = PolicyManifest {
+            format: POLICY_FORMAT.to_owned(),
+            code_version: code_version.to_owned(),
+            scenario: self.scenario.to_file(),
+            case: None,
+            train: self.cfg.clone(),
+            seed: self.scenario.seed,
+            steps: self.global_step,
+            observation: self.scenario.env.observation,
+            n_agents: self.scenario.n_agents(),
+            obs_dim: env.obs_dim(),
+            state_dim: env.state_dim(),
+            n_actions: self.scenario.env.n_actions(),
+            heads: self.cfg.heads.clone(),
+            coop_agents: self.scenario.cooperative(),
+            adversary_agents: self.scenario.adversaries(),
+            head_probs: self.selector.probs(),
+            evaluation: None,
+        };
+        Ok((bytes, manifest))
+    }
+}
+
+/// A trained team playing as a [`Policy`]: the selector is frozen at its most probable head.
+#[derive(Debug)]
+pub struct LearnedPolicy {
+    name: String,
+    team: Team,
+    head: usize,
+    greedy: bool,
+    rows: Vec<f32>,
+}
+
+impl LearnedPolicy {
+    /// Loads `role`'s team from a manifest and weights, checked against the scenario it will play.
+    pub fn load(
+        manifest: &PolicyManifest,
+        weights: &[u8],
+        role: Role,
+        scenario: &Scenario,
+        name: &str,
+    ) -> Result<Self> {
+        if manifest.format != POLICY_FORMAT {
+            return Err(Error::Weights(format!("manifest format `{}`, expected `{POLICY_FORMAT}`", manifest.format)));
+        }
+        let env = Env::new(scenario, 0);
+        let mismatch = |what: &str, file: String, here: String| {
+            Err(Error::Weights(format!(
+                "policy `{name}` was trained with {what} {file}, but scenario `{}` has {here}",
+                scenario.name
+            )))
+        };
+        if manifest.observation != scenario.env.observation {
+            return mismatch(
+                "observation mode",
+                format!("{:?}", manifest.observation),
+                format!("{:?}", scenario.env.observation),
+            );
+        }
+        if manifest.n_agents != scenario.n_agents() {
+            return mismatch("agent count", manifest.n_agents.to_string(), scenario.n_agents().to_string());
+        }
+        if manifest.obs_dim != env.obs_dim() {
+            return mismatch("observation size", manifest.obs_dim.to_string(), env.obs_dim().to_string());
+        }
+        if manifest.n_actions != scenario.env.n_actions() {
+            return mismatch("action count", manifest.n_actions.to_string(), scenario.env.n_actions().to_string());
+        }
+        let (agents, n_heads, prefix) = match role {
+            Role::Cooperative => (manifest.coop_agents.clone(), manifest.heads.len(), "coop"),
+            Role::Adversary => (manifest.adversary_agents.clone(), 1, "adversary"),
+        };
+        if agents.is_empty() {
+            return Err(Error::Weights(format!("policy `{name}` has no {prefix} weights (trained without them)")));
+        }
+        let shape = TeamShape {
+            n_agents: manifest.n_agents,
+            obs_dim: manifest.obs_dim,
+            state_dim: manifest.state_dim,
+            n_actions: manifest.n_actions,
+            team_agents: agents,
+            n_heads,
+            intrinsic: false,
+        };
+        let mut cfg = manifest.train.sac.clone();
+        cfg.buffer_size = 1;
+        let mut rng = crate::rng::stream(0, 0);
+        let mut team = Team::new(&cfg, &shape, &mut rng)?;
+        let tensors: HashMap<String, candle_core::Tensor> =
+            candle_core::safetensors::load_buffer(weights, &Device::Cpu)
+                .map_err(|e| Error::Weights(format!("policy `{name}`: not a readable safetensors file ({e})")))?;
+        team.load_policy_tensors(prefix, &tensors).map_err(|e| Error::Weights(format!("policy `{name}`: {e}")))?;
+        let head = match role {
+            Role::Cooperative => manifest
+                .head_probs
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map_or(0, |(h, _)| h)
+                .min(n_heads - 1),
+            Role::Adversary => 0,
+        };
+        Ok(Self { name: name.to_owned(), team, head, greedy: false, rows: Vec::new() })
+    }
+
+    /// Takes the most probable action instead of sampling (the reference samples, SPEC 3.5).
+    pub fn greedy(mut self, greedy: bool) -> Self {
+        self.greedy = greedy;
+        self
+    }
+
+    /// Plays head `head` instead of the selector's most probable one.
+    pub fn with_head(mut self, head: usize) -> Self {
+        self.head = head.min(self.team.shape.n_heads - 1);
+        self
+    }
+
+    /// The head that acts.
+    pub fn head(&self) -> usize {
+        self.head
+    }
+}
+
+impl Policy for LearnedPolicy {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, _env: &Env) {}
+
+    fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
+        let d = env.obs_dim();
+        let obs = env.observations();
+        self.rows.clear();
+        for &i in &self.team.shape.team_agents {
+            self.rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
+        }
+        match self.team.act(&self.rows, self.head, self.greedy, rng) {
+            Ok(actions) => {
+                for &i in agents {
+                    // An agent this team was not trained for gets an invalid action, which the
+                    // evaluation reports as an error instead of playing something made up.
+                    let k = self.team.shape.team_agents.iter().position(|&t| t == i);
+                    out[i] = k.map_or(Action::MAX, |k| actions[k] as Action);
+                }
+            }
+            // Shapes were checked at load; should the forward pass still fail, the invalid action
+            // makes the evaluation stop with an error.
+            Err(_) => agents.iter().for_each(|&i| out[i] = Action::MAX),
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! Training: the paper's Algorithm 1 (alternating cooperative and adversary updates) around the
+//! SAC learner, the presets, the case studies, intrinsic relabelling, checkpoints and exported
+//! policies.
+
+mod case;
+mod checkpoint;
+mod config;
+mod export;
+mod relabel;
+mod trainer;
+
+pub use case::Case;
+pub use config::{Preset, TrainConfig};
+pub use export::{LearnedPolicy, PolicyManifest};
+pub use relabel::Intrinsic;
+pub use trainer::{Episode, StepReport, Trainer};
