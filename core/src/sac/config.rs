@@ -74,11 +74,7 @@ impl SacConfig {
     /// The same method at a size for quick runs and the browser: batch 256, buffer 50 000
     /// (about 83 MB for the reference sizes instead of 1.66 GB); networks unchanged.
     pub fn quick() -> Self {
-        Self {
-            batch_size: 256,
-            buffer_size: 50_000,
-            ..Self::paper()
-        }
+        Self { batch_size: 256, buffer_size: 50_000, ..Self::paper() }
     }
 
     /// Checks that every value is in range.
@@ -166,9 +162,7 @@ impl TeamShape {
         if self.team_agents.is_empty() {
             return bad("team_agents", "a team needs at least one agent".into());
         }
-        if !self.team_agents.windows(2).all(|w| w[0] < w[1])
-            || self.team_agents.iter().any(|&i| i >= self.n_agents)
-        {
+        if !self.team_agents.windows(2).all(|w| w[0] < w[1]) || self.team_agents.iter().any(|&i| i >= self.n_agents) {
             return bad("team_agents", format!("must ascend below {}: {:?}", self.n_agents, self.team_agents));
         }
         Ok(())

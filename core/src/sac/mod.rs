@@ -36,3 +36,6 @@ pub use policy::Policy;
 pub use selector::HeadSelector;
 pub use team::Team;
 pub use update::{Draws, Losses, OtherTeam};
+
+#[cfg(test)]
+mod tests;

@@ -30,7 +30,6 @@ impl Lin {
         Ok(lin.forward(x)?)
     }
 
-
     fn vars(&self) -> [&Var; 2] {
         [&self.w, &self.b]
     }
@@ -57,7 +56,6 @@ impl AgentPolicy {
         v.extend(self.out.iter().flat_map(Lin::vars));
         v
     }
-
 }
 
 /// The critic as a state encoder and one two-layer network per (kind, head, agent).
@@ -85,7 +83,6 @@ impl NetCritic {
         v.extend(self.fc2.iter().flat_map(Lin::vars));
         v
     }
-
 }
 
 /// A team with one network per (head, agent), built from a [`Team`]'s weights.
@@ -134,7 +131,8 @@ impl UnbatchedTeam {
     /// fresh optimizers.
     pub fn from_team(team: &Team) -> Result<Self> {
         let (sh, cfg) = (&team.shape, &team.cfg);
-        let split = |p| (0..sh.n_team()).map(|t| split_policy(p, t, sh.n_heads, cfg.pol_hidden)).collect::<Result<Vec<_>>>();
+        let split =
+            |p| (0..sh.n_team()).map(|t| split_policy(p, t, sh.n_heads, cfg.pol_hidden)).collect::<Result<Vec<_>>>();
         let policies = split(&team.policy)?;
         let policies_target = split(&team.policy_target)?;
         let qf = split_critic(&team.qf, sh.n_nets(), cfg.critic_hidden)?;
@@ -142,7 +140,16 @@ impl UnbatchedTeam {
         let q_optimizer = Adam::new(&qf.vars(), cfg.q_lr, cfg.adam_eps, cfg.q_decay)?;
         let policy_optimizers =
             policies.iter().map(|p| Adam::new(&p.vars(), cfg.pi_lr, cfg.adam_eps, 0.0)).collect::<Result<_>>()?;
-        Ok(Self { cfg: cfg.clone(), shape: sh.clone(), policies, policies_target, qf, qf_target, q_optimizer, policy_optimizers })
+        Ok(Self {
+            cfg: cfg.clone(),
+            shape: sh.clone(),
+            policies,
+            policies_target,
+            qf,
+            qf_target,
+            q_optimizer,
+            policy_optimizers,
+        })
     }
 
     /// Agent `t`'s current policy weights flattened in the fused layout's order, for comparisons:
@@ -187,7 +194,8 @@ impl UnbatchedTeam {
                 let lp = log_softmax(logits, D::Minus1)?;
                 let p: Vec<Vec<f32>> = lp.exp()?.to_vec2()?;
                 for bb in 0..b {
-                    next_actions[(h * n + j) * b + bb] = sample_categorical(&p[bb], draws.next_team[(h * t_n + t) * b + bb]);
+                    next_actions[(h * n + j) * b + bb] =
+                        sample_categorical(&p[bb], draws.next_team[(h * t_n + t) * b + bb]);
                 }
                 lps.push(lp);
             }
@@ -195,7 +203,8 @@ impl UnbatchedTeam {
         }
         if let Some((ot, head)) = other {
             for (t, &j) in ot.shape.team_agents.iter().enumerate() {
-                let logits = &ot.policies_target[t].forward(&rows(&batch.next_obs, j)?, 1.0)?[head.min(ot.shape.n_heads - 1)];
+                let logits =
+                    &ot.policies_target[t].forward(&rows(&batch.next_obs, j)?, 1.0)?[head.min(ot.shape.n_heads - 1)];
                 let p: Vec<Vec<f32>> = softmax(logits, D::Minus1)?.to_vec2()?;
                 for bb in 0..b {
                     let a = sample_categorical(&p[bb], draws.next_other[t * b + bb]);
@@ -221,7 +230,8 @@ impl UnbatchedTeam {
                     let g = Tensor::from_slice(&discounts[net * b..(net + 1) * b], b, &dev)?;
                     let next_q_value = (r + (g * v)?)?.detach();
                     let own = Tensor::from_slice(&batch.actions[i * b..(i + 1) * b], (b, 1), &dev)?;
-                    let q = self.qf.net(net, &enc, &onehot(&sh, &batch.actions, 0, i, b)?)?.gather(&own, 1)?.squeeze(1)?;
+                    let q =
+                        self.qf.net(net, &enc, &onehot(&sh, &batch.actions, 0, i, b)?)?.gather(&own, 1)?.squeeze(1)?;
                     let diff = (q - next_q_value)?;
                     if k == 0 {
                         qf_loss = (qf_loss + diff.sqr()?.mean_all()?)?;
@@ -249,7 +259,8 @@ impl UnbatchedTeam {
             for (h, logits) in heads.iter().enumerate() {
                 let p: Vec<Vec<f32>> = softmax(logits, D::Minus1)?.to_vec2()?;
                 for bb in 0..b {
-                    cur_actions[(h * n + j) * b + bb] = sample_categorical(&p[bb], draws.current[(h * t_n + t) * b + bb]);
+                    cur_actions[(h * n + j) * b + bb] =
+                        sample_categorical(&p[bb], draws.current[(h * t_n + t) * b + bb]);
                 }
             }
             heads_logits.push(heads);

@@ -107,59 +107,10 @@ impl Team {
         let alpha = self.alpha();
         let dev = Device::Cpu;
         let state = Tensor::from_slice(&batch.state, (b, s), &dev)?;
-        let next_state = Tensor::from_slice(&batch.next_state, (b, s), &dev)?;
         let obs = team_rows(&batch.obs, &sh.team_agents, b, o)?;
-        let next_obs = team_rows(&batch.next_obs, &sh.team_agents, b, o)?;
 
-        // --- Critic target (SPEC 4.3, exact expectation over a'_i) ---
-        let next_logits = self.policy_target.forward(&next_obs)?; // [T, H, B, A]
-        let next_log_pi = log_softmax(&next_logits, D::Minus1)?;
-        let next_pi = next_log_pi.exp()?;
-        let next_pi_v: Vec<f32> = next_pi.flatten_all()?.to_vec1()?;
-        // Joint next actions [H, N, B]: teammates from their head-h target policies, the other
-        // team from its target policy's acting head.
-        let mut next_actions = vec![0u32; h_n * n * b];
-        for h in 0..h_n {
-            for (t, &j) in sh.team_agents.iter().enumerate() {
-                for bb in 0..b {
-                    let p = &next_pi_v[((t * h_n + h) * b + bb) * a_n..][..a_n];
-                    next_actions[(h * n + j) * b + bb] = sample_categorical(p, draws.next_team[(h * t_n + t) * b + bb]);
-                }
-            }
-        }
-        if let Some(other) = other {
-            let osh = &other.team.shape;
-            let head = other.head.min(osh.n_heads - 1);
-            let other_obs = team_rows(&batch.next_obs, &osh.team_agents, b, o)?;
-            let logits = other.team.policy_target.forward(&other_obs)?.narrow(1, head, 1)?;
-            let p_v: Vec<f32> = candle_nn::ops::softmax(&logits, D::Minus1)?.flatten_all()?.to_vec1()?;
-            for (t, &j) in osh.team_agents.iter().enumerate() {
-                for bb in 0..b {
-                    let a = sample_categorical(&p_v[(t * b + bb) * a_n..][..a_n], draws.next_other[t * b + bb]);
-                    for h in 0..h_n {
-                        next_actions[(h * n + j) * b + bb] = a;
-                    }
-                }
-            }
-        }
-        let next_others = others_onehot(&sh, &next_actions, h_n, b)?;
-        let qf_next_target = self.qf_target.forward(&next_state, &next_others)?.reshape((k_n, h_n, t_n, b, a_n))?;
-        let next_pi_ht = next_pi.transpose(0, 1)?.unsqueeze(0)?; // [1, H, T, B, A]
-        let next_log_pi_ht = next_log_pi.transpose(0, 1)?.unsqueeze(0)?;
-        let soft_next = qf_next_target.broadcast_sub(&(next_log_pi_ht * alpha)?)?;
-        let next_v = next_pi_ht.broadcast_mul(&soft_next)?.sum(D::Minus1)?; // [K, H, T, B]
-        let (rewards, discounts) = targets_rb(&self.cfg, &sh, batch);
-        let rewards = Tensor::from_vec(rewards, (k_n, h_n, t_n, b), &dev)?;
-        let discounts = Tensor::from_vec(discounts, (k_n, h_n, t_n, b), &dev)?;
-        let next_q_value = (rewards + (discounts * next_v)?)?.detach();
-
-        // --- Critic loss: MSE for extrinsic, SmoothL1 for intrinsic (SPEC 4.3) ---
-        let cur_others = others_onehot(&sh, &batch.actions, 1, b)?;
-        let qf_values = self.qf.forward(&state, &cur_others)?; // [n_nets, B, A]
-        let qf_a_values = qf_values.gather(&own_actions(&sh, &batch.actions, b)?, 2)?.reshape((k_n, h_n, t_n, b))?;
-        let diff = (qf_a_values - &next_q_value)?;
-        let qf_loss_t = diff.narrow(0, 0, 1)?.sqr()?.mean(D::Minus1)?.sum_all()?;
-        let qf_int_loss_t = if sh.intrinsic { huber(&diff.narrow(0, 1, 1)?)?.mean(D::Minus1)?.sum_all()? } else { qf_loss_t.zeros_like()? };
+        // --- Critic loss (SPEC 4.3) ---
+        let (qf_loss_t, qf_int_loss_t) = self.critic_loss(batch, other, draws)?;
         let qf_loss = scalar(&qf_loss_t)?;
         let qf_int_loss = scalar(&qf_int_loss_t)?;
         let nonfinite = |what: &str| Error::NonFinite { what: what.into(), update: self.n_updates, step };
@@ -238,6 +189,76 @@ impl Team {
         track(&self.policy_target.vars(), &self.policy.vars(), tau)?;
         self.n_updates += 1;
         Ok(Losses { qf_loss, qf_int_loss, policy_loss, entropy, alpha })
+    }
+
+    /// The extrinsic (MSE) and intrinsic (SmoothL1) critic losses, each summed over heads and
+    /// agents, with the exact expectation over the agent's own next action (SPEC 4.3, DECISIONS).
+    pub fn critic_loss(&self, batch: &Batch, other: Option<OtherTeam<'_>>, draws: &Draws) -> Result<(Tensor, Tensor)> {
+        check_batch(&self.shape, batch, other)?;
+        let sh = self.shape.clone();
+        let (n, t_n, h_n, k_n, a_n, b) =
+            (sh.n_agents, sh.n_team(), sh.n_heads, sh.n_kinds(), sh.n_actions, batch.batch_size);
+        let (s, o) = (sh.state_dim, sh.obs_dim);
+        let alpha = self.alpha();
+        let dev = Device::Cpu;
+        let state = Tensor::from_slice(&batch.state, (b, s), &dev)?;
+        let next_state = Tensor::from_slice(&batch.next_state, (b, s), &dev)?;
+        let next_obs = team_rows(&batch.next_obs, &sh.team_agents, b, o)?;
+
+        // --- Critic target (SPEC 4.3, exact expectation over a'_i) ---
+        let next_logits = self.policy_target.forward(&next_obs)?; // [T, H, B, A]
+        let next_log_pi = log_softmax(&next_logits, D::Minus1)?;
+        let next_pi = next_log_pi.exp()?;
+        let next_pi_v: Vec<f32> = next_pi.flatten_all()?.to_vec1()?;
+        // Joint next actions [H, N, B]: teammates from their head-h target policies, the other
+        // team from its target policy's acting head.
+        let mut next_actions = vec![0u32; h_n * n * b];
+        for h in 0..h_n {
+            for (t, &j) in sh.team_agents.iter().enumerate() {
+                for bb in 0..b {
+                    let p = &next_pi_v[((t * h_n + h) * b + bb) * a_n..][..a_n];
+                    next_actions[(h * n + j) * b + bb] = sample_categorical(p, draws.next_team[(h * t_n + t) * b + bb]);
+                }
+            }
+        }
+        if let Some(other) = other {
+            let osh = &other.team.shape;
+            let head = other.head.min(osh.n_heads - 1);
+            let other_obs = team_rows(&batch.next_obs, &osh.team_agents, b, o)?;
+            let logits = other.team.policy_target.forward(&other_obs)?.narrow(1, head, 1)?;
+            let p_v: Vec<f32> = candle_nn::ops::softmax(&logits, D::Minus1)?.flatten_all()?.to_vec1()?;
+            for (t, &j) in osh.team_agents.iter().enumerate() {
+                for bb in 0..b {
+                    let a = sample_categorical(&p_v[(t * b + bb) * a_n..][..a_n], draws.next_other[t * b + bb]);
+                    for h in 0..h_n {
+                        next_actions[(h * n + j) * b + bb] = a;
+                    }
+                }
+            }
+        }
+        let next_others = others_onehot(&sh, &next_actions, h_n, b)?;
+        let qf_next_target = self.qf_target.forward(&next_state, &next_others)?.reshape((k_n, h_n, t_n, b, a_n))?;
+        let next_pi_ht = next_pi.transpose(0, 1)?.unsqueeze(0)?; // [1, H, T, B, A]
+        let next_log_pi_ht = next_log_pi.transpose(0, 1)?.unsqueeze(0)?;
+        let soft_next = qf_next_target.broadcast_sub(&(next_log_pi_ht * alpha)?)?;
+        let next_v = next_pi_ht.broadcast_mul(&soft_next)?.sum(D::Minus1)?; // [K, H, T, B]
+        let (rewards, discounts) = targets_rb(&self.cfg, &sh, batch);
+        let rewards = Tensor::from_vec(rewards, (k_n, h_n, t_n, b), &dev)?;
+        let discounts = Tensor::from_vec(discounts, (k_n, h_n, t_n, b), &dev)?;
+        let next_q_value = (rewards + (discounts * next_v)?)?.detach();
+
+        // --- Critic loss: MSE for extrinsic, SmoothL1 for intrinsic (SPEC 4.3) ---
+        let cur_others = others_onehot(&sh, &batch.actions, 1, b)?;
+        let qf_values = self.qf.forward(&state, &cur_others)?; // [n_nets, B, A]
+        let qf_a_values = qf_values.gather(&own_actions(&sh, &batch.actions, b)?, 2)?.reshape((k_n, h_n, t_n, b))?;
+        let diff = (qf_a_values - &next_q_value)?;
+        let qf_loss_t = diff.narrow(0, 0, 1)?.sqr()?.mean(D::Minus1)?.sum_all()?;
+        let qf_int_loss_t = if sh.intrinsic {
+            huber(&diff.narrow(0, 1, 1)?)?.mean(D::Minus1)?.sum_all()?
+        } else {
+            qf_loss_t.zeros_like()?
+        };
+        Ok((qf_loss_t, qf_int_loss_t))
     }
 }
 
