@@ -51,16 +51,20 @@ impl Critic {
         })
     }
 
-    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and the others' one-hot actions
-    /// `[n_nets, B, A(N-1)]`.
+    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and the others' one-hot actions with a
+    /// trailing 1, `[n_nets, B, A(N-1) + 1]`.
+    ///
+    /// Biases ride in the matmuls (a ones column times a bias row): candle's backward of a
+    /// broadcast add reduces over the middle dimension, which was the slowest op of the update.
     pub fn forward(&self, state: &Tensor, others: &Tensor) -> Result<Tensor> {
         let (n, c) = (self.n_nets, self.hidden);
         let b = state.dim(0)?;
-        let enc = state.matmul(self.encoder_w.as_tensor())?.broadcast_add(self.encoder_b.as_tensor())?;
-        let enc = scale_grad(&enc.relu()?, self.encoder_grad_scale)?;
+        let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
+        let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
+        let enc = scale_grad(&state1.matmul(&enc_w)?.relu()?, self.encoder_grad_scale)?;
         let from_state = enc.matmul(self.fc1_state.as_tensor())?.reshape((b, n, c))?.transpose(0, 1)?;
-        let from_others = others.matmul(self.fc1_others.as_tensor())?;
-        let h = (from_others + from_state)?.broadcast_add(self.fc1_b.as_tensor())?.relu()?;
+        let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
+        let h = (others.matmul(&w1)? + from_state)?.relu()?;
         self.fc2.forward(&h)
     }
 

@@ -166,6 +166,8 @@ impl UnbatchedTeam {
 
     /// One update, the loop way; same arguments and meaning as [`Team::update_with_draws`],
     /// with the other team also unbatched.
+    // The loops mirror the net index `(kind * H + head) * T + agent`, so they index by head.
+    #[allow(clippy::needless_range_loop)]
     pub fn update_with_draws(
         &mut self,
         batch: &Batch,

@@ -293,11 +293,15 @@ pub(crate) fn team_rows(x: &[f32], agents: &[usize], b: usize, o: usize) -> Resu
     Ok(Tensor::from_vec(out, (agents.len(), b, o), &Device::Cpu)?)
 }
 
-/// One-hot actions of the N - 1 other agents, in index order, for every net `(kind, head, agent)`:
-/// `[n_nets, B, A(N-1)]`. `actions` is `[heads, N, B]`; with one head it serves every head.
+/// One-hot actions of the N - 1 other agents, in index order, then a 1 for the bias row, for
+/// every net `(kind, head, agent)`: `[n_nets, B, A(N-1) + 1]`. `actions` is `[heads, N, B]`;
+/// with one head it serves every head.
 pub(crate) fn others_onehot(sh: &TeamShape, actions: &[u32], heads: usize, b: usize) -> Result<Tensor> {
-    let (n, a_n, d, h_n, t_n) = (sh.n_agents, sh.n_actions, sh.others_dim(), sh.n_heads, sh.n_team());
+    let (n, a_n, d, h_n, t_n) = (sh.n_agents, sh.n_actions, sh.others_dim() + 1, sh.n_heads, sh.n_team());
     let mut out = vec![0.0f32; sh.n_nets() * b * d];
+    for r in out.chunks_mut(d) {
+        r[d - 1] = 1.0;
+    }
     for k in 0..sh.n_kinds() {
         for h in 0..h_n {
             let hh = if heads == 1 { 0 } else { h };
