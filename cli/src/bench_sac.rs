@@ -1,0 +1,213 @@
+//! `adversar bench sac`: times one SAC update at the reference sizes, fused and unbatched, at one
+//! thread and at all threads, against the authors' PyTorch figures on this machine.
+//!
+//! candle's CPU matmul reads `RAYON_NUM_THREADS` on every call and that variable is process-wide,
+//! so the one-thread figures come from a child process: the current executable re-run with the
+//! same arguments, `RAYON_NUM_THREADS=1` and `ADVERSAR_BENCH_SAC_CHILD=1`, which prints its
+//! measurements as one JSON line.
+
+use std::process::Command;
+use std::time::Instant;
+
+use adversar::rng::Rng;
+use adversar::sac::unbatched::UnbatchedTeam;
+use adversar::sac::{Batch, Draws, OtherTeam, SacConfig, Team, TeamShape};
+use anyhow::{Context, bail};
+use rand::{Rng as _, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+const CHILD_ENV: &str = "ADVERSAR_BENCH_SAC_CHILD";
+const WARMUP: usize = 3;
+const REPS: usize = 20;
+
+/// The authors' PyTorch update times on this machine, ms: (full at 2 threads, full at 1 thread,
+/// cooperative only at 2 threads, cooperative only at 1 thread).
+const TORCH_MS: (f64, f64, f64, f64) = (177.0, 220.0, 106.0, 135.0);
+
+/// Median milliseconds per update at one thread count.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Timings {
+    threads: usize,
+    fused_coop_ms: f64,
+    fused_full_ms: f64,
+    unbatched_coop_ms: f64,
+    unbatched_full_ms: f64,
+}
+
+fn shapes() -> (TeamShape, TeamShape) {
+    // Reference sizes: 2 cooperative agents + 1 adversary, obs 17, state 153, 4 actions.
+    let coop = TeamShape {
+        n_agents: 3,
+        obs_dim: 17,
+        state_dim: 153,
+        n_actions: 4,
+        team_agents: vec![0, 1],
+        n_heads: 3,
+        intrinsic: true,
+    };
+    let adv = TeamShape { team_agents: vec![2], n_heads: 1, intrinsic: false, ..coop.clone() };
+    (coop, adv)
+}
+
+fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
+    let (n, o, s) = (sh.n_agents, sh.obs_dim, sh.state_dim);
+    let mut f = |len: usize| (0..len).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+    let (state, next_state, obs, next_obs) = (f(b * s), f(b * s), f(n * b * o), f(n * b * o));
+    let (reward, intr_reward) = (f(b), f(sh.n_heads * sh.n_team() * b));
+    let actions = (0..n * b).map(|_| rng.random_range(0..sh.n_actions as u32)).collect();
+    let done = (0..b).map(|_| f32::from(rng.random_range(0..50) == 0)).collect();
+    Batch {
+        batch_size: b,
+        state,
+        next_state,
+        obs,
+        next_obs,
+        actions,
+        reward,
+        intr_reward,
+        done,
+        next_pos: vec![[0, 0]; n * b],
+        env: vec![0; b],
+    }
+}
+
+// The clock rule in clippy.toml is for the core; front ends own time.
+#[allow(clippy::disallowed_methods)]
+fn median_ms(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+    for _ in 0..WARMUP {
+        f()?;
+    }
+    let mut ms = Vec::with_capacity(REPS);
+    for _ in 0..REPS {
+        let t0 = Instant::now();
+        f()?;
+        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    ms.sort_by(f64::total_cmp);
+    Ok(ms[REPS / 2])
+}
+
+fn measure(threads: usize) -> anyhow::Result<Timings> {
+    let cfg = SacConfig::paper();
+    let (csh, ash) = shapes();
+    let mut rng = Rng::seed_from_u64(0);
+    let mut coop = Team::new(&cfg, &csh, &mut rng)?;
+    let mut adv = Team::new(&cfg, &ash, &mut rng)?;
+    let batch = random_batch(&csh, cfg.batch_size, &mut rng);
+    let b = cfg.batch_size;
+
+    let coop_step = |coop: &mut Team, adv: &Team, rng: &mut Rng| -> anyhow::Result<()> {
+        coop.update(&batch, Some(OtherTeam { team: adv, head: 0 }), 0.1, 0, rng)?;
+        Ok(())
+    };
+    let fused_coop_ms = median_ms(|| coop_step(&mut coop, &adv, &mut rng))?;
+    let fused_full_ms = median_ms(|| {
+        coop_step(&mut coop, &adv, &mut rng)?;
+        adv.update(&batch, Some(OtherTeam { team: &coop, head: 0 }), 0.0, 0, &mut rng)?;
+        Ok(())
+    })?;
+
+    let mut u_coop = UnbatchedTeam::from_team(&coop)?;
+    let mut u_adv = UnbatchedTeam::from_team(&adv)?;
+    let unbatched_coop_ms = median_ms(|| {
+        let d = Draws::new(&csh, 1, b, &mut rng);
+        u_coop.update_with_draws(&batch, Some((&u_adv, 0)), 0.1, &d)?;
+        Ok(())
+    })?;
+    let unbatched_full_ms = median_ms(|| {
+        let d = Draws::new(&csh, 1, b, &mut rng);
+        u_coop.update_with_draws(&batch, Some((&u_adv, 0)), 0.1, &d)?;
+        let d = Draws::new(&ash, 2, b, &mut rng);
+        u_adv.update_with_draws(&batch, Some((&u_coop, 0)), 0.0, &d)?;
+        Ok(())
+    })?;
+    Ok(Timings { threads, fused_coop_ms, fused_full_ms, unbatched_coop_ms, unbatched_full_ms })
+}
+
+fn all_threads() -> usize {
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// The one-thread measurements, from a child process with `RAYON_NUM_THREADS=1`.
+fn measure_one_thread_in_child() -> anyhow::Result<Timings> {
+    let exe = std::env::current_exe().context("locating the current executable")?;
+    let out = Command::new(exe)
+        .args(std::env::args_os().skip(1))
+        .env("RAYON_NUM_THREADS", "1")
+        .env(CHILD_ENV, "1")
+        .output()
+        .context("running the one-thread benchmark child")?;
+    if !out.status.success() {
+        bail!("one-thread benchmark child failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().rev().find(|l| l.starts_with('{')).context("no JSON from the benchmark child")?;
+    Ok(serde_json::from_str(line)?)
+}
+
+/// Runs the benchmark and prints a table, or JSON with `json`.
+pub fn run(json: bool) -> anyhow::Result<()> {
+    if std::env::var_os(CHILD_ENV).is_some() {
+        println!("{}", serde_json::to_string(&measure(1)?)?);
+        return Ok(());
+    }
+    let one = measure_one_thread_in_child()?;
+    let all = measure(all_threads())?;
+    let (t_full2, t_full1, t_coop2, t_coop1) = TORCH_MS;
+    let torch = |t: &Timings| if t.threads == 1 { (t_full1, t_coop1) } else { (t_full2, t_coop2) };
+    if json {
+        let rows: Vec<serde_json::Value> = [&one, &all]
+            .iter()
+            .map(|t| {
+                let (tf, tc) = torch(t);
+                serde_json::json!({
+                    "threads": t.threads,
+                    "fused_coop_ms": t.fused_coop_ms,
+                    "fused_full_ms": t.fused_full_ms,
+                    "unbatched_coop_ms": t.unbatched_coop_ms,
+                    "unbatched_full_ms": t.unbatched_full_ms,
+                    "pytorch_coop_ms": tc,
+                    "pytorch_full_ms": tf,
+                    "speedup_full_vs_pytorch": tf / t.fused_full_ms,
+                    "speedup_full_vs_unbatched": t.unbatched_full_ms / t.fused_full_ms,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "bench": "sac_update",
+            "sizes": { "agents": 3, "coop": 2, "adversary": 1, "obs": 17, "state": 153, "actions": 4,
+                       "batch": 1024, "coop_heads": 3, "critic_hidden": 128 },
+            "median_of": REPS,
+            "results": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!("SAC update, reference sizes (2 coop + 1 adversary, batch 1024), median of {REPS}, ms/update");
+    println!(
+        "{:>7}  {:>22}  {:>10}  {:>8}  {:>9}  {:>8}",
+        "threads", "what", "fused", "pytorch", "x pytorch", "x loops"
+    );
+    for t in [&one, &all] {
+        let (tf, tc) = torch(t);
+        for (what, fused, loops, pt) in [
+            ("cooperative only", t.fused_coop_ms, t.unbatched_coop_ms, tc),
+            ("cooperative+adversary", t.fused_full_ms, t.unbatched_full_ms, tf),
+        ] {
+            println!(
+                "{:>7}  {what:>22}  {fused:>10.1}  {pt:>8.0}  {:>9.2}  {:>8.2}",
+                t.threads,
+                pt / fused,
+                loops / fused
+            );
+        }
+    }
+    println!(
+        "(unbatched loops: cooperative only {:.1} / {:.1} ms, full {:.1} / {:.1} ms at 1 / {} threads)",
+        one.unbatched_coop_ms, all.unbatched_coop_ms, one.unbatched_full_ms, all.unbatched_full_ms, all.threads
+    );
+    Ok(())
+}
