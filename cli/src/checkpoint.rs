@@ -8,6 +8,9 @@ use anyhow::{Context, Result};
 
 const DIR: &str = "checkpoint";
 
+/// A checkpoint's files, `(name, bytes)`.
+pub type Files = Vec<(String, Vec<u8>)>;
+
 /// Writes `files` as `out/checkpoint/` atomically (old checkpoint kept until the new one is whole).
 pub fn write(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
     let tmp = out.join(format!("{DIR}.tmp"));
@@ -32,7 +35,7 @@ pub fn write(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
 }
 
 /// Reads `out/checkpoint/` (or the previous one if a crash interrupted the swap), if any.
-pub fn read(out: &Path) -> Result<Option<Vec<(String, Vec<u8>)>>> {
+pub fn read(out: &Path) -> Result<Option<Files>> {
     let dir = [out.join(DIR), out.join(format!("{DIR}.old"))].into_iter().find(|d| d.is_dir());
     let Some(dir) = dir else { return Ok(None) };
     let mut files = Vec::new();

@@ -114,7 +114,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     );
     bar.set_position(trainer.global_step());
     let interval = trainer.config().checkpoint_interval;
-    let mut next_checkpoint = if interval == 0 { u64::MAX } else { (trainer.global_step() / interval + 1) * interval };
+    let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
     let start = Instant::now();
     let start_step = trainer.global_step();
     let (mut last_return, mut last_flow) = (f32::NAN, None);

@@ -11,6 +11,11 @@ mod cmd_train;
 mod load;
 mod policy_dir;
 
+// The SAC update allocates and frees many large tensors; mimalloc is about 20% faster than glibc's
+// allocator there (measured with `adversar bench sac`).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Adversarial search and rescue with multi-agent reinforcement learning.
 #[derive(Debug, Parser)]
 #[command(name = "adversar", version, about)]
