@@ -1,3 +1,47 @@
-//! The browser facade over the adversar core (grows with the page issue).
+//! The browser facade over the adversar core: a few opaque handles (`Sim`), boundary types of its
+//! own (`dto`), and one error conversion (`error`).
+//!
+//! This crate is the only one that touches `wasm-bindgen`, `js-sys` or `serde-wasm-bindgen`, and
+//! the only place getrandom's wasm backend is switched on. It holds no logic the core lacks: it
+//! picks policies by name, steps the environment, and copies a frame out for the page to draw.
 
-pub use adversar::Map;
+mod builtin;
+pub mod dto;
+mod error;
+mod sim;
+
+pub use sim::Sim;
+
+use adversar::Map;
+use wasm_bindgen::prelude::*;
+
+use crate::dto::MapProblem;
+use crate::error::to_js;
+
+/// Every problem of a map text, each with row, column and reason; an empty array when it is valid.
+#[wasm_bindgen(js_name = validateMap)]
+pub fn validate_map(text: &str) -> Result<JsValue, JsValue> {
+    let problems: Vec<MapProblem> = match Map::parse(text) {
+        Ok(_) => Vec::new(),
+        Err(errors) => errors.iter().map(MapProblem::from_core).collect(),
+    };
+    to_js(&problems)
+}
+
+/// The policy names the page may offer: `{ cooperative: [...], adversary: [...] }`.
+#[wasm_bindgen(js_name = policyNames)]
+pub fn policy_names() -> Result<JsValue, JsValue> {
+    #[derive(serde::Serialize)]
+    struct Names {
+        cooperative: Vec<&'static str>,
+        adversary: Vec<&'static str>,
+    }
+    let names = builtin::NAMES.to_vec();
+    to_js(&Names { cooperative: names.clone(), adversary: names })
+}
+
+/// The facade's version, for the page's footer and for checking a stale bundle.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_owned()
+}

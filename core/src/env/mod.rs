@@ -10,10 +10,12 @@
 
 mod motion;
 mod observe;
+mod trace;
 mod vec;
 
 pub use motion::{Action, DOWN, LEFT, RIGHT, STAY, UP, resolve_collisions, target_cell};
 pub use observe::{LOCAL_RADIUS, SIGHT, obs_dim, state_dim};
+pub use trace::TraceHash;
 pub use vec::VecEnv;
 
 use rand::{Rng as _, SeedableRng};

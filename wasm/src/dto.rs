@@ -1,0 +1,88 @@
+//! Boundary types: plain data that crosses into JavaScript, separate from the core's own types so
+//! the core never learns how the page sees it.
+//!
+//! Field names are camelCase on the JS side; cells are `[row, col]` pairs, rows from the top.
+
+use adversar::{MapError, Role};
+use serde::Serialize;
+
+/// One problem with a map, at a cell when it has one.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct MapProblem {
+    /// Row of the bad cell, or `null` for a problem of the whole map.
+    pub row: Option<usize>,
+    /// Column of the bad cell, or `null`.
+    pub col: Option<usize>,
+    /// What is wrong, without the place.
+    pub reason: String,
+    /// The full message, place included, as the CLI prints it.
+    pub message: String,
+}
+
+impl MapProblem {
+    /// The boundary form of a core map error.
+    pub fn from_core(e: &MapError) -> Self {
+        let placeless = MapError { row: None, col: None, kind: e.kind.clone() };
+        Self { row: e.row, col: e.col, reason: placeless.to_string(), message: e.to_string() }
+    }
+}
+
+/// What the page draws after each tick: a small copy of the simulation's state.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Frame {
+    /// Grid rows.
+    pub rows: usize,
+    /// Grid columns.
+    pub cols: usize,
+    /// Steps taken in this episode.
+    pub step: u32,
+    /// True once the episode terminated or was truncated.
+    pub over: bool,
+    /// The step at which the last target was found, once it was.
+    pub flow_time: Option<u32>,
+    /// The oracle lower bound on flow time for this episode, when every target is reachable.
+    pub oracle: Option<u32>,
+    /// Each agent's cell.
+    pub positions: Vec<[u16; 2]>,
+    /// Each agent's role: `"cooperative"` or `"adversary"`.
+    pub roles: Vec<&'static str>,
+    /// Each target's true cell.
+    pub targets: Vec<[u16; 2]>,
+    /// The step at which each target was found by the team.
+    pub found_at: Vec<Option<u32>>,
+    /// The team board: each target reported found, truthfully or not.
+    pub board: Vec<bool>,
+    /// Targets on the board that no cooperative agent found: spoofed by an adversary.
+    pub spoofed: Vec<bool>,
+    /// Cooperative visits per cell this episode, row-major (the heatmap).
+    pub visits: Vec<u32>,
+    /// Each agent's most recent cells, oldest first, current cell last.
+    pub trails: Vec<Vec<[u16; 2]>>,
+    /// The cooperative policy's name.
+    pub cooperative: String,
+    /// The adversary policy's name.
+    pub adversary: String,
+    /// The policy head acting for the team now (the policy name for classical baselines).
+    pub head: String,
+    /// The seed of this episode.
+    pub seed: u32,
+}
+
+/// The JS name of a role.
+pub fn role_name(role: Role) -> &'static str {
+    match role {
+        Role::Cooperative => "cooperative",
+        Role::Adversary => "adversary",
+    }
+}
+
+/// The role of a JS name.
+pub fn role_from_name(name: &str) -> Option<Role> {
+    match name {
+        "cooperative" | "coop" => Some(Role::Cooperative),
+        "adversary" | "adv" => Some(Role::Adversary),
+        _ => None,
+    }
+}

@@ -1,0 +1,250 @@
+//! The `Sim` handle: one environment with a cooperative and an adversary policy, stepped by the page.
+//!
+//! Long-lived state stays here; the page calls `step` or `run` and then `frame` for a small copy to
+//! draw (Game of Life's split). Every episode is decided by the seed: the environment draws from
+//! it, the policies from their own streams of it, so the same seed replays the same episode.
+
+use std::collections::VecDeque;
+
+use adversar::env::{Action, Env, TraceHash};
+use adversar::rng::{self, Rng};
+use adversar::{Map, Pos, Role, Scenario, ScenarioFile};
+use wasm_bindgen::prelude::*;
+
+use crate::builtin::{self, Policy};
+use crate::dto::{self, Frame};
+use crate::error::{Failure, into_js_error, to_js};
+
+/// How many recent cells of each agent a frame carries.
+const TRAIL: usize = 32;
+/// Stream indices of the two policies' generators (the environment uses the seed itself).
+const COOP_STREAM: u64 = 1;
+const ADV_STREAM: u64 = 2;
+
+/// A simulation the page drives: a scenario, its environment and the two policies.
+#[wasm_bindgen]
+pub struct Sim {
+    state: SimState,
+}
+
+#[wasm_bindgen]
+impl Sim {
+    /// A simulation of a map in the reference text format; `roles[i]` is the role of start digit
+    /// `i + 1` (`"cooperative"` or `"adversary"`). The paper's settings apply otherwise.
+    #[wasm_bindgen(constructor)]
+    pub fn new(map_text: &str, roles: Vec<String>) -> Result<Sim, JsValue> {
+        SimState::from_map(map_text, &roles).map(|state| Sim { state }).map_err(into_js_error)
+    }
+
+    /// A simulation of a scenario file (JSON or TOML) whose map is inline (`map_inline`).
+    #[wasm_bindgen(js_name = fromScenario)]
+    pub fn from_scenario(text: &str) -> Result<Sim, JsValue> {
+        SimState::from_scenario(text).map(|state| Sim { state }).map_err(into_js_error)
+    }
+
+    /// Chooses the policies by name and restarts the episode with the same seed.
+    #[wasm_bindgen(js_name = setPolicies)]
+    pub fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), JsValue> {
+        self.state.set_policies(cooperative, adversary).map_err(into_js_error)
+    }
+
+    /// Starts a new episode from `seed`.
+    pub fn reset(&mut self, seed: u32) {
+        self.state.reset(seed);
+    }
+
+    /// Takes one step; false when the episode was already over (nothing happens then).
+    pub fn step(&mut self) -> Result<bool, JsValue> {
+        self.state.step().map_err(into_js_error)
+    }
+
+    /// Takes up to `n` steps, stopping when the episode ends; returns how many were taken.
+    pub fn run(&mut self, n: u32) -> Result<u32, JsValue> {
+        let mut taken = 0;
+        while taken < n && self.state.step().map_err(into_js_error)? {
+            taken += 1;
+        }
+        Ok(taken)
+    }
+
+    /// A copy of what the page draws (see `Frame` in the facade's boundary types).
+    pub fn frame(&self) -> Result<JsValue, JsValue> {
+        to_js(&self.state.frame())
+    }
+
+    /// The trajectory hash of this episode so far, as 16 hex digits.
+    #[wasm_bindgen(js_name = traceHash)]
+    pub fn trace_hash(&self) -> String {
+        format!("{:016x}", self.state.trace.value())
+    }
+
+    /// The scenario as JSON (map inline, seed of the current episode).
+    #[wasm_bindgen(js_name = scenarioJson)]
+    pub fn scenario_json(&self) -> String {
+        self.state.scenario_json()
+    }
+
+    /// The map in the reference text format.
+    #[wasm_bindgen(js_name = mapText)]
+    pub fn map_text(&self) -> String {
+        self.state.scenario.map.to_text()
+    }
+
+    /// Steps taken in this episode.
+    #[wasm_bindgen(getter)]
+    pub fn t(&self) -> u32 {
+        self.state.env.info().t
+    }
+
+    /// True once the episode is over.
+    #[wasm_bindgen(getter)]
+    pub fn over(&self) -> bool {
+        self.state.env.is_over()
+    }
+}
+
+/// The simulation without any JS types, so its logic reads (and could be tested) as plain Rust.
+pub(crate) struct SimState {
+    scenario: Scenario,
+    env: Env,
+    coop: Box<dyn Policy>,
+    adversary: Box<dyn Policy>,
+    coop_ids: Vec<usize>,
+    adv_ids: Vec<usize>,
+    rngs: (Rng, Rng),
+    actions: Vec<Action>,
+    trails: Vec<VecDeque<Pos>>,
+    trace: TraceHash,
+    oracle: Option<u32>,
+    seed: u32,
+}
+
+impl SimState {
+    fn from_map(text: &str, roles: &[String]) -> Result<Self, Failure> {
+        let map = Map::parse(text).map_err(adversar::Error::Map)?;
+        let roles = roles
+            .iter()
+            .enumerate()
+            .map(|(i, r)| dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}"))))
+            .collect::<Result<Vec<Role>, _>>()?;
+        let env = adversar::EnvConfig::paper(adversar::RewardStructure::Baseline);
+        let scenario = Scenario::new("page", map, roles, env, 0)?;
+        Ok(Self::build(scenario))
+    }
+
+    fn from_scenario(text: &str) -> Result<Self, Failure> {
+        let file = ScenarioFile::parse(text)?;
+        let Some(inline) = file.map_inline.as_deref() else {
+            return Err(Failure::Input("the scenario needs its map inline (`map_inline`) in the browser".into()));
+        };
+        let map = Map::parse(inline).map_err(adversar::Error::Map)?;
+        let seed = u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
+        let mut state = Self::build(file.build("scenario", map)?);
+        state.reset(seed);
+        Ok(state)
+    }
+
+    fn build(scenario: Scenario) -> Self {
+        let seed = 0;
+        let n = scenario.n_agents();
+        let mut state = Self {
+            env: Env::new(&scenario, u64::from(seed)),
+            coop: default_policy(),
+            adversary: default_policy(),
+            coop_ids: scenario.cooperative(),
+            adv_ids: scenario.adversaries(),
+            rngs: seeded_rngs(seed),
+            actions: vec![0; n],
+            trails: vec![VecDeque::with_capacity(TRAIL); n],
+            trace: TraceHash::new(),
+            oracle: None,
+            seed,
+            scenario,
+        };
+        state.reset(seed);
+        state
+    }
+
+    fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
+        self.coop = builtin::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
+        self.adversary = builtin::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        self.reset(self.seed);
+        Ok(())
+    }
+
+    fn reset(&mut self, seed: u32) {
+        self.seed = seed;
+        self.env = Env::new(&self.scenario, u64::from(seed));
+        self.rngs = seeded_rngs(seed);
+        self.coop.reset(&self.env);
+        self.adversary.reset(&self.env);
+        self.trace = TraceHash::new();
+        self.oracle = None;
+        for (trail, &p) in self.trails.iter_mut().zip(self.env.positions()) {
+            trail.clear();
+            trail.push_back(p);
+        }
+    }
+
+    fn step(&mut self) -> Result<bool, Failure> {
+        if self.env.is_over() {
+            return Ok(false);
+        }
+        self.coop.act(&self.env, &self.coop_ids, &mut self.rngs.0, &mut self.actions);
+        self.adversary.act(&self.env, &self.adv_ids, &mut self.rngs.1, &mut self.actions);
+        self.env.step(&self.actions)?;
+        self.trace.record(self.env.positions());
+        for (trail, &p) in self.trails.iter_mut().zip(self.env.positions()) {
+            if trail.len() == TRAIL {
+                trail.pop_front();
+            }
+            trail.push_back(p);
+        }
+        Ok(true)
+    }
+
+    fn frame(&self) -> Frame {
+        let env = &self.env;
+        let cell = |p: &Pos| [p.row, p.col];
+        Frame {
+            rows: env.map().rows(),
+            cols: env.map().cols(),
+            step: env.info().t,
+            over: env.is_over(),
+            flow_time: env.info().all_found_at,
+            oracle: self.oracle,
+            positions: env.positions().iter().map(cell).collect(),
+            roles: env.roles().iter().map(|&r| dto::role_name(r)).collect(),
+            targets: env.targets().iter().map(cell).collect(),
+            found_at: env.found_at().to_vec(),
+            board: env.board().to_vec(),
+            spoofed: env.board().iter().zip(env.found_at()).map(|(&b, f)| b && f.is_none()).collect(),
+            visits: env.team_visits().to_vec(),
+            trails: self.trails.iter().map(|t| t.iter().map(cell).collect()).collect(),
+            cooperative: self.coop.name().to_owned(),
+            adversary: self.adversary.name().to_owned(),
+            head: self.coop.name().to_owned(),
+            seed: self.seed,
+        }
+    }
+
+    fn scenario_json(&self) -> String {
+        let mut file = self.scenario.to_file();
+        file.seed = u64::from(self.seed);
+        // Plain data structs always serialise.
+        serde_json::to_string_pretty(&file).unwrap_or_default()
+    }
+}
+
+fn default_policy() -> Box<dyn Policy> {
+    // "random" is always known to `by_name`.
+    builtin::by_name("random").expect("the random policy exists")
+}
+
+fn seeded_rngs(seed: u32) -> (Rng, Rng) {
+    (rng::stream(u64::from(seed), COOP_STREAM), rng::stream(u64::from(seed), ADV_STREAM))
+}
+
+fn unknown_policy(name: &str) -> Failure {
+    Failure::Input(format!("unknown policy {name:?} (known: {})", builtin::NAMES.join(", ")))
+}
