@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod cmd_map;
 mod load;
+mod serve;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
 #[derive(Debug, Parser)]
@@ -23,6 +24,8 @@ enum Command {
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Build the wasm bundle if needed and serve the page on 127.0.0.1.
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -30,6 +33,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Bench(cmd) => bench::run(cmd),
+        Command::Serve(args) => serve::run(args),
     };
     match result {
         Ok(code) => code,

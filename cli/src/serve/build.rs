@@ -1,0 +1,114 @@
+//! Building the page's wasm bundle: `cargo build` of the facade for wasm32, then wasm-bindgen's
+//! library to write the JS glue into `web/pkg`, only when the bundle is missing or older than its
+//! sources.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Instant, SystemTime};
+
+use anyhow::{Context, Result, bail};
+
+/// The file wasm-bindgen writes for the facade; its age decides staleness.
+const BUNDLE_WASM: &str = "adversar_wasm_bg.wasm";
+
+/// Where the bundle goes, relative to the workspace root.
+pub fn pkg_dir(root: &Path) -> PathBuf {
+    root.join("web").join("pkg")
+}
+
+/// True when the bundle exists and is newer than every source it is built from.
+pub fn is_fresh(root: &Path) -> bool {
+    let Some(built) = modified(&pkg_dir(root).join(BUNDLE_WASM)) else { return false };
+    let mut newest = None;
+    for source in ["core", "wasm", "Cargo.toml", "Cargo.lock", ".cargo/config.toml"] {
+        newest = newest.max(newest_under(&root.join(source)));
+    }
+    newest.is_none_or(|n| n <= built)
+}
+
+/// Builds the bundle unless it is fresh; prints what it does, since a cold build takes minutes.
+pub fn ensure_bundle(root: &Path) -> Result<()> {
+    if is_fresh(root) {
+        return Ok(());
+    }
+    let started = Instant::now();
+    eprintln!("building the wasm bundle (cargo build --target wasm32-unknown-unknown --release -p adversar-wasm) ...");
+    let wasm = cargo_build_wasm(root)?;
+    let pkg = pkg_dir(root);
+    wasm_bindgen_cli_support::Bindgen::new()
+        .input_path(&wasm)
+        .web(true)?
+        // Without this the web loader has no default URL for the .wasm file (issue 4).
+        .omit_default_module_path(false)
+        .typescript(false)
+        .generate(&pkg)
+        .with_context(|| format!("wasm-bindgen on {}", wasm.display()))?;
+    let size = std::fs::metadata(pkg.join(BUNDLE_WASM)).map(|m| m.len()).unwrap_or(0);
+    eprintln!("bundle ready in {:.1} s: {} ({} KiB)", started.elapsed().as_secs_f64(), pkg.display(), size / 1024);
+    Ok(())
+}
+
+/// Runs cargo for the facade and returns the path of the `.wasm` it produced.
+fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut child = Command::new(cargo)
+        .current_dir(root)
+        .args(["build", "--target", "wasm32-unknown-unknown", "--release", "-p", "adversar-wasm"])
+        .arg("--message-format=json-render-diagnostics")
+        .stdout(Stdio::piped())
+        .spawn()
+        .context("cannot run cargo")?;
+    let mut artifact = None;
+    let stdout = child.stdout.take().context("cargo's stdout")?;
+    for line in std::io::BufReader::new(stdout).lines() {
+        let line = line?;
+        let Ok(msg) = serde_json::from_str::<serde_json::Value>(&line) else { continue };
+        if msg["reason"] == "compiler-artifact" && msg["target"]["name"] == "adversar_wasm" {
+            let files = msg["filenames"].as_array().into_iter().flatten();
+            artifact = files.filter_map(|f| f.as_str()).find(|f| f.ends_with(".wasm")).map(PathBuf::from).or(artifact);
+        }
+    }
+    if !child.wait()?.success() {
+        bail!("cargo build of adversar-wasm failed");
+    }
+    artifact.context("cargo built no adversar_wasm.wasm")
+}
+
+fn modified(path: &Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// The newest modification time of a file or of any file below a folder (build folders skipped).
+fn newest_under(path: &Path) -> Option<SystemTime> {
+    let meta = std::fs::metadata(path).ok()?;
+    if !meta.is_dir() {
+        return meta.modified().ok();
+    }
+    let mut newest = None;
+    for entry in std::fs::read_dir(path).ok()?.flatten() {
+        let name = entry.file_name();
+        if matches!(name.to_str(), Some("target" | "pkg" | "node_modules")) {
+            continue;
+        }
+        newest = newest.max(newest_under(&entry.path()));
+    }
+    newest
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_bundle_is_stale() {
+        let dir = std::env::temp_dir().join(format!("adversar-serve-build-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("core")).unwrap();
+        std::fs::write(dir.join("core/lib.rs"), "//! x").unwrap();
+        assert!(!is_fresh(&dir));
+        std::fs::create_dir_all(pkg_dir(&dir)).unwrap();
+        std::fs::write(pkg_dir(&dir).join(BUNDLE_WASM), b"\0asm").unwrap();
+        assert!(is_fresh(&dir));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

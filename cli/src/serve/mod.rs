@@ -1,0 +1,213 @@
+//! `adversar serve`: builds the wasm bundle when it is missing or stale, then serves the page
+//! (`web/`), the maps (`maps/`) and the pretrained policies (`pretrained/`) on 127.0.0.1 only.
+//!
+//! Every request path is decoded, split into plain segments and resolved under one base folder;
+//! the canonical result must still lie inside that folder, so `..`, encoded dots and symlinks out
+//! cannot reach other files. `/maps/index.json` and `/pretrained/index.json` are generated listings.
+
+mod build;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Result, anyhow};
+use tiny_http::{Header, Method, Request, Response, Server};
+
+/// Arguments of `adversar serve`.
+#[derive(Debug, clap::Args)]
+pub struct ServeArgs {
+    /// Port on 127.0.0.1; 0 picks a free one.
+    #[arg(long, default_value_t = 8000)]
+    pub port: u16,
+    /// Serve the bundle in web/pkg as it is, without rebuilding it when stale.
+    #[arg(long)]
+    pub no_build: bool,
+    /// The checkout holding web/, maps/ and pretrained/ (default: the current folder if it has
+    /// web/index.html, else the checkout this binary was built from).
+    #[arg(long)]
+    pub root: Option<PathBuf>,
+}
+
+/// Runs the server until the process is stopped.
+pub fn run(args: ServeArgs) -> Result<ExitCode> {
+    let root = find_root(args.root)?;
+    if !args.no_build {
+        build::ensure_bundle(&root)?;
+    } else if !build::pkg_dir(&root).exists() {
+        return Err(anyhow!("{} is missing; run without --no-build", build::pkg_dir(&root).display()));
+    }
+    let server = Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
+    let port = server.server_addr().to_ip().map(|a| a.port()).unwrap_or(args.port);
+    // The browser tests wait for this exact line.
+    println!("serving http://127.0.0.1:{port}/");
+    serve(&server, &Site::new(&root)?);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn find_root(given: Option<PathBuf>) -> Result<PathBuf> {
+    let root = given.unwrap_or_else(|| {
+        let here = PathBuf::from(".");
+        if here.join("web/index.html").is_file() {
+            here
+        } else {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+        }
+    });
+    let root = root.canonicalize().map_err(|e| anyhow!("{}: {e}", root.display()))?;
+    if !root.join("web/index.html").is_file() {
+        return Err(anyhow!("{} has no web/index.html; pass --root", root.display()));
+    }
+    Ok(root)
+}
+
+/// The folders a request may read from, canonicalised once.
+struct Site {
+    web: PathBuf,
+    maps: Option<PathBuf>,
+    pretrained: Option<PathBuf>,
+}
+
+impl Site {
+    fn new(root: &Path) -> Result<Self> {
+        Ok(Self {
+            web: root.join("web").canonicalize()?,
+            maps: root.join("maps").canonicalize().ok(),
+            pretrained: root.join("pretrained").canonicalize().ok(),
+        })
+    }
+
+    /// What a request path maps to.
+    fn route(&self, url: &str) -> Route {
+        let path = url.split(['?', '#']).next().unwrap_or("");
+        let Some(path) = percent_decode(path) else { return Route::NotFound };
+        let (base, rest, listing_exts): (Option<&Path>, &str, &[&str]) = if let Some(rest) = path.strip_prefix("/maps/") {
+            (self.maps.as_deref(), rest, &["txt", "json", "toml"])
+        } else if let Some(rest) = path.strip_prefix("/pretrained/") {
+            (self.pretrained.as_deref(), rest, &["json", "safetensors"])
+        } else {
+            let rest = path.strip_prefix('/').unwrap_or(&path);
+            (Some(self.web.as_path()), if rest.is_empty() { "index.html" } else { rest }, &[])
+        };
+        if rest == "index.json" && !listing_exts.is_empty() {
+            return Route::Listing(base.map(|b| listing(b, listing_exts)).unwrap_or_default());
+        }
+        match base.and_then(|b| resolve(b, rest)) {
+            Some(file) => Route::File(file),
+            None => Route::NotFound,
+        }
+    }
+}
+
+/// The answer to a request path.
+#[derive(Debug, PartialEq)]
+enum Route {
+    File(PathBuf),
+    Listing(Vec<String>),
+    NotFound,
+}
+
+/// Resolves `rest` (already decoded) under `base`; `None` unless it names a file inside `base`.
+fn resolve(base: &Path, rest: &str) -> Option<PathBuf> {
+    if rest.contains(['\\', '\0', ':']) {
+        return None;
+    }
+    let mut path = base.to_path_buf();
+    for segment in rest.split('/').filter(|s| !s.is_empty()) {
+        if segment == ".." || segment == "." {
+            return None;
+        }
+        path.push(segment);
+    }
+    let path = path.canonicalize().ok()?;
+    (path.starts_with(base) && path.is_file()).then_some(path)
+}
+
+/// Decodes `%XX` escapes; `None` for a bad escape or a result that is not UTF-8.
+fn percent_decode(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// File names directly in `dir` with one of `exts`, sorted.
+fn listing(dir: &Path, exts: &[&str]) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n != "index.json" && exts.iter().any(|x| n.ends_with(&format!(".{x}"))))
+        .collect();
+    names.sort();
+    names
+}
+
+/// The MIME type of a file, by extension.
+fn mime_type(path: &Path) -> &'static str {
+    match path.extension().and_then(|e| e.to_str()).unwrap_or("") {
+        "html" => "text/html; charset=utf-8",
+        "js" | "mjs" => "text/javascript; charset=utf-8",
+        "css" => "text/css; charset=utf-8",
+        "wasm" => "application/wasm",
+        "json" => "application/json",
+        "txt" | "md" | "toml" => "text/plain; charset=utf-8",
+        "svg" => "image/svg+xml",
+        "png" => "image/png",
+        "ico" => "image/x-icon",
+        _ => "application/octet-stream",
+    }
+}
+
+fn header(name: &str, value: &str) -> Header {
+    // Header names and values here are ASCII constants or MIME types, which tiny_http accepts.
+    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("valid header")
+}
+
+/// Answers requests one at a time until the server shuts down.
+fn serve(server: &Server, site: &Site) {
+    for request in server.incoming_requests() {
+        if let Err(e) = answer(request, site) {
+            eprintln!("serve: {e}");
+        }
+    }
+}
+
+fn answer(request: Request, site: &Site) -> std::io::Result<()> {
+    if !matches!(request.method(), Method::Get | Method::Head) {
+        return request.respond(Response::from_string("method not allowed\n").with_status_code(405));
+    }
+    let common = [
+        header("Cache-Control", "no-cache"),
+        header("X-Content-Type-Options", "nosniff"),
+        // The page loads nothing from elsewhere; wasm compilation needs 'wasm-unsafe-eval'.
+        header("Content-Security-Policy", "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:"),
+    ];
+    let (status, mime, body) = match site.route(request.url()) {
+        Route::File(path) => match std::fs::read(&path) {
+            Ok(bytes) => (200, mime_type(&path), bytes),
+            Err(_) => (404, "text/plain; charset=utf-8", b"not found\n".to_vec()),
+        },
+        Route::Listing(names) => (200, "application/json", serde_json::to_vec(&names).unwrap_or_default()),
+        Route::NotFound => (404, "text/plain; charset=utf-8", b"not found\n".to_vec()),
+    };
+    let mut response = Response::from_data(body).with_status_code(status).with_header(header("Content-Type", mime));
+    for h in common {
+        response = response.with_header(h);
+    }
+    request.respond(response)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,737 @@
+// The sandbox page: JavaScript owns the canvas, the clicks and the controls; the simulation lives
+// in Rust (the `Sim` handle of web/pkg) and hands back a small copied frame after each tick.
+//
+// The editor's model is a grid of characters in the reference map format ('#' wall, ' ' floor,
+// '1'-'9' agent starts, 'A'-'H' targets), plus one role per start digit. Every edit re-validates
+// the map in Rust, which reports every bad cell with its reason; the page highlights them.
+
+import init, { Sim, validateMap, policyNames, version } from './pkg/adversar_wasm.js';
+
+const MAX_SIDE = 64;
+const CANVAS_PX = 640;
+const SPEEDS = [1, 2, 5, 10, 20, 50, 200, Infinity];
+const LABELS = {
+  random: 'random walk',
+  nearest: 'nearest unvisited',
+  frontier: 'frontier',
+  shadow: 'shadow',
+  none: 'none (stands still)',
+};
+const COLORS = {
+  wall: '#52606d', floor: '#0b0f14', grid: '#18202a', coop: '#4da3ff', adv: '#ff5d5d',
+  target: '#ffb347', found: '#5fd37a', spoofed: '#c77dff', bad: '#ff3b3b', text: '#0b0f14',
+};
+
+const $ = (id) => document.getElementById(id);
+
+/** The editor: a grid of cell characters and the role of each start digit. */
+const editor = { grid: [], roles: {}, env: null, name: 'page' };
+/** Everything about the running simulation. */
+const run = { sim: null, frame: null, playing: false, budget: 0, last: 0, seed: 7 };
+let problems = [];
+let drag = null;
+
+// ---------------------------------------------------------------------------------------------
+// The map model.
+
+function emptyGrid(rows, cols) {
+  return Array.from({ length: rows }, (_, r) =>
+    Array.from({ length: cols }, (_, c) => (r === 0 || c === 0 || r === rows - 1 || c === cols - 1 ? '#' : ' ')));
+}
+
+function gridFromText(text) {
+  const lines = text.replace(/\r/g, '').split('\n');
+  while (lines.length && lines[lines.length - 1].trim() === '') lines.pop();
+  return lines.slice(0, MAX_SIDE).map((l) => Array.from(l.replace(/\s+$/, '')).slice(0, MAX_SIDE));
+}
+
+function mapText() {
+  return editor.grid.map((row) => row.join('')).join('\n') + '\n';
+}
+
+const rows = () => editor.grid.length;
+const cols = () => Math.max(1, ...editor.grid.map((r) => r.length));
+const cellAt = (r, c) => (editor.grid[r] && c < editor.grid[r].length ? editor.grid[r][c] : undefined);
+const isDigit = (ch) => ch >= '1' && ch <= '9';
+const isTarget = (ch) => ch >= 'A' && ch <= 'H';
+
+function setCell(r, c, ch) {
+  const row = editor.grid[r];
+  while (row.length < c) row.push(' ');
+  row[c] = ch;
+}
+
+/** Start digits present, in order. */
+function digits() {
+  const found = [];
+  for (const row of editor.grid) for (const ch of row) if (isDigit(ch)) found.push(ch);
+  return found.sort();
+}
+
+function letters() {
+  const found = [];
+  for (const row of editor.grid) for (const ch of row) if (isTarget(ch)) found.push(ch);
+  return found.sort();
+}
+
+/** The role of each digit 1..n, in order, as the facade wants them. */
+function roleList() {
+  const n = digits().length ? Number(digits()[digits().length - 1]) : 0;
+  return Array.from({ length: n }, (_, i) => editor.roles[String(i + 1)] || 'cooperative');
+}
+
+/** Default roles for a loaded map: the paper's setting, the last start is the adversary (3+ agents). */
+function defaultRoles() {
+  const ds = digits();
+  editor.roles = {};
+  ds.forEach((d, i) => { editor.roles[d] = ds.length >= 3 && i === ds.length - 1 ? 'adversary' : 'cooperative'; });
+}
+
+/** After removing a digit or letter, close the gap so digits and letters stay contiguous. */
+function renumber(removed) {
+  if (isDigit(removed)) {
+    const k = Number(removed);
+    const roles = {};
+    for (const [d, role] of Object.entries(editor.roles)) {
+      const n = Number(d);
+      if (n < k) roles[d] = role;
+      else if (n > k) roles[String(n - 1)] = role;
+    }
+    editor.roles = roles;
+    replaceAll((ch) => (isDigit(ch) && Number(ch) > k ? String(Number(ch) - 1) : ch));
+  } else if (isTarget(removed)) {
+    const k = removed.charCodeAt(0);
+    replaceAll((ch) => (isTarget(ch) && ch.charCodeAt(0) > k ? String.fromCharCode(ch.charCodeAt(0) - 1) : ch));
+  }
+}
+
+function replaceAll(f) {
+  editor.grid = editor.grid.map((row) => row.map(f));
+}
+
+/** Applies the current tool at a cell; returns true when the map changed. */
+function applyTool(tool, r, c) {
+  if (r < 0 || r >= rows() || c < 0 || c >= cols()) return false;
+  const before = cellAt(r, c) ?? ' ';
+  const occupied = isDigit(before) || isTarget(before);
+  let after = before;
+  if (tool === 'wall') after = '#';
+  else if (tool === 'erase') after = ' ';
+  else if (tool === 'cooperative' || tool === 'adversary') {
+    if (isDigit(before)) {
+      if (editor.roles[before] === tool) return false;
+      editor.roles[before] = tool;
+      return true;
+    }
+    const n = digits().length;
+    if (n >= 9) {
+      status('at most 9 agents', true);
+      return false;
+    }
+    after = String(n + 1);
+    editor.roles[after] = tool;
+  } else if (tool === 'target') {
+    if (isTarget(before)) return false;
+    const n = letters().length;
+    if (n >= 8) {
+      status('at most 8 targets (A-H)', true);
+      return false;
+    }
+    after = String.fromCharCode(65 + n);
+  }
+  if (after === before) return false;
+  setCell(r, c, after);
+  // Whatever stood here is gone: close the gap in the digits or letters.
+  if (occupied) renumber(before);
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation, the simulation and the share link.
+
+function mapChanged() {
+  stopSim();
+  problems = validateMap(mapText());
+  showProblems();
+  saveHash();
+  draw();
+}
+
+function showProblems() {
+  const list = $('errors');
+  list.replaceChildren(...problems.map((p) => {
+    const li = document.createElement('li');
+    li.textContent = p.message;
+    return li;
+  }));
+  if (problems.length) status(`${problems.length} problem(s) in the map: fix the highlighted cells`, true);
+  else status(`map ${rows()}x${cols()}: ${digits().length} agent(s), ${letters().length} target(s)`);
+}
+
+function status(text, error = false) {
+  const el = $('status');
+  el.textContent = text;
+  el.classList.toggle('error', error);
+}
+
+function stopSim() {
+  pause();
+  if (run.sim) run.sim.free();
+  run.sim = null;
+  run.frame = null;
+  showStats();
+}
+
+/** Builds the simulation from the editor if there is none; false when the map is invalid. */
+function ensureSim() {
+  if (run.sim) return true;
+  if (problems.length) {
+    status('the map has problems; fix the highlighted cells first', true);
+    return false;
+  }
+  try {
+    const roles = roleList();
+    if (editor.env) {
+      const file = { name: editor.name, map_inline: mapText(), roles, env: editor.env, seed: run.seed };
+      run.sim = Sim.fromScenario(JSON.stringify(file));
+    } else {
+      run.sim = new Sim(mapText(), roles);
+    }
+    run.sim.setPolicies($('coop-policy').value, $('adv-policy').value);
+    run.sim.reset(run.seed);
+    run.frame = run.sim.frame();
+    return true;
+  } catch (e) {
+    run.sim = null;
+    status(e.message, true);
+    return false;
+  }
+}
+
+function resetSim(seed) {
+  run.seed = seed >>> 0;
+  $('seed').value = run.seed;
+  if (!ensureSim()) return;
+  run.sim.reset(run.seed);
+  run.frame = run.sim.frame();
+  saveHash();
+  showStats();
+  draw();
+}
+
+function saveHash() {
+  const state = {
+    v: 1, map: mapText(), roles: roleList(), coop: $('coop-policy').value,
+    adversary: $('adv-policy').value, seed: run.seed, env: editor.env,
+  };
+  const bytes = new TextEncoder().encode(JSON.stringify(state));
+  let bin = '';
+  for (const b of bytes) bin += String.fromCharCode(b);
+  const encoded = btoa(bin).replace(/\+/g, '-').replace(/\//g, '_').replace(/=+$/, '');
+  history.replaceState(null, '', `#s=${encoded}`);
+}
+
+function loadHash() {
+  const m = location.hash.match(/^#s=([A-Za-z0-9_-]+)$/);
+  if (!m) return false;
+  try {
+    const b64 = m[1].replace(/-/g, '+').replace(/_/g, '/');
+    const bin = atob(b64 + '='.repeat((4 - (b64.length % 4)) % 4));
+    const state = JSON.parse(new TextDecoder().decode(Uint8Array.from(bin, (ch) => ch.charCodeAt(0))));
+    editor.grid = gridFromText(state.map);
+    editor.roles = {};
+    (state.roles || []).forEach((role, i) => { editor.roles[String(i + 1)] = role; });
+    editor.env = state.env || null;
+    selectIfKnown('coop-policy', state.coop);
+    selectIfKnown('adv-policy', state.adversary);
+    run.seed = (state.seed ?? 7) >>> 0;
+    $('seed').value = run.seed;
+    return true;
+  } catch (e) {
+    status(`cannot read the shared link: ${e.message}`, true);
+    return false;
+  }
+}
+
+function selectIfKnown(id, value) {
+  const select = $(id);
+  if ([...select.options].some((o) => o.value === value && !o.disabled)) select.value = value;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Playing.
+
+function play() {
+  if (!ensureSim()) return;
+  if (run.sim.over) resetSim(run.seed);
+  run.playing = true;
+  run.budget = 0;
+  run.last = performance.now();
+  $('play').textContent = 'Pause';
+}
+
+function pause() {
+  run.playing = false;
+  $('play').textContent = 'Play';
+}
+
+function stepOnce() {
+  if (!ensureSim()) return;
+  pause();
+  run.sim.step();
+  run.frame = run.sim.frame();
+  afterSteps();
+}
+
+function afterSteps() {
+  showStats();
+  if (run.frame.over) {
+    pause();
+    const f = run.frame;
+    status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
+      : `episode ended at step ${f.step} with targets missing`);
+  }
+  draw();
+}
+
+function tick(now) {
+  if (run.playing && run.sim) {
+    const speed = SPEEDS[Number($('speed').value)];
+    const dt = Math.min(0.25, (now - run.last) / 1000);
+    if (speed === Infinity) {
+      // As fast as possible while leaving the frame budget for drawing.
+      const started = performance.now();
+      while (performance.now() - started < 10 && !run.sim.over) run.sim.run(50);
+    } else {
+      run.budget += dt * speed;
+      const n = Math.floor(run.budget);
+      run.budget -= n;
+      if (n > 0) run.sim.run(n);
+    }
+    run.frame = run.sim.frame();
+    afterSteps();
+  }
+  run.last = now;
+  requestAnimationFrame(tick);
+}
+
+function showStats() {
+  const f = run.frame;
+  $('stat-step').textContent = f ? f.step : 0;
+  $('stat-flow').textContent = f && f.flowTime !== undefined ? f.flowTime : '-';
+  $('stat-oracle').textContent = f && f.oracle !== undefined ? f.oracle : '-';
+  $('stat-head').textContent = f ? f.head : '-';
+  $('stat-seed').textContent = f ? f.seed : '-';
+  const body = $('targets');
+  const ls = letters();
+  body.replaceChildren(...ls.map((letter, m) => {
+    const tr = document.createElement('tr');
+    let board = 'missing';
+    let foundAt = '-';
+    if (f) {
+      if (f.foundAt[m] !== undefined && f.foundAt[m] !== null) { board = 'found'; foundAt = String(f.foundAt[m]); }
+      else if (f.spoofed[m]) board = 'spoofed';
+    }
+    for (const [text, cls] of [[letter, ''], [board, board], [foundAt, '']]) {
+      const td = document.createElement('td');
+      td.textContent = text;
+      if (cls) td.className = cls;
+      tr.append(td);
+    }
+    tr.id = `target-${letter}`;
+    return tr;
+  }));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drawing.
+
+function cellSize() {
+  return Math.max(4, Math.floor(CANVAS_PX / Math.max(rows(), cols())));
+}
+
+function draw() {
+  const canvas = $('grid');
+  const s = cellSize();
+  const w = cols() * s;
+  const h = rows() * s;
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  const g = canvas.getContext('2d');
+  g.fillStyle = COLORS.floor;
+  g.fillRect(0, 0, w, h);
+  const f = run.frame;
+  const heat = f && $('heatmap').checked ? f.visits : null;
+  const maxHeat = heat ? Math.max(1, ...heat) : 1;
+  for (let r = 0; r < rows(); r++) {
+    for (let c = 0; c < cols(); c++) {
+      const ch = cellAt(r, c);
+      if (ch === undefined) {
+        g.fillStyle = '#000';
+        g.fillRect(c * s, r * s, s, s);
+      } else if (ch === '#') {
+        g.fillStyle = COLORS.wall;
+        g.fillRect(c * s, r * s, s, s);
+      } else if (heat && heat[r * cols() + c] > 0 && f.cols === cols()) {
+        const a = 0.15 + 0.7 * Math.sqrt(heat[r * cols() + c] / maxHeat);
+        g.fillStyle = `rgba(255, 120, 40, ${a.toFixed(3)})`;
+        g.fillRect(c * s, r * s, s, s);
+      }
+      g.strokeStyle = COLORS.grid;
+      g.strokeRect(c * s + 0.5, r * s + 0.5, s - 1, s - 1);
+    }
+  }
+  if (f) drawFrame(g, f, s); else drawEditorEntities(g, s);
+  for (const p of problems) {
+    if (p.row === undefined || p.row === null) continue;
+    const c = p.col ?? 0;
+    g.strokeStyle = COLORS.bad;
+    g.lineWidth = Math.max(2, s / 8);
+    g.strokeRect(c * s + 1, p.row * s + 1, s - 2, s - 2);
+    g.fillStyle = 'rgba(255, 59, 59, 0.3)';
+    g.fillRect(c * s, p.row * s, s, s);
+    g.lineWidth = 1;
+  }
+  // Unknown characters are drawn as themselves so the reason is visible in place.
+  for (let r = 0; r < rows(); r++) {
+    for (let c = 0; c < editor.grid[r].length; c++) {
+      const ch = editor.grid[r][c];
+      if (ch !== '#' && ch !== ' ' && ch !== '!' && !isDigit(ch) && !isTarget(ch)) label(g, ch, c, r, s, COLORS.bad);
+    }
+  }
+}
+
+function drawEditorEntities(g, s) {
+  for (let r = 0; r < rows(); r++) {
+    for (let c = 0; c < editor.grid[r].length; c++) {
+      const ch = editor.grid[r][c];
+      if (isTarget(ch)) drawTarget(g, c, r, s, COLORS.target, ch);
+      else if (isDigit(ch)) drawAgent(g, c, r, s, editor.roles[ch] === 'adversary' ? COLORS.adv : COLORS.coop, ch);
+    }
+  }
+}
+
+function drawFrame(g, f, s) {
+  f.targets.forEach(([r, c], m) => {
+    const found = f.foundAt[m] !== undefined && f.foundAt[m] !== null;
+    const color = found ? COLORS.found : f.spoofed[m] ? COLORS.spoofed : COLORS.target;
+    drawTarget(g, c, r, s, color, String.fromCharCode(65 + m));
+  });
+  if ($('trails').checked) {
+    f.trails.forEach((trail, i) => {
+      if (trail.length < 2) return;
+      g.strokeStyle = f.roles[i] === 'adversary' ? 'rgba(255, 93, 93, 0.55)' : 'rgba(77, 163, 255, 0.55)';
+      g.lineWidth = Math.max(1.5, s / 6);
+      g.beginPath();
+      trail.forEach(([r, c], k) => {
+        const x = (c + 0.5) * s;
+        const y = (r + 0.5) * s;
+        if (k === 0) g.moveTo(x, y); else g.lineTo(x, y);
+      });
+      g.stroke();
+      g.lineWidth = 1;
+    });
+  }
+  f.positions.forEach(([r, c], i) => {
+    drawAgent(g, c, r, s, f.roles[i] === 'adversary' ? COLORS.adv : COLORS.coop, String(i + 1));
+  });
+}
+
+function drawTarget(g, c, r, s, color, text) {
+  const pad = Math.max(1, s * 0.12);
+  g.fillStyle = color;
+  g.fillRect(c * s + pad, r * s + pad, s - 2 * pad, s - 2 * pad);
+  label(g, text, c, r, s, COLORS.text);
+}
+
+function drawAgent(g, c, r, s, color, text) {
+  g.fillStyle = color;
+  g.beginPath();
+  g.arc((c + 0.5) * s, (r + 0.5) * s, s * 0.42, 0, Math.PI * 2);
+  g.fill();
+  label(g, text, c, r, s, COLORS.text);
+}
+
+function label(g, text, c, r, s, color) {
+  if (s < 10) return;
+  g.fillStyle = color;
+  g.font = `bold ${Math.floor(s * 0.6)}px system-ui, sans-serif`;
+  g.textAlign = 'center';
+  g.textBaseline = 'middle';
+  g.fillText(text, (c + 0.5) * s, (r + 0.55) * s);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mouse editing.
+
+function cellOf(event) {
+  const canvas = $('grid');
+  const rect = canvas.getBoundingClientRect();
+  const s = cellSize() * (rect.width / canvas.width);
+  return [Math.floor((event.clientY - rect.top) / s), Math.floor((event.clientX - rect.left) / s)];
+}
+
+const tool = () => document.querySelector('input[name="tool"]:checked').value;
+
+function onDown(event) {
+  event.preventDefault();
+  const [r, c] = cellOf(event);
+  const t = tool();
+  if (t === 'move') {
+    const ch = cellAt(r, c);
+    if (ch && (isDigit(ch) || isTarget(ch))) drag = { move: [r, c] };
+    return;
+  }
+  drag = { tool: t, last: `${r},${c}` };
+  if (applyTool(t, r, c)) mapChanged();
+}
+
+function onMove(event) {
+  const [r, c] = cellOf(event);
+  const here = problems.filter((p) => p.row === r && p.col === c).map((p) => p.reason);
+  const ch = cellAt(r, c);
+  $('hover').textContent = r >= 0 && r < rows() && c >= 0 && c < cols()
+    ? `row ${r}, column ${c}${ch && isDigit(ch) ? `: agent ${ch} (${editor.roles[ch] || 'cooperative'})` : ''}${here.length ? ` - ${here.join('; ')}` : ''}`
+    : '';
+  if (!drag || drag.move) return;
+  const key = `${r},${c}`;
+  if (key === drag.last) return;
+  drag.last = key;
+  // Dragging paints walls or erases; placing tools place once per click.
+  if ((drag.tool === 'wall' || drag.tool === 'erase') && applyTool(drag.tool, r, c)) mapChanged();
+}
+
+function onUp(event) {
+  if (drag && drag.move) {
+    const [r0, c0] = drag.move;
+    const [r, c] = cellOf(event);
+    const dest = cellAt(r, c);
+    if ((r !== r0 || c !== c0) && (dest === ' ' || dest === '!')) {
+      setCell(r, c, cellAt(r0, c0));
+      setCell(r0, c0, ' ');
+      mapChanged();
+    }
+  }
+  drag = null;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading, importing and exporting.
+
+function loadText(text, name = 'page') {
+  const trimmed = text.trim();
+  if (trimmed.startsWith('{') || /^\s*(roles|name|seed|map_inline|\[env\])/m.test(trimmed)) {
+    return loadScenario(text);
+  }
+  editor.grid = gridFromText(text);
+  if (!editor.grid.length) editor.grid = emptyGrid(20, 20);
+  editor.env = null;
+  editor.name = name;
+  defaultRoles();
+  syncSize();
+  mapChanged();
+}
+
+function loadScenario(text) {
+  let sim;
+  try {
+    sim = Sim.fromScenario(text);
+  } catch (e) {
+    if (e.cells) {
+      // The scenario's inline map is broken: show it with its bad cells.
+      const inline = text.trim().startsWith('{') ? JSON.parse(text).map_inline : null;
+      if (inline) { editor.grid = gridFromText(inline); syncSize(); mapChanged(); }
+    }
+    status(`cannot import the scenario: ${e.message}`, true);
+    return;
+  }
+  const file = JSON.parse(sim.scenarioJson());
+  const frame = sim.frame();
+  sim.free();
+  editor.grid = gridFromText(file.map_inline);
+  editor.roles = {};
+  frame.roles.forEach((role, i) => { editor.roles[String(i + 1)] = role; });
+  editor.env = file.env;
+  editor.name = file.name || 'scenario';
+  run.seed = frame.seed;
+  $('seed').value = run.seed;
+  syncSize();
+  mapChanged();
+}
+
+function syncSize() {
+  $('rows').value = rows();
+  $('cols').value = cols();
+}
+
+function download(name, text, type) {
+  const url = URL.createObjectURL(new Blob([text], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+function exportScenario() {
+  if (!ensureSim()) return;
+  download(`${editor.name}.json`, run.sim.scenarioJson(), 'application/json');
+}
+
+async function fetchJson(url, fallback) {
+  try {
+    const response = await fetch(url);
+    return response.ok ? await response.json() : fallback;
+  } catch {
+    return fallback;
+  }
+}
+
+async function loadShippedMap(name) {
+  const response = await fetch(`maps/${encodeURIComponent(name)}`);
+  if (!response.ok) return status(`cannot load ${name}`, true);
+  loadText(await response.text(), name.replace(/\.[a-z]+$/, ''));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Evaluation in the worker: `{command}` in, `{status}` out, so the page never freezes.
+
+let worker = null;
+
+function evaluate() {
+  if (problems.length) return status('fix the map first', true);
+  if (!worker) {
+    worker = new Worker('worker.js', { type: 'module' });
+    worker.onmessage = ({ data }) => {
+      const out = $('eval-result');
+      if (data.status === 'progress') out.textContent = `episode ${data.done} of ${data.total} ...`;
+      else if (data.status === 'done') {
+        const r = data.result;
+        out.textContent = `${r.successes}/${r.episodes} finished; mean flow time ${r.meanFlowTime === null ? '-' : r.meanFlowTime.toFixed(1)} steps`;
+        $('eval-run').disabled = false;
+      } else if (data.status === 'error') {
+        out.textContent = `error: ${data.message}`;
+        $('eval-run').disabled = false;
+      }
+    };
+  }
+  $('eval-run').disabled = true;
+  worker.postMessage({
+    command: 'evaluate',
+    map: mapText(),
+    roles: roleList(),
+    env: editor.env,
+    cooperative: $('coop-policy').value,
+    adversary: $('adv-policy').value,
+    episodes: Math.max(1, Math.min(1000, Number($('eval-n').value) || 1)),
+    seed: run.seed,
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
+// Start-up.
+
+function fillPolicies(pretrained) {
+  const names = policyNames();
+  const fill = (id, list, preferred) => {
+    const select = $(id);
+    select.replaceChildren(...list.map((n) => new Option(LABELS[n] || n, n)));
+    if (list.includes(preferred)) select.value = preferred;
+    if (pretrained.length) {
+      // Learned policies need the learner in the bundle, which has not landed yet.
+      const group = document.createElement('optgroup');
+      group.label = 'pretrained (needs the learner)';
+      for (const p of pretrained) {
+        const o = new Option(p, `pretrained:${p}`);
+        o.disabled = true;
+        group.append(o);
+      }
+      select.append(group);
+    }
+  };
+  fill('coop-policy', names.cooperative, 'nearest');
+  fill('adv-policy', names.adversary, 'shadow');
+}
+
+async function main() {
+  await init();
+  $('version').textContent = `adversar ${version()}`;
+  const [maps, pretrained] = await Promise.all([fetchJson('maps/index.json', []), fetchJson('pretrained/index.json', [])]);
+  fillPolicies(pretrained.filter((n) => n.endsWith('.json')));
+  $('map-select').replaceChildren(...maps.filter((n) => n.endsWith('.txt')).map((n) => new Option(n, n)));
+  if (maps.includes('map_a.txt')) $('map-select').value = 'map_a.txt';
+
+  const canvas = $('grid');
+  canvas.addEventListener('mousedown', onDown);
+  canvas.addEventListener('mousemove', onMove);
+  window.addEventListener('mouseup', onUp);
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+
+  $('resize').onclick = () => {
+    const r = Math.max(3, Math.min(MAX_SIDE, Number($('rows').value) || 20));
+    const c = Math.max(3, Math.min(MAX_SIDE, Number($('cols').value) || 20));
+    const old = editor.grid;
+    editor.grid = emptyGrid(r, c);
+    for (let i = 1; i < r - 1; i++) for (let j = 1; j < c - 1; j++) if (old[i] && old[i][j] !== undefined) editor.grid[i][j] = old[i][j];
+    // Entities cut off by the resize leave gaps; close them.
+    for (const d of Object.keys(editor.roles)) if (!digits().includes(d)) delete editor.roles[d];
+    syncSize();
+    mapChanged();
+  };
+  $('clear').onclick = () => {
+    editor.grid = emptyGrid(rows(), cols());
+    editor.roles = {};
+    editor.env = null;
+    mapChanged();
+  };
+  $('load-map').onclick = () => loadShippedMap($('map-select').value);
+  $('import-apply').onclick = () => loadText($('import-text').value, 'imported');
+  $('import-file').onchange = async (e) => {
+    const file = e.target.files[0];
+    if (file) loadText(await file.text(), file.name.replace(/\.[a-z]+$/, ''));
+  };
+  $('export-map').onclick = () => download(`${editor.name}.txt`, mapText(), 'text/plain');
+  $('export-scenario').onclick = exportScenario;
+  $('share').onclick = async () => {
+    saveHash();
+    try {
+      await navigator.clipboard.writeText(location.href);
+      status('share link copied');
+    } catch {
+      status('the share link is in the address bar');
+    }
+  };
+  $('play').onclick = () => (run.playing ? pause() : play());
+  $('step').onclick = stepOnce;
+  const speedLabel = () => {
+    const v = SPEEDS[Number($('speed').value)];
+    $('speed-label').textContent = v === Infinity ? 'max' : `${v} steps/s`;
+  };
+  $('speed').oninput = speedLabel;
+  speedLabel();
+  $('reset-same').onclick = () => resetSim(Number($('seed').value) || 0);
+  $('reset-new').onclick = () => resetSim(Math.floor(Math.random() * 2 ** 32));
+  $('seed').onchange = () => resetSim(Number($('seed').value) || 0);
+  $('coop-policy').onchange = $('adv-policy').onchange = () => {
+    stopSim();
+    saveHash();
+    draw();
+  };
+  $('trails').onchange = $('heatmap').onchange = draw;
+  $('eval-run').onclick = evaluate;
+
+  if (loadHash()) {
+    syncSize();
+    mapChanged();
+  } else if (maps.includes('map_a.txt')) {
+    await loadShippedMap('map_a.txt');
+  } else {
+    editor.grid = emptyGrid(20, 20);
+    mapChanged();
+  }
+  requestAnimationFrame(tick);
+  document.body.dataset.ready = 'true';
+}
+
+main().catch((e) => status(`failed to start: ${e.message}`, true));
