@@ -5,9 +5,11 @@
 //! Our own rule: the outermost ring must be walls, so a row never ends in floor that trailing
 //! whitespace stripping could lose, and reading what we write gives the same map back.
 
+mod generate;
 mod parse;
 mod path;
 
+pub use generate::{GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
 pub use path::{Distances, bfs};
 
@@ -110,6 +112,11 @@ impl Map {
     /// The same terrain and starts with other targets.
     pub fn with_targets(&self, targets: Vec<Pos>) -> Result<Self, Vec<MapError>> {
         Self::new(self.rows, self.cols, self.cells.clone(), self.starts.clone(), targets)
+    }
+
+    /// The same terrain and targets with other start cells.
+    pub fn with_starts(&self, starts: Vec<Pos>) -> Result<Self, Vec<MapError>> {
+        Self::new(self.rows, self.cols, self.cells.clone(), starts, self.targets.clone())
     }
 
     /// Flat index of a position (row-major).
