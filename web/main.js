@@ -665,6 +665,7 @@ async function main() {
   const canvas = $('grid');
   canvas.addEventListener('mousedown', onDown);
   canvas.addEventListener('mousemove', onMove);
+  canvas.addEventListener('mouseleave', () => { $('hover').textContent = ''; });
   window.addEventListener('mouseup', onUp);
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
 

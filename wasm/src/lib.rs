@@ -5,7 +5,6 @@
 //! the only place getrandom's wasm backend is switched on. It holds no logic the core lacks: it
 //! picks policies by name, steps the environment, and copies a frame out for the page to draw.
 
-mod builtin;
 pub mod dto;
 mod error;
 mod sim;
@@ -36,8 +35,8 @@ pub fn policy_names() -> Result<JsValue, JsValue> {
         cooperative: Vec<&'static str>,
         adversary: Vec<&'static str>,
     }
-    let names = builtin::NAMES.to_vec();
-    to_js(&Names { cooperative: names.clone(), adversary: names })
+    // Every baseline can drive either side; these are the orders the page offers them in.
+    to_js(&Names { cooperative: vec!["nearest", "frontier", "random"], adversary: vec!["shadow", "random", "none"] })
 }
 
 /// The facade's version, for the page's footer and for checking a stale bundle.

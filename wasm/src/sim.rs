@@ -6,12 +6,12 @@
 
 use std::collections::VecDeque;
 
+use adversar::baseline::{self, Policy};
 use adversar::env::{Action, Env, TraceHash};
 use adversar::rng::{self, Rng};
 use adversar::{Map, Pos, Role, Scenario, ScenarioFile};
 use wasm_bindgen::prelude::*;
 
-use crate::builtin::{self, Policy};
 use crate::dto::{self, Frame};
 use crate::error::{Failure, into_js_error, to_js};
 
@@ -149,8 +149,8 @@ impl SimState {
         let n = scenario.n_agents();
         let mut state = Self {
             env: Env::new(&scenario, u64::from(seed)),
-            coop: default_policy(),
-            adversary: default_policy(),
+            coop: policy("nearest"),
+            adversary: policy("shadow"),
             coop_ids: scenario.cooperative(),
             adv_ids: scenario.adversaries(),
             rngs: seeded_rngs(seed),
@@ -166,8 +166,8 @@ impl SimState {
     }
 
     fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
-        self.coop = builtin::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
-        self.adversary = builtin::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        self.coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
+        self.adversary = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
         self.reset(self.seed);
         Ok(())
     }
@@ -179,7 +179,7 @@ impl SimState {
         self.coop.reset(&self.env);
         self.adversary.reset(&self.env);
         self.trace = TraceHash::new();
-        self.oracle = None;
+        self.oracle = adversar::oracle::oracle_flow_time(&self.env);
         for (trail, &p) in self.trails.iter_mut().zip(self.env.positions()) {
             trail.clear();
             trail.push_back(p);
@@ -236,9 +236,9 @@ impl SimState {
     }
 }
 
-fn default_policy() -> Box<dyn Policy> {
-    // "random" is always known to `by_name`.
-    builtin::by_name("random").expect("the random policy exists")
+fn policy(name: &str) -> Box<dyn Policy> {
+    // Only called with names from `baseline::NAMES`.
+    baseline::by_name(name).expect("a baseline of that name exists")
 }
 
 fn seeded_rngs(seed: u32) -> (Rng, Rng) {
@@ -246,5 +246,5 @@ fn seeded_rngs(seed: u32) -> (Rng, Rng) {
 }
 
 fn unknown_policy(name: &str) -> Failure {
-    Failure::Input(format!("unknown policy {name:?} (known: {})", builtin::NAMES.join(", ")))
+    Failure::Input(format!("unknown policy {name:?} (known: {})", baseline::NAMES.join(", ")))
 }

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Clicks the served page in real headless Chromium (Debian's package) driven by playwright-core.
+# Idempotent: installs chromium and the npm dependencies when missing, builds the CLI, and runs
+# tests/browser with node's test runner. `adversar serve` builds the wasm bundle if it is stale.
+# Screenshots go to $SCREENSHOT_DIR (default out/browser-screenshots); the test prints the folder.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! command -v chromium >/dev/null; then
+  echo "==> installing chromium (Debian)"
+  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver
+fi
+if ! command -v npm >/dev/null; then
+  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm
+fi
+if [ ! -d tests/browser/node_modules/playwright-core ]; then
+  echo "==> npm ci (playwright-core, no browser download)"
+  (cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
+fi
+
+target_dir="$(realpath -m "${CARGO_TARGET_DIR:-target}")"
+echo "==> building the CLI"
+cargo build --locked -p adversar-cli
+export ADVERSAR_BIN="$target_dir/debug/adversar"
+export ADVERSAR_ROOT="$PWD"
+export SCREENSHOT_DIR="$(realpath -m "${SCREENSHOT_DIR:-out/browser-screenshots}")"
+
+echo "==> browser tests"
+cd tests/browser
+node --test --test-reporter=spec --test-timeout=1500000 page.test.mjs

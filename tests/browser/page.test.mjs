@@ -1,0 +1,185 @@
+// Browser tests of the sandbox page in real headless Chromium, as a person would use it: draw a
+// wall, place agents and a target by clicking, run the nearest-unvisited baseline until the
+// target is found, reopen the share link, evaluate in the worker, import a broken map.
+//
+// Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets
+// both. Screenshots are written to SCREENSHOT_DIR.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
+import { createServer } from 'node:net';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+
+const BIN = process.env.ADVERSAR_BIN;
+const ROOT = process.env.ADVERSAR_ROOT;
+const SHOTS = process.env.SCREENSHOT_DIR || join(tmpdir(), 'adversar-screenshots');
+const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+  '--disable-sync', '--no-first-run',
+];
+
+let server;
+let baseUrl;
+let context;
+let profile;
+const consoleErrors = [];
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const probe = createServer();
+    probe.once('error', reject);
+    probe.listen(0, '127.0.0.1', () => {
+      const { port } = probe.address();
+      probe.close(() => resolve(port));
+    });
+  });
+}
+
+/** Starts `adversar serve` and resolves with its URL once it prints it (a cold bundle build takes minutes). */
+function startServer(port) {
+  return new Promise((resolve, reject) => {
+    server = spawn(BIN, ['serve', '--port', String(port), '--root', ROOT], { stdio: ['ignore', 'pipe', 'inherit'] });
+    let out = '';
+    server.stdout.on('data', (chunk) => {
+      out += chunk;
+      const m = out.match(/serving (http:\/\/127\.0\.0\.1:\d+\/)/);
+      if (m) resolve(m[1]);
+    });
+    server.once('exit', (code) => reject(new Error(`adversar serve exited with ${code}`)));
+  });
+}
+
+before(async () => {
+  assert.ok(BIN && ROOT, 'set ADVERSAR_BIN and ADVERSAR_ROOT (scripts/test-browser.sh does)');
+  mkdirSync(SHOTS, { recursive: true });
+  console.log(`screenshots: ${SHOTS}`);
+  baseUrl = await startServer(await freePort());
+  profile = mkdtempSync(join(tmpdir(), 'adversar-chromium-'));
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: '/usr/bin/chromium',
+    headless: true,
+    args: CHROMIUM_ARGS,
+    viewport: { width: 1400, height: 900 },
+  });
+});
+
+after(async () => {
+  if (context) await context.close();
+  if (server) server.kill();
+  if (profile) rmSync(profile, { recursive: true, force: true });
+});
+
+async function openPage(url) {
+  const page = await context.newPage();
+  page.on('console', (msg) => { if (msg.type() === 'error') consoleErrors.push(`${url}: ${msg.text()}`); });
+  page.on('pageerror', (err) => consoleErrors.push(`${url}: ${err.message}`));
+  await page.goto(url);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  return page;
+}
+
+/** Clicks the centre of grid cell (row, col). */
+async function clickCell(page, row, col, cols) {
+  const box = await page.locator('#grid').boundingBox();
+  const s = box.width / cols;
+  await page.mouse.click(box.x + (col + 0.5) * s, box.y + (row + 0.5) * s);
+}
+
+async function dragCells(page, [r0, c0], [r1, c1], cols) {
+  const box = await page.locator('#grid').boundingBox();
+  const s = box.width / cols;
+  await page.mouse.move(box.x + (c0 + 0.5) * s, box.y + (r0 + 0.5) * s);
+  await page.mouse.down();
+  const steps = Math.max(Math.abs(r1 - r0), Math.abs(c1 - c0)) * 2;
+  await page.mouse.move(box.x + (c1 + 0.5) * s, box.y + (r1 + 0.5) * s, { steps });
+  await page.mouse.up();
+}
+
+test('draw, search, share, evaluate, import a broken map', async (t) => {
+  const page = await openPage(baseUrl);
+  await page.screenshot({ path: join(SHOTS, '01-opened.png') });
+  assert.match(await page.locator('#status').textContent(), /map 20x20: 3 agent\(s\), 2 target\(s\)/);
+
+  await t.test('draw a wall, two searchers and a target', async () => {
+    await page.fill('#rows', '10');
+    await page.fill('#cols', '10');
+    await page.click('#resize');
+    await page.click('#clear');
+    await page.check('#tool-wall');
+    await dragCells(page, [2, 5], [6, 5], 10);
+    await page.check('#tool-coop');
+    await clickCell(page, 8, 1, 10);
+    await clickCell(page, 8, 2, 10);
+    await page.check('#tool-target');
+    await clickCell(page, 2, 8, 10);
+    assert.equal(await page.locator('#status').textContent(), 'map 10x10: 2 agent(s), 1 target(s)');
+    assert.equal(await page.locator('#errors li').count(), 0);
+    await page.screenshot({ path: join(SHOTS, '02-drawn.png') });
+  });
+
+  await t.test('the nearest-unvisited baseline finds the target and shows the flow time', async () => {
+    await page.selectOption('#coop-policy', 'nearest');
+    await page.selectOption('#adv-policy', 'none');
+    await page.fill('#speed', '7');
+    await page.dispatchEvent('#speed', 'input');
+    await page.click('#play');
+    await page.waitForFunction(() => document.querySelector('#stat-flow').textContent !== '-', null, { timeout: 30_000 });
+    const flow = Number(await page.locator('#stat-flow').textContent());
+    const oracle = Number(await page.locator('#stat-oracle').textContent());
+    const step = Number(await page.locator('#stat-step').textContent());
+    // Agent 2 at (8,2) to A at (2,8) around the wall in column 5 rows 2-6: 12 steps at best.
+    assert.equal(oracle, 12);
+    assert.ok(Number.isInteger(flow) && flow >= oracle, `flow time ${flow}, oracle ${oracle}`);
+    assert.equal(step, flow, 'the episode stops when the last target is found');
+    assert.equal(await page.locator('#target-A td').nth(1).textContent(), 'found');
+    assert.equal(await page.locator('#target-A td').nth(2).textContent(), String(flow));
+    assert.equal(await page.locator('#status').textContent(), `every target found: flow time ${flow} steps`);
+    await page.screenshot({ path: join(SHOTS, '03-found.png') });
+  });
+
+  await t.test('the share link restores the scenario', async () => {
+    await page.click('#share');
+    const url = page.url();
+    assert.match(url, /#s=[A-Za-z0-9_-]+$/);
+    const again = await openPage(url);
+    assert.equal(await again.locator('#status').textContent(), 'map 10x10: 2 agent(s), 1 target(s)');
+    assert.equal(await again.locator('#coop-policy').inputValue(), 'nearest');
+    assert.equal(await again.locator('#adv-policy').inputValue(), 'none');
+    await again.click('#step');
+    assert.equal(await again.locator('#stat-step').textContent(), '1');
+    await again.close();
+  });
+
+  await t.test('evaluation runs in the worker while the page keeps drawing', async () => {
+    await page.fill('#eval-n', '40');
+    const framesBefore = await page.evaluate(() => new Promise((resolve) => {
+      let n = 0;
+      const count = () => { n += 1; if (n < 10) requestAnimationFrame(count); else resolve(n); };
+      requestAnimationFrame(count);
+    }));
+    assert.equal(framesBefore, 10);
+    await page.click('#eval-run');
+    await page.waitForFunction(() => /finished/.test(document.querySelector('#eval-result').textContent), null, { timeout: 60_000 });
+    const text = await page.locator('#eval-result').textContent();
+    assert.match(text, /^40\/40 finished; mean flow time \d+\.\d steps$/);
+  });
+
+  await t.test('a broken map shows every bad cell with its reason', async () => {
+    await page.fill('#import-text', '#####\n#1?A#\n  2 #\n#####\n');
+    await page.click('#import-apply');
+    const errors = await page.locator('#errors li').allTextContents();
+    assert.ok(errors.some((e) => e.startsWith('row 1, column 2: unknown character')), errors.join('\n'));
+    assert.ok(errors.some((e) => e.startsWith('row 2, column 0: the outer ring must be walls')), errors.join('\n'));
+    assert.match(await page.locator('#status').textContent(), /problem\(s\) in the map/);
+    await page.click('#play');
+    assert.match(await page.locator('#status').textContent(), /fix the highlighted cells first/);
+    await page.screenshot({ path: join(SHOTS, '04-broken.png') });
+  });
+
+  await page.close();
+  assert.deepEqual(consoleErrors, [], 'no console errors');
+});
