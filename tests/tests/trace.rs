@@ -12,7 +12,7 @@ use adversar::env::{Env, TraceHash};
 use adversar::{EnvConfig, Map, RewardStructure, Role, Scenario, rng};
 
 /// The hash both platforms must produce (also in `wasm/tests/api.rs`).
-const MAP_A_SEED_7: u64 = 0;
+const MAP_A_SEED_7: u64 = 0xe417_9912_988f_7065;
 
 fn play(seed: u64, steps: u32) -> u64 {
     let map = Map::parse(include_str!("../../maps/map_a.txt")).unwrap();

@@ -125,7 +125,9 @@ impl SimState {
         let roles = roles
             .iter()
             .enumerate()
-            .map(|(i, r)| dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}"))))
+            .map(|(i, r)| {
+                dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}")))
+            })
             .collect::<Result<Vec<Role>, _>>()?;
         let env = adversar::EnvConfig::paper(adversar::RewardStructure::Baseline);
         let scenario = Scenario::new("page", map, roles, env, 0)?;
@@ -138,7 +140,8 @@ impl SimState {
             return Err(Failure::Input("the scenario needs its map inline (`map_inline`) in the browser".into()));
         };
         let map = Map::parse(inline).map_err(adversar::Error::Map)?;
-        let seed = u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
+        let seed =
+            u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
         let mut state = Self::build(file.build("scenario", map)?);
         state.reset(seed);
         Ok(state)

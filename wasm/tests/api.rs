@@ -12,7 +12,7 @@ use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::wasm_bindgen_test;
 
 /// The native hash of the same episode (`tests/tests/trace.rs`, `MAP_A_SEED_7`).
-const MAP_A_SEED_7: &str = "0000000000000000";
+const MAP_A_SEED_7: &str = "e4179912988f7065";
 
 const MAP_A: &str = include_str!("../../maps/map_a.txt");
 /// Two bad cells: an unknown character at (1, 2) and a gap in the border at (2, 0).

@@ -36,7 +36,8 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     } else if !build::pkg_dir(&root).exists() {
         return Err(anyhow!("{} is missing; run without --no-build", build::pkg_dir(&root).display()));
     }
-    let server = Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
+    let server =
+        Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
     let port = server.server_addr().to_ip().map(|a| a.port()).unwrap_or(args.port);
     // The browser tests wait for this exact line.
     println!("serving http://127.0.0.1:{port}/");
@@ -47,11 +48,7 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
 fn find_root(given: Option<PathBuf>) -> Result<PathBuf> {
     let root = given.unwrap_or_else(|| {
         let here = PathBuf::from(".");
-        if here.join("web/index.html").is_file() {
-            here
-        } else {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-        }
+        if here.join("web/index.html").is_file() { here } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("..") }
     });
     let root = root.canonicalize().map_err(|e| anyhow!("{}: {e}", root.display()))?;
     if !root.join("web/index.html").is_file() {
@@ -80,7 +77,8 @@ impl Site {
     fn route(&self, url: &str) -> Route {
         let path = url.split(['?', '#']).next().unwrap_or("");
         let Some(path) = percent_decode(path) else { return Route::NotFound };
-        let (base, rest, listing_exts): (Option<&Path>, &str, &[&str]) = if let Some(rest) = path.strip_prefix("/maps/") {
+        let (base, rest, listing_exts): (Option<&Path>, &str, &[&str]) = if let Some(rest) = path.strip_prefix("/maps/")
+        {
             (self.maps.as_deref(), rest, &["txt", "json", "toml"])
         } else if let Some(rest) = path.strip_prefix("/pretrained/") {
             (self.pretrained.as_deref(), rest, &["json", "safetensors"])
@@ -192,7 +190,10 @@ fn answer(request: Request, site: &Site) -> std::io::Result<()> {
         header("Cache-Control", "no-cache"),
         header("X-Content-Type-Options", "nosniff"),
         // The page loads nothing from elsewhere; wasm compilation needs 'wasm-unsafe-eval'.
-        header("Content-Security-Policy", "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:"),
+        header(
+            "Content-Security-Policy",
+            "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:",
+        ),
     ];
     let (status, mime, body) = match site.route(request.url()) {
         Route::File(path) => match std::fs::read(&path) {

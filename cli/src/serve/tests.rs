@@ -7,7 +7,8 @@ use super::*;
 
 /// A throwaway checkout: web/ with a page and a bundle file, maps/, and a secret beside them.
 fn site_dir() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("adversar-serve-{}-{:?}", std::process::id(), std::thread::current().id()));
+    let dir =
+        std::env::temp_dir().join(format!("adversar-serve-{}-{:?}", std::process::id(), std::thread::current().id()));
     for (path, text) in [
         ("web/index.html", "<!doctype html>"),
         ("web/main.js", "export {}"),
