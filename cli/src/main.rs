@@ -10,6 +10,7 @@ mod cmd_map;
 mod cmd_train;
 mod load;
 mod policy_dir;
+mod serve;
 
 // The SAC update allocates and frees many large tensors; mimalloc is about 20% faster than glibc's
 // allocator there (measured with `adversar bench sac`).
@@ -36,6 +37,8 @@ enum Command {
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Build the wasm bundle if needed and serve the page on 127.0.0.1.
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -45,6 +48,7 @@ fn main() -> std::process::ExitCode {
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Bench(cmd) => bench::run(cmd),
+        Command::Serve(args) => serve::run(args),
     };
     match result {
         Ok(code) => code,
