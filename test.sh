@@ -21,5 +21,11 @@ cargo clippy -p adversar -p adversar-wasm --target wasm32-unknown-unknown --lock
 step "native tests"
 cargo test --workspace --locked
 
+step "wasm tests in headless Node (the facade; trajectory hash equals native)"
+scripts/test-wasm.sh
+
+step "browser tests in headless Chromium (the page, clicked)"
+scripts/test-browser.sh
+
 echo
 echo "all checks passed"

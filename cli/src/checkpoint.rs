@@ -13,6 +13,19 @@ pub type Files = Vec<(String, Vec<u8>)>;
 
 /// Writes `files` as `out/checkpoint/` atomically (old checkpoint kept until the new one is whole).
 pub fn write(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
+    write_with(out, files, &mut |path, bytes| {
+        let mut f = std::fs::File::create(path)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    })
+}
+
+/// [`write`] with the file writer given, so tests can make the disk fill up.
+fn write_with(
+    out: &Path,
+    files: &[(String, Vec<u8>)],
+    write_file: &mut dyn FnMut(&Path, &[u8]) -> std::io::Result<()>,
+) -> Result<()> {
     let tmp = out.join(format!("{DIR}.tmp"));
     let old = out.join(format!("{DIR}.old"));
     let dest = out.join(DIR);
@@ -20,9 +33,7 @@ pub fn write(out: &Path, files: &[(String, Vec<u8>)]) -> Result<()> {
     std::fs::create_dir_all(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     for (name, bytes) in files {
         let path = tmp.join(name);
-        let mut f = std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?;
-        f.write_all(bytes)
-            .and_then(|()| f.sync_all())
+        write_file(&path, bytes)
             .with_context(|| format!("cannot write {} (the previous checkpoint is intact)", path.display()))?;
     }
     if dest.exists() {
@@ -59,4 +70,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     f.write_all(bytes).and_then(|()| f.sync_all()).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot rename into {}", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn files(tag: u8) -> Files {
+        vec![("a.json".into(), vec![tag; 10]), ("b.safetensors".into(), vec![tag; 1000])]
+    }
+
+    #[test]
+    fn a_full_disk_leaves_the_previous_checkpoint_intact() {
+        let out = std::env::temp_dir().join(format!("adversar-ckpt-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).unwrap();
+        write(&out, &files(1)).unwrap();
+        let mut n = 0;
+        let err = write_with(&out, &files(2), &mut |path, bytes| {
+            n += 1;
+            if n == 2 {
+                return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
+            }
+            std::fs::write(path, bytes)
+        })
+        .unwrap_err();
+        let msg = format!("{err:#}");
+        assert!(msg.contains("previous checkpoint is intact") && msg.contains("b.safetensors"), "{msg}");
+        assert_eq!(read(&out).unwrap().unwrap(), files(1));
+        write(&out, &files(3)).unwrap();
+        assert_eq!(read(&out).unwrap().unwrap(), files(3));
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }

@@ -14,3 +14,6 @@ pub use config::{Preset, TrainConfig};
 pub use export::{LearnedPolicy, PolicyManifest};
 pub use relabel::Intrinsic;
 pub use trainer::{Episode, StepReport, Trainer};
+
+#[cfg(test)]
+mod tests;

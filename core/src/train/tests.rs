@@ -1,0 +1,114 @@
+//! Training-loop tests: one seed gives one run, an interrupted run resumes bit for bit, exported
+//! policies load only into scenarios they fit.
+
+use super::*;
+use crate::baseline::Policy as _;
+use crate::map::Map;
+use crate::scenario::{ObsMode, RewardStructure, Role, Scenario};
+
+const ROOM: &str = "#######\n#  A  #\n#     #\n#     #\n#1 2 3#\n#######\n";
+
+fn tiny() -> TrainConfig {
+    let mut cfg = TrainConfig::quick();
+    cfg.n_envs = 2;
+    cfg.total_steps = 300;
+    cfg.steps_per_update = 40;
+    cfg.coop_updates = 3;
+    cfg.adv_updates = 2;
+    cfg.sac.batch_size = 32;
+    cfg.sac.buffer_size = 500;
+    cfg
+}
+
+fn scenario() -> Scenario {
+    let map = Map::parse(ROOM).unwrap();
+    let mut s = Scenario::paper("room", map, 1, RewardStructure::Coverage).unwrap();
+    s.env.episode_length = 60;
+    s
+}
+
+fn run(trainer: &mut Trainer, steps: u64) {
+    while trainer.global_step() < steps {
+        trainer.step().unwrap();
+    }
+}
+
+fn weights(t: &Trainer) -> Vec<u8> {
+    let mut w = t.coop().state_to_safetensors().unwrap();
+    w.extend(t.adversary().unwrap().state_to_safetensors().unwrap());
+    w
+}
+
+#[test]
+fn same_seed_same_weights_bit_for_bit() {
+    let mut a = Trainer::new(tiny(), scenario(), 4).unwrap();
+    let mut b = Trainer::new(tiny(), scenario(), 4).unwrap();
+    run(&mut a, 300);
+    run(&mut b, 300);
+    assert!(a.n_cycles > 0, "updates ran");
+    assert_eq!(weights(&a), weights(&b));
+    let mut c = Trainer::new(tiny(), scenario(), 5).unwrap();
+    run(&mut c, 300);
+    assert_ne!(weights(&a), weights(&c));
+}
+
+#[test]
+fn interrupted_run_resumes_to_the_same_weights() {
+    let mut straight = Trainer::new(tiny(), scenario(), 9).unwrap();
+    run(&mut straight, 300);
+    let mut first = Trainer::new(tiny(), scenario(), 9).unwrap();
+    // Stop mid-episode and between update cycles.
+    run(&mut first, 137);
+    let files = first.checkpoint().unwrap();
+    drop(first);
+    let mut resumed = Trainer::resume(&files).unwrap();
+    assert_eq!(resumed.global_step(), 138);
+    run(&mut resumed, 300);
+    assert_eq!(weights(&straight), weights(&resumed));
+    assert_eq!(straight.head_probs(), resumed.head_probs());
+}
+
+#[test]
+fn exported_policy_loads_and_refuses_scenarios_it_does_not_fit() {
+    let mut t = Trainer::new(tiny(), scenario(), 1).unwrap();
+    run(&mut t, 100);
+    let (bytes, manifest) = t.export("test").unwrap();
+    let s = scenario();
+    let mut coop = LearnedPolicy::load(&manifest, &bytes, Role::Cooperative, &s, "p").unwrap();
+    let adv = LearnedPolicy::load(&manifest, &bytes, Role::Adversary, &s, "p").unwrap();
+    assert_eq!(adv.head(), 0);
+    let env = crate::Env::new(&s, 0);
+    let mut out = [0u8; 3];
+    coop.act(&env, &[0, 1], &mut crate::rng::stream(0, 0), &mut out);
+    assert!(out[..2].iter().all(|&a| a < 4));
+
+    let mut local = scenario();
+    local.env.observation = ObsMode::Local;
+    let err = LearnedPolicy::load(&manifest, &bytes, Role::Cooperative, &local, "p").unwrap_err().to_string();
+    assert!(err.contains("observation mode"), "{err}");
+    let two = Scenario::paper("two", Map::parse("#####\n#1 A#\n#2  #\n#####\n").unwrap(), 0, RewardStructure::Baseline)
+        .unwrap();
+    let err = LearnedPolicy::load(&manifest, &bytes, Role::Cooperative, &two, "p").unwrap_err().to_string();
+    assert!(err.contains("agent count 3") && err.contains("has 2"), "{err}");
+    let err = LearnedPolicy::load(&manifest, &bytes[..bytes.len() / 2], Role::Cooperative, &s, "p")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("not a readable safetensors"), "{err}");
+    let foreign = safetensors::serialize(
+        vec![("other".to_string(), candle_core::Tensor::zeros(3, candle_core::DType::F32, &candle_core::Device::Cpu).unwrap())],
+        None,
+    )
+    .unwrap();
+    let err = LearnedPolicy::load(&manifest, &foreign, Role::Cooperative, &s, "p").unwrap_err().to_string();
+    assert!(err.contains("missing tensor `coop.trunk.weight`"), "{err}");
+}
+
+#[test]
+fn checkpoint_from_another_version_is_refused() {
+    let t = Trainer::new(tiny(), scenario(), 1).unwrap();
+    let mut files = t.checkpoint().unwrap();
+    let json = String::from_utf8(files[0].1.clone()).unwrap().replacen("\"version\":1", "\"version\":99", 1);
+    files[0].1 = json.into_bytes();
+    let err = Trainer::resume(&files).unwrap_err().to_string();
+    assert!(err.contains("checkpoint version 99"), "{err}");
+}
