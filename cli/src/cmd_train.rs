@@ -169,7 +169,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     metrics.flush()?;
     checkpoint::write(&args.out, &trainer.checkpoint()?)?;
-    let (weights, manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
+    let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
+    if let Some(case) = &args.case {
+        manifest.case = Some(Case::parse(case)?.name().to_owned());
+    }
     checkpoint::write_atomic(&args.out.join("policy.safetensors"), &weights)?;
     checkpoint::write_atomic(&args.out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
     bar.finish_with_message(format!("done: policy in {}", args.out.display()));

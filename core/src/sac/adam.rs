@@ -45,8 +45,11 @@ impl Adam {
             }
             let p = var.as_tensor();
             let g = if self.weight_decay != 0.0 { (g + (p * self.weight_decay)?)? } else { g.clone() };
-            self.m[i] = ((&self.m[i] * self.beta1)? + (&g * (1.0 - self.beta1))?)?;
-            self.v[i] = ((&self.v[i] * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?;
+            // Detached: gradients carry candle's op graph, and moments built from them would keep
+            // every past step's graph alive (memory grew without bound before this).
+            let g = g.detach();
+            self.m[i] = ((&self.m[i] * self.beta1)? + (&g * (1.0 - self.beta1))?)?.detach();
+            self.v[i] = ((&self.v[i] * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?.detach();
             // torch: denom = sqrt(v) / sqrt(bc2) + eps; p -= lr / bc1 * m / denom.
             let denom = ((self.v[i].sqrt()? / bc2.sqrt())? + self.eps)?;
             let new_p = (p - ((&self.m[i] / denom)? * step_size)?)?;

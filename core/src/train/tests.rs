@@ -33,10 +33,23 @@ fn run(trainer: &mut Trainer, steps: u64) {
     }
 }
 
-fn weights(t: &Trainer) -> Vec<u8> {
-    let mut w = t.coop().state_to_safetensors().unwrap();
-    w.extend(t.adversary().unwrap().state_to_safetensors().unwrap());
-    w
+/// Every weight of both teams (targets included), by name, as raw bits.
+fn weights(t: &Trainer) -> Vec<(String, Vec<u32>)> {
+    let mut out = Vec::new();
+    for (team, tag) in [(t.coop(), "coop"), (t.adversary().unwrap(), "adversary")] {
+        for (name, var) in team.named_vars() {
+            let v: Vec<f32> = var.as_tensor().flatten_all().unwrap().to_vec1().unwrap();
+            out.push((format!("{tag}.{name}"), v.into_iter().map(f32::to_bits).collect()));
+        }
+    }
+    out
+}
+
+fn assert_same(a: &[(String, Vec<u32>)], b: &[(String, Vec<u32>)]) {
+    assert_eq!(a.len(), b.len());
+    for ((na, va), (_, vb)) in a.iter().zip(b) {
+        assert!(va == vb, "tensor {na} differs");
+    }
 }
 
 #[test]
@@ -46,10 +59,10 @@ fn same_seed_same_weights_bit_for_bit() {
     run(&mut a, 300);
     run(&mut b, 300);
     assert!(a.n_cycles > 0, "updates ran");
-    assert_eq!(weights(&a), weights(&b));
+    assert_same(&weights(&a), &weights(&b));
     let mut c = Trainer::new(tiny(), scenario(), 5).unwrap();
     run(&mut c, 300);
-    assert_ne!(weights(&a), weights(&c));
+    assert!(weights(&a) != weights(&c), "another seed gives other weights");
 }
 
 #[test]
@@ -64,7 +77,7 @@ fn interrupted_run_resumes_to_the_same_weights() {
     let mut resumed = Trainer::resume(&files).unwrap();
     assert_eq!(resumed.global_step(), 138);
     run(&mut resumed, 300);
-    assert_eq!(weights(&straight), weights(&resumed));
+    assert_same(&weights(&straight), &weights(&resumed));
     assert_eq!(straight.head_probs(), resumed.head_probs());
 }
 
@@ -90,12 +103,14 @@ fn exported_policy_loads_and_refuses_scenarios_it_does_not_fit() {
         .unwrap();
     let err = LearnedPolicy::load(&manifest, &bytes, Role::Cooperative, &two, "p").unwrap_err().to_string();
     assert!(err.contains("agent count 3") && err.contains("has 2"), "{err}");
-    let err = LearnedPolicy::load(&manifest, &bytes[..bytes.len() / 2], Role::Cooperative, &s, "p")
-        .unwrap_err()
-        .to_string();
+    let err =
+        LearnedPolicy::load(&manifest, &bytes[..bytes.len() / 2], Role::Cooperative, &s, "p").unwrap_err().to_string();
     assert!(err.contains("not a readable safetensors"), "{err}");
     let foreign = safetensors::serialize(
-        vec![("other".to_string(), candle_core::Tensor::zeros(3, candle_core::DType::F32, &candle_core::Device::Cpu).unwrap())],
+        vec![(
+            "other".to_string(),
+            candle_core::Tensor::zeros(3, candle_core::DType::F32, &candle_core::Device::Cpu).unwrap(),
+        )],
         None,
     )
     .unwrap();
