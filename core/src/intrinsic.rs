@@ -92,12 +92,18 @@ impl RunningMeanStd {
 
     /// Merges a batch of samples (Chan et al.'s parallel algorithm).
     pub fn update(&mut self, xs: &[f32]) {
+        let xs: Vec<f64> = xs.iter().map(|&x| f64::from(x)).collect();
+        self.update_f64(&xs);
+    }
+
+    /// [`RunningMeanStd::update`] for f64 samples (the head selector's returns).
+    pub fn update_f64(&mut self, xs: &[f64]) {
         if xs.is_empty() {
             return;
         }
         let n = xs.len() as f64;
-        let mean = xs.iter().map(|&x| x as f64).sum::<f64>() / n;
-        let var = xs.iter().map(|&x| (x as f64 - mean).powi(2)).sum::<f64>() / n;
+        let mean = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|&x| (x - mean).powi(2)).sum::<f64>() / n;
         let delta = mean - self.mean;
         let total = self.count + n;
         let m2 = self.var * self.count + var * n + delta * delta * self.count * n / total;

@@ -3,34 +3,8 @@
 
 use rand::Rng as _;
 
+use crate::intrinsic::RunningMeanStd;
 use crate::rng::Rng;
-
-/// Running mean and variance of returns (baselines' `RunningMeanStd`, which the reference uses).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-struct RunningMeanStd {
-    mean: f64,
-    var: f64,
-    count: f64,
-}
-
-impl RunningMeanStd {
-    fn new() -> Self {
-        Self { mean: 0.0, var: 1.0, count: 1e-4 }
-    }
-
-    /// Parallel-merge update with a batch of values.
-    fn update(&mut self, xs: &[f64]) {
-        let n = xs.len() as f64;
-        let batch_mean = xs.iter().sum::<f64>() / n;
-        let batch_var = xs.iter().map(|x| (x - batch_mean).powi(2)).sum::<f64>() / n;
-        let delta = batch_mean - self.mean;
-        let total = self.count + n;
-        let m2 = self.var * self.count + batch_var * n + delta * delta * self.count * n / total;
-        self.mean += delta * n / total;
-        self.var = m2 / total;
-        self.count = total;
-    }
-}
 
 /// Softmax head selector `pi = softmax(phi)` (SPEC 4.7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -106,7 +80,7 @@ impl HeadSelector {
             }
             self.first_turn = false;
         }
-        self.stats[self.current].update(&r);
+        self.stats[self.current].update_f64(&r);
         let h = self.current;
         for _ in 0..self.n_steps {
             let pi = self.probs();
