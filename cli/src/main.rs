@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod alloc;
 mod bench;
 mod checkpoint;
 mod cmd_eval;
@@ -11,11 +12,6 @@ mod cmd_train;
 mod load;
 mod policy_dir;
 mod serve;
-
-// The SAC update allocates and frees many large tensors; mimalloc is about 20% faster than glibc's
-// allocator there (measured with `adversar bench sac`).
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
 #[derive(Debug, Parser)]
@@ -42,6 +38,7 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
+    alloc::keep_freed_memory_mapped();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),

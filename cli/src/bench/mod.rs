@@ -7,6 +7,7 @@ use clap::Subcommand;
 
 mod env;
 mod sac;
+mod train;
 
 /// Benchmark subcommands.
 #[derive(Debug, Subcommand)]
@@ -19,6 +20,8 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// End-to-end training speed (env-steps/s) of the paper and quick presets.
+    Train(train::TrainBenchArgs),
 }
 
 /// Runs a benchmark subcommand.
@@ -26,6 +29,15 @@ pub fn run(cmd: BenchCommand) -> Result<ExitCode> {
     match cmd {
         BenchCommand::Env(args) => env::run(&args),
         BenchCommand::Sac { json } => sac::run(json),
+        BenchCommand::Train(args) => train::run(&args),
     }
     .map(|()| ExitCode::SUCCESS)
+}
+
+/// The thread count candle's CPU kernels use: `RAYON_NUM_THREADS`, else every core.
+fn threads() -> usize {
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

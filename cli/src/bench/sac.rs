@@ -124,13 +124,6 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
     Ok(Timings { threads, fused_coop_ms, fused_full_ms, unbatched_coop_ms, unbatched_full_ms })
 }
 
-fn all_threads() -> usize {
-    std::env::var("RAYON_NUM_THREADS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-}
-
 /// The one-thread measurements, from a child process with `RAYON_NUM_THREADS=1`.
 fn measure_one_thread_in_child() -> anyhow::Result<Timings> {
     let exe = std::env::current_exe().context("locating the current executable")?;
@@ -155,7 +148,7 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     let one = measure_one_thread_in_child()?;
-    let all = measure(all_threads())?;
+    let all = measure(super::threads())?;
     let (t_full2, t_full1, t_coop2, t_coop1) = TORCH_MS;
     let torch = |t: &Timings| if t.threads == 1 { (t_full1, t_coop1) } else { (t_full2, t_coop2) };
     if json {

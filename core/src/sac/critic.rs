@@ -5,6 +5,7 @@ use candle_core::{Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
 use super::init::{StackedLinear, scale_grad, torch_uniform};
+use super::relu::{add_relu, relu};
 use crate::Result;
 use crate::rng::Rng;
 
@@ -61,10 +62,10 @@ impl Critic {
         let b = state.dim(0)?;
         let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
         let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
-        let enc = scale_grad(&state1.matmul(&enc_w)?.relu()?, self.encoder_grad_scale)?;
+        let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
         let from_state = enc.matmul(self.fc1_state.as_tensor())?.reshape((b, n, c))?.transpose(0, 1)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
-        let h = (others.matmul(&w1)? + from_state)?.relu()?;
+        let h = add_relu(&others.matmul(&w1)?, &from_state)?;
         self.fc2.forward(&h)
     }
 

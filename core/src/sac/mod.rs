@@ -24,6 +24,7 @@ pub mod config;
 pub mod critic;
 pub mod init;
 pub mod policy;
+pub mod relu;
 pub mod selector;
 mod state;
 pub mod team;

@@ -4,6 +4,7 @@ use candle_core::{D, Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
 use super::init::{StackedLinear, scale_grad};
+use super::relu::relu;
 use crate::Result;
 use crate::rng::Rng;
 
@@ -47,8 +48,8 @@ impl Policy {
         let (t, h, p) = (self.n_team, self.n_heads, self.pol_hidden);
         let b = obs.dim(1)?;
         // SPEC 4.1: the reference scales the trunk's gradient by 1 / n_heads.
-        let x = scale_grad(&self.trunk.forward(obs)?.relu()?, self.trunk_grad_scale)?;
-        let x = self.hidden.forward(&x)?.relu()?; // [T, B, H * P]
+        let x = scale_grad(&relu(&self.trunk.forward(obs)?)?, self.trunk_grad_scale)?;
+        let x = relu(&self.hidden.forward(&x)?)?; // [T, B, H * P]
         let x = x.reshape((t, b, h, p))?.transpose(1, 2)?.contiguous()?.reshape((t * h, b, p))?;
         let logits = self.out.forward(&x)?; // [T * H, B, A]
         Ok(logits.reshape((t, h, b, logits.dim(D::Minus1)?))?)

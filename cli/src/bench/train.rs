@@ -1,0 +1,137 @@
+//! `adversar bench train`: end-to-end training speed (environment steps per second, rollouts and
+//! update cycles together) of the `paper` preset, with the `quick` preset measured in the same run
+//! and the authors' figure (9-15 env-steps/s for their code, quoted from the issue) beside it.
+//!
+//! Timing starts after the first update cycle, so the figure is the steady state: every
+//! `steps_per_update` environment steps one cycle of `N_iter,c` + `N_iter,adv` updates.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use adversar::RewardStructure;
+use adversar::train::{Case, Preset, TrainConfig, Trainer};
+use anyhow::{Context, Result};
+use clap::Args;
+use serde::Serialize;
+
+/// The authors' end-to-end training speed, env-steps/s (low, high), as the issue quotes it.
+const REFERENCE_SPS: (f64, f64) = (9.0, 15.0);
+
+/// Arguments of `adversar bench train`.
+#[derive(Debug, Args)]
+pub struct TrainBenchArgs {
+    /// Map or scenario to train on.
+    #[arg(long, default_value = "maps/training_room.txt")]
+    scenario: PathBuf,
+    /// Case study whose training scenario is used (i, ii, iii, iv).
+    #[arg(long, default_value = "iv")]
+    case: String,
+    /// Environment steps (summed over environments) to time after the first update cycle.
+    #[arg(long, default_value_t = 400)]
+    steps: u64,
+    /// Training seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One preset's measurement.
+#[derive(Debug, Serialize)]
+struct Row {
+    preset: &'static str,
+    n_envs: usize,
+    batch_size: usize,
+    updates_per_cycle: usize,
+    timed_steps: u64,
+    seconds: f64,
+    env_steps_per_s: f64,
+    /// Hours for the preset's `total_steps` at this speed.
+    hours_for_total: f64,
+    total_steps: u64,
+}
+
+// The clock rule in clippy.toml is for the core; front ends own time.
+#[allow(clippy::disallowed_methods)]
+fn measure(preset: Preset, args: &TrainBenchArgs) -> Result<Row> {
+    let base = crate::load::scenario(&args.scenario, 1, RewardStructure::Coverage)?;
+    let scenario = Case::parse(&args.case)?.training(&base)?;
+    let cfg = TrainConfig::preset(preset);
+    let (n_envs, batch_size, total_steps) = (cfg.n_envs, cfg.sac.batch_size, cfg.total_steps);
+    let updates_per_cycle = cfg.coop_updates + if scenario.adversaries().is_empty() { 0 } else { cfg.adv_updates };
+    let mut trainer = Trainer::new(cfg, scenario, args.seed)?;
+    // Warm-up: fill the buffer to one batch and run the first cycle (allocations, caches).
+    while trainer.step()?.losses.is_none() {}
+    let start_step = trainer.global_step();
+    let t0 = Instant::now();
+    while trainer.global_step() - start_step < args.steps {
+        trainer.step()?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let timed_steps = trainer.global_step() - start_step;
+    let sps = timed_steps as f64 / seconds;
+    Ok(Row {
+        preset: preset.name(),
+        n_envs,
+        batch_size,
+        updates_per_cycle,
+        timed_steps,
+        seconds,
+        env_steps_per_s: sps,
+        hours_for_total: total_steps as f64 / sps / 3600.0,
+        total_steps,
+    })
+}
+
+/// Runs the benchmark: the paper preset, then the quick one, on the same scenario.
+pub fn run(args: &TrainBenchArgs) -> Result<()> {
+    let rows = [Preset::Paper, Preset::Quick]
+        .into_iter()
+        .map(|p| measure(p, args).with_context(|| format!("benchmarking the {} preset", p.name())))
+        .collect::<Result<Vec<_>>>()?;
+    let (lo, hi) = REFERENCE_SPS;
+    if args.json {
+        let doc = serde_json::json!({
+            "bench": "train",
+            "scenario": args.scenario,
+            "case": args.case,
+            "threads": super::threads(),
+            "reference_env_steps_per_s": [lo, hi],
+            "results": rows,
+            "speedup_paper_vs_reference": [rows[0].env_steps_per_s / hi, rows[0].env_steps_per_s / lo],
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "End-to-end training, {} case {}, {} thread(s); timed after the first update cycle",
+        args.scenario.display(),
+        args.case,
+        super::threads()
+    );
+    println!(
+        "{:>7}  {:>5}  {:>6}  {:>13}  {:>8}  {:>10}  {:>18}",
+        "preset", "envs", "batch", "updates/cycle", "steps", "steps/s", "hours for total"
+    );
+    for r in &rows {
+        println!(
+            "{:>7}  {:>5}  {:>6}  {:>13}  {:>8}  {:>10.1}  {:>10.1} ({} steps)",
+            r.preset,
+            r.n_envs,
+            r.batch_size,
+            r.updates_per_cycle,
+            r.timed_steps,
+            r.env_steps_per_s,
+            r.hours_for_total,
+            r.total_steps
+        );
+    }
+    let p = &rows[0];
+    println!(
+        "paper preset vs the authors' code ({lo}-{hi} env-steps/s): {:.2}x to {:.2}x",
+        p.env_steps_per_s / hi,
+        p.env_steps_per_s / lo
+    );
+    Ok(())
+}

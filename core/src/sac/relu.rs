@@ -1,0 +1,212 @@
+//! ReLU and add-then-ReLU as candle custom ops with a one-pass backward.
+//!
+//! candle 0.11's own ReLU backward builds `(x >= 0)` as a u8 tensor, converts it to f32 and
+//! multiplies: four passes and three allocations over the critic's `[n_nets, B, C]` activations,
+//! the largest tensors of an update. These ops do one pass each way; `add_relu` also reads its
+//! second operand through its strides, so the critic's transposed state projection is never
+//! copied in the forward pass. The gradient is PyTorch's: 0 where the output is 0.
+//! No crate offers fused CPU element-wise kernels for candle, hence these few lines by hand.
+
+use candle_core::backend::BackendStorage;
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Shape, Tensor};
+
+use crate::Result;
+
+/// `max(x, 0)`, with gradient `g * (y > 0)`.
+pub fn relu(x: &Tensor) -> Result<Tensor> {
+    Ok(x.apply_op1(Relu)?)
+}
+
+/// `max(a + b, 0)` for two tensors of one shape (`b` may be strided, e.g. transposed), with
+/// gradient `g * (y > 0)` to both.
+pub fn add_relu(a: &Tensor, b: &Tensor) -> Result<Tensor> {
+    Ok(a.apply_op2(b, AddRelu)?)
+}
+
+struct Relu;
+
+impl CustomOp1 for Relu {
+    fn name(&self) -> &'static str {
+        "adversar-relu"
+    }
+
+    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+        let x = read_f32(storage, layout, self.name())?;
+        let out = x.iter().map(|v| v.max(0.0)).collect();
+        Ok((CpuStorage::F32(out), layout.shape().clone()))
+    }
+
+    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> candle_core::Result<Option<Tensor>> {
+        Ok(Some(grad_res.apply_op2_no_bwd(res, &MaskByPositive)?))
+    }
+}
+
+struct AddRelu;
+
+impl CustomOp2 for AddRelu {
+    fn name(&self) -> &'static str {
+        "adversar-add-relu"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        same_shape(l1, l2, self.name())?;
+        let mut out = read_f32(s1, l1, self.name())?.into_owned();
+        let b = f32_slice(s2, self.name())?;
+        let mut i = 0;
+        for_each_block(l2, |start, len| {
+            for (o, v) in out[i..i + len].iter_mut().zip(&b[start..start + len]) {
+                *o = (*o + v).max(0.0);
+            }
+            i += len;
+        });
+        Ok((CpuStorage::F32(out), l1.shape().clone()))
+    }
+
+    fn bwd(
+        &self,
+        _a: &Tensor,
+        _b: &Tensor,
+        res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let g = grad_res.apply_op2_no_bwd(res, &MaskByPositive)?;
+        Ok((Some(g.clone()), Some(g)))
+    }
+}
+
+/// `g * (y > 0)`: the backward of both ops, given the gradient and the forward output.
+struct MaskByPositive;
+
+impl CustomOp2 for MaskByPositive {
+    fn name(&self) -> &'static str {
+        "adversar-relu-grad"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        same_shape(l1, l2, self.name())?;
+        let g = read_f32(s1, l1, self.name())?;
+        let y = read_f32(s2, l2, self.name())?;
+        let out = g.iter().zip(y.iter()).map(|(&g, &y)| if y > 0.0 { g } else { 0.0 }).collect();
+        Ok((CpuStorage::F32(out), l1.shape().clone()))
+    }
+}
+
+fn same_shape(l1: &Layout, l2: &Layout, op: &'static str) -> candle_core::Result<()> {
+    if l1.shape() == l2.shape() {
+        Ok(())
+    } else {
+        Err(candle_core::Error::ShapeMismatchBinaryOp { lhs: l1.shape().clone(), rhs: l2.shape().clone(), op })
+    }
+}
+
+fn f32_slice<'a>(s: &'a CpuStorage, op: &'static str) -> candle_core::Result<&'a [f32]> {
+    match s {
+        CpuStorage::F32(v) => Ok(v),
+        other => Err(candle_core::Error::UnsupportedDTypeForOp(other.dtype(), op)),
+    }
+}
+
+/// The elements of `s` in `l`'s logical order: borrowed when contiguous, gathered otherwise.
+fn read_f32<'a>(s: &'a CpuStorage, l: &Layout, op: &'static str) -> candle_core::Result<std::borrow::Cow<'a, [f32]>> {
+    let v = f32_slice(s, op)?;
+    if let Some((start, end)) = l.contiguous_offsets() {
+        return Ok(std::borrow::Cow::Borrowed(&v[start..end]));
+    }
+    let mut out = Vec::with_capacity(l.shape().elem_count());
+    for_each_block(l, |start, len| out.extend_from_slice(&v[start..start + len]));
+    Ok(std::borrow::Cow::Owned(out))
+}
+
+/// Calls `f(start, len)` for each run of `l` along its last dimension, in logical order
+/// (runs of length 1 when the last stride is not 1). candle keeps its own block iterator private.
+fn for_each_block(l: &Layout, mut f: impl FnMut(usize, usize)) {
+    let (dims, stride) = (l.dims(), l.stride());
+    if l.shape().elem_count() == 0 {
+        return;
+    }
+    let Some((&last, outer)) = dims.split_last() else {
+        return f(l.start_offset(), 1);
+    };
+    let (len, step) = if stride[dims.len() - 1] == 1 { (last, 0) } else { (1, stride[dims.len() - 1]) };
+    let mut index = vec![0usize; outer.len()];
+    loop {
+        let base = l.start_offset() + index.iter().zip(stride).map(|(i, s)| i * s).sum::<usize>();
+        if len == last {
+            f(base, len);
+        } else {
+            for k in 0..last {
+                f(base + k * step, 1);
+            }
+        }
+        // Odometer over the outer dimensions, last one fastest.
+        let mut d = outer.len();
+        loop {
+            if d == 0 {
+                return;
+            }
+            d -= 1;
+            index[d] += 1;
+            if index[d] < outer[d] {
+                break;
+            }
+            index[d] = 0;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use candle_core::{Device, Var};
+
+    use super::*;
+
+    fn t(v: &[f32], shape: (usize, usize)) -> Tensor {
+        Tensor::from_slice(v, shape, &Device::Cpu).unwrap()
+    }
+
+    #[test]
+    fn relu_forward_and_gradient_match_the_definition() {
+        let x = Var::from_tensor(&t(&[-2.0, -0.0, 0.5, 3.0, 0.0, -1.0], (2, 3))).unwrap();
+        let y = relu(x.as_tensor()).unwrap();
+        assert_eq!(y.flatten_all().unwrap().to_vec1::<f32>().unwrap(), [0.0, 0.0, 0.5, 3.0, 0.0, 0.0]);
+        let w = t(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0], (2, 3));
+        let grads = (y * &w).unwrap().sum_all().unwrap().backward().unwrap();
+        let g = grads.get(x.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        // PyTorch's rule: zero gradient where the input is <= 0.
+        assert_eq!(g, [0.0, 0.0, 3.0, 4.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn add_relu_reads_a_transposed_operand_and_sends_the_gradient_to_both() {
+        let a = Var::from_tensor(&t(&[1.0, -1.0, 2.0, -3.0, 0.5, 0.0], (2, 3))).unwrap();
+        let b_src = Var::from_tensor(&t(&[0.0, 1.0, 2.0, -4.0, 0.5, 1.0], (3, 2))).unwrap();
+        let b = b_src.as_tensor().t().unwrap(); // [2, 3], strided
+        let y = add_relu(a.as_tensor(), &b).unwrap();
+        let expected = (a.as_tensor() + &b).unwrap().relu().unwrap();
+        assert_eq!(y.to_vec2::<f32>().unwrap(), expected.to_vec2::<f32>().unwrap());
+        let grads = y.sum_all().unwrap().backward().unwrap();
+        let ga = grads.get(a.as_tensor()).unwrap().to_vec2::<f32>().unwrap();
+        let gb = grads.get(b_src.as_tensor()).unwrap().to_vec2::<f32>().unwrap();
+        let mask: Vec<Vec<f32>> = expected
+            .to_vec2::<f32>()
+            .unwrap()
+            .iter()
+            .map(|r| r.iter().map(|&v| f32::from(v > 0.0)).collect())
+            .collect();
+        assert_eq!(ga, mask);
+        let mask_t: Vec<Vec<f32>> = (0..3).map(|j| (0..2).map(|i| mask[i][j]).collect()).collect();
+        assert_eq!(gb, mask_t);
+    }
+}
