@@ -30,6 +30,10 @@ struct Timings {
     threads: usize,
     fused_coop_ms: f64,
     fused_full_ms: f64,
+    /// Process CPU time per fused update (all threads summed): robust to a busy machine,
+    /// where wall time also counts waiting for a core.
+    fused_coop_cpu_ms: f64,
+    fused_full_cpu_ms: f64,
     unbatched_coop_ms: f64,
     unbatched_full_ms: f64,
 }
@@ -73,18 +77,28 @@ fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
 
 // The clock rule in clippy.toml is for the core; front ends own time.
 #[allow(clippy::disallowed_methods)]
-fn median_ms(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+fn median_ms(f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+    Ok(median_wall_and_cpu_ms(f)?.0)
+}
+
+/// Median wall-clock and median process-CPU milliseconds per call.
+#[allow(clippy::disallowed_methods)]
+fn median_wall_and_cpu_ms(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<(f64, f64)> {
     for _ in 0..WARMUP {
         f()?;
     }
-    let mut ms = Vec::with_capacity(REPS);
+    let (mut wall, mut cpu) = (Vec::with_capacity(REPS), Vec::with_capacity(REPS));
     for _ in 0..REPS {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_time::ProcessTime::now());
         f()?;
-        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        cpu.push(c0.elapsed().as_secs_f64() * 1e3);
+        wall.push(t0.elapsed().as_secs_f64() * 1e3);
     }
-    ms.sort_by(f64::total_cmp);
-    Ok(ms[REPS / 2])
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[REPS / 2]
+    };
+    Ok((median(wall), median(cpu)))
 }
 
 fn measure(threads: usize) -> anyhow::Result<Timings> {
@@ -100,8 +114,8 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
         coop.update(&batch, Some(OtherTeam { team: adv, head: 0 }), 0.1, 0, rng)?;
         Ok(())
     };
-    let fused_coop_ms = median_ms(|| coop_step(&mut coop, &adv, &mut rng))?;
-    let fused_full_ms = median_ms(|| {
+    let (fused_coop_ms, fused_coop_cpu_ms) = median_wall_and_cpu_ms(|| coop_step(&mut coop, &adv, &mut rng))?;
+    let (fused_full_ms, fused_full_cpu_ms) = median_wall_and_cpu_ms(|| {
         coop_step(&mut coop, &adv, &mut rng)?;
         adv.update(&batch, Some(OtherTeam { team: &coop, head: 0 }), 0.0, 0, &mut rng)?;
         Ok(())
@@ -121,7 +135,15 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
         u_adv.update_with_draws(&batch, Some((&u_coop, 0)), 0.0, &d)?;
         Ok(())
     })?;
-    Ok(Timings { threads, fused_coop_ms, fused_full_ms, unbatched_coop_ms, unbatched_full_ms })
+    Ok(Timings {
+        threads,
+        fused_coop_ms,
+        fused_full_ms,
+        fused_coop_cpu_ms,
+        fused_full_cpu_ms,
+        unbatched_coop_ms,
+        unbatched_full_ms,
+    })
 }
 
 /// The one-thread measurements, from a child process with `RAYON_NUM_THREADS=1`.
@@ -160,6 +182,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
                     "threads": t.threads,
                     "fused_coop_ms": t.fused_coop_ms,
                     "fused_full_ms": t.fused_full_ms,
+                    "fused_coop_cpu_ms": t.fused_coop_cpu_ms,
+                    "fused_full_cpu_ms": t.fused_full_cpu_ms,
                     "unbatched_coop_ms": t.unbatched_coop_ms,
                     "unbatched_full_ms": t.unbatched_full_ms,
                     "pytorch_coop_ms": tc,
@@ -181,17 +205,17 @@ pub fn run(json: bool) -> anyhow::Result<()> {
     }
     println!("SAC update, reference sizes (2 coop + 1 adversary, batch 1024), median of {REPS}, ms/update");
     println!(
-        "{:>7}  {:>22}  {:>10}  {:>8}  {:>9}  {:>8}",
-        "threads", "what", "fused", "pytorch", "x pytorch", "x loops"
+        "{:>7}  {:>22}  {:>10}  {:>8}  {:>8}  {:>9}  {:>8}",
+        "threads", "what", "fused", "cpu ms", "pytorch", "x pytorch", "x loops"
     );
     for t in [&one, &all] {
         let (tf, tc) = torch(t);
-        for (what, fused, loops, pt) in [
-            ("cooperative only", t.fused_coop_ms, t.unbatched_coop_ms, tc),
-            ("cooperative+adversary", t.fused_full_ms, t.unbatched_full_ms, tf),
+        for (what, fused, cpu, loops, pt) in [
+            ("cooperative only", t.fused_coop_ms, t.fused_coop_cpu_ms, t.unbatched_coop_ms, tc),
+            ("cooperative+adversary", t.fused_full_ms, t.fused_full_cpu_ms, t.unbatched_full_ms, tf),
         ] {
             println!(
-                "{:>7}  {what:>22}  {fused:>10.1}  {pt:>8.0}  {:>9.2}  {:>8.2}",
+                "{:>7}  {what:>22}  {fused:>10.1}  {cpu:>8.1}  {pt:>8.0}  {:>9.2}  {:>8.2}",
                 t.threads,
                 pt / fused,
                 loops / fused
@@ -202,5 +226,6 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         "(unbatched loops: cooperative only {:.1} / {:.1} ms, full {:.1} / {:.1} ms at 1 / {} threads)",
         one.unbatched_coop_ms, all.unbatched_coop_ms, one.unbatched_full_ms, all.unbatched_full_ms, all.threads
     );
+    println!("(cpu ms: process CPU time per update, all threads summed; wall time also counts waiting for a core)");
     Ok(())
 }
