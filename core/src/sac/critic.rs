@@ -63,7 +63,10 @@ impl Critic {
         let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
         let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
         let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
-        let from_state = enc.matmul(self.fc1_state.as_tensor())?.reshape((b, n, c))?.transpose(0, 1)?;
+        // Every net's state projection as one batched matmul `[n, B, C] @ [n, C, C]` over the
+        // shared encoding (broadcast, not copied): the result is already net-major.
+        let w_state = self.fc1_state.as_tensor().reshape((c, n, c))?.transpose(0, 1)?;
+        let from_state = enc.unsqueeze(0)?.broadcast_as((n, b, c))?.matmul(&w_state)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
         let h = add_relu(&others.matmul(&w1)?, &from_state)?;
         self.fc2.forward(&h)
