@@ -2,6 +2,8 @@
 # Clicks the served page in real headless Chromium (Debian's package) driven by playwright-core.
 # Idempotent: installs chromium and the npm dependencies when missing, builds the CLI, and runs
 # tests/browser with node's test runner. `adversar serve` builds the wasm bundle if it is stale.
+# The CLI comes from the native test build (`cargo test --workspace --no-run`, as test.sh runs
+# it): `cargo build -p adversar-cli` alone resolves other features and recompiles candle.
 # Screenshots go to $SCREENSHOT_DIR (default out/browser-screenshots); the test prints the folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,8 +21,8 @@ if [ ! -d tests/browser/node_modules/playwright-core ]; then
 fi
 
 target_dir="$(realpath -m "${CARGO_TARGET_DIR:-target}")"
-echo "==> building the CLI"
-cargo build --locked -p adversar-cli
+echo "==> the CLI, from the workspace's test build"
+cargo test --workspace --locked --no-run
 export ADVERSAR_BIN="$target_dir/debug/adversar"
 export ADVERSAR_ROOT="$PWD"
 export SCREENSHOT_DIR="$(realpath -m "${SCREENSHOT_DIR:-out/browser-screenshots}")"

@@ -4,11 +4,19 @@
 // The editor's model is a grid of characters in the reference map format ('#' wall, ' ' floor,
 // '1'-'9' agent starts, 'A'-'H' targets), plus one role per start digit. Every edit re-validates
 // the map in Rust, which reports every bad cell with its reason; the page highlights them.
+//
+// Policies are classical baselines by name, pretrained policies (`pretrained:<folder>`, their
+// manifest and weights fetched from the server) or the one trained here (`trained`, sent back by
+// the training worker). Compare mode plays a second simulation with another team policy on the
+// same map and seed, stepped in lockstep with the first.
 
-import init, { Sim, validateMap, policyNames, version } from './pkg/adversar_wasm.js';
+import init, { PolicyFile, Sim, validateMap, policyNames, version } from './pkg/adversar_wasm.js';
 
 const MAX_SIDE = 64;
 const CANVAS_PX = 640;
+/** Each board's size when two are shown side by side. */
+const COMPARE_PX = 420;
+const TRAINED = 'trained';
 const SPEEDS = [1, 2, 5, 10, 20, 50, 200, Infinity];
 const LABELS = {
   random: 'random walk',
@@ -26,8 +34,17 @@ const $ = (id) => document.getElementById(id);
 
 /** The editor: a grid of cell characters and the role of each start digit. */
 const editor = { grid: [], roles: {}, env: null, name: 'page' };
-/** Everything about the running simulation. */
-const run = { sim: null, frame: null, playing: false, budget: 0, last: 0, seed: 7 };
+/** Everything about the running simulation; `simB`/`frameB` are compare mode's second board. */
+const run = { sim: null, frame: null, simB: null, frameB: null, playing: false, budget: 0, last: 0, seed: 7 };
+/**
+ * Trained policies by select value: `{ name, manifest (text), info (parsed), weights (Uint8Array,
+ * fetched on first use), file (the PolicyFile handle) }`.
+ */
+const learned = new Map();
+/** The training run in the worker: its curve points and progress. */
+const training = {
+  worker: null, state: 'idle', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, head: '-', dirty: true,
+};
 let problems = [];
 let drag = null;
 
@@ -176,44 +193,90 @@ function status(text, error = false) {
 
 function stopSim() {
   pause();
-  if (run.sim) run.sim.free();
+  for (const key of ['sim', 'simB']) if (run[key]) run[key].free();
   run.sim = null;
   run.frame = null;
+  run.simB = null;
+  run.frameB = null;
   showStats();
 }
 
-/** Builds the simulation from the editor if there is none; false when the map is invalid. */
-function ensureSim() {
+const isLearned = (value) => value === TRAINED || value.startsWith('pretrained:');
+const comparing = () => $('compare').checked;
+
+/** Fetches the weights of every trained policy the selects name, so building a Sim can be synchronous. */
+async function preparePolicies() {
+  const values = [$('coop-policy').value, $('adv-policy').value];
+  if (comparing()) values.push($('compare-policy').value);
+  for (const value of values.filter(isLearned)) {
+    const entry = learned.get(value);
+    if (!entry || entry.file) continue;
+    status(`loading ${entry.name} ...`);
+    const response = await fetch(`pretrained/${encodeURIComponent(entry.name)}/policy.safetensors`);
+    if (!response.ok) throw new Error(`pretrained/${entry.name}/policy.safetensors: HTTP ${response.status}`);
+    entry.weights = new Uint8Array(await response.arrayBuffer());
+    entry.file = new PolicyFile(entry.name, entry.manifest, entry.weights);
+  }
+}
+
+/** A simulation of the editor's scenario with the given team and adversary policies. */
+function buildSim(coop, adversary) {
+  const roles = roleList();
+  const sim = editor.env
+    ? Sim.fromScenario(JSON.stringify({ name: editor.name, map_inline: mapText(), roles, env: editor.env, seed: run.seed }))
+    : new Sim(mapText(), roles);
+  try {
+    sim.setPolicies(isLearned(coop) ? 'nearest' : coop, isLearned(adversary) ? 'none' : adversary);
+    if (isLearned(coop)) sim.usePolicy('cooperative', learned.get(coop).file);
+    if (isLearned(adversary)) sim.usePolicy('adversary', learned.get(adversary).file);
+    sim.reset(run.seed);
+    return sim;
+  } catch (e) {
+    sim.free();
+    throw e;
+  }
+}
+
+/** Builds the simulations from the editor if there are none; false when that is impossible. */
+async function ensureSim() {
   if (run.sim) return true;
   if (problems.length) {
     status('the map has problems; fix the highlighted cells first', true);
     return false;
   }
   try {
-    const roles = roleList();
-    if (editor.env) {
-      const file = { name: editor.name, map_inline: mapText(), roles, env: editor.env, seed: run.seed };
-      run.sim = Sim.fromScenario(JSON.stringify(file));
-    } else {
-      run.sim = new Sim(mapText(), roles);
-    }
-    run.sim.setPolicies($('coop-policy').value, $('adv-policy').value);
-    run.sim.reset(run.seed);
+    await preparePolicies();
+    if (run.sim) return true;
+    run.sim = buildSim($('coop-policy').value, $('adv-policy').value);
     run.frame = run.sim.frame();
+    if (comparing()) {
+      run.simB = buildSim($('compare-policy').value, $('adv-policy').value);
+      run.frameB = run.simB.frame();
+    }
+    status(describeRun());
     return true;
   } catch (e) {
-    run.sim = null;
+    stopSim();
     status(e.message, true);
     return false;
   }
 }
 
-function resetSim(seed) {
+function describeRun() {
+  const name = (id) => $(id).selectedOptions[0]?.textContent ?? $(id).value;
+  const b = comparing() ? ` vs ${name('compare-policy')}` : '';
+  return `team ${name('coop-policy')}${b}; adversary ${name('adv-policy')}; seed ${run.seed}`;
+}
+
+async function resetSim(seed) {
   run.seed = seed >>> 0;
   $('seed').value = run.seed;
-  if (!ensureSim()) return;
-  run.sim.reset(run.seed);
-  run.frame = run.sim.frame();
+  if (!(await ensureSim())) return;
+  for (const [sim, key] of [[run.sim, 'frame'], [run.simB, 'frameB']]) {
+    if (!sim) continue;
+    sim.reset(run.seed);
+    run[key] = sim.frame();
+  }
   saveHash();
   showStats();
   draw();
@@ -223,6 +286,7 @@ function saveHash() {
   const state = {
     v: 1, map: mapText(), roles: roleList(), coop: $('coop-policy').value,
     adversary: $('adv-policy').value, seed: run.seed, env: editor.env,
+    compare: comparing() ? $('compare-policy').value : null,
   };
   const bytes = new TextEncoder().encode(JSON.stringify(state));
   let bin = '';
@@ -244,6 +308,8 @@ function loadHash() {
     editor.env = state.env || null;
     selectIfKnown('coop-policy', state.coop);
     selectIfKnown('adv-policy', state.adversary);
+    $('compare').checked = Boolean(state.compare);
+    if (state.compare) selectIfKnown('compare-policy', state.compare);
     run.seed = (state.seed ?? 7) >>> 0;
     $('seed').value = run.seed;
     return true;
@@ -261,9 +327,11 @@ function selectIfKnown(id, value) {
 // ---------------------------------------------------------------------------------------------
 // Playing.
 
-function play() {
-  if (!ensureSim()) return;
-  if (run.sim.over) resetSim(run.seed);
+const allOver = () => run.sim.over && (!run.simB || run.simB.over);
+
+async function play() {
+  if (!(await ensureSim())) return;
+  if (allOver()) await resetSim(run.seed);
   run.playing = true;
   run.budget = 0;
   run.last = performance.now();
@@ -275,20 +343,36 @@ function pause() {
   $('play').textContent = 'Play';
 }
 
-function stepOnce() {
-  if (!ensureSim()) return;
-  pause();
-  run.sim.step();
+/** Takes `n` steps on every board (lockstep: each board stops at its own end). */
+function advance(n) {
+  run.sim.run(n);
+  if (run.simB) run.simB.run(n);
+}
+
+function refreshFrames() {
   run.frame = run.sim.frame();
+  if (run.simB) run.frameB = run.simB.frame();
+}
+
+async function stepOnce() {
+  if (!(await ensureSim())) return;
+  pause();
+  advance(1);
+  refreshFrames();
   afterSteps();
+}
+
+function outcome(f) {
+  return f.flowTime !== undefined ? `flow time ${f.flowTime} steps` : `ended at step ${f.step} with targets missing`;
 }
 
 function afterSteps() {
   showStats();
-  if (run.frame.over) {
+  if (allOver()) {
     pause();
     const f = run.frame;
-    status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
+    if (run.frameB) status(`A: ${outcome(f)}; B: ${outcome(run.frameB)}`);
+    else status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
       : `episode ended at step ${f.step} with targets missing`);
   }
   draw();
@@ -301,19 +385,25 @@ function tick(now) {
     if (speed === Infinity) {
       // As fast as possible while leaving the frame budget for drawing.
       const started = performance.now();
-      while (performance.now() - started < 10 && !run.sim.over) run.sim.run(50);
+      while (performance.now() - started < 10 && !allOver()) advance(50);
     } else {
       run.budget += dt * speed;
       const n = Math.floor(run.budget);
       run.budget -= n;
-      if (n > 0) run.sim.run(n);
+      if (n > 0) advance(n);
     }
-    run.frame = run.sim.frame();
+    refreshFrames();
     afterSteps();
   }
+  if (training.dirty) drawCurves();
   run.last = now;
+  frames += 1;
   requestAnimationFrame(tick);
 }
+
+/** Animation frames drawn since the page opened (the browser tests read it). */
+let frames = 0;
+window.adversarFrames = () => frames;
 
 function showStats() {
   const f = run.frame;
@@ -322,6 +412,10 @@ function showStats() {
   $('stat-oracle').textContent = f && f.oracle !== undefined ? f.oracle : '-';
   $('stat-head').textContent = f ? f.head : '-';
   $('stat-seed').textContent = f ? f.seed : '-';
+  const b = run.frameB;
+  $('stat-flow-b').textContent = b && b.flowTime !== undefined ? b.flowTime : '-';
+  $('stat-step-b').textContent = b ? b.step : '-';
+  $('stat-head-b').textContent = b ? b.head : '-';
   const body = $('targets');
   const ls = letters();
   body.replaceChildren(...ls.map((letter, m) => {
@@ -347,11 +441,21 @@ function showStats() {
 // Drawing.
 
 function cellSize() {
-  return Math.max(4, Math.floor(CANVAS_PX / Math.max(rows(), cols())));
+  const px = comparing() ? COMPARE_PX : CANVAS_PX;
+  return Math.max(4, Math.floor(px / Math.max(rows(), cols())));
 }
 
+/** Draws board A (with the editor's problems) and, in compare mode, board B. */
 function draw() {
-  const canvas = $('grid');
+  drawBoard($('grid'), run.frame, true);
+  $('board-b').hidden = !comparing();
+  if (comparing()) drawBoard($('grid-b'), run.frameB, false);
+  $('caption-a').textContent = comparing() ? `A: ${$('coop-policy').selectedOptions[0]?.textContent ?? ''}` : '';
+  $('caption-b').textContent = comparing() ? `B: ${$('compare-policy').selectedOptions[0]?.textContent ?? ''}` : '';
+  if (!document.body.dataset.firstFrameMs) document.body.dataset.firstFrameMs = performance.now().toFixed(0);
+}
+
+function drawBoard(canvas, f, editable) {
   const s = cellSize();
   const w = cols() * s;
   const h = rows() * s;
@@ -359,7 +463,6 @@ function draw() {
   const g = canvas.getContext('2d');
   g.fillStyle = COLORS.floor;
   g.fillRect(0, 0, w, h);
-  const f = run.frame;
   const heat = f && $('heatmap').checked ? f.visits : null;
   const maxHeat = heat ? Math.max(1, ...heat) : 1;
   for (let r = 0; r < rows(); r++) {
@@ -381,6 +484,7 @@ function draw() {
     }
   }
   if (f) drawFrame(g, f, s); else drawEditorEntities(g, s);
+  if (!editable) return;
   for (const p of problems) {
     if (p.row === undefined || p.row === null) continue;
     const c = p.col ?? 0;
@@ -574,8 +678,8 @@ function download(name, text, type) {
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
 
-function exportScenario() {
-  if (!ensureSim()) return;
+async function exportScenario() {
+  if (!(await ensureSim())) return;
   download(`${editor.name}.json`, run.sim.scenarioJson(), 'application/json');
 }
 
@@ -599,8 +703,20 @@ async function loadShippedMap(name) {
 
 let worker = null;
 
-function evaluate() {
+/** What the worker needs to rebuild a trained policy: its name, manifest text and weights. */
+function policyJob(value) {
+  if (!isLearned(value)) return null;
+  const { name, manifest, weights } = learned.get(value);
+  return { name, manifest, weights };
+}
+
+async function evaluate() {
   if (problems.length) return status('fix the map first', true);
+  try {
+    await preparePolicies();
+  } catch (e) {
+    return status(e.message, true);
+  }
   if (!worker) {
     worker = new Worker('worker.js', { type: 'module' });
     worker.onmessage = ({ data }) => {
@@ -622,8 +738,10 @@ function evaluate() {
     map: mapText(),
     roles: roleList(),
     env: editor.env,
-    cooperative: $('coop-policy').value,
-    adversary: $('adv-policy').value,
+    cooperative: isLearned($('coop-policy').value) ? 'nearest' : $('coop-policy').value,
+    adversary: isLearned($('adv-policy').value) ? 'none' : $('adv-policy').value,
+    cooperativeFile: policyJob($('coop-policy').value),
+    adversaryFile: policyJob($('adv-policy').value),
     episodes: Math.max(1, Math.min(1000, Number($('eval-n').value) || 1)),
     seed: run.seed,
   });
@@ -632,33 +750,229 @@ function evaluate() {
 // ---------------------------------------------------------------------------------------------
 // Start-up.
 
-function fillPolicies(pretrained) {
+/** The label of a trained policy: its case and the map it was trained on. */
+function learnedLabel(info) {
+  const how = info.case ? `case ${info.case}` : `${info.steps} steps`;
+  return `${info.name} (${how}, trained on ${info.trainingMap})`;
+}
+
+/** Fills the three policy selects: baselines, then pretrained policies, then the one trained here. */
+function fillPolicies() {
   const names = policyNames();
-  const fill = (id, list, preferred) => {
+  const fill = (id, list, side) => {
     const select = $(id);
+    const keep = select.value;
     select.replaceChildren(...list.map((n) => new Option(LABELS[n] || n, n)));
-    if (list.includes(preferred)) select.value = preferred;
+    const fits = [...learned.entries()].filter(([, e]) => (side === 'adversary' ? e.info.adversary : e.info.cooperative).length);
+    const pretrained = fits.filter(([value]) => value !== TRAINED);
     if (pretrained.length) {
-      // Learned policies need the learner in the bundle, which has not landed yet.
       const group = document.createElement('optgroup');
-      group.label = 'pretrained (needs the learner)';
-      for (const p of pretrained) {
-        const o = new Option(p, `pretrained:${p}`);
-        o.disabled = true;
-        group.append(o);
-      }
+      group.label = 'pretrained';
+      for (const [value, e] of pretrained) group.append(new Option(learnedLabel(e.info), value));
       select.append(group);
     }
+    const trained = fits.find(([value]) => value === TRAINED);
+    const here = new Option(trained ? learnedLabel(trained[1].info) : 'trained here (train one below)', TRAINED);
+    here.disabled = !trained;
+    select.append(here);
+    if ([...select.options].some((o) => o.value === keep && !o.disabled)) select.value = keep;
   };
-  fill('coop-policy', names.cooperative, 'nearest');
-  fill('adv-policy', names.adversary, 'shadow');
+  fill('coop-policy', names.cooperative, 'cooperative');
+  fill('adv-policy', names.adversary, 'adversary');
+  fill('compare-policy', names.cooperative, 'cooperative');
 }
+
+/** Reads `pretrained/index.json` and each listed folder's manifest (the weights come on first use). */
+async function loadPretrainedList() {
+  const folders = await fetchJson('pretrained/index.json', []);
+  await Promise.all(folders.map(async (name) => {
+    const response = await fetch(`pretrained/${encodeURIComponent(name)}/manifest.json`);
+    if (!response.ok) return;
+    const manifest = await response.text();
+    const m = JSON.parse(manifest);
+    const digits = (agents) => agents.map((i) => i + 1);
+    const info = {
+      name, case: m.case, trainingMap: m.scenario?.name ?? 'unnamed', steps: m.steps,
+      cooperative: digits(m.coop_agents), adversary: digits(m.adversary_agents),
+    };
+    learned.set(`pretrained:${name}`, { name, manifest, info, weights: null, file: null });
+  }));
+  // Promise.all finishes in any order; list them sorted.
+  const sorted = [...learned.entries()].sort(([a], [b]) => a.localeCompare(b));
+  learned.clear();
+  for (const [k, v] of sorted) learned.set(k, v);
+}
+
+function showPolicyInfo() {
+  const lines = [];
+  for (const [label, id] of [['team', 'coop-policy'], ['adversary', 'adv-policy']]) {
+    const e = learned.get($(id).value);
+    if (!e) continue;
+    const adv = e.info.adversary.length ? `, adversary ${e.info.adversary.join(', ')}` : '';
+    lines.push(`${label}: ${learnedLabel(e.info)}; agents ${e.info.cooperative.join(', ')}${adv}`);
+  }
+  $('policy-info').textContent = lines.join('\n');
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training in the worker: the quick preset, live curves, pause/resume/stop, the result at once.
+
+function trainWorker() {
+  if (training.worker) return training.worker;
+  training.worker = new Worker('worker.js', { type: 'module' });
+  training.worker.onmessage = ({ data }) => onTraining(data);
+  return training.worker;
+}
+
+async function startTraining() {
+  if (problems.length) return status('fix the map first', true);
+  let sim;
+  try {
+    sim = buildSim('nearest', 'none');
+  } catch (e) {
+    return status(e.message, true);
+  }
+  const scenario = sim.scenarioJson();
+  sim.free();
+  training.points = [];
+  training.globalStep = 0;
+  training.stepsPerSecond = 0;
+  training.state = 'starting';
+  training.dirty = true;
+  const totalSteps = Math.max(100, Math.min(1_000_000, Number($('train-steps').value) || 30_000));
+  trainWorker().postMessage({ command: 'train', scenario, seed: run.seed, totalSteps });
+  showTraining();
+}
+
+function onTraining(data) {
+  if (data.status === 'started') {
+    training.state = 'training';
+    training.totalSteps = data.totalSteps;
+  } else if (data.status === 'training') {
+    training.globalStep = data.globalStep;
+    training.totalSteps = data.totalSteps;
+    training.stepsPerSecond = data.stepsPerSecond;
+    training.head = data.head;
+    for (const e of data.episodes) {
+      training.points.push({ x: e.globalStep, ret: e.coopReturn, flow: e.flowTime ?? e.length, found: e.flowTime !== undefined });
+    }
+    training.dirty = true;
+  } else if (data.status === 'paused') training.state = 'paused';
+  else if (data.status === 'resumed') training.state = 'training';
+  else if (data.status === 'stopped') training.state = 'done';
+  else if (data.status === 'policy') receivePolicy(data);
+  else if (data.status === 'error') {
+    training.state = 'error';
+    $('train-status').textContent = `error: ${data.message}`;
+  }
+  showTraining();
+}
+
+/** The worker sent the policy as trained so far: offer it in the selects and for download. */
+function receivePolicy({ manifest, weights, globalStep, last }) {
+  const old = learned.get(TRAINED);
+  if (old && old.file) old.file.free();
+  const file = new PolicyFile('trained here', manifest, weights);
+  const raw = file.info();
+  const info = { ...raw, name: 'trained here', case: null };
+  learned.set(TRAINED, { name: 'trained here', manifest, info, weights, file });
+  fillPolicies();
+  if (last) {
+    // Play it at once: the finished run becomes the team policy.
+    $('coop-policy').value = TRAINED;
+    stopSim();
+    saveHash();
+    showPolicyInfo();
+    draw();
+    status(`trained policy ready after ${globalStep} steps: it is now the team policy`);
+  } else if ([$('coop-policy').value, $('adv-policy').value, $('compare-policy').value].includes(TRAINED)) {
+    stopSim();
+    draw();
+  }
+  $('download-weights').disabled = false;
+  $('download-manifest').disabled = false;
+}
+
+function showTraining() {
+  const t = training;
+  const busy = t.state === 'training' || t.state === 'paused' || t.state === 'starting';
+  $('train-start').disabled = busy;
+  $('train-pause').disabled = !busy;
+  $('train-pause').textContent = t.state === 'paused' ? 'Resume' : 'Pause';
+  $('train-stop').disabled = !busy;
+  $('train-progress').max = Math.max(1, t.totalSteps);
+  $('train-progress').value = t.globalStep;
+  if (t.state !== 'error') {
+    const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
+    $('train-status').textContent = t.state === 'idle' ? 'quick preset on this map and seed'
+      : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes`;
+  }
+}
+
+/** Return and flow time per finished training episode, with a running mean, on one canvas. */
+function drawCurves() {
+  training.dirty = false;
+  const canvas = $('train-curve');
+  canvas.dataset.points = String(training.points.length);
+  const g = canvas.getContext('2d');
+  const { width: w, height: h } = canvas;
+  g.fillStyle = '#0b0f14';
+  g.fillRect(0, 0, w, h);
+  const half = h / 2;
+  const xMax = Math.max(1, training.totalSteps, ...training.points.map((p) => p.x));
+  const series = [
+    { key: 'ret', label: 'return', color: COLORS.coop, top: 0 },
+    { key: 'flow', label: 'flow time (episode length if not all found)', color: COLORS.found, top: half },
+  ];
+  g.font = '11px system-ui, sans-serif';
+  g.textBaseline = 'top';
+  for (const { key, label, color, top } of series) {
+    const ys = training.points.map((p) => p[key]);
+    const lo = ys.length ? Math.min(...ys) : 0;
+    const hi = ys.length ? Math.max(...ys) : 1;
+    const span = hi - lo || 1;
+    const px = (x) => 30 + ((w - 36) * x) / xMax;
+    const py = (y) => top + half - 6 - ((half - 22) * (y - lo)) / span;
+    g.strokeStyle = COLORS.grid;
+    g.strokeRect(30.5, top + 16.5, w - 36, half - 22);
+    g.fillStyle = COLORS.wall;
+    g.fillText(`${label}  [${lo.toFixed(1)} .. ${hi.toFixed(1)}]`, 32, top + 2);
+    g.fillStyle = color;
+    for (const p of training.points) g.fillRect(px(p.x) - 1.5, py(p[key]) - 1.5, 3, 3);
+    // A running mean over the last 10 episodes shows the trend through the noise.
+    g.strokeStyle = color;
+    g.beginPath();
+    training.points.forEach((p, i) => {
+      const window = training.points.slice(Math.max(0, i - 9), i + 1);
+      const mean = window.reduce((a, q) => a + q[key], 0) / window.length;
+      if (i === 0) g.moveTo(px(p.x), py(mean)); else g.lineTo(px(p.x), py(mean));
+    });
+    g.stroke();
+  }
+}
+
+function downloadBytes(name, bytes, type) {
+  const url = URL.createObjectURL(new Blob([bytes], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Start-up.
 
 async function main() {
   await init();
   $('version').textContent = `adversar ${version()}`;
-  const [maps, pretrained] = await Promise.all([fetchJson('maps/index.json', []), fetchJson('pretrained/index.json', [])]);
-  fillPolicies(pretrained.filter((n) => n.endsWith('.json')));
+  const [maps] = await Promise.all([fetchJson('maps/index.json', []), loadPretrainedList()]);
+  fillPolicies();
+  $('coop-policy').value = 'nearest';
+  $('adv-policy').value = 'shadow';
+  $('compare-policy').value = 'frontier';
   $('map-select').replaceChildren(...maps.filter((n) => n.endsWith('.txt')).map((n) => new Option(n, n)));
   if (maps.includes('map_a.txt')) $('map-select').value = 'map_a.txt';
 
@@ -714,16 +1028,24 @@ async function main() {
   $('reset-same').onclick = () => resetSim(Number($('seed').value) || 0);
   $('reset-new').onclick = () => resetSim(Math.floor(Math.random() * 2 ** 32));
   $('seed').onchange = () => resetSim(Number($('seed').value) || 0);
-  $('coop-policy').onchange = $('adv-policy').onchange = () => {
+  $('coop-policy').onchange = $('adv-policy').onchange = $('compare-policy').onchange = $('compare').onchange = () => {
     stopSim();
     saveHash();
+    showPolicyInfo();
     draw();
   };
+  $('train-start').onclick = startTraining;
+  $('train-pause').onclick = () => trainWorker().postMessage({ command: training.state === 'paused' ? 'resume' : 'pause' });
+  $('train-stop').onclick = () => trainWorker().postMessage({ command: 'stop' });
+  $('download-weights').onclick = () => downloadBytes('policy.safetensors', learned.get(TRAINED).weights, 'application/octet-stream');
+  $('download-manifest').onclick = () => download('manifest.json', learned.get(TRAINED).manifest, 'application/json');
+  showTraining();
   $('trails').onchange = $('heatmap').onchange = draw;
   $('eval-run').onclick = evaluate;
 
   if (loadHash()) {
     syncSize();
+    showPolicyInfo();
     mapChanged();
   } else if (maps.includes('map_a.txt')) {
     await loadShippedMap('map_a.txt');

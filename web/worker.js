@@ -1,21 +1,36 @@
 // The page's module worker: long jobs run here so the page keeps drawing. It speaks
 // `{command, ...}` in and `{status, ...}` out.
 //
-// Commands: `evaluate` plays `episodes` episodes of a scenario (seeds `seed`, `seed + 1`, ...) with
-// the chosen policies and reports flow times; `stop` abandons the current job after its episode.
-// Training ("train here") joins this protocol once the learner is in the bundle.
+// Commands:
+// - `evaluate` plays `episodes` episodes of a scenario (seeds `seed`, `seed + 1`, ...) with the
+//   chosen policies and reports flow times (`progress`, then `done`).
+// - `train` runs the learner (the `quick` preset) on `scenario` from `seed` for `totalSteps`
+//   environment steps, in chunks of about CHUNK_MS, posting `training` after each chunk with the
+//   episodes that ended and the steps per second; `pause`, `resume` and `stop` act between chunks.
+//   On pause, stop and the end it posts `policy` with the manifest and the weights so far.
+// - `stop` also abandons an evaluation after its current episode.
 
-import init, { Sim } from './pkg/adversar_wasm.js';
+import init, { PolicyFile, Sim, Trainer } from './pkg/adversar_wasm.js';
+
+/** How long one training chunk runs before the worker reports and reads its messages. */
+const CHUNK_MS = 150;
 
 const ready = init();
 let stopRequested = false;
+/** The training run: its handle and whether it is paused. */
+const training = { trainer: null, paused: false, looping: false };
 
 self.onmessage = async ({ data }) => {
   await ready;
   try {
     if (data.command === 'evaluate') await evaluate(data);
-    else if (data.command === 'stop') stopRequested = true;
-    else self.postMessage({ status: 'error', message: `unknown command ${data.command}` });
+    else if (data.command === 'train') startTraining(data);
+    else if (data.command === 'pause') pauseTraining();
+    else if (data.command === 'resume') resumeTraining();
+    else if (data.command === 'stop') {
+      stopRequested = true;
+      stopTraining();
+    } else self.postMessage({ status: 'error', message: `unknown command ${data.command}` });
   } catch (e) {
     self.postMessage({ status: 'error', message: e.message ?? String(e) });
   }
@@ -26,11 +41,27 @@ function build({ map, roles, env, seed }) {
   return new Sim(map, roles);
 }
 
-async function evaluate(job) {
-  stopRequested = false;
+/** Builds the simulation of a job and lets its policies play, trained ones from their files. */
+function withPolicies(job) {
   const sim = build(job);
   try {
     sim.setPolicies(job.cooperative, job.adversary);
+    for (const [side, file] of [['cooperative', job.cooperativeFile], ['adversary', job.adversaryFile]]) {
+      if (!file) continue;
+      const policy = new PolicyFile(file.name, file.manifest, file.weights);
+      try { sim.usePolicy(side, policy); } finally { policy.free(); }
+    }
+    return sim;
+  } catch (e) {
+    sim.free();
+    throw e;
+  }
+}
+
+async function evaluate(job) {
+  stopRequested = false;
+  const sim = withPolicies(job);
+  try {
     const flowTimes = [];
     for (let e = 0; e < job.episodes && !stopRequested; e++) {
       sim.reset((job.seed + e) >>> 0);
@@ -52,4 +83,90 @@ async function evaluate(job) {
   } finally {
     sim.free();
   }
+}
+
+function startTraining(job) {
+  if (training.trainer) training.trainer.free();
+  training.trainer = new Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0);
+  training.paused = false;
+  self.postMessage({ status: 'started', totalSteps: training.trainer.totalSteps });
+  loop();
+}
+
+/** Trains chunk by chunk until paused, stopped or done; yields to the message queue in between. */
+async function loop() {
+  if (training.looping) return;
+  training.looping = true;
+  try {
+    while (training.trainer && !training.paused) {
+      const trainer = training.trainer;
+      const started = performance.now();
+      const before = trainer.globalStep;
+      const episodes = [];
+      let report = null;
+      while (performance.now() - started < CHUNK_MS && !trainer.done) {
+        report = trainer.stepFor(1);
+        episodes.push(...report.episodes);
+      }
+      const seconds = (performance.now() - started) / 1000;
+      if (report) {
+        const stepsPerSecond = seconds > 0 ? Number(trainer.globalStep - before) / seconds : 0;
+        self.postMessage({ status: 'training', ...report, episodes, stepsPerSecond });
+      }
+      if (trainer.done) {
+        finish(true);
+        break;
+      }
+      await new Promise((resolve) => setTimeout(resolve, 0));
+    }
+  } catch (e) {
+    self.postMessage({ status: 'error', message: e.message ?? String(e) });
+    finish(true);
+  } finally {
+    training.looping = false;
+  }
+}
+
+/** Sends the policy as trained so far; `last` ends the run. */
+function postPolicy(last) {
+  const policy = training.trainer.export();
+  try {
+    const weights = policy.weights();
+    self.postMessage(
+      { status: 'policy', manifest: policy.manifestJson(), weights, globalStep: Number(training.trainer.globalStep), last },
+      [weights.buffer],
+    );
+  } finally {
+    policy.free();
+  }
+}
+
+function finish(last) {
+  if (!training.trainer) return;
+  postPolicy(last);
+  if (last) {
+    training.trainer.free();
+    training.trainer = null;
+    self.postMessage({ status: 'stopped' });
+  }
+}
+
+function pauseTraining() {
+  if (!training.trainer || training.paused) return;
+  training.paused = true;
+  postPolicy(false);
+  self.postMessage({ status: 'paused' });
+}
+
+function resumeTraining() {
+  if (!training.trainer || !training.paused) return;
+  training.paused = false;
+  self.postMessage({ status: 'resumed' });
+  loop();
+}
+
+function stopTraining() {
+  if (!training.trainer) return;
+  training.paused = true;
+  finish(true);
 }

@@ -17,6 +17,7 @@ pub mod rng;
 pub mod sac;
 pub mod scenario;
 pub mod train;
+pub mod workload;
 
 pub use env::{Action, Env, Info, Step, VecEnv};
 pub use error::{Error, Result};

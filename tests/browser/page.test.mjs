@@ -1,6 +1,8 @@
 // Browser tests of the sandbox page in real headless Chromium, as a person would use it: draw a
 // wall, place agents and a target by clicking, run the nearest-unvisited baseline until the
-// target is found, reopen the share link, evaluate in the worker, import a broken map.
+// target is found, reopen the share link, evaluate in the worker, train in the worker while the
+// page keeps drawing, import a broken map; play pretrained policies, compare two policies, and
+// check that the page offers exactly the policies in pretrained/.
 //
 // Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets
 // both. Screenshots are written to SCREENSHOT_DIR.
@@ -8,7 +10,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
+import { existsSync, mkdtempSync, mkdirSync, readdirSync, rmSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -27,6 +29,8 @@ let baseUrl;
 let context;
 let profile;
 const consoleErrors = [];
+/** Requests to anywhere but the served page: the page must load nothing from outside. */
+const foreignRequests = [];
 
 function freePort() {
   return new Promise((resolve, reject) => {
@@ -77,6 +81,10 @@ async function openPage(url) {
   const page = await context.newPage();
   page.on('console', (msg) => { if (msg.type() === 'error') consoleErrors.push(`${url}: ${msg.text()}`); });
   page.on('pageerror', (err) => consoleErrors.push(`${url}: ${err.message}`));
+  page.on('request', (request) => {
+    const u = request.url();
+    if (!u.startsWith(baseUrl) && !u.startsWith('blob:') && !u.startsWith('data:')) foreignRequests.push(u);
+  });
   await page.goto(url);
   await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
   return page;
@@ -168,6 +176,43 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     assert.match(text, /^40\/40 finished; mean flow time \d+\.\d steps$/);
   });
 
+  await t.test('training runs in the worker: the curve grows while frames keep coming', async () => {
+    await page.fill('#train-steps', '3000');
+    await page.click('#train-start');
+    await page.waitForFunction(() => /^training: /.test(document.querySelector('#train-status').textContent), null, { timeout: 60_000 });
+    // Count animation frames over two seconds of training: the page must not freeze.
+    const framesBefore = await page.evaluate(() => window.adversarFrames());
+    await page.waitForTimeout(2000);
+    const framesAfter = await page.evaluate(() => window.adversarFrames());
+    assert.ok(framesAfter - framesBefore >= 20, `only ${framesAfter - framesBefore} animation frames in 2 s of training`);
+    await page.waitForFunction(() => Number(document.querySelector('#train-curve').dataset.points) >= 3, null, { timeout: 240_000 });
+    assert.match(await page.locator('#train-status').textContent(), /steps\/s, head (minimum|covering|burrowing), \d+ episodes/);
+
+    await page.click('#train-pause');
+    await page.waitForFunction(() => document.querySelector('#train-pause').textContent === 'Resume', null, { timeout: 60_000 });
+    assert.match(await page.locator('#train-status').textContent(), /^paused: /);
+    // The policy as trained so far is offered at once.
+    assert.equal(await page.locator('#coop-policy option[value="trained"]').isDisabled(), false);
+    await page.click('#train-pause');
+    await page.waitForFunction(() => /^training: /.test(document.querySelector('#train-status').textContent), null, { timeout: 60_000 });
+    await page.screenshot({ path: join(SHOTS, '05-training.png') });
+    await page.click('#train-stop');
+    await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 120_000 });
+    assert.equal(await page.locator('#coop-policy').inputValue(), 'trained');
+    assert.match(await page.locator('#status').textContent(), /trained policy ready after \d+ steps/);
+
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download-weights')]);
+    assert.equal(download.suggestedFilename(), 'policy.safetensors');
+    const [manifest] = await Promise.all([page.waitForEvent('download'), page.click('#download-manifest')]);
+    assert.equal(manifest.suggestedFilename(), 'manifest.json');
+
+    // The trained policy plays the map it was trained on.
+    await page.click('#play');
+    await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
+    assert.match(await page.locator('#stat-head').textContent(), /^(minimum|covering|burrowing)$/);
+    await page.screenshot({ path: join(SHOTS, '06-trained-plays.png') });
+  });
+
   await t.test('a broken map shows every bad cell with its reason', async () => {
     await page.fill('#import-text', '#####\n#1?A#\n  2 #\n#####\n');
     await page.click('#import-apply');
@@ -181,5 +226,88 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
   });
 
   await page.close();
+});
+
+test('pretrained policies: listed as in pretrained/, played, compared, shared', async (t) => {
+  const page = await openPage(baseUrl);
+  console.log(`time from page open to first frame: ${await page.evaluate(() => document.body.dataset.firstFrameMs)} ms`);
+
+  await t.test('the page lists exactly the policy folders of pretrained/', async () => {
+    const dir = join(ROOT, 'pretrained');
+    const folders = readdirSync(dir).filter((n) => existsSync(join(dir, n, 'manifest.json'))).sort();
+    assert.ok(folders.length >= 4, folders.join(', '));
+    const offered = await page.locator('#coop-policy optgroup[label="pretrained"] option').evaluateAll(
+      (os) => os.map((o) => [o.value, o.textContent]));
+    assert.deepEqual(offered.map(([v]) => v), folders.map((f) => `pretrained:${f}`));
+    // Each is shown with its case and training map.
+    for (const [, label] of offered) assert.match(label, /^case_\w+ \(case I{1,3}V?, trained on training_room\)$/);
+    // Only policies with adversary weights are offered for the adversary.
+    const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
+    assert.deepEqual(adversaries, ['pretrained:case_iii', 'pretrained:case_iv']);
+    assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 3)),
+      ['shadow', 'random', 'none']);
+  });
+
+  await t.test('a pretrained team and adversary play Map A with the active head shown', async () => {
+    await page.selectOption('#coop-policy', 'pretrained:case_iv');
+    await page.selectOption('#adv-policy', 'pretrained:case_iv');
+    assert.match(await page.locator('#policy-info').textContent(), /case IV, trained on training_room/);
+    await page.fill('#seed', '11');
+    await page.dispatchEvent('#seed', 'change');
+    await page.fill('#speed', '7');
+    await page.dispatchEvent('#speed', 'input');
+    await page.click('#play');
+    await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
+    assert.equal(await page.locator('#stat-head').textContent(), 'burrowing');
+    assert.equal(await page.locator('#stat-seed').textContent(), '11');
+    const step = Number(await page.locator('#stat-step').textContent());
+    assert.ok(step > 0 && step <= 500, `step ${step}`);
+    await page.screenshot({ path: join(SHOTS, '07-pretrained.png') });
+  });
+
+  await t.test('the share link carries the policies and the seed', async () => {
+    await page.click('#share');
+    const again = await openPage(page.url());
+    assert.equal(await again.locator('#coop-policy').inputValue(), 'pretrained:case_iv');
+    assert.equal(await again.locator('#adv-policy').inputValue(), 'pretrained:case_iv');
+    assert.equal(await again.locator('#seed').inputValue(), '11');
+    await again.click('#step');
+    assert.equal(await again.locator('#stat-step').textContent(), '1');
+    assert.equal(await again.locator('#stat-head').textContent(), 'burrowing');
+    await again.close();
+  });
+
+  await t.test('compare: two team policies on the same map and seed in lockstep', async () => {
+    await page.selectOption('#coop-policy', 'nearest');
+    await page.selectOption('#adv-policy', 'shadow');
+    await page.check('#compare');
+    await page.selectOption('#compare-policy', 'pretrained:case_iii');
+    await page.fill('#speed', '3');
+    await page.dispatchEvent('#speed', 'input');
+    await page.click('#play');
+    await page.waitForFunction(() => Number(document.querySelector('#stat-step').textContent) >= 3, null, { timeout: 30_000 });
+    await page.click('#play');
+    // Paused mid-episode: both boards are at the same step.
+    const a = await page.locator('#stat-step').textContent();
+    assert.equal(await page.locator('#stat-step-b').textContent(), a);
+    assert.ok(await page.locator('#grid-b').isVisible());
+    assert.equal(await page.locator('#stat-head-b').textContent(), 'minimum');
+    await page.fill('#speed', '7');
+    await page.dispatchEvent('#speed', 'input');
+    await page.click('#play');
+    await page.waitForFunction(() => /^A: .*; B: .*/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
+    const text = await page.locator('#status').textContent();
+    for (const [board, id] of [['A', '#stat-flow'], ['B', '#stat-flow-b']]) {
+      const flow = await page.locator(id).textContent();
+      if (flow !== '-') assert.ok(text.includes(`${board}: flow time ${flow} steps`), `${text} / ${flow}`);
+    }
+    await page.screenshot({ path: join(SHOTS, '08-compare.png') });
+  });
+
+  await page.close();
+});
+
+test('no console errors and nothing loaded from outside localhost', () => {
   assert.deepEqual(consoleErrors, [], 'no console errors');
+  assert.deepEqual(foreignRequests, [], 'requests outside the served page');
 });

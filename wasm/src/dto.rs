@@ -86,3 +86,86 @@ pub fn role_from_name(name: &str) -> Option<Role> {
         _ => None,
     }
 }
+
+/// What the page shows of a trained policy.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct PolicyInfo {
+    /// The name the page lists it under (the `pretrained/` folder, or `trained here`).
+    pub name: String,
+    /// The paper's case study it was trained as (`"IV"`), if any.
+    pub case: Option<String>,
+    /// The name of the map it was trained on.
+    pub training_map: String,
+    /// The intrinsic reward of each cooperative head, in order.
+    pub heads: Vec<&'static str>,
+    /// The selector's head probabilities at the end of training.
+    pub head_probs: Vec<f64>,
+    /// Agents in training, both sides.
+    pub n_agents: usize,
+    /// Start digits (1-based) of the cooperative agents in training.
+    pub cooperative: Vec<usize>,
+    /// Start digits of the adversaries in training (empty: no adversary weights).
+    pub adversary: Vec<usize>,
+    /// Environment steps trained.
+    pub steps: u64,
+    /// The training preset's name.
+    pub preset: &'static str,
+}
+
+impl PolicyInfo {
+    /// The boundary form of a manifest.
+    pub fn of(name: &str, m: &adversar::train::PolicyManifest) -> Self {
+        let digits = |agents: &[usize]| agents.iter().map(|i| i + 1).collect();
+        Self {
+            name: name.to_owned(),
+            case: m.case.clone(),
+            training_map: m.scenario.name.clone().unwrap_or_else(|| "unnamed".to_owned()),
+            heads: m.heads.iter().map(|k| k.name()).collect(),
+            head_probs: m.head_probs.clone(),
+            n_agents: m.n_agents,
+            cooperative: digits(&m.coop_agents),
+            adversary: digits(&m.adversary_agents),
+            steps: m.steps,
+            preset: m.train.preset.name(),
+        }
+    }
+}
+
+/// One finished training episode, for the page's curves.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct TrainEpisode {
+    /// Environment steps trained when it ended (the curves' x axis).
+    pub global_step: u64,
+    /// Undiscounted cooperative return.
+    pub coop_return: f32,
+    /// Steps until every target was found, if it was.
+    pub flow_time: Option<u32>,
+    /// Steps in the episode.
+    pub length: u32,
+    /// The name of the head that acted.
+    pub head: &'static str,
+}
+
+/// What a `Trainer.stepFor` call did; steps per second are the page's to measure.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct TrainProgress {
+    /// Environment steps so far, summed over environments.
+    pub global_step: u64,
+    /// Environment steps the run aims for.
+    pub total_steps: u64,
+    /// True once `total_steps` were taken.
+    pub done: bool,
+    /// Episodes that ended during the call.
+    pub episodes: Vec<TrainEpisode>,
+    /// The head acting now.
+    pub head: &'static str,
+    /// The selector's head probabilities now.
+    pub head_probs: Vec<f64>,
+    /// Mean critic loss of the last update cycle in the call, if one ran.
+    pub qf_loss: Option<f64>,
+    /// Mean policy loss of that cycle.
+    pub policy_loss: Option<f64>,
+}

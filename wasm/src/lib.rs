@@ -1,15 +1,21 @@
-//! The browser facade over the adversar core: a few opaque handles (`Sim`), boundary types of its
-//! own (`dto`), and one error conversion (`error`).
+//! The browser facade over the adversar core: a few opaque handles (`Sim`, `PolicyFile`,
+//! `Trainer`), boundary types of its own (`dto`), and one error conversion (`error`).
 //!
 //! This crate is the only one that touches `wasm-bindgen`, `js-sys` or `serde-wasm-bindgen`, and
 //! the only place getrandom's wasm backend is switched on. It holds no logic the core lacks: it
-//! picks policies by name, steps the environment, and copies a frame out for the page to draw.
+//! picks policies by name or loads trained ones, steps the environment or the learner, and copies
+//! a frame out for the page to draw. `bench` holds the workloads `adversar bench wasm` times.
 
+pub mod bench;
 pub mod dto;
 mod error;
+mod policy;
 mod sim;
+mod trainer;
 
+pub use policy::PolicyFile;
 pub use sim::Sim;
+pub use trainer::Trainer;
 
 use adversar::Map;
 use wasm_bindgen::prelude::*;

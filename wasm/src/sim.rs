@@ -14,6 +14,7 @@ use wasm_bindgen::prelude::*;
 
 use crate::dto::{self, Frame};
 use crate::error::{Failure, into_js_error, to_js};
+use crate::policy::PolicyFile;
 
 /// How many recent cells of each agent a frame carries.
 const TRAIL: usize = 32;
@@ -46,6 +47,14 @@ impl Sim {
     #[wasm_bindgen(js_name = setPolicies)]
     pub fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), JsValue> {
         self.state.set_policies(cooperative, adversary).map_err(into_js_error)
+    }
+
+    /// Lets a trained policy play one side (`"cooperative"` or `"adversary"`) and restarts the
+    /// episode with the same seed. Fails, naming what differs, when the file does not fit this
+    /// scenario: observation mode or size, agent count, actions, heads, or which agents it drives.
+    #[wasm_bindgen(js_name = usePolicy)]
+    pub fn use_policy(&mut self, side: &str, policy: &PolicyFile) -> Result<(), JsValue> {
+        self.state.use_policy(side, policy).map_err(into_js_error)
     }
 
     /// Starts a new episode from `seed`.
@@ -109,6 +118,8 @@ pub(crate) struct SimState {
     env: Env,
     coop: Box<dyn Policy>,
     adversary: Box<dyn Policy>,
+    /// The head the cooperative policy plays (its name for classical baselines).
+    head: String,
     coop_ids: Vec<usize>,
     adv_ids: Vec<usize>,
     rngs: (Rng, Rng),
@@ -135,14 +146,8 @@ impl SimState {
     }
 
     fn from_scenario(text: &str) -> Result<Self, Failure> {
-        let file = ScenarioFile::parse(text)?;
-        let Some(inline) = file.map_inline.as_deref() else {
-            return Err(Failure::Input("the scenario needs its map inline (`map_inline`) in the browser".into()));
-        };
-        let map = Map::parse(inline).map_err(adversar::Error::Map)?;
-        let seed =
-            u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
-        let mut state = Self::build(file.build("scenario", map)?);
+        let (scenario, seed) = parse_scenario(text)?;
+        let mut state = Self::build(scenario);
         state.reset(seed);
         Ok(state)
     }
@@ -154,6 +159,7 @@ impl SimState {
             env: Env::new(&scenario, u64::from(seed)),
             coop: policy("nearest"),
             adversary: policy("shadow"),
+            head: "nearest".to_owned(),
             coop_ids: scenario.cooperative(),
             adv_ids: scenario.adversaries(),
             rngs: seeded_rngs(seed),
@@ -171,6 +177,22 @@ impl SimState {
     fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
         self.coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
         self.adversary = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        self.head = cooperative.to_owned();
+        self.reset(self.seed);
+        Ok(())
+    }
+
+    pub(crate) fn use_policy(&mut self, side: &str, file: &PolicyFile) -> Result<(), Failure> {
+        let role = dto::role_from_name(side)
+            .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
+        let (player, head) = file.player(role, &self.scenario)?;
+        match role {
+            Role::Cooperative => {
+                self.coop = Box::new(player);
+                self.head = head;
+            }
+            Role::Adversary => self.adversary = Box::new(player),
+        }
         self.reset(self.seed);
         Ok(())
     }
@@ -226,7 +248,7 @@ impl SimState {
             trails: self.trails.iter().map(|t| t.iter().map(cell).collect()).collect(),
             cooperative: self.coop.name().to_owned(),
             adversary: self.adversary.name().to_owned(),
-            head: self.coop.name().to_owned(),
+            head: self.head.clone(),
             seed: self.seed,
         }
     }
@@ -237,6 +259,17 @@ impl SimState {
         // Plain data structs always serialise.
         serde_json::to_string_pretty(&file).unwrap_or_default()
     }
+}
+
+/// A scenario file (JSON or TOML) with its map inline, and its seed.
+pub(crate) fn parse_scenario(text: &str) -> Result<(Scenario, u32), Failure> {
+    let file = ScenarioFile::parse(text)?;
+    let Some(inline) = file.map_inline.as_deref() else {
+        return Err(Failure::Input("the scenario needs its map inline (`map_inline`) in the browser".into()));
+    };
+    let map = Map::parse(inline).map_err(adversar::Error::Map)?;
+    let seed = u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
+    Ok((file.build("scenario", map)?, seed))
 }
 
 fn policy(name: &str) -> Box<dyn Policy> {

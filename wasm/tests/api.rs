@@ -1,12 +1,14 @@
 //! The facade's API in wasm (headless Node): map validation, the one error conversion, policies
-//! by name, frames, and a trajectory hash equal to the native one of `tests/tests/trace.rs`.
+//! by name, trained policies from files, the trainer, frames, and a trajectory hash equal to the
+//! native one of `tests/tests/trace.rs`.
 //!
 //! Run with `scripts/test-wasm.sh`.
 
 #![cfg(target_arch = "wasm32")]
 
+use adversar::train::TrainConfig;
 use adversar::{EnvConfig, Map, RewardStructure, Role, Scenario};
-use adversar_wasm::{Sim, policy_names, validate_map};
+use adversar_wasm::{PolicyFile, Sim, Trainer, policy_names, validate_map};
 use serde::Deserialize;
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::wasm_bindgen_test;
@@ -41,6 +43,7 @@ struct Frame {
     trails: Vec<Vec<[u16; 2]>>,
     cooperative: String,
     adversary: String,
+    head: String,
 }
 
 fn roles(names: &[&str]) -> Vec<String> {
@@ -146,4 +149,197 @@ fn trajectory_hash_matches_native() {
     sim.reset(7);
     assert_eq!(sim.run(1000).unwrap(), 500);
     assert_eq!(sim.trace_hash(), MAP_A_SEED_7);
+}
+
+const CASE_IV: (&str, &[u8]) = (
+    include_str!("../../pretrained/case_iv/manifest.json"),
+    include_bytes!("../../pretrained/case_iv/policy.safetensors"),
+);
+const CASE_I: (&str, &[u8]) = (
+    include_str!("../../pretrained/case_i/manifest.json"),
+    include_bytes!("../../pretrained/case_i/policy.safetensors"),
+);
+
+fn file(name: &str, (manifest, weights): (&str, &[u8])) -> PolicyFile {
+    PolicyFile::new(name, manifest, weights.to_vec()).unwrap()
+}
+
+/// Plays one episode from `seed` to its end; returns the last frame and the trajectory hash.
+fn play(sim: &mut Sim, seed: u32) -> (Frame, String) {
+    sim.reset(seed);
+    sim.run(10_000).unwrap();
+    (frame(sim), sim.trace_hash())
+}
+
+#[wasm_bindgen_test]
+fn a_pretrained_policy_plays_both_sides() {
+    let policy = file("case_iv", CASE_IV);
+    #[derive(Deserialize)]
+    #[serde(rename_all = "camelCase")]
+    struct Info {
+        case: Option<String>,
+        training_map: String,
+        heads: Vec<String>,
+        cooperative: Vec<usize>,
+        adversary: Vec<usize>,
+    }
+    let info: Info = serde_wasm_bindgen::from_value(policy.info().unwrap()).unwrap();
+    assert_eq!((info.case.as_deref(), info.training_map.as_str()), (Some("IV"), "training_room"));
+    assert_eq!(info.heads, ["minimum", "covering", "burrowing"]);
+    assert_eq!((info.cooperative, info.adversary), (vec![1, 2], vec![3]));
+
+    let mut sim = Sim::new(MAP_A, roles(&["cooperative", "cooperative", "adversary"])).unwrap();
+    sim.set_policies("nearest", "shadow").unwrap();
+    sim.use_policy("cooperative", &policy).unwrap();
+    sim.use_policy("adversary", &policy).unwrap();
+    let start = frame(&sim);
+    assert_eq!((start.cooperative.as_str(), start.adversary.as_str()), ("case_iv", "case_iv"));
+    // Case IV's selector ended on its third head (manifest head_probs), which the page shows.
+    assert_eq!(start.head, "burrowing");
+    let (end, hash) = play(&mut sim, 5);
+    assert!(end.over && end.step > 0);
+    assert_eq!(play(&mut sim, 5).1, hash, "the same seed replays the same learned episode");
+    // Back to a baseline: the head shown is the baseline's name again.
+    sim.set_policies("frontier", "none").unwrap();
+    assert_eq!(frame(&sim).head, "frontier");
+}
+
+#[wasm_bindgen_test]
+fn a_policy_that_does_not_fit_says_why() {
+    let mut sim = Sim::new(MAP_A, roles(&["cooperative", "cooperative", "adversary"])).unwrap();
+    let (text, _) = message(sim.use_policy("cooperative", &file("case_i", CASE_I)).unwrap_err());
+    assert!(text.contains("case_i") && text.contains("agent count 2") && text.contains("has 3"), "{text}");
+
+    let (text, _) = message(sim.use_policy("adversary", &file("case_i", CASE_I)).unwrap_err());
+    assert!(text.contains("no adversary weights"), "{text}");
+    let (text, _) = message(sim.use_policy("pilot", &file("case_iv", CASE_IV)).unwrap_err());
+    assert!(text.contains("side") && text.contains("pilot"), "{text}");
+
+    // Agent 3 cooperative and agent 2 the adversary: case IV drives agents 1 and 2 as the team.
+    let mut swapped = Sim::new(MAP_A, roles(&["cooperative", "adversary", "cooperative"])).unwrap();
+    let (text, _) = message(swapped.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap_err());
+    assert!(text.contains("agents 1, 2") && text.contains("agent 3 is cooperative"), "{text}");
+
+    // A local-observation scenario reads another observation than the reference one it learned.
+    let mut cfg = EnvConfig::paper(RewardStructure::Baseline);
+    cfg.observation = adversar::ObsMode::Local;
+    let scenario = Scenario::new("local", Map::parse(MAP_A).unwrap(), role_list(), cfg, 0).unwrap();
+    let mut local = Sim::from_scenario(&serde_json::to_string(&scenario.to_file()).unwrap()).unwrap();
+    let (text, _) = message(local.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap_err());
+    assert!(text.contains("observation mode"), "{text}");
+
+    let Err(error) = PolicyFile::new("broken", "{\"format\": 1", Vec::new()) else { panic!("bad JSON") };
+    let (text, _) = message(error);
+    assert!(text.starts_with("broken/manifest.json: line 1, column"), "{text}");
+    let bad_weights = PolicyFile::new("noise", CASE_IV.0, vec![1, 2, 3]).unwrap();
+    let (text, _) = message(sim.use_policy("cooperative", &bad_weights).unwrap_err());
+    assert!(text.contains("noise") && text.contains("safetensors"), "{text}");
+}
+
+fn role_list() -> Vec<Role> {
+    vec![Role::Cooperative, Role::Cooperative, Role::Adversary]
+}
+
+/// A few hundred steps of the quick preset, shrunk: small batch, short episodes.
+fn tiny_trainer(seed: u32) -> Trainer {
+    let map = Map::parse("#######\n#  A  #\n#     #\n#1 2 3#\n#######\n").unwrap();
+    let mut env = EnvConfig::paper(RewardStructure::Baseline);
+    env.episode_length = 40;
+    env.stop_when_found = false;
+    let scenario = Scenario::new("room", map, role_list(), env, 0).unwrap();
+    let mut cfg = TrainConfig::quick();
+    cfg.n_envs = 2;
+    cfg.steps_per_update = 40;
+    cfg.coop_updates = 2;
+    cfg.adv_updates = 1;
+    cfg.sac.batch_size = 32;
+    cfg.sac.buffer_size = 400;
+    Trainer::with_config(&serde_json::to_string(&scenario.to_file()).unwrap(), seed, cfg, 240).unwrap()
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct Progress {
+    global_step: u64,
+    total_steps: u64,
+    done: bool,
+    episodes: Vec<TrainEpisode>,
+    head: String,
+    qf_loss: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(rename_all = "camelCase")]
+struct TrainEpisode {
+    global_step: u64,
+    coop_return: f32,
+    length: u32,
+    head: String,
+}
+
+/// Trains to the end in chunks of 10 steps, as the worker does; returns every chunk's report.
+fn train(trainer: &mut Trainer) -> Vec<Progress> {
+    let mut reports = Vec::new();
+    while !trainer.done() {
+        reports.push(serde_wasm_bindgen::from_value::<Progress>(trainer.step_for(10).unwrap()).unwrap());
+    }
+    reports
+}
+
+#[wasm_bindgen_test]
+fn a_trained_policy_plays_at_once_and_round_trips_as_files() {
+    let mut trainer = tiny_trainer(3);
+    assert_eq!((trainer.global_step(), trainer.total_steps()), (0.0, 240.0));
+    let reports = train(&mut trainer);
+    let last = reports.last().unwrap();
+    assert!(last.done && last.global_step == 240 && last.total_steps == 240, "{last:?}");
+    let episodes: Vec<&TrainEpisode> = reports.iter().flat_map(|r| &r.episodes).collect();
+    // 2 environments, 40-step episodes, 240 steps: 6 episodes, every one a point of the curves.
+    assert_eq!(episodes.len(), 6, "{episodes:?}");
+    assert!(episodes.iter().all(|e| e.length == 40 && e.coop_return.is_finite() && e.global_step <= 240));
+    let heads = ["minimum", "covering", "burrowing"];
+    assert!(episodes.iter().all(|e| heads.contains(&e.head.as_str())), "{episodes:?}");
+    assert!(heads.contains(&last.head.as_str()));
+    assert!(reports.iter().any(|r| r.qf_loss.is_some_and(f64::is_finite)), "an update cycle ran");
+    assert!(!trainer.step_for(5).unwrap().is_undefined() && trainer.global_step() == 240.0, "a finished run stays");
+
+    let policy = trainer.export().unwrap();
+    let mut sim =
+        Sim::new("#######\n#  A  #\n#     #\n#1 2 3#\n#######\n", roles(&["cooperative", "cooperative", "adversary"]))
+            .unwrap();
+    sim.use_policy("cooperative", &policy).unwrap();
+    sim.use_policy("adversary", &policy).unwrap();
+    assert_eq!(frame(&sim).cooperative, "trained here");
+    let (end, _) = play(&mut sim, 1);
+    assert!(end.over);
+    // What the page downloads loads again and plays the same episode.
+    let again = PolicyFile::new("downloaded", &policy.manifest_json(), policy.weights()).unwrap();
+    let mut replay = Sim::new(&sim.map_text(), roles(&["cooperative", "cooperative", "adversary"])).unwrap();
+    replay.use_policy("cooperative", &again).unwrap();
+    replay.use_policy("adversary", &again).unwrap();
+    assert_eq!(play(&mut replay, 1).1, play(&mut sim, 1).1);
+}
+
+#[wasm_bindgen_test]
+fn one_seed_trains_one_policy() {
+    let (mut a, mut b, mut c) = (tiny_trainer(9), tiny_trainer(9), tiny_trainer(10));
+    let (ra, rb) = (train(&mut a), train(&mut b));
+    let returns = |r: &[Progress]| r.iter().flat_map(|p| p.episodes.iter().map(|e| e.coop_return)).collect::<Vec<_>>();
+    assert_eq!(returns(&ra), returns(&rb));
+    assert_eq!(a.export().unwrap().weights(), b.export().unwrap().weights());
+    train(&mut c);
+    assert_ne!(a.export().unwrap().weights(), c.export().unwrap().weights(), "another seed, other weights");
+}
+
+#[wasm_bindgen_test]
+fn the_trainer_needs_the_map_inline() {
+    let mut file =
+        Scenario::new("room", Map::parse(MAP_A).unwrap(), role_list(), EnvConfig::paper(RewardStructure::Baseline), 0)
+            .unwrap()
+            .to_file();
+    file.map_inline = None;
+    file.map = Some("map_a.txt".into());
+    let Err(error) = Trainer::new(&serde_json::to_string(&file).unwrap(), 0, 0) else { panic!("no map") };
+    let (text, _) = message(error);
+    assert!(text.contains("map_inline"), "{text}");
 }

@@ -7,12 +7,15 @@ use clap::Subcommand;
 
 mod env;
 mod sac;
+mod wasm;
 
 /// Benchmark subcommands.
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// Environment steps per second, single thread, random actions, both observation modes.
     Env(env::EnvArgs),
+    /// The environment and one SAC update in wasm (Node) against native, as ratios; bundle size.
+    Wasm(wasm::WasmArgs),
     /// One SAC update at the reference sizes: fused vs unbatched, 1 thread and all threads.
     Sac {
         /// Print JSON instead of a table.
@@ -26,6 +29,7 @@ pub fn run(cmd: BenchCommand) -> Result<ExitCode> {
     match cmd {
         BenchCommand::Env(args) => env::run(&args),
         BenchCommand::Sac { json } => sac::run(json),
+        BenchCommand::Wasm(args) => wasm::run(&args),
     }
     .map(|()| ExitCode::SUCCESS)
 }

@@ -36,21 +36,35 @@ pub fn ensure_bundle(root: &Path) -> Result<()> {
     eprintln!("building the wasm bundle (cargo build --target wasm32-unknown-unknown --release -p adversar-wasm) ...");
     let wasm = cargo_build_wasm(root)?;
     let pkg = pkg_dir(root);
-    wasm_bindgen_cli_support::Bindgen::new()
-        .input_path(&wasm)
-        .web(true)?
-        // Without this the web loader has no default URL for the .wasm file (issue 4).
-        .omit_default_module_path(false)
-        .typescript(false)
-        .generate(&pkg)
-        .with_context(|| format!("wasm-bindgen on {}", wasm.display()))?;
+    bindgen(&wasm, &pkg, Glue::Web)?;
     let size = std::fs::metadata(pkg.join(BUNDLE_WASM)).map(|m| m.len()).unwrap_or(0);
     eprintln!("bundle ready in {:.1} s: {} ({} KiB)", started.elapsed().as_secs_f64(), pkg.display(), size / 1024);
     Ok(())
 }
 
+/// Which JS glue wasm-bindgen writes.
+#[derive(Debug, Clone, Copy)]
+pub enum Glue {
+    /// An ES module for the page (`init()` fetches the `.wasm` beside it).
+    Web,
+    /// A CommonJS module for Node (`adversar bench wasm`).
+    Node,
+}
+
+/// Writes the bundle for `wasm` into `out`.
+pub fn bindgen(wasm: &Path, out: &Path, glue: Glue) -> Result<()> {
+    let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
+    bindgen.input_path(wasm).typescript(false);
+    match glue {
+        // Without omit_default_module_path(false) the web loader has no default URL for the .wasm file (issue 4).
+        Glue::Web => bindgen.web(true)?.omit_default_module_path(false),
+        Glue::Node => bindgen.nodejs(true)?,
+    };
+    bindgen.generate(out).with_context(|| format!("wasm-bindgen on {}", wasm.display()))
+}
+
 /// Runs cargo for the facade and returns the path of the `.wasm` it produced.
-fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
+pub fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut child = Command::new(cargo)
         .current_dir(root)

@@ -3,9 +3,10 @@
 //!
 //! Every request path is decoded, split into plain segments and resolved under one base folder;
 //! the canonical result must still lie inside that folder, so `..`, encoded dots and symlinks out
-//! cannot reach other files. `/maps/index.json` and `/pretrained/index.json` are generated listings.
+//! cannot reach other files. `/maps/index.json` (the map files) and `/pretrained/index.json` (the
+//! policy folders, those with a `manifest.json`) are generated listings.
 
-mod build;
+pub(crate) mod build;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -45,7 +46,9 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn find_root(given: Option<PathBuf>) -> Result<PathBuf> {
+/// The checkout to serve: `given`, else the current folder if it has web/index.html, else the
+/// checkout this binary was built from.
+pub(crate) fn find_root(given: Option<PathBuf>) -> Result<PathBuf> {
     let root = given.unwrap_or_else(|| {
         let here = PathBuf::from(".");
         if here.join("web/index.html").is_file() { here } else { Path::new(env!("CARGO_MANIFEST_DIR")).join("..") }
@@ -77,18 +80,20 @@ impl Site {
     fn route(&self, url: &str) -> Route {
         let path = url.split(['?', '#']).next().unwrap_or("");
         let Some(path) = percent_decode(path) else { return Route::NotFound };
-        let (base, rest, listing_exts): (Option<&Path>, &str, &[&str]) = if let Some(rest) = path.strip_prefix("/maps/")
-        {
-            (self.maps.as_deref(), rest, &["txt", "json", "toml"])
+        let (base, rest) = if let Some(rest) = path.strip_prefix("/maps/") {
+            if rest == "index.json" {
+                return Route::Listing(self.maps.as_deref().map(map_files).unwrap_or_default());
+            }
+            (self.maps.as_deref(), rest)
         } else if let Some(rest) = path.strip_prefix("/pretrained/") {
-            (self.pretrained.as_deref(), rest, &["json", "safetensors"])
+            if rest == "index.json" {
+                return Route::Listing(self.pretrained.as_deref().map(policy_folders).unwrap_or_default());
+            }
+            (self.pretrained.as_deref(), rest)
         } else {
             let rest = path.strip_prefix('/').unwrap_or(&path);
-            (Some(self.web.as_path()), if rest.is_empty() { "index.html" } else { rest }, &[])
+            (Some(self.web.as_path()), if rest.is_empty() { "index.html" } else { rest })
         };
-        if rest == "index.json" && !listing_exts.is_empty() {
-            return Route::Listing(base.map(|b| listing(b, listing_exts)).unwrap_or_default());
-        }
         match base.and_then(|b| resolve(b, rest)) {
             Some(file) => Route::File(file),
             None => Route::NotFound,
@@ -138,15 +143,28 @@ fn percent_decode(s: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
-/// File names directly in `dir` with one of `exts`, sorted.
-fn listing(dir: &Path, exts: &[&str]) -> Vec<String> {
+/// Map files directly in `dir` (text, JSON or TOML), sorted.
+fn map_files(dir: &Path) -> Vec<String> {
+    entries(dir, |path, name| {
+        path.is_file()
+            && name != "index.json"
+            && ["txt", "json", "toml"].iter().any(|x| name.ends_with(&format!(".{x}")))
+    })
+}
+
+/// Folders directly in `dir` that hold a trained policy (a `manifest.json`), sorted.
+fn policy_folders(dir: &Path) -> Vec<String> {
+    entries(dir, |path, _| path.join("manifest.json").is_file())
+}
+
+fn entries(dir: &Path, keep: impl Fn(&Path, &str) -> bool) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .flatten()
-        .filter(|e| e.path().is_file())
-        .filter_map(|e| e.file_name().into_string().ok())
-        .filter(|n| n != "index.json" && exts.iter().any(|x| n.ends_with(&format!(".{x}"))))
+        .filter_map(|e| e.file_name().into_string().ok().map(|n| (e.path(), n)))
+        .filter(|(path, name)| keep(path, name))
+        .map(|(_, name)| name)
         .collect();
     names.sort();
     names

@@ -15,6 +15,10 @@ fn site_dir() -> PathBuf {
         ("web/pkg/adversar_wasm_bg.wasm", "\0asm"),
         ("maps/a.txt", "###\n#1#\n###\n"),
         ("maps/notes.md", "not a map"),
+        ("pretrained/case_x/manifest.json", "{}"),
+        ("pretrained/case_x/policy.safetensors", "weights"),
+        ("pretrained/notes/readme.txt", "no manifest: not a policy"),
+        ("pretrained/stray.json", "{}"),
         ("secret.txt", "do not serve"),
     ] {
         let path = dir.join(path);
@@ -32,7 +36,9 @@ fn routes_files_listings_and_nothing_outside() {
     assert_eq!(site.route("/"), Route::File(web.join("index.html")));
     assert_eq!(site.route("/main.js?v=1"), Route::File(web.join("main.js")));
     assert_eq!(site.route("/maps/index.json"), Route::Listing(vec!["a.txt".into()]));
-    assert_eq!(site.route("/pretrained/index.json"), Route::Listing(vec![]));
+    assert_eq!(site.route("/pretrained/index.json"), Route::Listing(vec!["case_x".into()]));
+    let pretrained = dir.join("pretrained").canonicalize().unwrap();
+    assert_eq!(site.route("/pretrained/case_x/manifest.json"), Route::File(pretrained.join("case_x/manifest.json")));
     for evil in [
         "/../secret.txt",
         "/%2e%2e/secret.txt",

@@ -11,7 +11,7 @@ mod trainer;
 
 pub use case::Case;
 pub use config::{Preset, TrainConfig};
-pub use export::{LearnedPolicy, PolicyManifest};
+pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest};
 pub use relabel::Intrinsic;
 pub use trainer::{Episode, StepReport, Trainer};
 

@@ -1,0 +1,200 @@
+//! `adversar bench wasm`: the environment and one SAC update (quick and reference batch sizes) in
+//! wasm under Node against native in the same run, printed as ratios, plus the page bundle's size.
+//!
+//! Both sides run the same code, `adversar::workload`: natively in a child process at one thread
+//! (wasm has one), in wasm through the facade's exports, timed by `wasm.cjs` in Node. The facade
+//! is built for wasm32 and given Node glue in `out/bench-wasm/`; the page bundle is `web/pkg/`,
+//! built as `adversar serve` builds it. The time from page open to the first frame is measured in
+//! the browser tests (`scripts/test-browser.sh` prints it), which own a browser.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use adversar::sac::SacConfig;
+use adversar::workload::{self, UpdateWorkload};
+use anyhow::{Context, bail};
+use clap::Args;
+use serde::{Deserialize, Serialize};
+
+use crate::serve::build::{self, Glue};
+
+const CHILD_ENV: &str = "ADVERSAR_BENCH_WASM_CHILD";
+const WARMUP: usize = 3;
+/// The targets: wasm at least half as fast as native, bundle at most 5 MB.
+const TARGET_RATIO: f64 = 0.5;
+const TARGET_BUNDLE_BYTES: u64 = 5_000_000;
+
+/// Options of `bench wasm`.
+#[derive(Debug, Args)]
+pub struct WasmArgs {
+    /// A map with 3 start digits (2 cooperative + 1 adversary).
+    #[arg(long, default_value = "maps/map_a.txt")]
+    map: PathBuf,
+    /// Environment steps per measurement.
+    #[arg(long, default_value_t = 500_000)]
+    steps: u32,
+    /// Updates per measurement (the median is reported).
+    #[arg(long, default_value_t = 15)]
+    reps: usize,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One platform's figures.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Figures {
+    env_steps_per_s: f64,
+    quick_update_ms: f64,
+    reference_update_ms: f64,
+}
+
+// The clock rule in clippy.toml is for the core; front ends own time.
+#[allow(clippy::disallowed_methods)]
+fn native(map: &adversar::Map, steps: u32, reps: usize) -> anyhow::Result<Figures> {
+    workload::env_steps(map, steps.min(10_000))?;
+    let t0 = Instant::now();
+    std::hint::black_box(workload::env_steps(map, steps)?);
+    let env_steps_per_s = f64::from(steps) / t0.elapsed().as_secs_f64();
+    let update_ms = |cfg: SacConfig| -> anyhow::Result<f64> {
+        let mut w = UpdateWorkload::new(&cfg, 0)?;
+        for _ in 0..WARMUP {
+            w.update()?;
+        }
+        let mut ms = Vec::with_capacity(reps);
+        for _ in 0..reps {
+            let t = Instant::now();
+            w.update()?;
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        ms.sort_by(f64::total_cmp);
+        Ok(ms[reps / 2])
+    };
+    Ok(Figures {
+        env_steps_per_s,
+        quick_update_ms: update_ms(SacConfig::quick())?,
+        reference_update_ms: update_ms(SacConfig::paper())?,
+    })
+}
+
+/// The native figures from a child process with `RAYON_NUM_THREADS=1`, wasm's thread count.
+fn native_in_child() -> anyhow::Result<Figures> {
+    let exe = std::env::current_exe().context("locating the current executable")?;
+    let out = Command::new(exe)
+        .args(std::env::args_os().skip(1))
+        .env("RAYON_NUM_THREADS", "1")
+        .env(CHILD_ENV, "1")
+        .output()
+        .context("running the native benchmark child")?;
+    if !out.status.success() {
+        bail!("native benchmark child failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    last_json(&String::from_utf8_lossy(&out.stdout))
+}
+
+fn last_json(text: &str) -> anyhow::Result<Figures> {
+    let line = text.lines().rev().find(|l| l.starts_with('{')).context("no JSON line")?;
+    Ok(serde_json::from_str(line)?)
+}
+
+/// Builds the facade with Node glue and runs `wasm.cjs` on it.
+fn in_node(root: &Path, args: &WasmArgs) -> anyhow::Result<Figures> {
+    let wasm = build::cargo_build_wasm(root)?;
+    let dir = root.join("out").join("bench-wasm");
+    std::fs::create_dir_all(&dir)?;
+    build::bindgen(&wasm, &dir, Glue::Node)?;
+    let script = dir.join("bench.cjs");
+    std::fs::write(&script, include_str!("wasm.cjs"))?;
+    let out = Command::new("node")
+        .arg(&script)
+        .arg(&args.map)
+        .arg(args.steps.to_string())
+        .arg(args.reps.to_string())
+        .output()
+        .context("running node (install Node.js)")?;
+    if !out.status.success() {
+        bail!("node failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    last_json(&String::from_utf8_lossy(&out.stdout))
+}
+
+fn size_of(path: &Path) -> u64 {
+    std::fs::read_dir(path).map_or_else(
+        |_| std::fs::metadata(path).map_or(0, |m| m.len()),
+        |entries| entries.flatten().map(|e| size_of(&e.path())).sum(),
+    )
+}
+
+/// Runs the benchmark.
+pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
+    let map = crate::load::map(&args.map)?;
+    if std::env::var_os(CHILD_ENV).is_some() {
+        println!("{}", serde_json::to_string(&native(&map, args.steps, args.reps.max(1))?)?);
+        return Ok(());
+    }
+    let root = crate::serve::find_root(None)?;
+    let args = WasmArgs { map: args.map.canonicalize()?, ..*args };
+    let wasm = in_node(&root, &args)?;
+    let native = native_in_child()?;
+    build::ensure_bundle(&root)?;
+    let pkg = build::pkg_dir(&root);
+    let bundle = size_of(&pkg.join("adversar_wasm_bg.wasm"));
+    let glue = size_of(&pkg.join("adversar_wasm.js"));
+    let pretrained = size_of(&root.join("pretrained"));
+    let rows = [
+        (
+            "environment, steps/s",
+            native.env_steps_per_s,
+            wasm.env_steps_per_s,
+            wasm.env_steps_per_s / native.env_steps_per_s,
+        ),
+        (
+            "update, quick (batch 256), ms",
+            native.quick_update_ms,
+            wasm.quick_update_ms,
+            native.quick_update_ms / wasm.quick_update_ms,
+        ),
+        (
+            "update, reference (batch 1024), ms",
+            native.reference_update_ms,
+            wasm.reference_update_ms,
+            native.reference_update_ms / wasm.reference_update_ms,
+        ),
+    ];
+    if args.json {
+        let doc = serde_json::json!({
+            "bench": "wasm",
+            "native_one_thread": native,
+            "wasm_node": wasm,
+            "ratios_wasm_over_native": rows.iter().map(|r| (r.0, r.3)).collect::<serde_json::Map<_, _>>(),
+            "bundle_wasm_bytes": bundle,
+            "bundle_js_bytes": glue,
+            "pretrained_bytes": pretrained,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    println!(
+        "bench wasm: {} ({} steps), updates median of {}; native at 1 thread, wasm in Node",
+        args.map.display(),
+        args.steps,
+        args.reps
+    );
+    println!("{:<36} {:>12} {:>12} {:>14}  target >= {TARGET_RATIO}x", "", "native", "wasm", "wasm speed");
+    for (what, n, w, ratio) in rows {
+        let met = if ratio >= TARGET_RATIO { "met" } else { "NOT met" };
+        println!("{what:<36} {n:>12.1} {w:>12.1} {ratio:>13.2}x  {met}");
+    }
+    let total = bundle + glue + pretrained;
+    println!(
+        "bundle: {:.2} MB wasm (candle included) + {:.0} KB JS glue + {:.2} MB pretrained = {:.2} MB; target <= 5 MB: {}",
+        bundle as f64 / 1e6,
+        glue as f64 / 1e3,
+        pretrained as f64 / 1e6,
+        total as f64 / 1e6,
+        if total <= TARGET_BUNDLE_BYTES { "met" } else { "NOT met" }
+    );
+    println!("time from page open to first frame: printed by scripts/test-browser.sh (a browser measures it)");
+    Ok(())
+}

@@ -1,0 +1,109 @@
+//! Fixed workloads that `adversar bench wasm` times natively and, through the facade, in wasm: the
+//! same code on both sides, so the ratio compares the platforms and nothing else.
+//!
+//! They only compute; the callers hold the clocks.
+
+use rand::Rng as _;
+
+use crate::rng::{Rng, stream};
+use crate::sac::{Batch, OtherTeam, SacConfig, Team, TeamShape};
+use crate::{Env, Map, Result, RewardStructure, Scenario};
+
+/// Steps the paper's scenario on `map` (last start digit the adversary) `steps` times with uniform
+/// random actions, resetting at episode ends; returns a checksum so the work cannot be skipped.
+pub fn env_steps(map: &Map, steps: u32) -> Result<f32> {
+    let scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Baseline)?;
+    let mut env = Env::new(&scenario, 1);
+    let n_actions = scenario.env.n_actions() as u8;
+    let mut rng = stream(2, 0);
+    let mut actions = vec![0u8; scenario.n_agents()];
+    let mut checksum = 0.0f32;
+    for _ in 0..steps {
+        for a in &mut actions {
+            *a = rng.random_range(0..n_actions);
+        }
+        let step = env.step(&actions)?;
+        checksum += step.observations[0] + step.rewards[0];
+        if step.terminated || step.truncated {
+            env.reset(None);
+        }
+    }
+    Ok(checksum)
+}
+
+/// Both teams of the reference setting (2 cooperative with 3 heads + 1 adversary, obs 17,
+/// state 153, 4 actions) and one random batch, ready for repeated updates.
+#[derive(Debug)]
+pub struct UpdateWorkload {
+    coop: Team,
+    adv: Team,
+    batch: Batch,
+    rng: Rng,
+}
+
+impl UpdateWorkload {
+    /// The learner at `cfg`'s sizes (batch size included), seeded.
+    pub fn new(cfg: &SacConfig, seed: u64) -> Result<Self> {
+        let coop_shape = TeamShape {
+            n_agents: 3,
+            obs_dim: 17,
+            state_dim: 153,
+            n_actions: 4,
+            team_agents: vec![0, 1],
+            n_heads: 3,
+            intrinsic: true,
+        };
+        let adv_shape = TeamShape { team_agents: vec![2], n_heads: 1, intrinsic: false, ..coop_shape.clone() };
+        let mut rng = stream(seed, 0);
+        let coop = Team::new(cfg, &coop_shape, &mut rng)?;
+        let adv = Team::new(cfg, &adv_shape, &mut rng)?;
+        let batch = random_batch(&coop_shape, cfg.batch_size, &mut rng);
+        Ok(Self { coop, adv, batch, rng })
+    }
+
+    /// One update of each team (Algorithm 1's cooperative then adversary step).
+    pub fn update(&mut self) -> Result<()> {
+        let Self { coop, adv, batch, rng } = self;
+        coop.update(batch, Some(OtherTeam { team: adv, head: 0 }), 0.1, 0, rng)?;
+        adv.update(batch, Some(OtherTeam { team: coop, head: 0 }), 0.0, 0, rng)?;
+        Ok(())
+    }
+}
+
+fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
+    let (n, o, s) = (sh.n_agents, sh.obs_dim, sh.state_dim);
+    let mut f = |len: usize| (0..len).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+    let (state, next_state, obs, next_obs) = (f(b * s), f(b * s), f(n * b * o), f(n * b * o));
+    let (reward, intr_reward) = (f(b), f(sh.n_heads * sh.n_team() * b));
+    let actions = (0..n * b).map(|_| rng.random_range(0..sh.n_actions as u32)).collect();
+    let done = (0..b).map(|_| f32::from(rng.random_range(0..50) == 0)).collect();
+    Batch {
+        batch_size: b,
+        state,
+        next_state,
+        obs,
+        next_obs,
+        actions,
+        reward,
+        intr_reward,
+        done,
+        next_pos: vec![[0, 0]; n * b],
+        env: vec![0; b],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn workloads_run_and_repeat() {
+        let map = Map::parse("#######\n#  A  #\n#1 2 3#\n#######\n").unwrap();
+        assert_eq!(env_steps(&map, 300).unwrap(), env_steps(&map, 300).unwrap(), "one seed, one run");
+        let mut cfg = SacConfig::quick();
+        cfg.batch_size = 16;
+        let mut w = UpdateWorkload::new(&cfg, 0).unwrap();
+        w.update().unwrap();
+        assert_eq!((w.coop.n_updates, w.adv.n_updates), (1, 1));
+    }
+}
