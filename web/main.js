@@ -15,7 +15,7 @@ import init, { PolicyFile, Sim, validateMap, policyNames, version } from './pkg/
 const MAX_SIDE = 64;
 const CANVAS_PX = 640;
 /** Each board's size when two are shown side by side. */
-const COMPARE_PX = 420;
+const COMPARE_PX = 380;
 const TRAINED = 'trained';
 const SPEEDS = [1, 2, 5, 10, 20, 50, 200, Infinity];
 const LABELS = {
@@ -753,7 +753,7 @@ async function evaluate() {
 /** The label of a trained policy: its case and the map it was trained on. */
 function learnedLabel(info) {
   const how = info.case ? `case ${info.case}` : `${info.steps} steps`;
-  return `${info.name} (${how}, trained on ${info.trainingMap})`;
+  return `${info.name} (${how}, map ${info.trainingMap})`;
 }
 
 /** Fills the three policy selects: baselines, then pretrained policies, then the one trained here. */

@@ -177,7 +177,7 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
   });
 
   await t.test('training runs in the worker: the curve grows while frames keep coming', async () => {
-    await page.fill('#train-steps', '3000');
+    await page.fill('#train-steps', '20000');
     await page.click('#train-start');
     await page.waitForFunction(() => /^training: /.test(document.querySelector('#train-status').textContent), null, { timeout: 60_000 });
     // Count animation frames over two seconds of training: the page must not freeze.
@@ -195,7 +195,7 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     assert.equal(await page.locator('#coop-policy option[value="trained"]').isDisabled(), false);
     await page.click('#train-pause');
     await page.waitForFunction(() => /^training: /.test(document.querySelector('#train-status').textContent), null, { timeout: 60_000 });
-    await page.screenshot({ path: join(SHOTS, '05-training.png') });
+    await page.screenshot({ path: join(SHOTS, '05-training.png'), fullPage: true });
     await page.click('#train-stop');
     await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 120_000 });
     assert.equal(await page.locator('#coop-policy').inputValue(), 'trained');
@@ -210,7 +210,7 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.click('#play');
     await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
     assert.match(await page.locator('#stat-head').textContent(), /^(minimum|covering|burrowing)$/);
-    await page.screenshot({ path: join(SHOTS, '06-trained-plays.png') });
+    await page.screenshot({ path: join(SHOTS, '06-trained-plays.png'), fullPage: true });
   });
 
   await t.test('a broken map shows every bad cell with its reason', async () => {
@@ -240,7 +240,7 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
       (os) => os.map((o) => [o.value, o.textContent]));
     assert.deepEqual(offered.map(([v]) => v), folders.map((f) => `pretrained:${f}`));
     // Each is shown with its case and training map.
-    for (const [, label] of offered) assert.match(label, /^case_\w+ \(case I{1,3}V?, trained on training_room\)$/);
+    for (const [, label] of offered) assert.match(label, /^case_\w+ \(case I{1,3}V?, map training_room\)$/);
     // Only policies with adversary weights are offered for the adversary.
     const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
     assert.deepEqual(adversaries, ['pretrained:case_iii', 'pretrained:case_iv']);
@@ -251,7 +251,7 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
   await t.test('a pretrained team and adversary play Map A with the active head shown', async () => {
     await page.selectOption('#coop-policy', 'pretrained:case_iv');
     await page.selectOption('#adv-policy', 'pretrained:case_iv');
-    assert.match(await page.locator('#policy-info').textContent(), /case IV, trained on training_room/);
+    assert.match(await page.locator('#policy-info').textContent(), /case IV, map training_room/);
     await page.fill('#seed', '11');
     await page.dispatchEvent('#seed', 'change');
     await page.fill('#speed', '7');
@@ -301,7 +301,7 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
       const flow = await page.locator(id).textContent();
       if (flow !== '-') assert.ok(text.includes(`${board}: flow time ${flow} steps`), `${text} / ${flow}`);
     }
-    await page.screenshot({ path: join(SHOTS, '08-compare.png') });
+    await page.screenshot({ path: join(SHOTS, '08-compare.png'), fullPage: true });
   });
 
   await page.close();

@@ -167,7 +167,7 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
             "bench": "wasm",
             "native_one_thread": native,
             "wasm_node": wasm,
-            "ratios_wasm_over_native": rows.iter().map(|r| (r.0, r.3)).collect::<serde_json::Map<_, _>>(),
+            "ratios_wasm_over_native": rows.iter().map(|r| (r.0.to_owned(), serde_json::json!(r.3))).collect::<serde_json::Map<_, _>>(),
             "bundle_wasm_bytes": bundle,
             "bundle_js_bytes": glue,
             "pretrained_bytes": pretrained,
