@@ -919,7 +919,8 @@ function drawCurves() {
   g.fillStyle = '#0b0f14';
   g.fillRect(0, 0, w, h);
   const half = h / 2;
-  const xMax = Math.max(1, training.totalSteps, ...training.points.map((p) => p.x));
+  // The x axis grows with the run, so early points are not crammed at the left.
+  const xMax = Math.max(1, training.globalStep, ...training.points.map((p) => p.x));
   const series = [
     { key: 'ret', label: 'return', color: COLORS.coop, top: 0 },
     { key: 'flow', label: 'flow time (episode length if not all found)', color: COLORS.found, top: half },
