@@ -4,8 +4,8 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use adversar::RewardStructure;
@@ -60,8 +60,10 @@ enum PresetArg {
 
 /// How metrics are written.
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum MetricsFormat {
+pub enum MetricsFormat {
+    /// One JSON object per line.
     Jsonl,
+    /// `global_step,name,value` rows.
     Csv,
 }
 
@@ -94,22 +96,72 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         Trainer::new(cfg, scenario, args.seed)?
     };
-    let metrics_path = args.out.join(match args.metrics {
+    let case = args.case.as_deref().map(Case::parse).transpose()?;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(trainer.config().total_steps) };
+    let run = Run { out: &args.out, metrics: args.metrics, resume: args.resume, snapshots: &[], case, bar: &bar };
+    let start = Instant::now();
+    if drive(&mut trainer, &run, &stop_flag())? == Outcome::Interrupted {
+        return Ok(());
+    }
+    eprintln!(
+        "trained {} steps in {:.1}s; policy {} + manifest.json",
+        trainer.global_step(),
+        start.elapsed().as_secs_f64(),
+        args.out.join("policy.safetensors").display()
+    );
+    Ok(())
+}
+
+/// Where and how [`drive`] runs: the output folder, the metrics format, policy snapshots, the bar.
+pub struct Run<'a> {
+    /// Output folder: metrics, `checkpoint/`, `snapshots/`, the final policy.
+    pub out: &'a Path,
+    /// Metrics format.
+    pub metrics: MetricsFormat,
+    /// Append to the metrics file (the run continues from a checkpoint).
+    pub resume: bool,
+    /// Global steps at which to save the policy as `snapshots/step_<n>/` (figures of training stages).
+    pub snapshots: &'a [u64],
+    /// The case study, recorded in the manifests.
+    pub case: Option<Case>,
+    /// The progress bar to drive (hidden for quiet runs).
+    pub bar: &'a ProgressBar,
+}
+
+/// How [`drive`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Every step ran; `policy.safetensors` and `manifest.json` are written.
+    Finished,
+    /// Ctrl-C: a checkpoint is written; continue with `Trainer::resume`.
+    Interrupted,
+}
+
+/// The process-wide Ctrl-C flag (the handler is installed once, on first use).
+pub fn stop_flag() -> Arc<AtomicBool> {
+    static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    STOP.get_or_init(|| {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        // A second Ctrl-C while the checkpoint is written falls through to the default handler.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+        stop
+    })
+    .clone()
+}
+
+/// Trains until done or interrupted: metrics, atomic checkpoints at intervals and on Ctrl-C, policy
+/// snapshots, and at the end the policy and its manifest.
+pub fn drive(trainer: &mut Trainer, run: &Run<'_>, stop: &AtomicBool) -> Result<Outcome> {
+    let metrics_path = run.out.join(match run.metrics {
         MetricsFormat::Jsonl => "metrics.jsonl",
         MetricsFormat::Csv => "metrics.csv",
     });
-    let mut metrics = Metrics::open(&metrics_path, args.metrics, args.resume)?;
-
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C while the checkpoint is written falls through to the default handler.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    let total = trainer.config().total_steps;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    let mut metrics = Metrics::open(&metrics_path, run.metrics, run.resume)?;
+    let bar = run.bar;
+    bar.set_length(trainer.config().total_steps);
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
+        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar.set_position(trainer.global_step());
@@ -120,9 +172,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let (mut last_return, mut last_flow) = (f32::NAN, None);
     while !trainer.is_done() {
         if stop.load(Ordering::SeqCst) {
-            checkpoint::write(&args.out, &trainer.checkpoint()?)?;
+            metrics.flush()?;
+            checkpoint::write(run.out, &trainer.checkpoint()?)?;
             bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
-            return Ok(());
+            return Ok(Outcome::Interrupted);
         }
         let report = match trainer.step() {
             Ok(r) => r,
@@ -162,27 +215,37 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             last_flow.map_or("-".into(), |f| f.to_string()),
             trainer.head()
         ));
+        for &at in run.snapshots {
+            let dir = snapshot_dir(run.out, at);
+            if step >= at && !dir.join("manifest.json").is_file() {
+                std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+                save_policy(trainer, &dir, run.case)?;
+            }
+        }
         if step >= next_checkpoint {
-            checkpoint::write(&args.out, &trainer.checkpoint()?)?;
+            metrics.flush()?;
+            checkpoint::write(run.out, &trainer.checkpoint()?)?;
             next_checkpoint += interval;
         }
     }
     metrics.flush()?;
-    checkpoint::write(&args.out, &trainer.checkpoint()?)?;
+    checkpoint::write(run.out, &trainer.checkpoint()?)?;
+    save_policy(trainer, run.out, run.case)?;
+    bar.finish_with_message(format!("done: policy in {}", run.out.display()));
+    Ok(Outcome::Finished)
+}
+
+/// The folder of the policy snapshot taken at global step `at`.
+pub fn snapshot_dir(out: &Path, at: u64) -> PathBuf {
+    out.join("snapshots").join(format!("step_{at}"))
+}
+
+/// Writes the trainer's policy as `dir/policy.safetensors` and `dir/manifest.json` (atomically).
+pub fn save_policy(trainer: &Trainer, dir: &Path, case: Option<Case>) -> Result<()> {
     let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
-    if let Some(case) = &args.case {
-        manifest.case = Some(Case::parse(case)?.name().to_owned());
-    }
-    checkpoint::write_atomic(&args.out.join("policy.safetensors"), &weights)?;
-    checkpoint::write_atomic(&args.out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
-    bar.finish_with_message(format!("done: policy in {}", args.out.display()));
-    eprintln!(
-        "trained {} steps in {:.1}s; policy {} + manifest.json",
-        trainer.global_step(),
-        start.elapsed().as_secs_f64(),
-        args.out.join("policy.safetensors").display()
-    );
-    Ok(())
+    manifest.case = case.map(|c| c.name().to_owned());
+    checkpoint::write_atomic(&dir.join("policy.safetensors"), &weights)?;
+    checkpoint::write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())
 }
 
 /// A metrics file: one JSON object or CSV row per value.

@@ -10,6 +10,7 @@ mod cmd_map;
 mod cmd_train;
 mod load;
 mod policy_dir;
+mod reproduce;
 mod serve;
 
 // The SAC update allocates and frees many large tensors; mimalloc is about 20% faster than glibc's
@@ -27,13 +28,15 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Validate and render maps.
-    #[command(subcommand)]
+    /// Validate, render and generate maps.
+    #[command(subcommand, alias = "maps")]
     Map(cmd_map::MapCommand),
     /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
     Eval(cmd_eval::EvalArgs),
     /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
     Train(cmd_train::TrainArgs),
+    /// Reproduce the paper's case studies: train, evaluate, write RESULTS.md, results.json, figures.
+    Reproduce(reproduce::ReproduceArgs),
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -47,6 +50,7 @@ fn main() -> std::process::ExitCode {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Reproduce(args) => reproduce::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),
     };

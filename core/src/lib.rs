@@ -16,6 +16,7 @@ pub mod reward;
 pub mod rng;
 pub mod sac;
 pub mod scenario;
+pub mod summary;
 pub mod train;
 
 pub use env::{Action, Env, Info, Step, VecEnv};

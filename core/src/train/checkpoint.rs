@@ -25,6 +25,9 @@ struct TrainerState {
     version: u32,
     cfg: TrainConfig,
     scenario: ScenarioFile,
+    /// The environments' maps as text when they differ from the scenario's (map-general training).
+    #[serde(default)]
+    maps: Vec<String>,
     seed: u64,
     head: usize,
     global_step: u64,
@@ -49,6 +52,7 @@ impl Trainer {
             version: CHECKPOINT_VERSION,
             cfg: self.cfg.clone(),
             scenario: self.scenario.to_file(),
+            maps: self.maps.iter().map(Map::to_text).collect(),
             seed: self.scenario.seed,
             head: self.head,
             global_step: self.global_step,
@@ -94,7 +98,8 @@ impl Trainer {
         let map_text = state.scenario.map_inline.clone().unwrap_or_default();
         let map = Map::parse(&map_text).map_err(Error::Map)?;
         let scenario = state.scenario.build("checkpoint", map)?;
-        let mut t = Trainer::new(state.cfg, scenario, state.seed)?;
+        let maps = state.maps.iter().map(|text| Map::parse(text).map_err(Error::Map)).collect::<Result<Vec<_>>>()?;
+        let mut t = Trainer::on_maps(state.cfg, scenario, maps, state.seed)?;
         t.coop.load_state_safetensors(file(COOP)?)?;
         if let Some(adv) = &mut t.adv {
             adv.load_state_safetensors(file(ADVERSARY)?)?;

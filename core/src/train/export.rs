@@ -92,6 +92,19 @@ impl Trainer {
     }
 }
 
+impl PolicyManifest {
+    /// `case`'s inference scenario on the map the policy trained on (the first, for map-general
+    /// policies), with the policy's observation mode: where a short check of a shipped policy runs.
+    pub fn own_inference(&self, case: super::Case) -> Result<Scenario> {
+        let text = self.scenario.map_inline.as_deref().unwrap_or_default();
+        let map = crate::map::Map::parse(text).map_err(Error::Map)?;
+        let mut base =
+            Scenario::paper(self.scenario.name.as_deref().unwrap_or("own"), map, 0, crate::RewardStructure::Baseline)?;
+        base.env.observation = self.observation;
+        case.inference(&base)
+    }
+}
+
 /// A trained team playing as a [`Policy`]: the selector is frozen at its most probable head.
 #[derive(Debug)]
 pub struct LearnedPolicy {

@@ -127,3 +127,22 @@ fn checkpoint_from_another_version_is_refused() {
     let err = Trainer::resume(&files).unwrap_err().to_string();
     assert!(err.contains("checkpoint version 99"), "{err}");
 }
+
+#[test]
+fn training_on_several_maps_plays_each_and_resumes_to_the_same_weights() {
+    let other = Map::parse("#######\n#A    #\n# ##  #\n#     #\n#1 2 3#\n#######\n").unwrap();
+    let mut local = scenario();
+    local.env.observation = ObsMode::Local;
+    let maps = vec![local.map.clone(), other.clone()];
+    let mut straight = Trainer::on_maps(tiny(), local.clone(), maps.clone(), 3).unwrap();
+    assert_eq!(straight.venv.env(1).map(), &other, "env 1 plays the second map");
+    run(&mut straight, 300);
+    let mut first = Trainer::on_maps(tiny(), local, maps, 3).unwrap();
+    run(&mut first, 151);
+    let mut resumed = Trainer::resume(&first.checkpoint().unwrap()).unwrap();
+    assert_eq!(resumed.venv.env(1).map(), &other, "the checkpoint keeps every env's map");
+    run(&mut resumed, 300);
+    assert_same(&weights(&straight), &weights(&resumed));
+    let bad = Map::parse("#####\n#1 A#\n#2 3#\n#####\n").unwrap();
+    assert!(Trainer::on_maps(tiny(), scenario(), vec![bad], 0).is_err(), "maps of another size are refused");
+}

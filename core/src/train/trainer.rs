@@ -49,6 +49,9 @@ pub struct StepReport {
 pub struct Trainer {
     pub(super) cfg: TrainConfig,
     pub(super) scenario: Scenario,
+    /// Maps of the environments when they differ (env `e` plays `maps[e % len]`); empty: all play
+    /// the scenario's map.
+    pub(super) maps: Vec<crate::map::Map>,
     pub(super) venv: VecEnv,
     pub(super) coop: Team,
     pub(super) adv: Option<Team>,
@@ -70,10 +73,35 @@ pub struct Trainer {
 impl Trainer {
     /// A fresh trainer for `scenario`, seeded by `seed`.
     pub fn new(cfg: TrainConfig, scenario: Scenario, seed: u64) -> Result<Self> {
+        Self::on_maps(cfg, scenario, Vec::new(), seed)
+    }
+
+    /// A fresh trainer whose environment `e` plays `scenario` on `maps[e % maps.len()]` (all maps of
+    /// one size with as many start digits as the scenario's): the map-general policy learns on many
+    /// maps at once. With no maps it is [`Trainer::new`].
+    pub fn on_maps(cfg: TrainConfig, scenario: Scenario, maps: Vec<crate::map::Map>, seed: u64) -> Result<Self> {
         cfg.validate()?;
         let mut scenario = scenario;
         scenario.seed = seed;
-        let venv = VecEnv::new(&scenario, cfg.n_envs);
+        let venv = if maps.is_empty() {
+            VecEnv::new(&scenario, cfg.n_envs)
+        } else {
+            let (rows, cols) = (scenario.map.rows(), scenario.map.cols());
+            if let Some(m) = maps.iter().find(|m| (m.rows(), m.cols()) != (rows, cols)) {
+                return Err(crate::Error::Config {
+                    field: "maps",
+                    reason: format!("a {}x{} map among maps of the scenario's size {rows}x{cols}", m.rows(), m.cols()),
+                });
+            }
+            let mut envs = Vec::with_capacity(cfg.n_envs);
+            for e in 0..cfg.n_envs {
+                let mut s = scenario.clone();
+                s.map = maps[e % maps.len()].clone();
+                let s = Scenario::new(&scenario.name, s.map, s.roles, s.env, seed)?;
+                envs.push(crate::env::Env::new(&s, crate::rng::stream_seed(seed, e as u64)));
+            }
+            VecEnv::from_envs(envs)?
+        };
         let env = venv.env(0);
         let (coop_agents, adv_agents) = (scenario.cooperative(), scenario.adversaries());
         let shape = |agents: Vec<usize>, n_heads, intrinsic| TeamShape {
@@ -102,6 +130,7 @@ impl Trainer {
         Ok(Self {
             cfg,
             scenario,
+            maps,
             venv,
             coop,
             adv,

@@ -1,0 +1,216 @@
+//! The reproduction's figures as SVG (plotters): agent trajectories at an early, middle and final
+//! training stage for cases I vs II and III vs IV (the paper's Figs. 3 and 4), training curves, and
+//! a bar chart of flow times per case and map.
+
+use std::path::Path;
+
+use adversar::eval::{EvalConfig, Trajectory};
+use adversar::train::Case;
+use adversar::{Cell, Map, Pos, Role};
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+
+use super::plan::{Plan, RunId};
+use super::results::Results;
+use super::run::{adversary_dir, play_case};
+use crate::cmd_train::snapshot_dir;
+
+/// Steps of the one recorded episode drawn in a trajectory panel.
+pub const TRAJECTORY_CAP: u32 = 3000;
+const AGENT_COLOURS: [RGBColor; 3] = [RGBColor(230, 180, 0), RGBColor(30, 160, 60), RGBColor(40, 80, 220)];
+const STAGES: [&str; 3] = ["early (10%)", "middle (50%)", "final"];
+
+/// Draws every figure the plan has data for; returns their paths relative to the output folder.
+pub fn draw(plan: &Plan, results: &Results) -> Result<Vec<String>> {
+    let dir = plan.out.join("figures");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut out = Vec::new();
+    bars(&dir.join("flow_times.svg"), results)?;
+    out.push("figures/flow_times.svg".to_owned());
+    curves(&dir.join("training_curves.svg"), plan)?;
+    out.push("figures/training_curves.svg".to_owned());
+    if let Some(&seed) = plan.seeds.first() {
+        for (a, b, name) in
+            [(Case::I, Case::Ii, "trajectories_i_vs_ii.svg"), (Case::Iii, Case::Iv, "trajectories_iii_vs_iv.svg")]
+        {
+            if plan.cases.contains(&a) && plan.cases.contains(&b) {
+                trajectories(&dir.join(name), plan, [RunId { case: a, seed }, RunId { case: b, seed }])?;
+                out.push(format!("figures/{name}"));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Bar chart: mean flow time (log scale) per case and map, with the spread across seeds.
+fn bars(path: &Path, results: &Results) -> Result<()> {
+    let root = SVGBackend::new(path, (1000, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let n = results.cases.len().max(1) as f64;
+    let cap = f64::from(results.cap) * 1.5;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Mean flow time per case and map (log scale; cap 18000)", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..n, (1f64..cap).log_scale())?;
+    chart.configure_mesh().disable_x_mesh().x_labels(0).y_desc("flow time (steps)").draw()?;
+    let colour = |role: &str| match role {
+        "map_a" => RGBColor(70, 130, 180),
+        "map_b" => RGBColor(220, 120, 50),
+        _ => RGBColor(150, 150, 150),
+    };
+    for (k, row) in results.cases.iter().enumerate() {
+        let x = k as f64;
+        let m = row.flow_time.mean.max(1.0);
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x + 0.15, 1.0), (x + 0.85, m)],
+            colour(&row.map_role).filled(),
+        )))?;
+        let (lo, hi) = ((m - row.flow_time.std).max(1.0), m + row.flow_time.std);
+        chart.draw_series(std::iter::once(PathElement::new(vec![(x + 0.5, lo), (x + 0.5, hi)], BLACK)))?;
+        if let Some(p) = row.paper.as_ref().and_then(|p| p.value) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x + 0.1, p), (x + 0.9, p)],
+                RED.stroke_width(2),
+            )))?;
+        }
+        let label = format!("{} {}", row.who, row.map_role.replace("training", "train"));
+        chart.draw_series(std::iter::once(Text::new(label, (x + 0.2, 1.3), ("sans-serif", 12))))?;
+    }
+    chart.draw_series(std::iter::once(Text::new(
+        "red line: the paper's number",
+        (0.1, cap / 2.0),
+        ("sans-serif", 13).into_font().color(&RED),
+    )))?;
+    root.present()?;
+    Ok(())
+}
+
+/// Training curves: episodic return against environment steps, one panel per case, a line per seed.
+fn curves(path: &Path, plan: &Plan) -> Result<()> {
+    let root = SVGBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let cases: Vec<Case> = [Case::I, Case::Ii, Case::Iii, Case::Iv]
+        .into_iter()
+        .filter(|c| plan.runs.iter().any(|r| r.case == *c))
+        .collect();
+    let panels = root.split_evenly((2, 2));
+    for (case, area) in cases.iter().zip(panels.iter()) {
+        let series: Vec<(u64, Vec<(f64, f64)>)> = plan
+            .seeds
+            .iter()
+            .map(|&seed| (seed, returns(&RunId { case: *case, seed }.dir(&plan.out).join("metrics.jsonl"))))
+            .collect();
+        let all = series.iter().flat_map(|(_, s)| s.iter().map(|p| p.1));
+        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) };
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("case {}: episodic return", case.name()), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..plan.train.total_steps as f64, lo..hi)?;
+        chart.configure_mesh().x_desc("environment steps").draw()?;
+        for (k, (seed, points)) in series.into_iter().enumerate() {
+            let colour = Palette99::pick(k).to_rgba();
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+                .label(format!("seed {seed}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// `(step, charts/episodic_return)` pairs of a metrics file, averaged per update interval.
+fn returns(path: &Path) -> Vec<(f64, f64)> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
+    let mut out: Vec<(f64, f64, usize)> = Vec::new();
+    for line in text.lines() {
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else { continue };
+        if v["name"] != "charts/episodic_return" {
+            continue;
+        }
+        let (Some(step), Some(value)) = (v["global_step"].as_f64(), v["value"].as_f64()) else { continue };
+        match out.last_mut() {
+            // Episodes of one turn end within a few steps of each other: one point per turn.
+            Some(last) if step - last.0 < 100.0 => {
+                last.1 += value;
+                last.2 += 1;
+            }
+            _ => out.push((step, value, 1)),
+        }
+    }
+    out.into_iter().map(|(s, v, n)| (s, v / n as f64)).collect()
+}
+
+/// Two cases (rows) at three training stages (columns): one recorded inference episode on Map A.
+fn trajectories(path: &Path, plan: &Plan, ids: [RunId; 2]) -> Result<()> {
+    let map = plan.maps.iter().find(|m| m.role == "map_a").unwrap_or(&plan.maps[0]);
+    let root = SVGBackend::new(path, (1200, 820)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let panels = root.split_evenly((2, 3));
+    let cfg = EvalConfig { envs: 1, cap: TRAJECTORY_CAP.min(plan.cap), seed: ids[0].seed, record: Some(0) };
+    for (r, id) in ids.iter().enumerate() {
+        let dir = id.dir(&plan.out);
+        let [early, middle] = plan.snapshots();
+        let stages = [snapshot_dir(&dir, early), snapshot_dir(&dir, middle), dir.clone()];
+        for (c, stage) in stages.iter().enumerate() {
+            let report = play_case(stage, &adversary_dir(plan, *id), id.case, map, &cfg)?;
+            let scenario = id.case.inference(&map.base(id.case)?)?;
+            let title = format!(
+                "case {} {}: {}",
+                id.case.name(),
+                STAGES[c],
+                report.flow_times[0].map_or(format!("not done in {}", cfg.cap), |f| format!("flow time {f}"))
+            );
+            if let Some(t) = &report.trajectory {
+                panel(&panels[r * 3 + c], &title, &scenario.map, &scenario.roles, t)?;
+            }
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    map: &Map,
+    roles: &[Role],
+    t: &Trajectory,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (rows, cols) = (map.rows() as f64, map.cols() as f64);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 14))
+        .margin(6)
+        .build_cartesian_2d(0f64..cols, rows..0f64)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let walls = (0..map.rows())
+        .flat_map(|r| (0..map.cols()).map(move |c| (r, c)))
+        .filter(|&(r, c)| map.cell(Pos::new(r, c)) == Cell::Wall);
+    chart
+        .draw_series(walls.map(|(r, c)| {
+            Rectangle::new([(c as f64, r as f64), (c as f64 + 1.0, r as f64 + 1.0)], RGBColor(60, 60, 60).filled())
+        }))
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (i, role) in roles.iter().enumerate() {
+        let colour = if *role == Role::Adversary { AGENT_COLOURS[2] } else { AGENT_COLOURS[i % 2] };
+        let points = t.positions.iter().map(|p| (f64::from(p[i][1]) + 0.5, f64::from(p[i][0]) + 0.5));
+        chart
+            .draw_series(LineSeries::new(points, colour.mix(0.7).stroke_width(2)))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    chart
+        .draw_series(
+            t.targets.iter().map(|p| Circle::new((f64::from(p[1]) + 0.5, f64::from(p[0]) + 0.5), 6, RED.filled())),
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}

@@ -1,0 +1,113 @@
+//! `adversar reproduce`: trains and evaluates the paper's four case studies over several seeds
+//! (and the map-general policy), resumably, then writes `results.json`, `RESULTS.md` and figures.
+
+mod figures;
+mod plan;
+mod pretrained;
+mod results;
+mod run;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use adversar::train::{Case, Preset};
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use indicatif::MultiProgress;
+
+/// Options of `adversar reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Case studies, comma-separated (i, ii, iii, iv); case II also trains case IV for its adversary.
+    #[arg(long, default_value = "i,ii,iii,iv")]
+    cases: String,
+    /// Training seeds per case (0, 1, ...).
+    #[arg(long, default_value_t = 3)]
+    seeds: u64,
+    /// Training preset.
+    #[arg(long, value_enum, default_value_t = PresetArg::Quick)]
+    preset: PresetArg,
+    /// Environment steps per run instead of the preset's (for tiny pipeline checks).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Read the reference maps named in DECISIONS from this folder instead of our `maps/`.
+    #[arg(long)]
+    maps_from: Option<PathBuf>,
+    /// Step cap of every evaluation (the paper's 18000; lower only for pipeline checks).
+    #[arg(long, default_value_t = 18_000)]
+    cap: u32,
+    /// Output folder: runs, result files, figures.
+    #[arg(long, default_value = "runs/reproduce")]
+    out: PathBuf,
+    /// Also copy the first seed's policies, with their evaluation, into this folder (e.g. `pretrained`).
+    #[arg(long)]
+    pretrained: Option<PathBuf>,
+    /// Skip the map-general policy.
+    #[arg(long)]
+    no_general: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Which preset.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum PresetArg {
+    Paper,
+    Quick,
+}
+
+/// Runs the reproduction.
+pub fn run(args: &ReproduceArgs) -> Result<()> {
+    let start = Instant::now();
+    let cases = args
+        .cases
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(Case::parse)
+        .collect::<Result<Vec<_>, _>>()?;
+    // Our maps are read from the working directory's `maps/`, else from the source tree's.
+    let here = PathBuf::from(".");
+    let repo = if here.join("maps/training_room.txt").is_file() {
+        here
+    } else {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+    };
+    let plan = plan::Plan::new(
+        &plan::PlanArgs {
+            cases,
+            seeds: args.seeds,
+            preset: match args.preset {
+                PresetArg::Paper => Preset::Paper,
+                PresetArg::Quick => Preset::Quick,
+            },
+            steps: args.steps,
+            maps_from: args.maps_from.as_deref(),
+            general: !args.no_general,
+            out: &args.out,
+            cap: args.cap,
+        },
+        &repo,
+    )?;
+    let multi = MultiProgress::new();
+    if !run::execute(&plan, &multi, args.quiet)? {
+        return Ok(());
+    }
+    let partial = results::collect(&plan, start.elapsed().as_secs_f64(), Vec::new())?;
+    let figures = figures::draw(&plan, &partial)?;
+    let results = results::collect(&plan, start.elapsed().as_secs_f64(), figures)?;
+    results::write(&args.out, &results)?;
+    if let Some(dest) = &args.pretrained {
+        let names = pretrained::export(&plan, &results, dest)?;
+        eprintln!("shipped {} into {}", names.join(", "), dest.display());
+    }
+    eprintln!(
+        "reproduced {} case runs in {:.0} s: {} and {}",
+        plan.runs.len(),
+        start.elapsed().as_secs_f64(),
+        args.out.join("RESULTS.md").display(),
+        args.out.join("results.json").display()
+    );
+    Ok(())
+}

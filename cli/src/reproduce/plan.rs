@@ -1,0 +1,233 @@
+//! The reproduction's plan: which case studies on which seeds, trained on which map and evaluated
+//! on which maps (DECISIONS "Evaluation"), the map-general policy's generated maps, and where each
+//! run lives on disk.
+
+use std::path::{Path, PathBuf};
+
+use adversar::map::{GenerateConfig, generate};
+use adversar::train::{Case, Preset, TrainConfig};
+use adversar::{Map, ObsMode, RewardStructure, Scenario, TargetMode};
+use anyhow::{Context, Result};
+
+/// Generated maps the map-general policy trains on, and the held-out ones it is tested on.
+pub const GENERAL_TRAIN_MAPS: usize = 16;
+/// Held-out generated maps for the map-general policy's evaluation.
+pub const GENERAL_TEST_MAPS: usize = 8;
+/// Seed of the generated training maps; the held-out maps use [`GENERAL_TEST_SEED`].
+pub const GENERAL_TRAIN_SEED: u64 = 1;
+/// Seed of the held-out generated maps.
+pub const GENERAL_TEST_SEED: u64 = 2;
+
+/// One map of the plan: the 3-agent version (cases II-IV) and the 2-agent one (case I).
+#[derive(Debug, Clone)]
+pub struct PlanMap {
+    /// `training`, `map_a` or `map_b`.
+    pub role: &'static str,
+    /// The file stem(s) it was read from.
+    pub name: String,
+    /// The map with three start digits.
+    pub three: Map,
+    /// The map with two start digits.
+    pub two: Map,
+}
+
+impl PlanMap {
+    /// The base scenario of `case` on this map (paper settings; the case transforms it).
+    pub fn base(&self, case: Case) -> Result<Scenario> {
+        let map = if case == Case::I { self.two.clone() } else { self.three.clone() };
+        Ok(Scenario::paper(&self.name, map, 0, RewardStructure::Baseline)?)
+    }
+
+    /// True for the paper's Map B (the paper's second column).
+    pub fn is_map_b(&self) -> bool {
+        self.role == "map_b"
+    }
+}
+
+/// One training run: a case on a seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunId {
+    /// The case study.
+    pub case: Case,
+    /// The training seed.
+    pub seed: u64,
+}
+
+impl RunId {
+    /// Its folder under the output folder.
+    pub fn dir(&self, out: &Path) -> PathBuf {
+        out.join("runs").join(format!("case_{}_seed_{}", self.case.name().to_ascii_lowercase(), self.seed))
+    }
+}
+
+/// Everything `adversar reproduce` will do.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Training settings of every case run.
+    pub train: TrainConfig,
+    /// Training seeds.
+    pub seeds: Vec<u64>,
+    /// The cases asked for, in table order.
+    pub cases: Vec<Case>,
+    /// The training runs in the order they run: case IV before case II (II plays IV's adversary).
+    pub runs: Vec<RunId>,
+    /// Training map first, then Map A and Map B.
+    pub maps: Vec<PlanMap>,
+    /// The map-general policy's training settings, if it is part of the plan.
+    pub general: Option<TrainConfig>,
+    /// The output folder.
+    pub out: PathBuf,
+    /// Step cap of every evaluation (the paper's 18000).
+    pub cap: u32,
+}
+
+/// The command-line choices the plan is made from.
+#[derive(Debug, Clone)]
+pub struct PlanArgs<'a> {
+    /// Cases asked for.
+    pub cases: Vec<Case>,
+    /// How many seeds (0, 1, ...).
+    pub seeds: u64,
+    /// The training preset.
+    pub preset: Preset,
+    /// Steps per run instead of the preset's.
+    pub steps: Option<u64>,
+    /// A folder of reference maps instead of our `maps/`.
+    pub maps_from: Option<&'a Path>,
+    /// Whether to train and test the map-general policy.
+    pub general: bool,
+    /// The output folder.
+    pub out: &'a Path,
+    /// Step cap of every evaluation.
+    pub cap: u32,
+}
+
+/// Environment steps per case run of the `quick` preset in the reproduction.
+pub const QUICK_STEPS: u64 = 16_000;
+/// Environment steps of the map-general policy in the `quick` preset (more maps, more steps).
+pub const QUICK_GENERAL_STEPS: u64 = 40_000;
+
+impl Plan {
+    /// The plan for `args`, its maps read from disk.
+    pub fn new(args: &PlanArgs<'_>, repo: &Path) -> Result<Self> {
+        let mut train = TrainConfig::preset(args.preset);
+        if args.preset == Preset::Quick {
+            train.total_steps = QUICK_STEPS;
+        }
+        let general = args.general.then(|| {
+            let mut cfg = train.clone();
+            cfg.n_envs = GENERAL_TRAIN_MAPS;
+            cfg.total_steps = if args.preset == Preset::Quick { QUICK_GENERAL_STEPS } else { train.total_steps };
+            if let Some(s) = args.steps {
+                cfg.total_steps = s;
+            }
+            cfg
+        });
+        if let Some(s) = args.steps {
+            train.total_steps = s;
+        }
+        let seeds: Vec<u64> = (0..args.seeds).collect();
+        let mut order = Vec::new();
+        for c in [Case::Iv, Case::I, Case::Ii, Case::Iii] {
+            let needed = args.cases.contains(&c) || (c == Case::Iv && args.cases.contains(&Case::Ii));
+            if needed {
+                order.push(c);
+            }
+        }
+        let runs = seeds.iter().flat_map(|&seed| order.iter().map(move |&case| RunId { case, seed })).collect();
+        let mut cases = args.cases.clone();
+        cases.sort_by_key(|c| *c as u8);
+        cases.dedup();
+        Ok(Self {
+            train,
+            seeds,
+            cases,
+            runs,
+            maps: maps(args.maps_from, repo)?,
+            general,
+            out: args.out.to_owned(),
+            cap: args.cap,
+        })
+    }
+
+    /// Policy snapshots for the figures of training stages: early (10%) and middle (50%); the
+    /// final stage is the trained policy itself.
+    pub fn snapshots(&self) -> [u64; 2] {
+        let t = self.train.total_steps;
+        [(t / 10).max(1), (t / 2).max(1)]
+    }
+
+    /// The evaluation protocol at `seed`: 12 instantiations up to the cap.
+    pub fn eval(&self, seed: u64) -> adversar::eval::EvalConfig {
+        adversar::eval::EvalConfig { cap: self.cap, ..adversar::eval::EvalConfig::paper(seed) }
+    }
+
+    /// The map the cases train on.
+    pub fn training_map(&self) -> &PlanMap {
+        &self.maps[0]
+    }
+
+    /// The map-general policy's folder.
+    pub fn general_dir(&self) -> PathBuf {
+        self.out.join("runs").join("general_seed_0")
+    }
+}
+
+/// Our `maps/` or the reference maps named in DECISIONS "Evaluation".
+fn maps(maps_from: Option<&Path>, repo: &Path) -> Result<Vec<PlanMap>> {
+    let read = |path: PathBuf| crate::load::map(&path);
+    let mut out = Vec::new();
+    match maps_from {
+        None => {
+            for (role, stem) in [("training", "training_room"), ("map_a", "map_a"), ("map_b", "map_b")] {
+                let map = read(repo.join("maps").join(format!("{stem}.txt")))?;
+                out.push(PlanMap { role, name: stem.into(), three: map.clone(), two: map });
+            }
+        }
+        Some(dir) => {
+            for (role, three, two) in [
+                ("training", "map350_2", "map340_2"),
+                ("map_a", "map354_2", "map344_2"),
+                ("map_b", "map356_2", "map346_2"),
+            ] {
+                let file = |stem: &str| dir.join(format!("{stem}_multi.txt"));
+                out.push(PlanMap {
+                    role,
+                    name: format!("{three}/{two}"),
+                    three: read(file(three)).context("--maps-from")?,
+                    two: read(file(two)).context("--maps-from")?,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The map-general policy's training scenario (local observation, coverage reward, random
+/// targets, two searchers and an adversary, case IV's alternating training) and its maps.
+pub fn general_training() -> Result<(Scenario, Vec<Map>)> {
+    let maps = generated(GENERAL_TRAIN_SEED, GENERAL_TRAIN_MAPS)?;
+    let mut base = Scenario::paper("generated", maps[0].clone(), 0, RewardStructure::Coverage)?;
+    base.env.observation = ObsMode::Local;
+    base.env.targets = TargetMode::Random;
+    Ok((Case::Iv.training(&base)?, maps))
+}
+
+/// The held-out inference scenarios of the map-general policy: each generated map with its own
+/// targets, two searchers and an adversary.
+pub fn general_tests() -> Result<Vec<Scenario>> {
+    generated(GENERAL_TEST_SEED, GENERAL_TEST_MAPS)?
+        .into_iter()
+        .enumerate()
+        .map(|(k, map)| {
+            let mut base = Scenario::paper(&format!("gen_{GENERAL_TEST_SEED}_{k}"), map, 0, RewardStructure::Baseline)?;
+            base.env.observation = ObsMode::Local;
+            Ok(Case::Iv.inference(&base)?)
+        })
+        .collect()
+}
+
+/// `count` generated 20x20 maps of `seed` (as `adversar maps generate` writes them).
+fn generated(seed: u64, count: usize) -> Result<Vec<Map>> {
+    (0..count).map(|k| Ok(generate(&GenerateConfig::paper(), &mut adversar::rng::stream(seed, k as u64))?)).collect()
+}

@@ -1,0 +1,74 @@
+//! The whole reproduction pipeline at a tiny size: a few hundred steps per case, one seed, then the
+//! result files and figures are checked for their format. A second invocation redoes nothing.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn adversar() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_adversar"));
+    cmd.current_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".."));
+    cmd
+}
+
+#[test]
+fn tiny_reproduction_writes_results_figures_and_resumes() {
+    let out = std::env::temp_dir().join(format!("adversar-reproduce-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = || {
+        adversar()
+            .args(["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--quiet", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let first = run();
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["format"], "adversar-results/1");
+    assert_eq!(json["steps_per_run"], 400);
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 4 * 3, "four cases on the training map, Map A and Map B");
+    for row in cases {
+        assert_eq!(row["instantiations"], 12);
+        assert!(row["flow_time"]["mean"].as_f64().unwrap() >= 1.0);
+        assert!(row["successes"].as_u64().unwrap() <= 12);
+        let paper = &row["paper"];
+        if row["map_role"] == "training" {
+            assert!(paper.is_null(), "the paper reports nothing for the training map");
+        } else {
+            assert!(paper["form"].is_string());
+        }
+    }
+    let iv_a = cases.iter().find(|r| r["who"] == "IV" && r["map_role"] == "map_a").unwrap();
+    assert_eq!(iv_a["paper"]["value"], 290.0);
+    let baselines = json["baselines"].as_array().unwrap();
+    assert_eq!(baselines.len(), 3 * 2 * 3, "three classical policies, two settings, three maps");
+    for b in baselines {
+        let oracle = b["oracle"]["mean"].as_f64().unwrap();
+        assert!(oracle >= 1.0 && oracle <= b["flow_time"]["mean"].as_f64().unwrap());
+    }
+    let general = &json["general"];
+    assert_eq!(general["test_maps"].as_u64().unwrap() * 4, general["rows"].as_array().unwrap().len() as u64);
+    assert!(json["timing"]["cores"].as_u64().unwrap() >= 1);
+    assert_eq!(json["timing"]["runs"].as_array().unwrap().len(), 4);
+
+    let md = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    assert!(md.contains("| case | map | setting | flow time"), "{md}");
+    assert!(md.contains("| IV | map_a |") && md.contains("| 290 |"), "{md}");
+    assert!(md.contains("## Map-general policy"), "{md}");
+    let figures = json["figures"].as_array().unwrap();
+    assert_eq!(figures.len(), 4, "{figures:?}");
+    for f in figures {
+        let text = std::fs::read_to_string(out.join(f.as_str().unwrap())).unwrap();
+        assert!(text.starts_with("<svg") && text.contains("</svg>") && text.len() > 1000, "{f}");
+    }
+
+    let before = std::fs::metadata(out.join("runs/case_iv_seed_0/eval.json")).unwrap().modified().unwrap();
+    let second = run();
+    assert!(second.status.success(), "{}", String::from_utf8_lossy(&second.stderr));
+    let after = std::fs::metadata(out.join("runs/case_iv_seed_0/eval.json")).unwrap().modified().unwrap();
+    assert_eq!(before, after, "a finished run is not redone");
+    std::fs::remove_dir_all(&out).unwrap();
+}
