@@ -45,6 +45,9 @@ pub struct ReproduceArgs {
     /// Skip the map-general policy.
     #[arg(long)]
     no_general: bool,
+    /// Runs trained (and evaluated) at the same time, each on its own thread.
+    #[arg(long, default_value_t = 1)]
+    jobs: usize,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
@@ -91,7 +94,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         &repo,
     )?;
     let multi = MultiProgress::new();
-    if !run::execute(&plan, &multi, args.quiet)? {
+    if !run::execute(&plan, &multi, args.quiet, args.jobs)? {
         return Ok(());
     }
     let partial = results::collect(&plan, start.elapsed().as_secs_f64(), Vec::new())?;

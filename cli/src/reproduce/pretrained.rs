@@ -20,6 +20,8 @@ use crate::policy_dir;
 pub const CHECK_ENVS: usize = 4;
 /// Step cap of the short check.
 pub const CHECK_CAP: u32 = 2000;
+/// Evaluation seeds whose checks give the spread; the first is the recorded one.
+pub const CHECK_SEEDS: [u64; 3] = [0, 1, 2];
 
 /// The short evaluation a shipped policy's manifest records and its test replays.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -36,7 +38,7 @@ pub struct Check {
     pub seed: u64,
     /// Mean flow time (unfinished as the cap) of this policy.
     pub mean_all: f64,
-    /// The same check over every training seed's policy (map-general: over evaluation seeds 0-2).
+    /// The same check at evaluation seeds 0, 1 and 2: how much the number moves with the seed.
     pub spread: Spread,
 }
 
@@ -50,12 +52,12 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
             Case::Ii => "case_iv",
             _ => "own",
         };
-        let mut values = Vec::new();
-        for &seed in &plan.seeds {
-            let dir = RunId { case, seed }.dir(&plan.out);
-            let adv_dir = super::run::adversary_dir(plan, RunId { case, seed });
-            values.push(check(&dir, Some(&adv_dir), case, adversary, 0)?);
-        }
+        let id = RunId { case, seed: seed0 };
+        let adv_dir = super::run::adversary_dir(plan, id);
+        let values = CHECK_SEEDS
+            .map(|seed| check(&id.dir(&plan.out), Some(&adv_dir), case, adversary, seed))
+            .into_iter()
+            .collect::<Result<Vec<_>>>()?;
         let spread = Spread::of(&values).context("no seeds")?;
         let rows: Vec<&super::results::Row> = results.cases.iter().filter(|r| r.who == case.name()).collect();
         let evaluation = serde_json::json!({
@@ -69,7 +71,10 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
     }
     if plan.general.is_some() {
         let dir = plan.general_dir();
-        let values = (0..3).map(|seed| check(&dir, None, Case::Iv, "shadow", seed)).collect::<Result<Vec<_>>>()?;
+        let values = CHECK_SEEDS
+            .map(|seed| check(&dir, None, Case::Iv, "shadow", seed))
+            .into_iter()
+            .collect::<Result<Vec<_>>>()?;
         let spread = Spread::of(&values).context("no seeds")?;
         let evaluation = serde_json::json!({
             "source": "adversar reproduce: the map-general policy (local observation, generated maps)",

@@ -4,7 +4,7 @@
 //! leaves a file, so an interrupted reproduction continues where it stopped.
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use adversar::baseline::{self, Policy};
@@ -47,62 +47,107 @@ pub struct Timing {
     pub resumed: bool,
 }
 
-/// Trains and evaluates everything in the plan that has no result file yet.
-pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool) -> Result<bool> {
+/// One piece of training work: a case run or the map-general policy.
+#[derive(Debug, Clone, Copy)]
+enum Task {
+    Case(RunId),
+    General,
+}
+
+/// Trains and evaluates everything in the plan that has no result file yet, `jobs` runs at a
+/// time: first every training run (the first seed's and the map-general policy first), then every
+/// evaluation (case II's needs case IV's trained adversary). Returns false when interrupted.
+pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool, jobs: usize) -> Result<bool> {
     let stop = stop_flag();
-    let units = 2 * plan.runs.len() + plan.seeds.len() + 2 * usize::from(plan.general.is_some());
-    let overall = bar(multi, quiet, units as u64);
+    let mut tasks: Vec<Task> = plan.runs.iter().map(|id| Task::Case(*id)).collect();
+    if plan.general.is_some() {
+        let first_seed = plan.runs.iter().take_while(|r| Some(&r.seed) == plan.seeds.first()).count();
+        tasks.insert(first_seed, Task::General);
+    }
+    let overall = bar(multi, quiet, (2 * tasks.len() + plan.seeds.len()) as u64);
     overall.set_style(
         indicatif::ProgressStyle::with_template("reproduce {bar:30} {pos}/{len} parts  elapsed {elapsed}  {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    overall.set_message("classical baselines");
     for &seed in &plan.seeds {
-        overall.set_message(format!("baselines, seed {seed}"));
         baselines(plan, seed)?;
         overall.inc(1);
     }
-    for id in &plan.runs {
-        let dir = id.dir(&plan.out);
-        overall.set_message(format!("case {} seed {}: training", id.case.name(), id.seed));
-        let base = plan.training_map().base(id.case)?;
-        let training = id.case.training(&base)?;
-        let run_bar = bar(multi, quiet, plan.train.total_steps);
-        run_bar.set_prefix(format!("case {:<3} seed {}", id.case.name(), id.seed));
-        let done = train(&dir, &run_bar, &stop, Some(id.case), &plan.snapshots(), || {
-            Trainer::new(plan.train.clone(), training.clone(), id.seed)
-        })?;
-        multi.remove(&run_bar);
-        if !done {
-            overall.abandon_with_message("interrupted: run `adversar reproduce` again to continue");
-            return Ok(false);
+    overall.set_message("training");
+    let trained = parallel(jobs, &tasks, |task| {
+        let done = train_task(plan, *task, multi, quiet, &stop)?;
+        overall.inc(u64::from(done));
+        Ok(done)
+    })?;
+    if !trained {
+        overall.abandon_with_message("interrupted: run `adversar reproduce` again to continue");
+        return Ok(false);
+    }
+    overall.set_message("evaluation");
+    parallel(jobs, &tasks, |task| {
+        match task {
+            Task::Case(id) => evaluate_case(plan, *id)?,
+            Task::General => evaluate_general(plan)?,
         }
         overall.inc(1);
-        overall.set_message(format!("case {} seed {}: evaluation", id.case.name(), id.seed));
-        evaluate_case(plan, *id)?;
-        overall.inc(1);
-    }
-    if plan.general.is_some() {
-        let dir = plan.general_dir();
-        overall.set_message("map-general policy: training");
-        let cfg = plan.general.clone().unwrap_or_else(|| plan.train.clone());
-        let run_bar = bar(multi, quiet, cfg.total_steps);
-        run_bar.set_prefix("general seed 0");
-        let (scenario, maps) = general_training()?;
-        let done = train(&dir, &run_bar, &stop, None, &[], || {
-            Trainer::on_maps(cfg.clone(), scenario.clone(), maps.clone(), 0)
-        })?;
-        multi.remove(&run_bar);
-        if !done {
-            overall.abandon_with_message("interrupted: run `adversar reproduce` again to continue");
-            return Ok(false);
-        }
-        overall.inc(1);
-        overall.set_message("map-general policy: held-out maps");
-        evaluate_general(plan)?;
-        overall.inc(1);
-    }
+        Ok(true)
+    })?;
     overall.finish_with_message("done");
     Ok(true)
+}
+
+/// Runs `f` on every item, `jobs` items at a time; false once any call returns false.
+fn parallel<T: Sync>(jobs: usize, items: &[T], f: impl Fn(&T) -> Result<bool> + Sync) -> Result<bool> {
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        let workers: Vec<_> = (0..jobs.clamp(1, items.len().max(1)))
+            .map(|_| {
+                s.spawn(|| -> Result<bool> {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(item) = items.get(i) else { return Ok(true) };
+                        if !f(item)? {
+                            return Ok(false);
+                        }
+                    }
+                })
+            })
+            .collect();
+        let mut all = true;
+        for w in workers {
+            all &= w.join().map_err(|_| anyhow::anyhow!("a reproduction worker panicked"))??;
+        }
+        Ok(all)
+    })
+}
+
+/// Trains one task in its folder; false when interrupted.
+fn train_task(plan: &Plan, task: Task, multi: &MultiProgress, quiet: bool, stop: &AtomicBool) -> Result<bool> {
+    let done = match task {
+        Task::Case(id) => {
+            let training = id.case.training(&plan.training_map().base(id.case)?)?;
+            let run_bar = bar(multi, quiet, plan.train.total_steps);
+            run_bar.set_prefix(format!("case {:<3} seed {}", id.case.name(), id.seed));
+            let done = train(&id.dir(&plan.out), &run_bar, stop, Some(id.case), &plan.snapshots(), || {
+                Trainer::new(plan.train.clone(), training.clone(), id.seed)
+            })?;
+            multi.remove(&run_bar);
+            done
+        }
+        Task::General => {
+            let cfg = plan.general.clone().unwrap_or_else(|| plan.train.clone());
+            let run_bar = bar(multi, quiet, cfg.total_steps);
+            run_bar.set_prefix("general seed 0");
+            let (scenario, maps) = general_training()?;
+            let done = train(&plan.general_dir(), &run_bar, stop, None, &[], || {
+                Trainer::on_maps(cfg.clone(), scenario.clone(), maps.clone(), 0)
+            })?;
+            multi.remove(&run_bar);
+            done
+        }
+    };
+    Ok(done)
 }
 
 fn bar(multi: &MultiProgress, quiet: bool, len: u64) -> ProgressBar {
