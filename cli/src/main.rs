@@ -11,6 +11,7 @@ mod cmd_map;
 mod cmd_train;
 mod load;
 mod policy_dir;
+mod reproduce;
 mod serve;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
@@ -23,13 +24,15 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Validate and render maps.
-    #[command(subcommand)]
+    /// Validate, render and generate maps.
+    #[command(subcommand, alias = "maps")]
     Map(cmd_map::MapCommand),
     /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
     Eval(cmd_eval::EvalArgs),
     /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
     Train(cmd_train::TrainArgs),
+    /// Reproduce the paper's case studies: train, evaluate, write RESULTS.md, results.json, figures.
+    Reproduce(reproduce::ReproduceArgs),
     /// Measure speed against reference figures.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -44,6 +47,7 @@ fn main() -> std::process::ExitCode {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Reproduce(args) => reproduce::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),
     };
