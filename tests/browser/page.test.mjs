@@ -10,7 +10,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { existsSync, mkdtempSync, mkdirSync, readdirSync, rmSync } from 'node:fs';
+import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -239,11 +239,19 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     const offered = await page.locator('#coop-policy optgroup[label="pretrained"] option').evaluateAll(
       (os) => os.map((o) => [o.value, o.textContent]));
     assert.deepEqual(offered.map(([v]) => v), folders.map((f) => `pretrained:${f}`));
-    // Each is shown with its case and training map.
-    for (const [, label] of offered) assert.match(label, /^case_\w+ \(case I{1,3}V?, map training_room\)$/);
+    // Each is shown with its case (or its steps) and the map it was trained on, from its manifest.
+    const manifests = Object.fromEntries(
+      folders.map((f) => [f, JSON.parse(readFileSync(join(dir, f, 'manifest.json'), 'utf8'))]));
+    for (const [value, label] of offered) {
+      const m = manifests[value.slice('pretrained:'.length)];
+      const how = m.case ? `case ${m.case}` : `${m.steps} steps`;
+      assert.equal(label, `${value.slice('pretrained:'.length)} (${how}, map ${m.scenario.name})`);
+    }
     // Only policies with adversary weights are offered for the adversary.
     const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
-    assert.deepEqual(adversaries, ['pretrained:case_iii', 'pretrained:case_iv']);
+    const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);
+    assert.ok(withAdversary.includes('pretrained:case_iv'), withAdversary.join(', '));
+    assert.deepEqual(adversaries, withAdversary);
     assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 3)),
       ['shadow', 'random', 'none']);
   });

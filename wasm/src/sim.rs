@@ -175,8 +175,10 @@ impl SimState {
     }
 
     fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
-        self.coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
-        self.adversary = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        // Both names are checked before either side changes, so a bad one leaves the Sim as it was.
+        let coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
+        let adv = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        (self.coop, self.adversary) = (coop, adv);
         self.head = cooperative.to_owned();
         self.reset(self.seed);
         Ok(())
