@@ -44,16 +44,7 @@ pub struct UpdateWorkload {
 impl UpdateWorkload {
     /// The learner at `cfg`'s sizes (batch size included), seeded.
     pub fn new(cfg: &SacConfig, seed: u64) -> Result<Self> {
-        let coop_shape = TeamShape {
-            n_agents: 3,
-            obs_dim: 17,
-            state_dim: 153,
-            n_actions: 4,
-            team_agents: vec![0, 1],
-            n_heads: 3,
-            intrinsic: true,
-        };
-        let adv_shape = TeamShape { team_agents: vec![2], n_heads: 1, intrinsic: false, ..coop_shape.clone() };
+        let (coop_shape, adv_shape) = reference_shapes();
         let mut rng = stream(seed, 0);
         let coop = Team::new(cfg, &coop_shape, &mut rng)?;
         let adv = Team::new(cfg, &adv_shape, &mut rng)?;
@@ -70,7 +61,24 @@ impl UpdateWorkload {
     }
 }
 
-fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
+/// The reference setting's two teams: 2 cooperative agents with 3 heads and intrinsic critics,
+/// 1 adversary with one head; obs 17, state 153, 4 actions.
+pub fn reference_shapes() -> (TeamShape, TeamShape) {
+    let coop = TeamShape {
+        n_agents: 3,
+        obs_dim: 17,
+        state_dim: 153,
+        n_actions: 4,
+        team_agents: vec![0, 1],
+        n_heads: 3,
+        intrinsic: true,
+    };
+    let adv = TeamShape { team_agents: vec![2], n_heads: 1, intrinsic: false, ..coop.clone() };
+    (coop, adv)
+}
+
+/// A batch of `b` uniform random transitions for `sh`'s team (values in [-1, 1), valid actions).
+pub fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
     let (n, o, s) = (sh.n_agents, sh.obs_dim, sh.state_dim);
     let mut f = |len: usize| (0..len).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
     let (state, next_state, obs, next_obs) = (f(b * s), f(b * s), f(n * b * o), f(n * b * o));

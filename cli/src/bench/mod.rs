@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 
 mod env;
@@ -44,4 +44,27 @@ fn threads() -> usize {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// Re-runs this executable with the same arguments, `RAYON_NUM_THREADS=1` and `child_env=1`, and
+/// parses the last JSON line it prints: candle reads the thread count from the process-wide
+/// environment, so a one-thread figure needs its own process.
+fn one_thread_child<T: serde::de::DeserializeOwned>(child_env: &str, what: &str) -> Result<T> {
+    let exe = std::env::current_exe().context("locating the current executable")?;
+    let out = std::process::Command::new(exe)
+        .args(std::env::args_os().skip(1))
+        .env("RAYON_NUM_THREADS", "1")
+        .env(child_env, "1")
+        .output()
+        .with_context(|| format!("running the {what} child"))?;
+    if !out.status.success() {
+        bail!("{what} child failed: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    last_json(&String::from_utf8_lossy(&out.stdout)).with_context(|| format!("reading the {what} child's output"))
+}
+
+/// The last line of `text` that starts with `{`, parsed as JSON.
+fn last_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
+    let line = text.lines().rev().find(|l| l.starts_with('{')).context("no JSON line")?;
+    Ok(serde_json::from_str(line)?)
 }

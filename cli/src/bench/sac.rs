@@ -6,14 +6,13 @@
 //! same arguments, `RAYON_NUM_THREADS=1` and `ADVERSAR_BENCH_SAC_CHILD=1`, which prints its
 //! measurements as one JSON line.
 
-use std::process::Command;
 use std::time::Instant;
 
 use adversar::rng::Rng;
 use adversar::sac::unbatched::UnbatchedTeam;
-use adversar::sac::{Batch, Draws, OtherTeam, SacConfig, Team, TeamShape};
-use anyhow::{Context, bail};
-use rand::{Rng as _, SeedableRng};
+use adversar::sac::{Draws, OtherTeam, SacConfig, Team};
+use adversar::workload;
+use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 const CHILD_ENV: &str = "ADVERSAR_BENCH_SAC_CHILD";
@@ -36,43 +35,6 @@ struct Timings {
     fused_full_cpu_ms: f64,
     unbatched_coop_ms: f64,
     unbatched_full_ms: f64,
-}
-
-fn shapes() -> (TeamShape, TeamShape) {
-    // Reference sizes: 2 cooperative agents + 1 adversary, obs 17, state 153, 4 actions.
-    let coop = TeamShape {
-        n_agents: 3,
-        obs_dim: 17,
-        state_dim: 153,
-        n_actions: 4,
-        team_agents: vec![0, 1],
-        n_heads: 3,
-        intrinsic: true,
-    };
-    let adv = TeamShape { team_agents: vec![2], n_heads: 1, intrinsic: false, ..coop.clone() };
-    (coop, adv)
-}
-
-fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
-    let (n, o, s) = (sh.n_agents, sh.obs_dim, sh.state_dim);
-    let mut f = |len: usize| (0..len).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
-    let (state, next_state, obs, next_obs) = (f(b * s), f(b * s), f(n * b * o), f(n * b * o));
-    let (reward, intr_reward) = (f(b), f(sh.n_heads * sh.n_team() * b));
-    let actions = (0..n * b).map(|_| rng.random_range(0..sh.n_actions as u32)).collect();
-    let done = (0..b).map(|_| f32::from(rng.random_range(0..50) == 0)).collect();
-    Batch {
-        batch_size: b,
-        state,
-        next_state,
-        obs,
-        next_obs,
-        actions,
-        reward,
-        intr_reward,
-        done,
-        next_pos: vec![[0, 0]; n * b],
-        env: vec![0; b],
-    }
 }
 
 // The clock rule in clippy.toml is for the core; front ends own time.
@@ -103,11 +65,11 @@ fn median_wall_and_cpu_ms(mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::
 
 fn measure(threads: usize) -> anyhow::Result<Timings> {
     let cfg = SacConfig::paper();
-    let (csh, ash) = shapes();
+    let (csh, ash) = workload::reference_shapes();
     let mut rng = Rng::seed_from_u64(0);
     let mut coop = Team::new(&cfg, &csh, &mut rng)?;
     let mut adv = Team::new(&cfg, &ash, &mut rng)?;
-    let batch = random_batch(&csh, cfg.batch_size, &mut rng);
+    let batch = workload::random_batch(&csh, cfg.batch_size, &mut rng);
     let b = cfg.batch_size;
 
     let coop_step = |coop: &mut Team, adv: &Team, rng: &mut Rng| -> anyhow::Result<()> {
@@ -146,30 +108,13 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
     })
 }
 
-/// The one-thread measurements, from a child process with `RAYON_NUM_THREADS=1`.
-fn measure_one_thread_in_child() -> anyhow::Result<Timings> {
-    let exe = std::env::current_exe().context("locating the current executable")?;
-    let out = Command::new(exe)
-        .args(std::env::args_os().skip(1))
-        .env("RAYON_NUM_THREADS", "1")
-        .env(CHILD_ENV, "1")
-        .output()
-        .context("running the one-thread benchmark child")?;
-    if !out.status.success() {
-        bail!("one-thread benchmark child failed: {}", String::from_utf8_lossy(&out.stderr));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().rev().find(|l| l.starts_with('{')).context("no JSON from the benchmark child")?;
-    Ok(serde_json::from_str(line)?)
-}
-
 /// Runs the benchmark and prints a table, or JSON with `json`.
 pub fn run(json: bool) -> anyhow::Result<()> {
     if std::env::var_os(CHILD_ENV).is_some() {
         println!("{}", serde_json::to_string(&measure(1)?)?);
         return Ok(());
     }
-    let one = measure_one_thread_in_child()?;
+    let one: Timings = super::one_thread_child(CHILD_ENV, "one-thread benchmark")?;
     let all = measure(super::threads())?;
     let (t_full2, t_full1, t_coop2, t_coop1) = TORCH_MS;
     let torch = |t: &Timings| if t.threads == 1 { (t_full1, t_coop1) } else { (t_full2, t_coop2) };

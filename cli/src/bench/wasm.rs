@@ -78,26 +78,6 @@ fn native(map: &adversar::Map, steps: u32, reps: usize) -> anyhow::Result<Figure
     })
 }
 
-/// The native figures from a child process with `RAYON_NUM_THREADS=1`, wasm's thread count.
-fn native_in_child() -> anyhow::Result<Figures> {
-    let exe = std::env::current_exe().context("locating the current executable")?;
-    let out = Command::new(exe)
-        .args(std::env::args_os().skip(1))
-        .env("RAYON_NUM_THREADS", "1")
-        .env(CHILD_ENV, "1")
-        .output()
-        .context("running the native benchmark child")?;
-    if !out.status.success() {
-        bail!("native benchmark child failed: {}", String::from_utf8_lossy(&out.stderr));
-    }
-    last_json(&String::from_utf8_lossy(&out.stdout))
-}
-
-fn last_json(text: &str) -> anyhow::Result<Figures> {
-    let line = text.lines().rev().find(|l| l.starts_with('{')).context("no JSON line")?;
-    Ok(serde_json::from_str(line)?)
-}
-
 /// Builds the facade with Node glue and runs `wasm.cjs` on it.
 fn in_node(root: &Path, args: &WasmArgs) -> anyhow::Result<Figures> {
     let wasm = build::cargo_build_wasm(root)?;
@@ -116,7 +96,7 @@ fn in_node(root: &Path, args: &WasmArgs) -> anyhow::Result<Figures> {
     if !out.status.success() {
         bail!("node failed: {}", String::from_utf8_lossy(&out.stderr));
     }
-    last_json(&String::from_utf8_lossy(&out.stdout))
+    super::last_json(&String::from_utf8_lossy(&out.stdout))
 }
 
 fn size_of(path: &Path) -> u64 {
@@ -136,7 +116,7 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
     let root = crate::serve::find_root(None)?;
     let args = WasmArgs { map: args.map.canonicalize()?, ..*args };
     let wasm = in_node(&root, &args)?;
-    let native = native_in_child()?;
+    let native: Figures = super::one_thread_child(CHILD_ENV, "native benchmark")?;
     build::ensure_bundle(&root)?;
     let pkg = build::pkg_dir(&root);
     let bundle = size_of(&pkg.join("adversar_wasm_bg.wasm"));
