@@ -12,6 +12,9 @@ use anyhow::{Context, Result, bail};
 /// The file wasm-bindgen writes for the facade; its age decides staleness.
 const BUNDLE_WASM: &str = "adversar_wasm_bg.wasm";
 
+/// The cargo profile of the bundle (root `Cargo.toml`: release with whole-program LTO).
+const PROFILE: &str = "wasm-bundle";
+
 /// Where the bundle goes, relative to the workspace root.
 pub fn pkg_dir(root: &Path) -> PathBuf {
     root.join("web").join("pkg")
@@ -33,7 +36,9 @@ pub fn ensure_bundle(root: &Path) -> Result<()> {
         return Ok(());
     }
     let started = Instant::now();
-    eprintln!("building the wasm bundle (cargo build --target wasm32-unknown-unknown --release -p adversar-wasm) ...");
+    eprintln!(
+        "building the wasm bundle (cargo build --target wasm32-unknown-unknown --profile {PROFILE} -p adversar-wasm) ..."
+    );
     let wasm = cargo_build_wasm(root)?;
     let pkg = pkg_dir(root);
     bindgen(&wasm, &pkg, Glue::Web)?;
@@ -54,7 +59,9 @@ pub enum Glue {
 /// Writes the bundle for `wasm` into `out`.
 pub fn bindgen(wasm: &Path, out: &Path, glue: Glue) -> Result<()> {
     let mut bindgen = wasm_bindgen_cli_support::Bindgen::new();
-    bindgen.input_path(wasm).typescript(false);
+    // The name section (258 KB) only names functions in stack traces; errors reach the page as
+    // messages from the facade's one error conversion.
+    bindgen.input_path(wasm).typescript(false).remove_name_section(true);
     match glue {
         // Without omit_default_module_path(false) the web loader has no default URL for the .wasm file (issue 4).
         Glue::Web => bindgen.web(true)?.omit_default_module_path(false),
@@ -68,7 +75,7 @@ pub fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut child = Command::new(cargo)
         .current_dir(root)
-        .args(["build", "--target", "wasm32-unknown-unknown", "--release", "-p", "adversar-wasm"])
+        .args(["build", "--target", "wasm32-unknown-unknown", "--profile", PROFILE, "-p", "adversar-wasm"])
         .arg("--message-format=json-render-diagnostics")
         .stdout(Stdio::piped())
         .spawn()
