@@ -785,9 +785,11 @@ function fillPolicies() {
 /** Reads `pretrained/index.json` and each listed folder's manifest (the weights come on first use). */
 async function loadPretrainedList() {
   const folders = await fetchJson('pretrained/index.json', []);
-  await Promise.all(folders.map(async (name) => {
+  // One at a time: Chromium with --disable-background-networking (the test machines' flags)
+  // left the fifth of five parallel fetches pending for 20 s.
+  for (const name of folders) {
     const response = await fetch(`pretrained/${encodeURIComponent(name)}/manifest.json`);
-    if (!response.ok) return;
+    if (!response.ok) continue;
     const manifest = await response.text();
     const m = JSON.parse(manifest);
     const digits = (agents) => agents.map((i) => i + 1);
@@ -796,8 +798,8 @@ async function loadPretrainedList() {
       cooperative: digits(m.coop_agents), adversary: digits(m.adversary_agents),
     };
     learned.set(`pretrained:${name}`, { name, manifest, info, weights: null, file: null });
-  }));
-  // Promise.all finishes in any order; list them sorted.
+  }
+  // The listing's order is the server's; list them sorted.
   const sorted = [...learned.entries()].sort(([a], [b]) => a.localeCompare(b));
   learned.clear();
   for (const [k, v] of sorted) learned.set(k, v);
