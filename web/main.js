@@ -667,8 +667,9 @@ function syncSize() {
   $('cols').value = cols();
 }
 
-function download(name, text, type) {
-  const url = URL.createObjectURL(new Blob([text], { type }));
+/** Saves `data` (text or bytes) as a file named `name`. */
+function download(name, data, type) {
+  const url = URL.createObjectURL(new Blob([data], { type }));
   const a = document.createElement('a');
   a.href = url;
   a.download = name;
@@ -954,17 +955,6 @@ function drawCurves() {
   }
 }
 
-function downloadBytes(name, bytes, type) {
-  const url = URL.createObjectURL(new Blob([bytes], { type }));
-  const a = document.createElement('a');
-  a.href = url;
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 1000);
-}
-
 // ---------------------------------------------------------------------------------------------
 // Start-up.
 
@@ -1040,7 +1030,7 @@ async function main() {
   $('train-start').onclick = startTraining;
   $('train-pause').onclick = () => trainWorker().postMessage({ command: training.state === 'paused' ? 'resume' : 'pause' });
   $('train-stop').onclick = () => trainWorker().postMessage({ command: 'stop' });
-  $('download-weights').onclick = () => downloadBytes('policy.safetensors', learned.get(TRAINED).weights, 'application/octet-stream');
+  $('download-weights').onclick = () => download('policy.safetensors', learned.get(TRAINED).weights, 'application/octet-stream');
   $('download-manifest').onclick = () => download('manifest.json', learned.get(TRAINED).manifest, 'application/json');
   showTraining();
   $('trails').onchange = $('heatmap').onchange = draw;

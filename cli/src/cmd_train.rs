@@ -51,11 +51,22 @@ pub struct TrainArgs {
     quiet: bool,
 }
 
-/// Which preset.
+/// Which preset, as a command-line value (`train` and `reproduce`).
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum PresetArg {
+pub enum PresetArg {
+    /// The reference defaults.
     Paper,
+    /// Small and fast.
     Quick,
+}
+
+impl From<PresetArg> for Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Paper => Preset::Paper,
+            PresetArg::Quick => Preset::Quick,
+        }
+    }
 }
 
 /// How metrics are written.
@@ -87,10 +98,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         if let Some(case) = &args.case {
             scenario = Case::parse(case)?.training(&scenario)?;
         }
-        let mut cfg = TrainConfig::preset(match args.preset {
-            PresetArg::Paper => Preset::Paper,
-            PresetArg::Quick => Preset::Quick,
-        });
+        let mut cfg = TrainConfig::preset(args.preset.into());
         if let Some(steps) = args.steps {
             cfg.total_steps = steps;
         }

@@ -10,10 +10,12 @@ mod run;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use adversar::train::{Case, Preset};
+use adversar::train::Case;
 use anyhow::Result;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use indicatif::MultiProgress;
+
+use crate::cmd_train::PresetArg;
 
 /// Options of `adversar reproduce`.
 #[derive(Debug, Args)]
@@ -53,13 +55,6 @@ pub struct ReproduceArgs {
     quiet: bool,
 }
 
-/// Which preset.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum PresetArg {
-    Paper,
-    Quick,
-}
-
 /// Runs the reproduction.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let start = Instant::now();
@@ -81,10 +76,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         &plan::PlanArgs {
             cases,
             seeds: args.seeds,
-            preset: match args.preset {
-                PresetArg::Paper => Preset::Paper,
-                PresetArg::Quick => Preset::Quick,
-            },
+            preset: args.preset.into(),
             steps: args.steps,
             maps_from: args.maps_from.as_deref(),
             general: !args.no_general,
