@@ -13,6 +13,7 @@ mod load;
 mod policy_dir;
 mod reproduce;
 mod serve;
+mod threads;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
 #[derive(Debug, Parser)]
@@ -42,6 +43,7 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     alloc::keep_freed_memory_mapped();
+    threads::configure();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),

@@ -38,22 +38,20 @@ pub fn run(cmd: BenchCommand) -> Result<ExitCode> {
     .map(|()| ExitCode::SUCCESS)
 }
 
-/// The thread count candle's CPU kernels use: `RAYON_NUM_THREADS`, else every core.
+/// The thread count candle's CPU kernels use in this process (see `crate::threads`).
 fn threads() -> usize {
-    std::env::var("RAYON_NUM_THREADS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    crate::threads::in_use()
 }
 
-/// Re-runs this executable with the same arguments, `RAYON_NUM_THREADS=1` and `child_env=1`, and
-/// parses the last JSON line it prints: candle reads the thread count from the process-wide
-/// environment, so a one-thread figure needs its own process.
+/// Re-runs this executable with the same arguments, one thread (`RAYON_NUM_THREADS=1`, and
+/// candle's pool too) and `child_env=1`, and parses the last JSON line it prints: candle reads
+/// the thread count from the process-wide environment, so a one-thread figure needs its own process.
 fn one_thread_child<T: serde::de::DeserializeOwned>(child_env: &str, what: &str) -> Result<T> {
     let exe = std::env::current_exe().context("locating the current executable")?;
     let out = std::process::Command::new(exe)
         .args(std::env::args_os().skip(1))
         .env("RAYON_NUM_THREADS", "1")
+        .env("CANDLE_NUM_THREADS", "1")
         .env(child_env, "1")
         .output()
         .with_context(|| format!("running the {what} child"))?;

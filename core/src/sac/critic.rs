@@ -4,17 +4,18 @@
 use candle_core::{Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
+use super::first_layer::{ActiveRows, first_layer};
 use super::init::{StackedLinear, scale_grad, torch_uniform};
-use super::relu::{add_relu, relu};
+use super::relu::relu;
 use crate::Result;
 use crate::rng::Rng;
 
 /// Encoder `Linear(state, C) -> ReLU`; per net `n = (kind * H + head) * T + agent` a
 /// `Linear(A * (N - 1) + C, C) -> ReLU -> Linear(C, A)` on `[one-hot others, encoding]` (SPEC 4.2).
 ///
-/// The first layer of every net is split by input: the encoding part of all nets is one GEMM
-/// `enc [B, C] @ fc1_state [C, n_nets * C]`, the one-hot part a batched matmul
-/// `[n_nets, B, A(N-1)] @ [n_nets, A(N-1), C]`; the second layer is batched `[n_nets, C, A]`.
+/// The first layer of every net is split by input, the encoding part `fc1_state [C, n_nets * C]`
+/// and the one-hot part with the bias, and computed by [`first_layer`]; the second layer is
+/// batched `[n_nets, C, A]`.
 #[derive(Debug)]
 pub struct Critic {
     /// `[S, C]`.
@@ -29,8 +30,6 @@ pub struct Critic {
     pub fc1_b: Var,
     /// `[n_nets, C, A]`.
     pub fc2: StackedLinear,
-    n_nets: usize,
-    hidden: usize,
     encoder_grad_scale: f64,
 }
 
@@ -45,30 +44,23 @@ impl Critic {
             fc1_others: torch_uniform(&[n, d, c], d + c, rng)?,
             fc1_b: torch_uniform(&[n, 1, c], d + c, rng)?,
             fc2: StackedLinear::new(n, c, shape.n_actions, rng)?,
-            n_nets: n,
-            hidden: c,
             // SPEC 4.2: the reference divides the encoder's gradient by the number of nets using it.
             encoder_grad_scale: if cfg.scale_shared_grads { 1.0 / n as f64 } else { 1.0 },
         })
     }
 
-    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and the others' one-hot actions with a
-    /// trailing 1, `[n_nets, B, A(N-1) + 1]`.
+    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and, per net and sample, the rows of
+    /// the one-hot-and-bias weight that the others' actions switch on ([`ActiveRows`]).
     ///
-    /// Biases ride in the matmuls (a ones column times a bias row): candle's backward of a
-    /// broadcast add reduces over the middle dimension, which was the slowest op of the update.
-    pub fn forward(&self, state: &Tensor, others: &Tensor) -> Result<Tensor> {
-        let (n, c) = (self.n_nets, self.hidden);
+    /// The encoder's bias rides in its matmul (a ones column times a bias row): candle's backward
+    /// of a broadcast add reduces over the middle dimension, which was the slowest op of the update.
+    pub fn forward(&self, state: &Tensor, others: ActiveRows) -> Result<Tensor> {
         let b = state.dim(0)?;
         let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
         let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
         let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
-        // Every net's state projection as one batched matmul `[n, B, C] @ [n, C, C]` over the
-        // shared encoding (broadcast, not copied): the result is already net-major.
-        let w_state = self.fc1_state.as_tensor().reshape((c, n, c))?.transpose(0, 1)?;
-        let from_state = enc.unsqueeze(0)?.broadcast_as((n, b, c))?.matmul(&w_state)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
-        let h = add_relu(&others.matmul(&w1)?, &from_state)?;
+        let h = first_layer(&enc, self.fc1_state.as_tensor(), &w1, others)?;
         self.fc2.forward(&h)
     }
 

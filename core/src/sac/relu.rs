@@ -1,11 +1,9 @@
-//! ReLU and add-then-ReLU as candle custom ops with a one-pass backward.
+//! ReLU as a candle custom op with a one-pass backward, and the strided reads custom ops share.
 //!
 //! candle 0.11's own ReLU backward builds `(x >= 0)` as a u8 tensor, converts it to f32 and
-//! multiplies: four passes and three allocations over the critic's `[n_nets, B, C]` activations,
-//! the largest tensors of an update. These ops do one pass each way; `add_relu` also reads its
-//! second operand through its strides, so the critic's transposed state projection is never
-//! copied in the forward pass. The gradient is PyTorch's: 0 where the output is 0.
-//! No crate offers fused CPU element-wise kernels for candle, hence these few lines by hand.
+//! multiplies: four passes and three allocations. This op does one pass each way. The gradient
+//! is PyTorch's: 0 where the output is 0. No crate offers fused CPU element-wise kernels for
+//! candle, hence these few lines by hand.
 
 use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Shape, Tensor};
@@ -15,12 +13,6 @@ use crate::Result;
 /// `max(x, 0)`, with gradient `g * (y > 0)`.
 pub fn relu(x: &Tensor) -> Result<Tensor> {
     Ok(x.apply_op1(Relu)?)
-}
-
-/// `max(a + b, 0)` for two tensors of one shape (`b` may be strided, e.g. transposed), with
-/// gradient `g * (y > 0)` to both.
-pub fn add_relu(a: &Tensor, b: &Tensor) -> Result<Tensor> {
-    Ok(a.apply_op2(b, AddRelu)?)
 }
 
 struct Relu;
@@ -41,46 +33,7 @@ impl CustomOp1 for Relu {
     }
 }
 
-struct AddRelu;
-
-impl CustomOp2 for AddRelu {
-    fn name(&self) -> &'static str {
-        "adversar-add-relu"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-    ) -> candle_core::Result<(CpuStorage, Shape)> {
-        same_shape(l1, l2, self.name())?;
-        let mut out = read_f32(s1, l1, self.name())?.into_owned();
-        let b = f32_slice(s2, self.name())?;
-        let mut i = 0;
-        for_each_block(l2, |start, len| {
-            for (o, v) in out[i..i + len].iter_mut().zip(&b[start..start + len]) {
-                *o = (*o + v).max(0.0);
-            }
-            i += len;
-        });
-        Ok((CpuStorage::F32(out), l1.shape().clone()))
-    }
-
-    fn bwd(
-        &self,
-        _a: &Tensor,
-        _b: &Tensor,
-        res: &Tensor,
-        grad_res: &Tensor,
-    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
-        let g = grad_res.apply_op2_no_bwd(res, &MaskByPositive)?;
-        Ok((Some(g.clone()), Some(g)))
-    }
-}
-
-/// `g * (y > 0)`: the backward of both ops, given the gradient and the forward output.
+/// `g * (y > 0)`: the backward of ReLU, given the gradient and the forward output.
 struct MaskByPositive;
 
 impl CustomOp2 for MaskByPositive {
@@ -119,7 +72,11 @@ fn f32_slice<'a>(s: &'a CpuStorage, op: &'static str) -> candle_core::Result<&'a
 }
 
 /// The elements of `s` in `l`'s logical order: borrowed when contiguous, gathered otherwise.
-fn read_f32<'a>(s: &'a CpuStorage, l: &Layout, op: &'static str) -> candle_core::Result<std::borrow::Cow<'a, [f32]>> {
+pub(super) fn read_f32<'a>(
+    s: &'a CpuStorage,
+    l: &Layout,
+    op: &'static str,
+) -> candle_core::Result<std::borrow::Cow<'a, [f32]>> {
     let v = f32_slice(s, op)?;
     if let Some((start, end)) = l.contiguous_offsets() {
         return Ok(std::borrow::Cow::Borrowed(&v[start..end]));
@@ -186,27 +143,5 @@ mod tests {
         let g = grads.get(x.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
         // PyTorch's rule: zero gradient where the input is <= 0.
         assert_eq!(g, [0.0, 0.0, 3.0, 4.0, 0.0, 0.0]);
-    }
-
-    #[test]
-    fn add_relu_reads_a_transposed_operand_and_sends_the_gradient_to_both() {
-        let a = Var::from_tensor(&t(&[1.0, -1.0, 2.0, -3.0, 0.5, 0.0], (2, 3))).unwrap();
-        let b_src = Var::from_tensor(&t(&[0.0, 1.0, 2.0, -4.0, 0.5, 1.0], (3, 2))).unwrap();
-        let b = b_src.as_tensor().t().unwrap(); // [2, 3], strided
-        let y = add_relu(a.as_tensor(), &b).unwrap();
-        let expected = (a.as_tensor() + &b).unwrap().relu().unwrap();
-        assert_eq!(y.to_vec2::<f32>().unwrap(), expected.to_vec2::<f32>().unwrap());
-        let grads = y.sum_all().unwrap().backward().unwrap();
-        let ga = grads.get(a.as_tensor()).unwrap().to_vec2::<f32>().unwrap();
-        let gb = grads.get(b_src.as_tensor()).unwrap().to_vec2::<f32>().unwrap();
-        let mask: Vec<Vec<f32>> = expected
-            .to_vec2::<f32>()
-            .unwrap()
-            .iter()
-            .map(|r| r.iter().map(|&v| f32::from(v > 0.0)).collect())
-            .collect();
-        assert_eq!(ga, mask);
-        let mask_t: Vec<Vec<f32>> = (0..3).map(|j| (0..2).map(|i| mask[i][j]).collect()).collect();
-        assert_eq!(gb, mask_t);
     }
 }

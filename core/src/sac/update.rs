@@ -8,6 +8,7 @@ use rand::Rng as _;
 use super::adam::{clip_grad_norm, clip_grad_norm_grouped, track};
 use super::buffer::Batch;
 use super::config::TeamShape;
+use super::first_layer::ActiveRows;
 use super::init::copy_var;
 use super::team::{Team, sample_categorical};
 use crate::rng::Rng;
@@ -145,8 +146,8 @@ impl Team {
                 }
             }
         }
-        let pol_others = others_onehot(&sh, &cur_actions, h_n, b)?;
-        let q_pol = self.qf.forward(&state, &pol_others)?.detach().reshape((k_n, h_n, t_n, b, a_n))?;
+        let pol_others = others_rows(&sh, &cur_actions, h_n, b);
+        let q_pol = self.qf.forward(&state, pol_others)?.detach().reshape((k_n, h_n, t_n, b, a_n))?;
         let mut q_mix = q_pol.get(0)?;
         if sh.intrinsic {
             q_mix = (q_mix + (q_pol.get(1)? * beta)?)?;
@@ -236,8 +237,8 @@ impl Team {
                 }
             }
         }
-        let next_others = others_onehot(&sh, &next_actions, h_n, b)?;
-        let qf_next_target = self.qf_target.forward(&next_state, &next_others)?.reshape((k_n, h_n, t_n, b, a_n))?;
+        let next_others = others_rows(&sh, &next_actions, h_n, b);
+        let qf_next_target = self.qf_target.forward(&next_state, next_others)?.reshape((k_n, h_n, t_n, b, a_n))?;
         let next_pi_ht = next_pi.transpose(0, 1)?.unsqueeze(0)?; // [1, H, T, B, A]
         let next_log_pi_ht = next_log_pi.transpose(0, 1)?.unsqueeze(0)?;
         let soft_next = qf_next_target.broadcast_sub(&(next_log_pi_ht * alpha)?)?;
@@ -248,8 +249,8 @@ impl Team {
         let next_q_value = (rewards + (discounts * next_v)?)?.detach();
 
         // --- Critic loss: MSE for extrinsic, SmoothL1 for intrinsic (SPEC 4.3) ---
-        let cur_others = others_onehot(&sh, &batch.actions, 1, b)?;
-        let qf_values = self.qf.forward(&state, &cur_others)?; // [n_nets, B, A]
+        let cur_others = others_rows(&sh, &batch.actions, 1, b);
+        let qf_values = self.qf.forward(&state, cur_others)?; // [n_nets, B, A]
         let qf_a_values = qf_values.gather(&own_actions(&sh, &batch.actions, b)?, 2)?.reshape((k_n, h_n, t_n, b))?;
         let diff = (qf_a_values - &next_q_value)?;
         let qf_loss_t = diff.narrow(0, 0, 1)?.sqr()?.mean(D::Minus1)?.sum_all()?;
@@ -293,15 +294,13 @@ pub(crate) fn team_rows(x: &[f32], agents: &[usize], b: usize, o: usize) -> Resu
     Ok(Tensor::from_vec(out, (agents.len(), b, o), &Device::Cpu)?)
 }
 
-/// One-hot actions of the N - 1 other agents, in index order, then a 1 for the bias row, for
-/// every net `(kind, head, agent)`: `[n_nets, B, A(N-1) + 1]`. `actions` is `[heads, N, B]`;
-/// with one head it serves every head.
-pub(crate) fn others_onehot(sh: &TeamShape, actions: &[u32], heads: usize, b: usize) -> Result<Tensor> {
-    let (n, a_n, d, h_n, t_n) = (sh.n_agents, sh.n_actions, sh.others_dim() + 1, sh.n_heads, sh.n_team());
-    let mut out = vec![0.0f32; sh.n_nets() * b * d];
-    for r in out.chunks_mut(d) {
-        r[d - 1] = 1.0;
-    }
+/// For every net `(kind, head, agent)` and sample, the critic rows that the N - 1 other agents'
+/// actions switch on (agent `p`-th in index order, action `a`: row `p A + a`), then the bias row
+/// `A (N - 1)` ([`ActiveRows`]). `actions` is `[heads, N, B]`; with one head it serves every head.
+pub(crate) fn others_rows(sh: &TeamShape, actions: &[u32], heads: usize, b: usize) -> ActiveRows {
+    let (n, a_n, h_n, t_n) = (sh.n_agents, sh.n_actions, sh.n_heads, sh.n_team());
+    let per = n; // N - 1 others and the bias
+    let mut rows = vec![sh.others_dim() as u32; sh.n_nets() * b * per];
     for k in 0..sh.n_kinds() {
         for h in 0..h_n {
             let hh = if heads == 1 { 0 } else { h };
@@ -310,13 +309,13 @@ pub(crate) fn others_onehot(sh: &TeamShape, actions: &[u32], heads: usize, b: us
                 for (p, j) in (0..n).filter(|&j| j != i).enumerate() {
                     let acts = &actions[(hh * n + j) * b..][..b];
                     for (bb, &a) in acts.iter().enumerate() {
-                        out[(net * b + bb) * d + p * a_n + a as usize] = 1.0;
+                        rows[(net * b + bb) * per + p] = (p * a_n) as u32 + a;
                     }
                 }
             }
         }
     }
-    Ok(Tensor::from_vec(out, (sh.n_nets(), b, d), &Device::Cpu)?)
+    ActiveRows { n_nets: sh.n_nets(), batch: b, per, rows }
 }
 
 /// Each net's own agent's batch action as gather indices `[n_nets, B, 1]`.

@@ -1,0 +1,138 @@
+//! A bounds-checked, safe front for the `gemm` crate's strided f32 matrix product.
+//!
+//! candle's own matmul always allocates and zero-fills a fresh output and cannot accumulate into
+//! an existing one or write into a strided block of a larger matrix; the critic's hand-written
+//! backward ([`super::first_layer`]) needs all three. `gemm` is the kernel candle itself calls on
+//! the CPU (and in wasm), so the arithmetic is the same; only this thin checked wrapper is ours.
+
+/// A row-major-or-strided view of an `rows x cols` matrix inside a slice: element `(i, j)` is at
+/// `offset + i * rs + j * cs`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct View {
+    /// First element.
+    pub offset: usize,
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// Step between rows.
+    pub rs: usize,
+    /// Step between columns.
+    pub cs: usize,
+}
+
+impl View {
+    /// A dense row-major `rows x cols` matrix at `offset`.
+    pub fn dense(offset: usize, rows: usize, cols: usize) -> Self {
+        Self { offset, rows, cols, rs: cols, cs: 1 }
+    }
+
+    /// The same elements read as the transpose (`cols x rows`).
+    pub fn t(self) -> Self {
+        Self { rows: self.cols, cols: self.rows, rs: self.cs, cs: self.rs, ..self }
+    }
+
+    /// Whether every element lies inside a slice of `len` elements.
+    fn fits(&self, len: usize) -> bool {
+        self.rows == 0 || self.cols == 0 || self.offset + (self.rows - 1) * self.rs + (self.cols - 1) * self.cs < len
+    }
+
+    /// Whether distinct `(i, j)` are distinct elements (so a write never lands twice).
+    fn injective(&self) -> bool {
+        (self.cs >= 1 && self.rs >= self.cols * self.cs) || (self.rs >= 1 && self.cs >= self.rows * self.rs)
+    }
+}
+
+/// `dst = lhs @ rhs`, or `dst += lhs @ rhs` with `accumulate`, on the calling thread (callers
+/// parallelise over independent products instead: at the critic's sizes that scales, and
+/// splitting one product across threads did not).
+///
+/// # Panics
+/// On shapes that do not chain, a view outside its slice, or a destination view that would write
+/// an element twice: all are bugs in the caller, never bad input.
+pub fn matmul(dst: &mut [f32], d: View, lhs: &[f32], l: View, rhs: &[f32], r: View, accumulate: bool) {
+    assert!(d.rows == l.rows && d.cols == r.cols && l.cols == r.rows, "gemm shapes do not chain");
+    assert!(d.fits(dst.len()) && l.fits(lhs.len()) && r.fits(rhs.len()), "gemm view outside its slice");
+    assert!(d.injective(), "gemm destination view writes an element twice");
+    if d.rows == 0 || d.cols == 0 {
+        return;
+    }
+    let signed = |x: usize| x as isize;
+    #[allow(unsafe_code)]
+    // SAFETY: the asserts above keep every element gemm touches, `offset + i*rs + j*cs` for
+    // `i < rows`, `j < cols` of each view, inside its slice; `dst` is a unique borrow, so it
+    // aliases neither input, and its view is injective (gemm writes each element once).
+    unsafe {
+        gemm::gemm(
+            d.rows,
+            d.cols,
+            l.cols,
+            dst.as_mut_ptr().add(d.offset),
+            signed(d.cs),
+            signed(d.rs),
+            accumulate,
+            lhs.as_ptr().add(l.offset),
+            signed(l.cs),
+            signed(l.rs),
+            rhs.as_ptr().add(r.offset),
+            signed(r.cs),
+            signed(r.rs),
+            if accumulate { 1.0 } else { 0.0 },
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive(l: &[f32], lv: View, r: &[f32], rv: View) -> Vec<f32> {
+        let mut out = vec![0.0; lv.rows * rv.cols];
+        for i in 0..lv.rows {
+            for j in 0..rv.cols {
+                out[i * rv.cols + j] = (0..lv.cols)
+                    .map(|k| l[lv.offset + i * lv.rs + k * lv.cs] * r[rv.offset + k * rv.rs + j * rv.cs])
+                    .sum();
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn strided_transposed_and_accumulating_products_match_the_definition() {
+        let a: Vec<f32> = (0..24).map(|x| x as f32 * 0.5 - 3.0).collect();
+        let b: Vec<f32> = (0..30).map(|x| (x as f32).sin()).collect();
+        // lhs: a 3x4 block of a 4x6 matrix starting at column 1; rhs: a transposed 5x4 matrix.
+        let lv = View { offset: 1, rows: 3, cols: 4, rs: 6, cs: 1 };
+        let rv = View::dense(2, 5, 4).t();
+        let expected = naive(&a, lv, &b, rv);
+        // dst: the 3x5 block at column 2 of a 3x8 matrix.
+        let dv = View { offset: 2, rows: 3, cols: 5, rs: 8, cs: 1 };
+        let mut dst = vec![7.0f32; 24];
+        matmul(&mut dst, dv, &a, lv, &b, rv, false);
+        for i in 0..3 {
+            for j in 0..8 {
+                let want = if (2..7).contains(&j) { expected[i * 5 + j - 2] } else { 7.0 };
+                assert!((dst[i * 8 + j] - want).abs() < 1e-5, "({i}, {j}): {} vs {want}", dst[i * 8 + j]);
+            }
+        }
+        matmul(&mut dst, dv, &a, lv, &b, rv, true);
+        for i in 0..3 {
+            for j in 2..7 {
+                assert!((dst[i * 8 + j] - 2.0 * expected[i * 5 + j - 2]).abs() < 1e-4);
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "outside its slice")]
+    fn a_view_past_the_end_is_refused() {
+        let mut dst = vec![0.0f32; 4];
+        matmul(&mut dst, View::dense(0, 2, 2), &[1.0; 4], View::dense(1, 2, 2), &[1.0; 4], View::dense(0, 2, 2), false);
+    }
+}
