@@ -4,7 +4,7 @@
 use candle_core::{Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
-use super::first_layer::{ActiveRows, first_layer};
+use super::critic_nets::{ActiveRows, critic_nets};
 use super::init::{StackedLinear, scale_grad, torch_uniform};
 use super::relu::relu;
 use crate::Result;
@@ -14,8 +14,8 @@ use crate::rng::Rng;
 /// `Linear(A * (N - 1) + C, C) -> ReLU -> Linear(C, A)` on `[one-hot others, encoding]` (SPEC 4.2).
 ///
 /// The first layer of every net is split by input, the encoding part `fc1_state [C, n_nets * C]`
-/// and the one-hot part with the bias, and computed by [`first_layer`]; the second layer is
-/// batched `[n_nets, C, A]`.
+/// and the one-hot part with the bias; the second layer is stacked `[n_nets, C, A]`. Both layers
+/// of all nets are one custom op ([`critic_nets`]).
 #[derive(Debug)]
 pub struct Critic {
     /// `[S, C]`.
@@ -60,8 +60,8 @@ impl Critic {
         let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
         let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
-        let h = first_layer(&enc, self.fc1_state.as_tensor(), &w1, others)?;
-        self.fc2.forward(&h)
+        let w2 = Tensor::cat(&[self.fc2.weight.as_tensor(), self.fc2.bias.as_tensor()], 1)?;
+        critic_nets(&enc, self.fc1_state.as_tensor(), &w1, &w2, others)
     }
 
     /// The variables in the order of [`Self::named_vars`].

@@ -2,7 +2,7 @@
 //!
 //! candle's own matmul always allocates and zero-fills a fresh output and cannot accumulate into
 //! an existing one or write into a strided block of a larger matrix; the critic's hand-written
-//! backward ([`super::first_layer`]) needs all three. `gemm` is the kernel candle itself calls on
+//! backward ([`super::critic_nets`]) needs all three. `gemm` is the kernel candle itself calls on
 //! the CPU (and in wasm), so the arithmetic is the same; only this thin checked wrapper is ours.
 
 /// A row-major-or-strided view of an `rows x cols` matrix inside a slice: element `(i, j)` is at

@@ -9,8 +9,8 @@
 //! - Weights come from our seeded [`crate::rng::Rng`] with PyTorch's `Linear` init, never from
 //!   candle's unseeded generator ([`init`]).
 //! - All agents and heads of a team are evaluated with batched matmuls over stacked weights
-//!   (`[G, in, out]`), and all (kind, head, agent) critics are fused ([`critic`]); their first
-//!   layer is one custom op with a hand-written backward over gemm ([`first_layer`]).
+//!   (`[G, in, out]`), and all (kind, head, agent) critics are fused ([`critic`]); both their
+//!   layers are one custom op with a hand-written backward over gemm ([`critic_nets`]).
 //! - Exact expectation over the agent's own action in both the critic target and the policy
 //!   loss; the entropy term sits inside `gamma (1 - d)` (DECISIONS).
 //! - Teammates' actions are sampled with our generator from uniforms drawn up front ([`Draws`]).
@@ -23,7 +23,7 @@ pub mod adam;
 pub mod buffer;
 pub mod config;
 pub mod critic;
-pub mod first_layer;
+pub mod critic_nets;
 mod gemm;
 pub mod init;
 pub mod policy;

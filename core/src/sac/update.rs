@@ -8,7 +8,7 @@ use rand::Rng as _;
 use super::adam::{clip_grad_norm, clip_grad_norm_grouped, track};
 use super::buffer::Batch;
 use super::config::TeamShape;
-use super::first_layer::ActiveRows;
+use super::critic_nets::ActiveRows;
 use super::init::copy_var;
 use super::team::{Team, sample_categorical};
 use crate::rng::Rng;
