@@ -31,6 +31,22 @@ pub fn env_steps(map: &Map, steps: u32) -> Result<f32> {
     Ok(checksum)
 }
 
+/// The update's main kernel alone: one critic net's dense product at the reference sizes,
+/// `[1024, 128] @ [128, 128]` through candle, `reps` times; returns a checksum. Most of an
+/// update's time is this product, so its wasm-over-native ratio bounds the update's.
+pub fn critic_matmul(reps: u32) -> Result<f32> {
+    let mut rng = stream(3, 0);
+    let mut uniform = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+    let dev = candle_core::Device::Cpu;
+    let a = candle_core::Tensor::from_vec(uniform(1024 * 128), (1024, 128), &dev)?;
+    let b = candle_core::Tensor::from_vec(uniform(128 * 128), (128, 128), &dev)?;
+    let mut checksum = 0.0f32;
+    for _ in 0..reps {
+        checksum += a.matmul(&b)?.get(0)?.get(0)?.to_scalar::<f32>()?;
+    }
+    Ok(checksum)
+}
+
 /// Both teams of the reference setting (2 cooperative with 3 heads + 1 adversary, obs 17,
 /// state 153, 4 actions) and one random batch, ready for repeated updates.
 #[derive(Debug)]
@@ -108,6 +124,7 @@ mod tests {
     fn workloads_run_and_repeat() {
         let map = Map::parse("#######\n#  A  #\n#1 2 3#\n#######\n").unwrap();
         assert_eq!(env_steps(&map, 300).unwrap(), env_steps(&map, 300).unwrap(), "one seed, one run");
+        assert_eq!(critic_matmul(2).unwrap(), 2.0 * critic_matmul(1).unwrap());
         let mut cfg = SacConfig::quick();
         cfg.batch_size = 16;
         let mut w = UpdateWorkload::new(&cfg, 0).unwrap();

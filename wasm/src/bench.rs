@@ -15,6 +15,12 @@ pub fn bench_env_steps(map_text: &str, steps: u32) -> Result<f32, JsValue> {
     workload::env_steps(&map, steps).map_err(|e| into_js_error(e.into()))
 }
 
+/// One critic net's `[1024, 128] @ [128, 128]` product, `reps` times; returns a checksum.
+#[wasm_bindgen(js_name = benchCriticMatmul)]
+pub fn bench_critic_matmul(reps: u32) -> Result<f32, JsValue> {
+    workload::critic_matmul(reps).map_err(|e| into_js_error(e.into()))
+}
+
 /// Both teams of the reference setting and a random batch, updated on demand.
 #[wasm_bindgen]
 pub struct UpdateBench {

@@ -21,6 +21,10 @@ use crate::serve::build::{self, Glue};
 
 const CHILD_ENV: &str = "ADVERSAR_BENCH_WASM_CHILD";
 const WARMUP: usize = 3;
+/// Timed runs of the environment and the matmul, median reported (`wasm.cjs` uses the same).
+const RUNS: usize = 5;
+/// Products per matmul run (`wasm.cjs` uses the same).
+const MATMUL_REPS: u32 = 100;
 /// The targets: wasm at least half as fast as native, bundle at most 5 MB.
 const TARGET_RATIO: f64 = 0.5;
 const TARGET_BUNDLE_BYTES: u64 = 5_000_000;
@@ -46,6 +50,8 @@ pub struct WasmArgs {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Figures {
     env_steps_per_s: f64,
+    /// One critic net's `[1024, 128] @ [128, 128]` product.
+    critic_matmul_ms: f64,
     quick_update_ms: f64,
     reference_update_ms: f64,
 }
@@ -53,10 +59,8 @@ struct Figures {
 // The clock rule in clippy.toml is for the core; front ends own time.
 #[allow(clippy::disallowed_methods)]
 fn native(map: &adversar::Map, steps: u32, reps: usize) -> anyhow::Result<Figures> {
-    workload::env_steps(map, steps.min(10_000))?;
-    let t0 = Instant::now();
-    std::hint::black_box(workload::env_steps(map, steps)?);
-    let env_steps_per_s = f64::from(steps) / t0.elapsed().as_secs_f64();
+    let env_ms = median_ms(|| workload::env_steps(map, steps).map(|_| ()))?;
+    let critic_matmul_ms = median_ms(|| workload::critic_matmul(MATMUL_REPS).map(|_| ()))? / f64::from(MATMUL_REPS);
     let update_ms = |cfg: SacConfig| -> anyhow::Result<f64> {
         let mut w = UpdateWorkload::new(&cfg, 0)?;
         for _ in 0..WARMUP {
@@ -72,10 +76,25 @@ fn native(map: &adversar::Map, steps: u32, reps: usize) -> anyhow::Result<Figure
         Ok(ms[reps / 2])
     };
     Ok(Figures {
-        env_steps_per_s,
+        env_steps_per_s: f64::from(steps) / (env_ms / 1e3),
+        critic_matmul_ms,
         quick_update_ms: update_ms(SacConfig::quick())?,
         reference_update_ms: update_ms(SacConfig::paper())?,
     })
+}
+
+/// The median of [`RUNS`] timed calls of `f`, in ms, after one untimed call.
+#[allow(clippy::disallowed_methods)]
+fn median_ms(mut f: impl FnMut() -> adversar::Result<()>) -> anyhow::Result<f64> {
+    f()?;
+    let mut ms = Vec::with_capacity(RUNS);
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        std::hint::black_box(f()?);
+        ms.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    ms.sort_by(f64::total_cmp);
+    Ok(ms[RUNS / 2])
 }
 
 /// Builds the facade with Node glue and runs `wasm.cjs` on it.
@@ -130,6 +149,12 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
             wasm.env_steps_per_s / native.env_steps_per_s,
         ),
         (
+            "critic-net matmul 1024x128x128, ms",
+            native.critic_matmul_ms,
+            wasm.critic_matmul_ms,
+            native.critic_matmul_ms / wasm.critic_matmul_ms,
+        ),
+        (
             "update, quick (batch 256), ms",
             native.quick_update_ms,
             wasm.quick_update_ms,
@@ -163,8 +188,14 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
     );
     println!("{:<36} {:>12} {:>12} {:>14}  target >= {TARGET_RATIO}x", "", "native", "wasm", "wasm speed");
     for (what, n, w, ratio) in rows {
-        let met = if ratio >= TARGET_RATIO { "met" } else { "NOT met" };
-        println!("{what:<36} {n:>12.1} {w:>12.1} {ratio:>13.2}x  {met}");
+        let verdict = if what.starts_with("critic-net") {
+            "no target: the update's kernel alone, which bounds the update's ratio"
+        } else if ratio >= TARGET_RATIO {
+            "met"
+        } else {
+            "NOT met"
+        };
+        println!("{what:<36} {n:>12.3} {w:>12.3} {ratio:>13.2}x  {verdict}");
     }
     let total = bundle + glue + pretrained;
     println!(
