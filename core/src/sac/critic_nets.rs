@@ -10,13 +10,13 @@
 //! backward. Each task writes only its own net's outputs and the shared encoding's gradient is
 //! summed in net order, so the result does not depend on the thread count.
 
-use std::borrow::Cow;
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::Mutex;
 
-use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Storage, Tensor};
+use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
 use super::gemm::{View, matmul};
 use super::relu::read_f32;
+use super::tasks::{cpu_f32, for_each_task as for_each_net, lock};
 use crate::Result;
 
 /// For every net and sample, the rows of the net's `[D + 1, C]` weight `W1` that its input
@@ -230,28 +230,6 @@ impl CustomOp3 for CriticNets {
             Some(Tensor::from_vec(g_ws, (c, n * c), dev)?),
             Some(Tensor::from_vec(g_small, d.small_len(), dev)?),
         ))
-    }
-}
-
-/// Runs `f(net)` for every net on candle's CPU worker pool: the threads candle's own element-wise
-/// kernels run on (`CANDLE_NUM_THREADS`, else `RAYON_NUM_THREADS`; the calling thread alone in wasm).
-fn for_each_net(n: usize, f: impl Fn(usize) + Sync) {
-    candle_core::utils::barrier_pool().execute_chunked(n, |nets| nets.for_each(&f));
-}
-
-/// Locks a net's own block (never contended: each block belongs to one task).
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-/// The elements of a CPU f32 tensor's storage in logical order (borrowed when contiguous).
-fn cpu_f32<'a>(s: &'a Storage, l: &Layout) -> candle_core::Result<Cow<'a, [f32]>> {
-    match s {
-        Storage::Cpu(s) => read_f32(s, l, "adversar-critic-nets"),
-        other => Err(candle_core::Error::Msg(format!(
-            "critic nets: {:?} tensors are not supported",
-            other.device().location()
-        ))),
     }
 }
 

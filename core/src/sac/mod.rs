@@ -8,9 +8,10 @@
 //! Implementation details:
 //! - Weights come from our seeded [`crate::rng::Rng`] with PyTorch's `Linear` init, never from
 //!   candle's unseeded generator ([`init`]).
-//! - All agents and heads of a team are evaluated with batched matmuls over stacked weights
-//!   (`[G, in, out]`), and all (kind, head, agent) critics are fused ([`critic`]); both their
-//!   layers are one custom op with a hand-written backward over gemm ([`critic_nets`]).
+//! - All agents and heads of a team are stacked weights (`[G, in, out]`): every agent's policy
+//!   is one custom op ([`policy_nets`]) and every (kind, head, agent) critic net after the shared
+//!   encoder another ([`critic_nets`]), each with a hand-written backward over gemm and one task
+//!   per agent or net on candle's worker pool.
 //! - Exact expectation over the agent's own action in both the critic target and the policy
 //!   loss; the entropy term sits inside `gamma (1 - d)` (DECISIONS).
 //! - Teammates' actions are sampled with our generator from uniforms drawn up front ([`Draws`]).
@@ -27,9 +28,11 @@ pub mod critic_nets;
 mod gemm;
 pub mod init;
 pub mod policy;
+pub mod policy_nets;
 pub mod relu;
 pub mod selector;
 mod state;
+mod tasks;
 pub mod team;
 pub mod unbatched;
 pub mod update;

@@ -1,10 +1,10 @@
-//! One team's policies: every agent and every head evaluated in three batched matmuls (SPEC 4.1).
+//! One team's policies: every agent and every head evaluated in one custom op (SPEC 4.1).
 
 use candle_core::{D, Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
-use super::init::{StackedLinear, scale_grad};
-use super::relu::relu;
+use super::init::StackedLinear;
+use super::policy_nets::{PolicyDims, policy_nets};
 use crate::Result;
 use crate::rng::Rng;
 
@@ -43,16 +43,21 @@ impl Policy {
         })
     }
 
-    /// Logits `[T, H, B, A]` from observations `[T, B, obs]`.
+    /// Logits `[T, H, B, A]` from observations `[T, B, obs]`, all agents and heads in one
+    /// custom op ([`policy_nets`]); each layer's bias rides as its weight's last row.
     pub fn forward(&self, obs: &Tensor) -> Result<Tensor> {
-        let (t, h, p) = (self.n_team, self.n_heads, self.pol_hidden);
-        let b = obs.dim(1)?;
-        // SPEC 4.1: the reference scales the trunk's gradient by 1 / n_heads.
-        let x = scale_grad(&relu(&self.trunk.forward(obs)?)?, self.trunk_grad_scale)?;
-        let x = relu(&self.hidden.forward(&x)?)?; // [T, B, H * P]
-        let x = x.reshape((t, b, h, p))?.transpose(1, 2)?.contiguous()?.reshape((t * h, b, p))?;
-        let logits = self.out.forward(&x)?; // [T * H, B, A]
-        Ok(logits.reshape((t, h, b, logits.dim(D::Minus1)?))?)
+        let with_bias = |l: &StackedLinear| Tensor::cat(&[l.weight.as_tensor(), l.bias.as_tensor()], 1);
+        let (_, o, w) = self.trunk.weight.as_tensor().dims3()?;
+        let dims = PolicyDims {
+            t: self.n_team,
+            h: self.n_heads,
+            o,
+            w,
+            p: self.pol_hidden,
+            a: self.out.weight.as_tensor().dim(D::Minus1)?,
+            trunk_grad_scale: self.trunk_grad_scale as f32,
+        };
+        policy_nets(obs, &with_bias(&self.trunk)?, &with_bias(&self.hidden)?, &with_bias(&self.out)?, dims)
     }
 
     /// The variables in the order of [`Self::named_vars`].
