@@ -13,7 +13,13 @@ use crate::{Env, Map, Result, RewardStructure, Scenario};
 /// random actions, resetting at episode ends; returns a checksum so the work cannot be skipped.
 pub fn env_steps(map: &Map, steps: u32) -> Result<f32> {
     let scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Baseline)?;
-    let mut env = Env::new(&scenario, 1);
+    random_steps(&scenario, u64::from(steps))
+}
+
+/// Steps one environment of `scenario` `steps` times with uniform random actions (a fixed
+/// stream), resetting at episode ends; returns a checksum so the work cannot be skipped.
+pub fn random_steps(scenario: &Scenario, steps: u64) -> Result<f32> {
+    let mut env = Env::new(scenario, 1);
     let n_actions = scenario.env.n_actions() as u8;
     let mut rng = stream(2, 0);
     let mut actions = vec![0u8; scenario.n_agents()];

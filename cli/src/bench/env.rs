@@ -3,10 +3,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use adversar::{Env, ObsMode, RewardStructure, Scenario};
+use adversar::{ObsMode, RewardStructure, Scenario};
 use anyhow::Result;
 use clap::Args;
-use rand::{Rng as _, SeedableRng};
 use serde::Serialize;
 
 /// The authors' Python environment on this machine kind: 3 agents, in-process, random actions.
@@ -75,26 +74,9 @@ pub fn run(args: &EnvArgs) -> Result<()> {
     Ok(())
 }
 
-/// Steps one environment `steps` times with uniform random actions, resetting at episode ends.
+/// Seconds for `workload::random_steps`: one environment, `steps` uniform random actions.
 fn time_steps(scenario: &Scenario, steps: u64) -> Result<f64> {
-    let mut env = Env::new(scenario, 1);
-    let n = scenario.n_agents();
-    let n_actions = scenario.env.n_actions() as u8;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-    let mut actions = vec![0u8; n];
-    let mut checksum = 0.0f32;
     let start = Instant::now();
-    for _ in 0..steps {
-        for a in &mut actions {
-            *a = rng.random_range(0..n_actions);
-        }
-        let step = env.step(&actions)?;
-        checksum += step.observations[0] + step.rewards[0];
-        if step.terminated || step.truncated {
-            env.reset(None);
-        }
-    }
-    let seconds = start.elapsed().as_secs_f64();
-    std::hint::black_box(checksum);
-    Ok(seconds)
+    std::hint::black_box(adversar::workload::random_steps(scenario, steps)?);
+    Ok(start.elapsed().as_secs_f64())
 }
