@@ -72,3 +72,48 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
     assert_eq!(before, after, "a finished run is not redone");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn local_observation_table_and_a_folder_bound_to_its_settings() {
+    let out = std::env::temp_dir().join(format!("adversar-reproduce-local-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let run = |observation: &str| {
+        adversar()
+            .args(["reproduce", "--cases", "i", "--seeds", "1", "--steps", "300", "--cap", "200", "--no-general"])
+            .args(["--quiet", "--observation", observation, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let first = run("local");
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["observation"], "local");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs/case_i_seed_0/manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["observation"], "local", "the case policy was trained on the local observation");
+    let md = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    assert!(md.contains("Case policies observe: local"), "{md}");
+
+    // The folder's runs were made with the local observation: the reference one is refused, and
+    // nothing already computed is touched.
+    let before = std::fs::read(out.join("results.json")).unwrap();
+    let other = run("reference");
+    assert!(!other.status.success());
+    let err = String::from_utf8_lossy(&other.stderr);
+    assert!(err.contains("plan.json") && err.contains("`observation`") && err.contains("\"local\""), "{err}");
+    assert_eq!(std::fs::read(out.join("results.json")).unwrap(), before);
+
+    let shipped = adversar()
+        .args(["reproduce", "--observation", "local", "--pretrained"])
+        .arg(out.join("pretrained"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!shipped.status.success());
+    assert!(String::from_utf8_lossy(&shipped.stderr).contains("--pretrained ships the paper's case policies"));
+    assert!(!out.join("pretrained").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -10,6 +10,7 @@ mod run;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use adversar::ObsMode;
 use adversar::train::Case;
 use anyhow::Result;
 use clap::Args;
@@ -32,6 +33,10 @@ pub struct ReproduceArgs {
     /// Environment steps per run instead of the preset's (for tiny pipeline checks).
     #[arg(long)]
     steps: Option<u64>,
+    /// What the case policies observe: the paper's memoryless reference observation, or the local
+    /// window with the agent's own visit memory (beyond the paper; a supplementary table).
+    #[arg(long, value_enum, default_value_t = ObservationArg::Reference)]
+    observation: ObservationArg,
     /// Read the reference maps named in DECISIONS from this folder instead of our `maps/`.
     #[arg(long)]
     maps_from: Option<PathBuf>,
@@ -55,9 +60,33 @@ pub struct ReproduceArgs {
     quiet: bool,
 }
 
+/// The observation of the case policies, as `--observation` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObservationArg {
+    /// SPEC 1.7: walls, board, own position, nearby agents (the paper's; no memory).
+    Reference,
+    /// An egocentric window of walls and the agent's own visits, board, nearby agents.
+    Local,
+}
+
+impl From<ObservationArg> for ObsMode {
+    fn from(o: ObservationArg) -> Self {
+        match o {
+            ObservationArg::Reference => ObsMode::Reference,
+            ObservationArg::Local => ObsMode::Local,
+        }
+    }
+}
+
 /// Runs the reproduction.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let start = Instant::now();
+    if args.pretrained.is_some() && args.observation != ObservationArg::Reference {
+        anyhow::bail!(
+            "--pretrained ships the paper's case policies, which use the reference observation; \
+             drop --pretrained or --observation local"
+        );
+    }
     let cases = args
         .cases
         .split(',')
@@ -78,6 +107,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             seeds: args.seeds,
             preset: args.preset.into(),
             steps: args.steps,
+            observation: args.observation.into(),
             maps_from: args.maps_from.as_deref(),
             general: !args.no_general,
             out: &args.out,
@@ -85,6 +115,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         },
         &repo,
     )?;
+    plan.claim_out()?;
     let multi = MultiProgress::new();
     if !run::execute(&plan, &multi, args.quiet, args.jobs)? {
         return Ok(());

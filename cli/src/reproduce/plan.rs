@@ -8,6 +8,7 @@ use adversar::map::{GenerateConfig, generate};
 use adversar::train::{Case, Preset, TrainConfig};
 use adversar::{Map, ObsMode, RewardStructure, Scenario, TargetMode};
 use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 
 /// Generated maps the map-general policy trains on, and the held-out ones it is tested on.
 pub const GENERAL_TRAIN_MAPS: usize = 16;
@@ -29,13 +30,18 @@ pub struct PlanMap {
     pub three: Map,
     /// The map with two start digits.
     pub two: Map,
+    /// What the case policies observe on it (the plan's `--observation`).
+    pub observation: ObsMode,
 }
 
 impl PlanMap {
-    /// The base scenario of `case` on this map (paper settings; the case transforms it).
+    /// The base scenario of `case` on this map (paper settings and the plan's observation; the
+    /// case transforms it).
     pub fn base(&self, case: Case) -> Result<Scenario> {
         let map = if case == Case::I { self.two.clone() } else { self.three.clone() };
-        Ok(Scenario::paper(&self.name, map, 0, RewardStructure::Baseline)?)
+        let mut base = Scenario::paper(&self.name, map, 0, RewardStructure::Baseline)?;
+        base.env.observation = self.observation;
+        Ok(base)
     }
 
     /// True for the paper's Map B (the paper's second column).
@@ -73,6 +79,8 @@ pub struct Plan {
     pub runs: Vec<RunId>,
     /// Training map first, then Map A and Map B.
     pub maps: Vec<PlanMap>,
+    /// What the case policies observe.
+    pub observation: ObsMode,
     /// The map-general policy's training settings, if it is part of the plan.
     pub general: Option<TrainConfig>,
     /// The output folder.
@@ -92,6 +100,8 @@ pub struct PlanArgs<'a> {
     pub preset: Preset,
     /// Steps per run instead of the preset's.
     pub steps: Option<u64>,
+    /// What the case policies observe.
+    pub observation: ObsMode,
     /// A folder of reference maps instead of our `maps/`.
     pub maps_from: Option<&'a Path>,
     /// Whether to train and test the map-general policy.
@@ -143,7 +153,8 @@ impl Plan {
             seeds,
             cases,
             runs,
-            maps: maps(args.maps_from, repo)?,
+            maps: maps(args.maps_from, repo, args.observation)?,
+            observation: args.observation,
             general,
             out: args.out.to_owned(),
             cap: args.cap,
@@ -171,17 +182,76 @@ impl Plan {
     pub fn general_dir(&self) -> PathBuf {
         self.out.join("runs").join("general_seed_0")
     }
+
+    /// The settings every run and evaluation in the output folder shares.
+    pub fn settings(&self) -> Settings {
+        Settings {
+            preset: self.train.preset.name().into(),
+            steps_per_run: self.train.total_steps,
+            general_steps: self.general.as_ref().map(|g| g.total_steps),
+            observation: self.observation,
+            maps: self.maps.iter().map(|m| format!("{}={}", m.role, m.name)).collect(),
+            cap: self.cap,
+        }
+    }
+
+    /// Binds the output folder to this plan's [`Settings`]: writes its `plan.json`, or checks the
+    /// one already there, so that resuming never mixes runs made with other settings in one table.
+    /// Seeds and cases may grow between invocations; the settings may not.
+    pub fn claim_out(&self) -> Result<()> {
+        let path = self.out.join(PLAN_FILE);
+        let mut now = serde_json::to_value(self.settings())?;
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let then: serde_json::Value =
+                serde_json::from_str(&text).with_context(|| format!("{}: not a reproduction plan", path.display()))?;
+            let fields = now.as_object_mut().context("settings are an object")?;
+            for (key, value) in fields.iter_mut() {
+                let old = then.get(key).unwrap_or(&serde_json::Value::Null);
+                // A part left out once (the map-general policy) may be added later, and kept.
+                if value.is_null() {
+                    *value = old.clone();
+                } else if !old.is_null() && old != value {
+                    anyhow::bail!(
+                        "{}: field `{key}` is {old} there but {value} now; the runs in this folder were made \
+                         with other settings, so pass another --out (or the same settings) to keep them",
+                        path.display()
+                    );
+                }
+            }
+        }
+        super::run::write_json(&path, &now)
+    }
+}
+
+/// The file in the output folder that records its [`Settings`].
+pub const PLAN_FILE: &str = "plan.json";
+
+/// What a reproduction's output folder is bound to (its `plan.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// The training preset.
+    pub preset: String,
+    /// Environment steps of each case run.
+    pub steps_per_run: u64,
+    /// Environment steps of the map-general policy, if it is trained.
+    pub general_steps: Option<u64>,
+    /// What the case policies observe.
+    pub observation: ObsMode,
+    /// `role=name` of each map.
+    pub maps: Vec<String>,
+    /// Step cap of every evaluation.
+    pub cap: u32,
 }
 
 /// Our `maps/` or the reference maps named in DECISIONS "Evaluation".
-fn maps(maps_from: Option<&Path>, repo: &Path) -> Result<Vec<PlanMap>> {
+fn maps(maps_from: Option<&Path>, repo: &Path, observation: ObsMode) -> Result<Vec<PlanMap>> {
     let read = |path: PathBuf| crate::load::map(&path);
     let mut out = Vec::new();
     match maps_from {
         None => {
             for (role, stem) in [("training", "training_room"), ("map_a", "map_a"), ("map_b", "map_b")] {
                 let map = read(repo.join("maps").join(format!("{stem}.txt")))?;
-                out.push(PlanMap { role, name: stem.into(), three: map.clone(), two: map });
+                out.push(PlanMap { role, name: stem.into(), three: map.clone(), two: map, observation });
             }
         }
         Some(dir) => {
@@ -196,6 +266,7 @@ fn maps(maps_from: Option<&Path>, repo: &Path) -> Result<Vec<PlanMap>> {
                     name: format!("{three}/{two}"),
                     three: read(file(three)).context("--maps-from")?,
                     two: read(file(two)).context("--maps-from")?,
+                    observation,
                 });
             }
         }

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use adversar::ObsMode;
 use adversar::eval::EvalReport;
 use adversar::summary::{Spread, paper_flow_time, paper_form};
 use adversar::train::Case;
@@ -27,6 +28,9 @@ pub struct Results {
     pub preset: String,
     /// Environment steps of each case run.
     pub steps_per_run: u64,
+    /// What the case policies observe: `reference` (the paper's) or `local`.
+    #[serde(default = "reference")]
+    pub observation: ObsMode,
     /// Training seeds.
     pub seeds: Vec<u64>,
     /// Instantiations per evaluation.
@@ -45,6 +49,10 @@ pub struct Results {
     pub timing: TimingSummary,
     /// Figure files, relative to the output folder.
     pub figures: Vec<String>,
+}
+
+fn reference() -> ObsMode {
+    ObsMode::Reference
 }
 
 /// A map of the plan.
@@ -216,6 +224,7 @@ pub fn collect(plan: &Plan, wall_seconds: f64, figures: Vec<String>) -> Result<R
         code_version: env!("CARGO_PKG_VERSION").into(),
         preset: plan.train.preset.name().into(),
         steps_per_run: plan.train.total_steps,
+        observation: plan.observation,
         seeds: plan.seeds.clone(),
         instantiations: 12,
         cap: plan.cap,
@@ -327,7 +336,12 @@ pub fn markdown(r: &Results) -> String {
         r.code_version, r.steps_per_run, r.seeds, r.instantiations, r.cap
     );
     let maps: Vec<String> = r.maps.iter().map(|m| format!("{} = `{}`", m.role, m.name)).collect();
-    let _ = writeln!(s, "Maps: {}.\n", maps.join(", "));
+    let _ = writeln!(s, "Maps: {}.", maps.join(", "));
+    let observation = match r.observation {
+        ObsMode::Reference => "reference (the paper's, SPEC 1.7: no memory of visited cells)",
+        ObsMode::Local => "local (beyond the paper: a window of walls and the agent's own visits)",
+    };
+    let _ = writeln!(s, "Case policies observe: {observation}.\n");
     let _ = writeln!(s, "## Case studies\n");
     let _ = writeln!(
         s,
