@@ -51,6 +51,9 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
     }
     let general = &json["general"];
     assert_eq!(general["test_maps"].as_u64().unwrap() * 4, general["rows"].as_array().unwrap().len() as u64);
+    let per_seed = general["per_seed"].as_array().unwrap();
+    assert_eq!(per_seed.len(), 1, "one map-general policy per training seed");
+    assert!(per_seed[0]["general"].as_f64().unwrap() >= 1.0 && per_seed[0]["nearest"].as_f64().unwrap() >= 1.0);
     assert!(json["timing"]["cores"].as_u64().unwrap() >= 1);
     assert_eq!(json["timing"]["runs"].as_array().unwrap().len(), 4);
 

@@ -178,9 +178,9 @@ impl Plan {
         &self.maps[0]
     }
 
-    /// The map-general policy's folder.
-    pub fn general_dir(&self) -> PathBuf {
-        self.out.join("runs").join("general_seed_0")
+    /// The folder of the map-general policy trained from `seed`.
+    pub fn general_dir(&self, seed: u64) -> PathBuf {
+        self.out.join("runs").join(format!("general_seed_{seed}"))
     }
 
     /// The settings every run and evaluation in the output folder shares.

@@ -69,16 +69,21 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         ship(&RunId { case, seed: seed0 }.dir(&plan.out), &dest.join(&name), evaluation)?;
         written.push(name);
     }
-    if plan.general.is_some() {
-        let dir = plan.general_dir();
+    if let Some(general) = results.general.as_ref().filter(|_| plan.general.is_some()) {
+        let dir = plan.general_dir(seed0);
         let values = CHECK_SEEDS
             .map(|seed| check(&dir, None, Case::Iv, "shadow", seed))
             .into_iter()
             .collect::<Result<Vec<_>>>()?;
         let spread = Spread::of(&values).context("no seeds")?;
         let evaluation = serde_json::json!({
-            "source": "adversar reproduce: the map-general policy (local observation, generated maps)",
-            "results": results.general,
+            "source": format!("adversar reproduce: the map-general policy (local observation, generated maps; the seed-{seed0} run)"),
+            // Its own rows only: the classical policies' rows are in results.json, and the page
+            // bundle counts these bytes.
+            "results": super::results::General {
+                rows: general.rows.iter().filter(|r| r.who == "general").cloned().collect(),
+                ..general.clone()
+            },
             "check": Check { case: "IV".into(), adversary: "shadow".into(), envs: CHECK_ENVS, cap: CHECK_CAP, seed: 0, mean_all: values[0], spread },
         });
         ship(&dir, &dest.join("general"), evaluation)?;

@@ -126,16 +126,35 @@ pub struct General {
     pub test_maps: usize,
     /// Seed of the held-out maps.
     pub test_seed: u64,
-    /// Environment steps trained.
+    /// Training seeds: one policy each, each evaluated with its own evaluation seed.
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+    /// Environment steps trained, per seed.
     pub steps: u64,
-    /// Wall-clock seconds of training.
+    /// Wall-clock seconds of training, summed over the seeds.
     pub train_seconds: f64,
-    /// Per held-out map and policy (`general`, `random`, `nearest`, `frontier`).
+    /// Per held-out map and policy (`general`, `random`, `nearest`, `frontier`), over the seeds.
     pub rows: Vec<Row>,
-    /// Mean over held-out maps of each policy's mean flow time: `(policy, mean)`.
+    /// Mean over held-out maps of each policy's mean flow time (itself a mean over the seeds):
+    /// `(policy, mean)`.
     pub mean_over_maps: Vec<(String, f64)>,
     /// Held-out maps on which the general policy's mean flow time is below nearest-unvisited's.
     pub maps_ahead_of_nearest: usize,
+    /// Each seed's mean over the held-out maps.
+    #[serde(default)]
+    pub per_seed: Vec<GeneralSeed>,
+}
+
+/// One training seed of the map-general policy: its mean flow time over the held-out maps, and
+/// nearest-unvisited's on the same instantiations.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GeneralSeed {
+    /// The training (and evaluation) seed.
+    pub seed: u64,
+    /// The map-general policy's mean over the held-out maps.
+    pub general: f64,
+    /// Nearest-unvisited's mean over the same maps and instantiations.
+    pub nearest: f64,
 }
 
 /// Training time and the machine.
@@ -285,14 +304,33 @@ fn row(
     }
 }
 
+/// `(policy, held-out map)`: the key of the map-general policy's rows.
+type PolicyOnMap = (String, String);
+
+/// The map-general policy's rows: for each `(policy, map)` one report per training seed, in seed
+/// order, then the means over maps.
 fn general(plan: &Plan) -> Result<General> {
-    let dir = plan.general_dir();
-    let evals: Vec<MapEval> = read_json(&dir.join(EVAL_FILE))
-        .with_context(|| format!("{}: missing or unreadable", dir.join(EVAL_FILE).display()))?;
-    let timing: Option<Timing> = read_json(&dir.join(TIMING_FILE));
-    let rows: Vec<Row> = evals
+    let mut reports: Vec<(PolicyOnMap, Vec<(u64, EvalReport)>)> = Vec::new();
+    let (mut steps, mut train_seconds) = (0, 0.0);
+    for &seed in &plan.seeds {
+        let dir = plan.general_dir(seed);
+        let evals: Vec<MapEval> = read_json(&dir.join(EVAL_FILE))
+            .with_context(|| format!("{}: missing or unreadable", dir.join(EVAL_FILE).display()))?;
+        if let Some(t) = read_json::<Timing>(&dir.join(TIMING_FILE)) {
+            steps = t.steps;
+            train_seconds += t.train_seconds;
+        }
+        for e in evals {
+            let key = (e.setting.clone(), e.map_role.clone());
+            match reports.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, v)) => v.push((seed, e.report)),
+                None => reports.push((key, vec![(seed, e.report)])),
+            }
+        }
+    }
+    let rows: Vec<Row> = reports
         .iter()
-        .map(|e| row(&e.setting, "shadow adversary", &e.map_role, &[(0, e.report.clone())], None, plan.cap))
+        .map(|((who, map), reports)| row(who, "shadow adversary", map, reports, None, plan.cap))
         .collect();
     let mean_of = |who: &str| {
         let v: Vec<f64> = rows.iter().filter(|r| r.who == who).map(|r| r.flow_time.mean).collect();
@@ -307,15 +345,34 @@ fn general(plan: &Plan) -> Result<General> {
             rows.iter().any(|n| n.who == "nearest" && n.map_role == g.map_role && g.flow_time.mean < n.flow_time.mean)
         })
         .count();
+    // Each seed's mean over the held-out maps, the general policy against nearest-unvisited.
+    let per_seed = plan
+        .seeds
+        .iter()
+        .map(|&seed| {
+            let mean = |who: &str| {
+                let v: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| r.who == who)
+                    .filter_map(|r| r.per_seed.iter().find(|p| p.seed == seed))
+                    .map(|p| p.mean_all)
+                    .collect();
+                Spread::of(&v).map_or(f64::NAN, |s| s.mean)
+            };
+            GeneralSeed { seed, general: mean("general"), nearest: mean("nearest") }
+        })
+        .collect();
     Ok(General {
         training_maps: GENERAL_TRAIN_MAPS,
         test_maps: GENERAL_TEST_MAPS,
         test_seed: GENERAL_TEST_SEED,
-        steps: timing.map_or(0, |t| t.steps),
-        train_seconds: timing.map_or(0.0, |t| t.train_seconds),
+        seeds: plan.seeds.clone(),
+        steps,
+        train_seconds,
         rows,
         mean_over_maps,
         maps_ahead_of_nearest,
+        per_seed,
     })
 }
 
@@ -389,8 +446,8 @@ pub fn markdown(r: &Results) -> String {
         let _ = writeln!(s, "\n## Map-general policy (local observation) on held-out generated maps\n");
         let _ = writeln!(
             s,
-            "Trained on {} generated 20x20 maps with random targets for {} steps ({:.0} s); tested on {} held-out maps (`adversar maps generate --seed {} --count {}`), each 12 instantiations against a shadowing adversary.\n",
-            g.training_maps, g.steps, g.train_seconds, g.test_maps, g.test_seed, g.test_maps
+            "One policy per seed {:?}, each trained on {} generated 20x20 maps with random targets for {} steps ({:.0} s in all); tested on {} held-out maps (`adversar maps generate --seed {} --count {}`), each 12 instantiations against a shadowing adversary, with the seed's evaluation seed. Flow times are means over the seeds.\n",
+            g.seeds, g.training_maps, g.steps, g.train_seconds, g.test_maps, g.test_seed, g.test_maps
         );
         let _ = writeln!(s, "| policy | mean flow time over held-out maps |");
         let _ = writeln!(s, "|---|---|");
@@ -399,18 +456,24 @@ pub fn markdown(r: &Results) -> String {
         }
         let _ = writeln!(
             s,
-            "\nAhead of nearest-unvisited on {} of {} held-out maps.\n",
+            "\nAhead of nearest-unvisited on {} of {} held-out maps (means over the seeds).\n",
             g.maps_ahead_of_nearest, g.test_maps
         );
-        let _ = writeln!(s, "| map | policy | mean flow time | successes | oracle |");
+        let _ = writeln!(s, "| seed | map-general, mean over held-out maps | nearest unvisited, same instantiations |");
+        let _ = writeln!(s, "|---|---|---|");
+        for p in &g.per_seed {
+            let _ = writeln!(s, "| {} | {:.1} | {:.1} |", p.seed, p.general, p.nearest);
+        }
+        let _ =
+            writeln!(s, "\n| map | policy | mean flow time (mean ± std [min, max] over seeds) | successes | oracle |");
         let _ = writeln!(s, "|---|---|---|---|---|");
         for row in &g.rows {
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.1} | {}/{} | {} |",
+                "| {} | {} | {} | {}/{} | {} |",
                 row.map_role,
                 row.who,
-                row.flow_time.mean,
+                spread(&row.flow_time),
                 row.successes,
                 row.instantiations,
                 row.oracle.map_or("-".into(), |o| format!("{:.1}", o.mean))

@@ -47,22 +47,25 @@ pub struct Timing {
     pub resumed: bool,
 }
 
-/// One piece of training work: a case run or the map-general policy.
+/// One piece of training work: a case run or the map-general policy of a seed.
 #[derive(Debug, Clone, Copy)]
 enum Task {
     Case(RunId),
-    General,
+    General(u64),
 }
 
 /// Trains and evaluates everything in the plan that has no result file yet, `jobs` runs at a
-/// time: first every training run (the first seed's and the map-general policy first), then every
-/// evaluation (case II's needs case IV's trained adversary). Returns false when interrupted.
+/// time: first every training run, seed by seed (each seed's case runs, then its map-general
+/// policy), then every evaluation (case II's needs case IV's trained adversary). Returns false
+/// when interrupted.
 pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool, jobs: usize) -> Result<bool> {
     let stop = stop_flag();
-    let mut tasks: Vec<Task> = plan.runs.iter().map(|id| Task::Case(*id)).collect();
-    if plan.general.is_some() {
-        let first_seed = plan.runs.iter().take_while(|r| Some(&r.seed) == plan.seeds.first()).count();
-        tasks.insert(first_seed, Task::General);
+    let mut tasks = Vec::new();
+    for &seed in &plan.seeds {
+        tasks.extend(plan.runs.iter().filter(|r| r.seed == seed).map(|id| Task::Case(*id)));
+        if plan.general.is_some() {
+            tasks.push(Task::General(seed));
+        }
     }
     let overall = bar(multi, quiet, (2 * tasks.len() + plan.seeds.len()) as u64);
     overall.set_style(
@@ -88,7 +91,7 @@ pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool, jobs: usize) -> 
     parallel(jobs, &tasks, |task| {
         match task {
             Task::Case(id) => evaluate_case(plan, *id)?,
-            Task::General => evaluate_general(plan)?,
+            Task::General(seed) => evaluate_general(plan, *seed)?,
         }
         overall.inc(1);
         Ok(true)
@@ -135,13 +138,13 @@ fn train_task(plan: &Plan, task: Task, multi: &MultiProgress, quiet: bool, stop:
             multi.remove(&run_bar);
             done
         }
-        Task::General => {
+        Task::General(seed) => {
             let cfg = plan.general.clone().unwrap_or_else(|| plan.train.clone());
             let run_bar = bar(multi, quiet, cfg.total_steps);
-            run_bar.set_prefix("general seed 0");
+            run_bar.set_prefix(format!("general  seed {seed}"));
             let (scenario, maps) = general_training()?;
-            let done = train(&plan.general_dir(), &run_bar, stop, None, &[], || {
-                Trainer::on_maps(cfg.clone(), scenario.clone(), maps.clone(), 0)
+            let done = train(&plan.general_dir(seed), &run_bar, stop, None, &[], || {
+                Trainer::on_maps(cfg.clone(), scenario.clone(), maps.clone(), seed)
             })?;
             multi.remove(&run_bar);
             done
@@ -257,17 +260,17 @@ fn classical(scenario: &Scenario, coop: &str, adversary: &str, cfg: &EvalConfig)
     Ok(evaluate(scenario, c.as_mut(), a.as_mut(), cfg)?)
 }
 
-/// The map-general policy and nearest-unvisited on every held-out generated map, both against a
-/// shadowing adversary.
-fn evaluate_general(plan: &Plan) -> Result<()> {
-    let dir = plan.general_dir();
+/// The map-general policy of `seed` and the classical policies on every held-out generated map,
+/// all against a shadowing adversary, with that seed's evaluation seed (as for the case runs).
+fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
+    let dir = plan.general_dir(seed);
     if dir.join(EVAL_FILE).is_file() {
         return Ok(());
     }
     let mut evals = Vec::new();
     let spec = dir.to_string_lossy();
     for scenario in general_tests()? {
-        let cfg = plan.eval(0);
+        let cfg = plan.eval(seed);
         let mut coop = policy_dir::load(&spec, &scenario, Role::Cooperative)?;
         let report = evaluate(&scenario, &mut coop, &mut baseline::Shadow, &cfg)?;
         evals.push(MapEval { map_role: scenario.name.clone(), setting: "general".into(), report });
