@@ -456,3 +456,29 @@ fn replay_buffer_is_a_fifo_ring() {
     assert!(sampled.reward.iter().all(|r| [2.0, 3.0, 4.0].contains(r)));
     assert_eq!(sampled, buf.sample(64, RewardOf::Coop, &mut Rng::seed_from_u64(1)).unwrap());
 }
+
+#[test]
+fn adam_and_the_target_update_leave_no_subnormal_value() {
+    use super::adam::{Adam, flush_subnormal, track};
+    let tiny = f32::MIN_POSITIVE / 8.0; // subnormal
+    let values = [tiny, -tiny, 0.5, -0.25, 0.0, f32::NAN, f32::INFINITY];
+    let flushed: Vec<f32> =
+        flush_subnormal(&Tensor::new(&values, &candle_core::Device::Cpu).unwrap()).unwrap().to_vec1().unwrap();
+    assert_eq!(&flushed[..5], &[0.0, 0.0, 0.5, -0.25, 0.0]);
+    assert!(flushed[5].is_nan() && flushed[6] == f32::INFINITY, "non-finite values stay visible");
+
+    // A weight on an input that is always zero: only the decay's gradient reaches it.
+    let w = candle_core::Var::new(&[tiny, 0.5], &candle_core::Device::Cpu).unwrap();
+    let target = candle_core::Var::new(&[tiny * 4.0, 0.5], &candle_core::Device::Cpu).unwrap();
+    let mut adam = Adam::new(&[&w], 1e-3, 1e-8, 1e-3).unwrap();
+    let zero = w.as_tensor().zeros_like().unwrap();
+    for _ in 0..50 {
+        adam.step(&[&w], std::slice::from_ref(&zero)).unwrap();
+        track(&[&target], &[&w], 0.005).unwrap();
+        for t in [w.as_tensor(), target.as_tensor()] {
+            let v: Vec<f32> = t.to_vec1().unwrap();
+            assert!(v.iter().all(|x| *x == 0.0 || x.abs() >= f32::MIN_POSITIVE), "{v:?}");
+            assert!(v[1] > 0.4, "normal weights are stepped as before: {v:?}");
+        }
+    }
+}
