@@ -8,8 +8,8 @@
 //! Both the step and the soft target update flush subnormal values to zero
 //! ([`flush_subnormal`]). Weights on inputs that are always zero (the reference observation's pit
 //! slots, the one-hot rows and columns of border walls) get only the decay's gradient and shrink
-//! geometrically into the subnormal range; so do the moments of weights with no gradient. They
-//! change no output (they multiply zeros), but x86 handles subnormal operands in microcode: the
+//! geometrically into the subnormal range; so do the moments of weights with no gradient. Such a
+//! weight contributes below 1e-38 to any output, but x86 handles subnormal operands in microcode: the
 //! paper preset's updates ran 2.8x slower once about 15% of the critic encoder's weights were
 //! subnormal. Flushing here, an explicit op, gives the same numbers natively and in wasm, where
 //! the processor's flush-to-zero mode would not (and setting it is undefined behaviour in Rust).
