@@ -69,7 +69,7 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         ship(&RunId { case, seed: seed0 }.dir(&plan.out), &dest.join(&name), evaluation)?;
         written.push(name);
     }
-    if let Some(general) = results.general.as_ref().filter(|_| plan.general.is_some()) {
+    if let Some(general) = &results.general {
         let dir = plan.general_dir(seed0);
         let values = CHECK_SEEDS
             .map(|seed| check(&dir, None, Case::Iv, "shadow", seed))

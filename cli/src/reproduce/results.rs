@@ -332,12 +332,20 @@ fn general(plan: &Plan) -> Result<General> {
         .iter()
         .map(|((who, map), reports)| row(who, "shadow adversary", map, reports, None, plan.cap))
         .collect();
-    let mean_of = |who: &str| {
-        let v: Vec<f64> = rows.iter().filter(|r| r.who == who).map(|r| r.flow_time.mean).collect();
+    // Mean over the held-out maps of `who`'s flow time: over the seeds, or of one seed.
+    let mean_of = |who: &str, seed: Option<u64>| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.who == who)
+            .filter_map(|r| match seed {
+                None => Some(r.flow_time.mean),
+                Some(seed) => r.per_seed.iter().find(|p| p.seed == seed).map(|p| p.mean_all),
+            })
+            .collect();
         Spread::of(&v).map_or(f64::NAN, |s| s.mean)
     };
     let mean_over_maps =
-        ["general", "random", "nearest", "frontier"].iter().map(|w| (w.to_string(), mean_of(w))).collect();
+        ["general", "random", "nearest", "frontier"].iter().map(|w| (w.to_string(), mean_of(w, None))).collect();
     let maps_ahead_of_nearest = rows
         .iter()
         .filter(|r| r.who == "general")
@@ -349,17 +357,10 @@ fn general(plan: &Plan) -> Result<General> {
     let per_seed = plan
         .seeds
         .iter()
-        .map(|&seed| {
-            let mean = |who: &str| {
-                let v: Vec<f64> = rows
-                    .iter()
-                    .filter(|r| r.who == who)
-                    .filter_map(|r| r.per_seed.iter().find(|p| p.seed == seed))
-                    .map(|p| p.mean_all)
-                    .collect();
-                Spread::of(&v).map_or(f64::NAN, |s| s.mean)
-            };
-            GeneralSeed { seed, general: mean("general"), nearest: mean("nearest") }
+        .map(|&seed| GeneralSeed {
+            seed,
+            general: mean_of("general", Some(seed)),
+            nearest: mean_of("nearest", Some(seed)),
         })
         .collect();
     Ok(General {
