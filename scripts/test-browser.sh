@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Clicks the served page in real headless Chromium (Debian's package) driven by playwright-core.
-# Idempotent: installs chromium and the npm dependencies when missing, builds the CLI, and runs
+# Idempotent: takes the browser from $CHROMIUM or PATH (installs Debian's chromium when there is
+# none) and the npm dependencies when missing, builds the CLI, and runs
 # tests/browser with node's test runner. `adversar serve` builds the wasm bundle if it is stale.
 # The CLI comes from the native test build (`cargo test --workspace --no-run`, as test.sh runs
 # it): `cargo build -p adversar-cli` alone resolves other features and recompiles candle.
@@ -8,10 +9,18 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-if ! command -v chromium >/dev/null; then
-  echo "==> installing chromium (Debian)"
-  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium chromium-driver
+# The browser: $CHROMIUM if set, else the first chromium on PATH, else Debian's package.
+if [ -z "${CHROMIUM:-}" ]; then
+  CHROMIUM="$(command -v chromium || command -v chromium-browser || true)"
 fi
+if [ -z "$CHROMIUM" ]; then
+  echo "==> installing chromium (Debian)"
+  apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+  CHROMIUM="$(command -v chromium)"
+fi
+[ -x "$CHROMIUM" ] || { echo "CHROMIUM=$CHROMIUM is not an executable browser" >&2; exit 1; }
+export CHROMIUM
+echo "==> browser: $CHROMIUM"
 if ! command -v npm >/dev/null; then
   apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm
 fi

@@ -1,7 +1,7 @@
 //! `adversar eval`: run policies on 12 seeded instantiations of a scenario and report flow time as
 //! a table or JSON, with the oracle bound for the same seeds.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use adversar::baseline::{self, Policy};
 use adversar::eval::{EvalConfig, EvalReport, evaluate};
@@ -24,9 +24,10 @@ pub struct EvalArgs {
     /// The adversaries' policy: `shadow`, `random`, `none`, or `learned` (the policy folder's own).
     #[arg(long, default_value = "shadow")]
     adversary: String,
-    /// With a map file: how many of the last start digits are adversaries.
-    #[arg(long, default_value_t = 0)]
-    adversaries: usize,
+    /// With a map file: how many of the last start digits are adversaries (default: the first
+    /// policy folder's roles when the agent counts match, else none).
+    #[arg(long)]
+    adversaries: Option<usize>,
     /// Instantiations.
     #[arg(long, default_value_t = 12)]
     envs: usize,
@@ -43,10 +44,33 @@ pub struct EvalArgs {
 
 /// Runs the evaluation.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let scenario = crate::load::scenario(&args.scenario, args.adversaries, RewardStructure::Baseline)?;
+    let mut scenario = crate::load::scenario(&args.scenario, args.adversaries.unwrap_or(0), RewardStructure::Baseline)?;
+    let specs: Vec<&str> = args.policy.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    let mut notes = Vec::new();
+    let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
+    let first_learned = specs.iter().find(|s| policy_dir::is_policy_dir(s));
+    if let (true, None, Some(spec)) = (is_map, args.adversaries, first_learned) {
+        let m = policy_dir::manifest(Path::new(spec))?;
+        if m.n_agents == scenario.n_agents() && !m.adversary_agents.is_empty() {
+            let roles = (0..m.n_agents)
+                .map(|i| if m.adversary_agents.contains(&i) { Role::Adversary } else { Role::Cooperative })
+                .collect();
+            scenario = Scenario::new(&scenario.name, scenario.map.clone(), roles, scenario.env.clone(), scenario.seed)?;
+            notes.push(format!("roles from {spec}'s manifest: agents {:?} are adversaries", m.adversary_agents));
+        }
+    }
     let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: None };
     let mut reports = Vec::new();
-    for spec in args.policy.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+    for spec in specs {
+        let mut scenario = scenario.clone();
+        if policy_dir::is_policy_dir(spec) {
+            let m = policy_dir::manifest(Path::new(spec))?;
+            if m.observation != scenario.env.observation {
+                notes.push(format!("{spec} plays with the {:?} observation of its manifest", m.observation));
+                scenario.env.observation = m.observation;
+            }
+            scenario.env.stay_action = m.n_actions == 5;
+        }
         let (mut coop, mut adversary) = policies(spec, &args.adversary, &scenario)?;
         let report = evaluate(&scenario, coop.as_mut(), adversary.as_mut(), &cfg)
             .with_context(|| format!("evaluating `{spec}`"))?;
@@ -55,6 +79,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&reports)?);
     } else {
+        for note in &notes {
+            println!("note: {note}");
+        }
         print!("{}", table(&scenario.name, &reports, &cfg));
     }
     Ok(())

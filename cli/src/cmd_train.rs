@@ -40,6 +40,10 @@ pub struct TrainArgs {
     /// Continue from the last checkpoint in `--out`.
     #[arg(long)]
     resume: bool,
+    /// What the agents observe, instead of the scenario's: the paper's `reference`, `local` (own
+    /// visits) or `memory` (the team's visits and where the unvisited cells lie).
+    #[arg(long, value_enum)]
+    observation: Option<crate::reproduce::ObservationArg>,
     /// Adversaries among the last start digits when `--scenario` is a map and no case is given.
     #[arg(long, default_value_t = 0)]
     adversaries: usize,
@@ -95,6 +99,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             );
         }
         let mut scenario = crate::load::scenario(&args.scenario, args.adversaries, RewardStructure::Coverage)?;
+        if let Some(observation) = args.observation {
+            scenario.env.observation = observation.into();
+        }
         if let Some(case) = &args.case {
             scenario = Case::parse(case)?.training(&scenario)?;
         }

@@ -1,6 +1,6 @@
 //! Reading maps and scenarios from files, with errors that name the file and the place in it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use adversar::{Map, RewardStructure, Scenario, ScenarioFile};
 use anyhow::{Context, Result, anyhow};
@@ -33,4 +33,13 @@ pub fn scenario(path: &Path, adversaries: usize, reward: RewardStructure) -> Res
         _ => return Err(anyhow!("{}: give exactly one of `map` and `map_inline`", path.display())),
     };
     file.build(&stem, map).with_context(|| format!("{}", path.display()))
+}
+
+/// The authors' reference maps folder ([`adversar::reference`]: `ADVERSAR_REFERENCE_MAPS`, else
+/// `../shared/reference/maps` beside `repo`), or an error that says where it looked and how to
+/// provide it.
+pub fn reference_maps(repo: &Path) -> Result<PathBuf> {
+    use adversar::reference::{REFERENCE_MAPS_VAR, missing_reference_maps, reference_maps_dir};
+    let dir = reference_maps_dir(std::env::var_os(REFERENCE_MAPS_VAR).as_deref(), repo);
+    if dir.is_dir() { Ok(dir) } else { Err(anyhow!("{}", missing_reference_maps(&dir))) }
 }

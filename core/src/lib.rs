@@ -12,6 +12,7 @@ pub mod eval;
 pub mod intrinsic;
 pub mod map;
 pub mod oracle;
+pub mod reference;
 pub mod reward;
 pub mod rng;
 pub mod sac;

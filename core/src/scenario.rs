@@ -52,6 +52,10 @@ pub enum ObsMode {
     Reference,
     /// An egocentric window of walls and own visits, plus the board and neighbour offsets.
     Local,
+    /// The team's memory: an egocentric window of walls and the team's visits, which moves lead
+    /// towards the nearest reachable cell the team has not visited, the share of such cells in each
+    /// direction, plus the board and neighbour offsets.
+    Memory,
 }
 
 /// Environment settings, independent of the map.

@@ -66,7 +66,7 @@ before(async () => {
   baseUrl = await startServer(await freePort());
   profile = mkdtempSync(join(tmpdir(), 'adversar-chromium-'));
   context = await chromium.launchPersistentContext(profile, {
-    executablePath: '/usr/bin/chromium',
+    executablePath: process.env.CHROMIUM,
     headless: true,
     args: CHROMIUM_ARGS,
     viewport: { width: 1400, height: 900 },

@@ -2,14 +2,31 @@
 
 use std::path::{Path, PathBuf};
 
+use adversar::reference::{REFERENCE_MAPS_VAR, missing_reference_maps, reference_maps_dir as locate};
+
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// `../shared/reference/maps` beside the checkout (read from there, never copied).
+/// Name fragment every test that reads the reference maps carries (its module is `reference_maps`),
+/// so `test.sh` can skip exactly those when the maps are absent: `--skip reference_maps::`.
+pub const REFERENCE_MAPS_TESTS: &str = "reference_maps::";
+
+/// The authors' reference maps (read from where [`REFERENCE_MAPS_VAR`] points, never copied).
+///
+/// Panics when called from a test outside a `reference_maps` module, so that no test needing
+/// the maps escapes `test.sh`'s skip filter, and when the folder is missing, with the line that
+/// says how to provide it.
 pub fn reference_maps_dir() -> PathBuf {
-    workspace_root().join("../shared/reference/maps")
+    let test = std::thread::current().name().unwrap_or_default().to_owned();
+    assert!(
+        test.contains(REFERENCE_MAPS_TESTS),
+        "test `{test}` reads the reference maps, so it must live in a `reference_maps` module"
+    );
+    let dir = locate(std::env::var_os(REFERENCE_MAPS_VAR).as_deref(), &workspace_root());
+    assert!(dir.is_dir(), "{}", missing_reference_maps(&dir));
+    dir
 }
 
 /// The maps this project ships, `maps/` at the workspace root.

@@ -5,61 +5,65 @@
 // purity lints are for `core`.
 #![allow(clippy::disallowed_methods, clippy::unwrap_used)]
 
-use adversar::baseline::{Policy, by_name};
-use adversar::eval::{EvalConfig, EvalReport, evaluate};
-use adversar::{Map, RewardStructure, Scenario, TargetMode};
+/// Every test here reads the reference Map A (`test.sh` skips this module, with a line saying so,
+/// when the reference maps are absent).
+mod reference_maps {
+    use adversar::baseline::{Policy, by_name};
+    use adversar::eval::{EvalConfig, EvalReport, evaluate};
+    use adversar::{Map, RewardStructure, Scenario, TargetMode};
 
-fn map_a() -> Map {
-    let path = adversar_tests::reference_maps_dir().join("map354_2_multi.txt");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    Map::parse(&text).unwrap()
-}
+    fn map_a() -> Map {
+        let path = adversar_tests::reference_maps_dir().join("map354_2_multi.txt");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Map::parse(&text).unwrap()
+    }
 
-/// Case III's setting: 2 cooperative agents and 1 adversary, the paper's environment.
-fn scenario(targets: TargetMode) -> Scenario {
-    let mut s = Scenario::paper("map354_2", map_a(), 1, RewardStructure::Baseline).unwrap();
-    s.env.targets = targets;
-    s
-}
+    /// Case III's setting: 2 cooperative agents and 1 adversary, the paper's environment.
+    fn scenario(targets: TargetMode) -> Scenario {
+        let mut s = Scenario::paper("map354_2", map_a(), 1, RewardStructure::Baseline).unwrap();
+        s.env.targets = targets;
+        s
+    }
 
-fn run(s: &Scenario, coop: &str, adv: &str, cfg: &EvalConfig) -> EvalReport {
-    let mut coop: Box<dyn Policy> = by_name(coop).unwrap();
-    let mut adv: Box<dyn Policy> = by_name(adv).unwrap();
-    evaluate(s, coop.as_mut(), adv.as_mut(), cfg).unwrap()
-}
+    fn run(s: &Scenario, coop: &str, adv: &str, cfg: &EvalConfig) -> EvalReport {
+        let mut coop: Box<dyn Policy> = by_name(coop).unwrap();
+        let mut adv: Box<dyn Policy> = by_name(adv).unwrap();
+        evaluate(s, coop.as_mut(), adv.as_mut(), cfg).unwrap()
+    }
 
-#[test]
-fn baselines_on_map_a_respect_the_oracle() {
-    let cfg = EvalConfig::paper(0);
-    for targets in [TargetMode::Fixed, TargetMode::Random] {
-        let s = scenario(targets);
-        let mut means = Vec::new();
-        for coop in ["random", "nearest", "frontier"] {
-            let r = run(&s, coop, "shadow", &cfg);
-            assert_eq!(r.flow_times.len(), 12);
-            assert_eq!(r.successes, r.flow_times.iter().flatten().count());
-            for (flow, bound) in r.flow_times.iter().zip(&r.oracle) {
-                let bound = bound.expect("both targets are reachable");
-                assert!(flow.is_none_or(|f| bound <= f), "{coop}: oracle {bound} above {flow:?}");
+    #[test]
+    fn baselines_on_map_a_respect_the_oracle() {
+        let cfg = EvalConfig::paper(0);
+        for targets in [TargetMode::Fixed, TargetMode::Random] {
+            let s = scenario(targets);
+            let mut means = Vec::new();
+            for coop in ["random", "nearest", "frontier"] {
+                let r = run(&s, coop, "shadow", &cfg);
+                assert_eq!(r.flow_times.len(), 12);
+                assert_eq!(r.successes, r.flow_times.iter().flatten().count());
+                for (flow, bound) in r.flow_times.iter().zip(&r.oracle) {
+                    let bound = bound.expect("both targets are reachable");
+                    assert!(flow.is_none_or(|f| bound <= f), "{coop}: oracle {bound} above {flow:?}");
+                }
+                means.push((coop, r.successes, r.mean_all));
             }
-            means.push((coop, r.successes, r.mean_all));
-        }
-        // The planners finish every instantiation, far below the cap and the random walk.
-        let random = means[0].2;
-        for &(coop, successes, mean) in &means[1..] {
-            assert_eq!(successes, 12, "{coop} {targets:?}");
-            assert!(mean < 1000.0 && mean < random, "{coop} {targets:?}: {mean} vs random {random}");
+            // The planners finish every instantiation, far below the cap and the random walk.
+            let random = means[0].2;
+            for &(coop, successes, mean) in &means[1..] {
+                assert_eq!(successes, 12, "{coop} {targets:?}");
+                assert!(mean < 1000.0 && mean < random, "{coop} {targets:?}: {mean} vs random {random}");
+            }
         }
     }
-}
 
-#[test]
-fn fixed_targets_have_a_fixed_oracle() {
-    // Map A's starts are (18, 8), (18, 9), (18, 10); A is at (1, 3) and B at (3, 11).
-    let s = scenario(TargetMode::Fixed);
-    let r = run(&s, "nearest", "none", &EvalConfig { envs: 2, ..EvalConfig::paper(1) });
-    let bound = r.oracle[0].unwrap();
-    assert_eq!(r.oracle, vec![Some(bound); 2]);
-    assert_eq!(r.mean_oracle, Some(bound as f64));
-    assert!(bound >= 15, "B alone is 15 rows up from the starts: {bound}");
+    #[test]
+    fn fixed_targets_have_a_fixed_oracle() {
+        // Map A's starts are (18, 8), (18, 9), (18, 10); A is at (1, 3) and B at (3, 11).
+        let s = scenario(TargetMode::Fixed);
+        let r = run(&s, "nearest", "none", &EvalConfig { envs: 2, ..EvalConfig::paper(1) });
+        let bound = r.oracle[0].unwrap();
+        assert_eq!(r.oracle, vec![Some(bound); 2]);
+        assert_eq!(r.mean_oracle, Some(bound as f64));
+        assert!(bound >= 15, "B alone is 15 rows up from the starts: {bound}");
+    }
 }

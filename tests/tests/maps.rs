@@ -49,68 +49,6 @@ fn assert_all_load_and_round_trip(dir: &Path) -> usize {
 }
 
 #[test]
-fn every_reference_map_loads_and_round_trips() {
-    let count = assert_all_load_and_round_trip(&reference_maps_dir());
-    // SPEC 7 lists 33 files; fewer means the shared directory is incomplete.
-    assert_eq!(count, 33);
-}
-
-#[test]
-fn reference_training_room_matches_spec() {
-    let map = reference("map350_2_multi.txt");
-    assert_eq!((map.rows(), map.cols()), (20, 20));
-    assert_eq!(map.starts(), &[Pos::new(18, 8), Pos::new(18, 9), Pos::new(18, 10)]);
-    assert_eq!(map.targets(), &[Pos::new(1, 3), Pos::new(3, 18)]);
-    // SPEC 7 counts free cells with the starts and targets included.
-    assert_eq!(map.free_cells().count(), 314);
-
-    // map352_0 is map350_2 without its two letters; map340_2 is its 2-agent twin.
-    let empty = reference("map352_0_multi.txt");
-    assert!(empty.targets().is_empty());
-    assert_eq!(map.with_targets(Vec::new()).unwrap(), empty);
-    let two = reference("map340_2_multi.txt");
-    assert_eq!(two.starts(), &[Pos::new(18, 8), Pos::new(18, 9)]);
-    assert_eq!(two.cells(), map.cells());
-}
-
-#[test]
-fn reference_obstacle_maps_match_spec() {
-    let a = reference("map354_2_multi.txt");
-    assert_eq!(a.targets(), &[Pos::new(1, 3), Pos::new(3, 11)]);
-    assert_eq!(a.free_cells().count(), 298);
-    // 344 and 354 differ only in the agent count.
-    let twin = reference("map344_2_multi.txt");
-    assert_eq!((twin.cells(), twin.targets(), twin.starts().len()), (a.cells(), a.targets(), 2));
-    assert_eq!(reference("map356_2_multi.txt").targets(), &[Pos::new(2, 18), Pos::new(9, 17)]);
-    assert_eq!(reference("map358_2_multi.txt").targets(), &[Pos::new(8, 10), Pos::new(5, 1)]);
-    assert_eq!(reference("map35_2_multi.txt"), reference("map36_3_multi.txt"));
-}
-
-#[test]
-fn reference_crlf_maps_have_ten_columns() {
-    for name in ["map8_2_multi.txt", "map9_2_multi.txt", "map11_2_multi.txt", "map21_2_multi.txt", "test_map.txt"] {
-        let text = reference_map_text(name);
-        assert!(text.contains("\r\n"), "{name} should use CRLF line endings");
-        let map = reference(name);
-        assert_eq!((map.rows(), map.cols()), (10, 10), "{name}");
-    }
-    assert_eq!(reference("map8_2_multi.txt").starts(), &[Pos::new(7, 4), Pos::new(8, 8)]);
-    assert!(reference("test_map.txt").targets().is_empty());
-}
-
-#[test]
-fn reference_pits_read_as_floor() {
-    let text = reference_map_text("map1_2_multi.txt");
-    let pits = text.chars().filter(|&c| c == '!').count();
-    assert_eq!(pits, 26);
-    let map = reference("map1_2_multi.txt");
-    // SPEC 7 counts 172 free cells without the pits; we read them as floor.
-    assert_eq!(map.free_cells().count(), 172 + pits);
-    assert_eq!(map.targets(), &[Pos::new(2, 18), Pos::new(13, 5)]);
-    assert!(!map.to_text().contains('!'));
-}
-
-#[test]
 fn every_shipped_map_loads_and_round_trips() {
     assert_all_load_and_round_trip(&maps_dir());
 }
@@ -151,10 +89,8 @@ fn map_a_and_map_b_share_terrain_and_starts_but_not_targets() {
     // Map A keeps one target where the training room has it and moves the other.
     assert_eq!(a.targets()[0], room.targets()[0]);
     assert_ne!(a.targets()[1], room.targets()[1]);
-    // Map B moves both, and our maps are not copies of the reference ones.
+    // Map B moves both.
     assert!(b.targets().iter().all(|t| !room.targets().contains(t)));
-    assert_ne!(room.cells(), reference("map350_2_multi.txt").cells());
-    assert_ne!(a.cells(), reference("map354_2_multi.txt").cells());
 }
 
 #[test]
@@ -201,10 +137,6 @@ fn problems_without_a_place_say_so() {
     let errors = Map::parse(&"#".repeat(65)).unwrap_err();
     assert_eq!(joined(&errors), "the map is 1x65; at most 64x64 is allowed");
 }
-
-/// The reference map texts, read once for the property tests.
-static REFERENCE_TEXTS: LazyLock<Vec<String>> =
-    LazyLock::new(|| map_files(&reference_maps_dir()).iter().map(|p| read_text(p)).collect());
 
 /// Characters the format gives meaning to, plus a few it rejects, so random text reaches every branch.
 const ALPHABET: &[char] = &[
@@ -300,13 +232,96 @@ proptest! {
     fn parse_never_panics_on_format_like_text(chars in prop::collection::vec(any_char(), 0..600)) {
         check(&chars.into_iter().collect::<String>())?;
     }
+}
+
+/// The tests that read the authors' reference maps (`test.sh` skips this module, with a line
+/// saying so, when they are absent).
+mod reference_maps {
+    use super::*;
 
     #[test]
-    fn parse_never_panics_on_mutated_reference_maps(
-        which in any::<prop::sample::Index>(),
-        edits in prop::collection::vec(edit(), 0..8),
-    ) {
-        let text = &REFERENCE_TEXTS[which.index(REFERENCE_TEXTS.len())];
-        check(&mutate(text, &edits))?;
+    fn every_reference_map_loads_and_round_trips() {
+        let count = assert_all_load_and_round_trip(&reference_maps_dir());
+        // SPEC 7 lists 33 files; fewer means the shared directory is incomplete.
+        assert_eq!(count, 33);
+    }
+
+    #[test]
+    fn reference_training_room_matches_spec() {
+        let map = reference("map350_2_multi.txt");
+        assert_eq!((map.rows(), map.cols()), (20, 20));
+        assert_eq!(map.starts(), &[Pos::new(18, 8), Pos::new(18, 9), Pos::new(18, 10)]);
+        assert_eq!(map.targets(), &[Pos::new(1, 3), Pos::new(3, 18)]);
+        // SPEC 7 counts free cells with the starts and targets included.
+        assert_eq!(map.free_cells().count(), 314);
+
+        // map352_0 is map350_2 without its two letters; map340_2 is its 2-agent twin.
+        let empty = reference("map352_0_multi.txt");
+        assert!(empty.targets().is_empty());
+        assert_eq!(map.with_targets(Vec::new()).unwrap(), empty);
+        let two = reference("map340_2_multi.txt");
+        assert_eq!(two.starts(), &[Pos::new(18, 8), Pos::new(18, 9)]);
+        assert_eq!(two.cells(), map.cells());
+    }
+
+    #[test]
+    fn reference_obstacle_maps_match_spec() {
+        let a = reference("map354_2_multi.txt");
+        assert_eq!(a.targets(), &[Pos::new(1, 3), Pos::new(3, 11)]);
+        assert_eq!(a.free_cells().count(), 298);
+        // 344 and 354 differ only in the agent count.
+        let twin = reference("map344_2_multi.txt");
+        assert_eq!((twin.cells(), twin.targets(), twin.starts().len()), (a.cells(), a.targets(), 2));
+        assert_eq!(reference("map356_2_multi.txt").targets(), &[Pos::new(2, 18), Pos::new(9, 17)]);
+        assert_eq!(reference("map358_2_multi.txt").targets(), &[Pos::new(8, 10), Pos::new(5, 1)]);
+        assert_eq!(reference("map35_2_multi.txt"), reference("map36_3_multi.txt"));
+    }
+
+    #[test]
+    fn reference_crlf_maps_have_ten_columns() {
+        for name in ["map8_2_multi.txt", "map9_2_multi.txt", "map11_2_multi.txt", "map21_2_multi.txt", "test_map.txt"] {
+            let text = reference_map_text(name);
+            assert!(text.contains("\r\n"), "{name} should use CRLF line endings");
+            let map = reference(name);
+            assert_eq!((map.rows(), map.cols()), (10, 10), "{name}");
+        }
+        assert_eq!(reference("map8_2_multi.txt").starts(), &[Pos::new(7, 4), Pos::new(8, 8)]);
+        assert!(reference("test_map.txt").targets().is_empty());
+    }
+
+    #[test]
+    fn reference_pits_read_as_floor() {
+        let text = reference_map_text("map1_2_multi.txt");
+        let pits = text.chars().filter(|&c| c == '!').count();
+        assert_eq!(pits, 26);
+        let map = reference("map1_2_multi.txt");
+        // SPEC 7 counts 172 free cells without the pits; we read them as floor.
+        assert_eq!(map.free_cells().count(), 172 + pits);
+        assert_eq!(map.targets(), &[Pos::new(2, 18), Pos::new(13, 5)]);
+        assert!(!map.to_text().contains('!'));
+    }
+
+    #[test]
+    fn our_maps_are_not_copies_of_the_reference_ones() {
+        let (room, a) = (ours("training_room.txt"), ours("map_a.txt"));
+        assert_ne!(room.cells(), reference("map350_2_multi.txt").cells());
+        assert_ne!(a.cells(), reference("map354_2_multi.txt").cells());
+    }
+
+    /// The reference map texts, read once for the property tests.
+    static REFERENCE_TEXTS: LazyLock<Vec<String>> =
+        LazyLock::new(|| map_files(&reference_maps_dir()).iter().map(|p| read_text(p)).collect());
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+
+        #[test]
+        fn parse_never_panics_on_mutated_reference_maps(
+            which in any::<prop::sample::Index>(),
+            edits in prop::collection::vec(edit(), 0..8),
+        ) {
+            let text = &REFERENCE_TEXTS[which.index(REFERENCE_TEXTS.len())];
+            check(&mutate(text, &edits))?;
+        }
     }
 }

@@ -41,7 +41,7 @@ struct Row {
 pub fn run(args: &EnvArgs) -> Result<()> {
     let map = crate::load::map(&args.map)?;
     let mut rows = Vec::new();
-    for (mode, name) in [(ObsMode::Reference, "reference"), (ObsMode::Local, "local")] {
+    for (mode, name) in [(ObsMode::Reference, "reference"), (ObsMode::Local, "local"), (ObsMode::Memory, "memory")] {
         let mut scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Baseline)?;
         scenario.env.observation = mode;
         let seconds = time_steps(&scenario, args.steps)?;

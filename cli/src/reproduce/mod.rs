@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use adversar::ObsMode;
 use adversar::train::Case;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::MultiProgress;
 
@@ -37,9 +37,10 @@ pub struct ReproduceArgs {
     /// window with the agent's own visit memory (beyond the paper; a supplementary table).
     #[arg(long, value_enum, default_value_t = ObservationArg::Reference)]
     observation: ObservationArg,
-    /// Read the reference maps named in DECISIONS from this folder instead of our `maps/`.
-    #[arg(long)]
-    maps_from: Option<PathBuf>,
+    /// Use the reference maps named in DECISIONS instead of our `maps/`, from this folder; with no
+    /// folder, from `ADVERSAR_REFERENCE_MAPS` (else `../shared/reference/maps` beside the checkout).
+    #[arg(long, num_args = 0..=1, value_name = "DIR")]
+    maps_from: Option<Option<PathBuf>>,
     /// Step cap of every evaluation (the paper's 18000; lower only for pipeline checks).
     #[arg(long, default_value_t = 18_000)]
     cap: u32,
@@ -67,6 +68,9 @@ pub enum ObservationArg {
     Reference,
     /// An egocentric window of walls and the agent's own visits, board, nearby agents.
     Local,
+    /// The team's memory: a window of walls and the team's visits, the moves towards the nearest
+    /// unvisited cell and the share of unvisited cells per direction, board, nearby agents.
+    Memory,
 }
 
 impl From<ObservationArg> for ObsMode {
@@ -74,6 +78,7 @@ impl From<ObservationArg> for ObsMode {
         match o {
             ObservationArg::Reference => ObsMode::Reference,
             ObservationArg::Local => ObsMode::Local,
+            ObservationArg::Memory => ObsMode::Memory,
         }
     }
 }
@@ -101,6 +106,11 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     } else {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
     };
+    let maps_from = match &args.maps_from {
+        None => None,
+        Some(Some(dir)) => Some(dir.clone()),
+        Some(None) => Some(crate::load::reference_maps(&repo).context("--maps-from")?),
+    };
     let plan = plan::Plan::new(
         &plan::PlanArgs {
             cases,
@@ -108,7 +118,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             preset: args.preset.into(),
             steps: args.steps,
             observation: args.observation.into(),
-            maps_from: args.maps_from.as_deref(),
+            maps_from: maps_from.as_deref(),
             general: !args.no_general,
             out: &args.out,
             cap: args.cap,

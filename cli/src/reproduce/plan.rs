@@ -274,12 +274,15 @@ fn maps(maps_from: Option<&Path>, repo: &Path, observation: ObsMode) -> Result<V
     Ok(out)
 }
 
-/// The map-general policy's training scenario (local observation, coverage reward, random
+/// What the map-general policy observes: the team memory, the observation that learns to search.
+pub const GENERAL_OBSERVATION: ObsMode = ObsMode::Memory;
+
+/// The map-general policy's training scenario (memory observation, coverage reward, random
 /// targets, two searchers and an adversary, case IV's alternating training) and its maps.
 pub fn general_training() -> Result<(Scenario, Vec<Map>)> {
     let maps = generated(GENERAL_TRAIN_SEED, GENERAL_TRAIN_MAPS)?;
     let mut base = Scenario::paper("generated", maps[0].clone(), 0, RewardStructure::Coverage)?;
-    base.env.observation = ObsMode::Local;
+    base.env.observation = GENERAL_OBSERVATION;
     base.env.targets = TargetMode::Random;
     Ok((Case::Iv.training(&base)?, maps))
 }
@@ -292,7 +295,7 @@ pub fn general_tests() -> Result<Vec<Scenario>> {
         .enumerate()
         .map(|(k, map)| {
             let mut base = Scenario::paper(&format!("gen_{GENERAL_TEST_SEED}_{k}"), map, 0, RewardStructure::Baseline)?;
-            base.env.observation = ObsMode::Local;
+            base.env.observation = GENERAL_OBSERVATION;
             Ok(Case::Iv.inference(&base)?)
         })
         .collect()

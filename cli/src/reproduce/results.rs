@@ -398,6 +398,9 @@ pub fn markdown(r: &Results) -> String {
     let observation = match r.observation {
         ObsMode::Reference => "reference (the paper's, SPEC 1.7: no memory of visited cells)",
         ObsMode::Local => "local (beyond the paper: a window of walls and the agent's own visits)",
+        ObsMode::Memory => {
+            "memory (beyond the paper: a window of walls and the team's visits, and where the nearest unvisited cells lie)"
+        }
     };
     let _ = writeln!(s, "Case policies observe: {observation}.\n");
     let _ = writeln!(s, "## Case studies\n");

@@ -72,6 +72,7 @@ pub fn bindgen(wasm: &Path, out: &Path, glue: Glue) -> Result<()> {
 
 /// Runs cargo for the facade and returns the path of the `.wasm` it produced.
 pub fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
+    ensure_wasm_target(root)?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut child = Command::new(cargo)
         .current_dir(root)
@@ -91,9 +92,35 @@ pub fn cargo_build_wasm(root: &Path) -> Result<PathBuf> {
         }
     }
     if !child.wait()?.success() {
-        bail!("cargo build of adversar-wasm failed");
+        bail!(
+            "cargo build of adversar-wasm for {TARGET} failed (its errors are above)",
+            TARGET = "wasm32-unknown-unknown"
+        );
     }
     artifact.context("cargo built no adversar_wasm.wasm")
+}
+
+/// Adds the wasm32 target with rustup when it is missing (as `run.sh` does); without rustup, says
+/// which target is missing and the command that adds it.
+fn ensure_wasm_target(root: &Path) -> Result<()> {
+    const TARGET: &str = "wasm32-unknown-unknown";
+    let installed = Command::new("rustup").current_dir(root).args(["target", "list", "--installed"]).output();
+    let Ok(installed) = installed else {
+        // No rustup: the toolchain was installed some other way; cargo's own error will follow.
+        return Ok(());
+    };
+    if String::from_utf8_lossy(&installed.stdout).lines().any(|l| l.trim() == TARGET) {
+        return Ok(());
+    }
+    eprintln!("the Rust target {TARGET} is missing: running `rustup target add {TARGET}`");
+    let added = Command::new("rustup").current_dir(root).args(["target", "add", TARGET]).status();
+    match added {
+        Ok(status) if status.success() => Ok(()),
+        _ => bail!(
+            "the page needs the Rust target {TARGET}, and `rustup target add {TARGET}` failed; \
+             run it yourself (it downloads the target's standard library), then `adversar serve` again"
+        ),
+    }
 }
 
 fn modified(path: &Path) -> Option<SystemTime> {

@@ -8,12 +8,14 @@
 //! rewards of the scenario's structure are computed; the episode terminates when every target is
 //! found (when `stop_when_found`) and is truncated at `episode_length`.
 
+mod memory;
 mod motion;
 mod observe;
 mod snapshot;
 mod trace;
 mod vec;
 
+pub use memory::TeamMemory;
 pub use motion::{Action, DOWN, LEFT, RIGHT, STAY, UP, resolve_collisions, target_cell};
 pub use observe::{LOCAL_RADIUS, SIGHT, obs_dim, state_dim};
 pub use snapshot::{EnvSnapshot, RngState};
@@ -25,7 +27,7 @@ use rand::{Rng as _, SeedableRng};
 use crate::map::{Map, Pos, bfs};
 use crate::reward;
 use crate::rng::Rng;
-use crate::scenario::{EnvConfig, RewardStructure, Role, Scenario, TargetMode};
+use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, TargetMode};
 use crate::{Error, Result};
 
 /// Bookkeeping of the last step (or of the reset), including flow time.
@@ -77,6 +79,12 @@ pub struct Env {
     found_at: Vec<Option<u32>>,
     board: Vec<bool>,
     team_visits: Vec<u32>,
+    /// The team's visits with the distance field the memory observation reads.
+    team: TeamMemory,
+    /// The team's visits, 1.0 or 0.0, on the padded grid (the memory observation's window).
+    team_grid: Vec<f32>,
+    /// Each agent's summary of the team memory (memory observation), agent-major.
+    summaries: Vec<f32>,
     /// Each agent's visits this episode, 1.0 or 0.0, on the padded grid (agent-major).
     memory: Vec<f32>,
     padded_walls: Vec<f32>,
@@ -99,6 +107,7 @@ impl Env {
         let reach = bfs(&map, coop_starts);
         let target_candidates =
             map.free_cells().filter(|&p| reach.get(&map, p).is_some() && !map.starts().contains(&p)).collect();
+        let reachable: Vec<bool> = (0..map.len()).map(|i| reach.get(&map, map.pos(i)).is_some()).collect();
         let obs_dim = obs_dim(scenario.env.observation, n, m);
         let padded = observe::padded_walls(&map);
         let mut env = Self {
@@ -111,6 +120,9 @@ impl Env {
             found_at: vec![None; m],
             board: vec![false; m],
             team_visits: vec![0; map.len()],
+            team: TeamMemory::new(&map, &reachable),
+            summaries: vec![0.0; n * memory::SUMMARY_LEN],
+            team_grid: vec![0.0; padded.len()],
             memory: vec![0.0; n * padded.len()],
             padded_len: padded.len(),
             padded_walls: padded,
@@ -138,6 +150,8 @@ impl Env {
         self.found_at.fill(None);
         self.board.fill(false);
         self.team_visits.fill(0);
+        self.team.clear();
+        self.team_grid.fill(0.0);
         self.memory.fill(0.0);
         self.over = false;
         self.info = Info::default();
@@ -182,6 +196,9 @@ impl Env {
         self.memory[i * self.padded_len + observe::padded_index(&self.map, p)] = 1.0;
         if self.roles[i] == Role::Cooperative {
             self.team_visits[idx] += 1;
+            if self.team.visit(p) {
+                self.team_grid[observe::padded_index(&self.map, p)] = 1.0;
+            }
         }
     }
 
@@ -278,6 +295,9 @@ impl Env {
     }
 
     fn observe_all(&mut self) {
+        if self.cfg.observation == ObsMode::Memory {
+            self.team.summarize(&self.map, &self.positions, &mut self.summaries);
+        }
         let d = self.obs_dim;
         let mut obs = std::mem::take(&mut self.obs);
         for (i, out) in obs.chunks_exact_mut(d).enumerate() {
@@ -346,6 +366,11 @@ impl Env {
     /// Cooperative visits of each cell this episode, row-major.
     pub fn team_visits(&self) -> &[u32] {
         &self.team_visits
+    }
+
+    /// The cooperative team's memory of visited cells and its distance field.
+    pub fn team_memory(&self) -> &TeamMemory {
+        &self.team
     }
 
     /// Whether agent `i` has stood on `p` this episode (its own memory).

@@ -9,8 +9,17 @@
 //! (outside the grid counts as wall) and one of the agent's own visits this episode, `R = 3`, then
 //! the board, the normalised position and the neighbour offsets as in reference mode: 106 values for
 //! 3 agents and 2 targets. Its state is every agent's observation, concatenated.
+//!
+//! Memory mode (ours, for searchers: the coverage reward depends on the team's visits, so they are
+//! in the input and the critic's rewards are Markov): the same window of walls and one of the
+//! *team's* visits, then for each move (up, down, left, right) whether it leads one step closer to
+//! the nearest reachable cell the team has not visited, the share of such cells lying above, below,
+//! left and right of the agent, and the distance to the nearest one over `rows + cols`; then the
+//! board, position and neighbour offsets: 115 values for 3 agents and 2 targets. Its state is every
+//! agent's observation, concatenated.
 
 use super::Env;
+use super::memory::SUMMARY_LEN;
 use crate::map::Pos;
 use crate::scenario::ObsMode;
 
@@ -28,6 +37,7 @@ pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
     match mode {
         ObsMode::Reference => 4 + PITS + common,
         ObsMode::Local => 2 * WINDOW + common,
+        ObsMode::Memory => 2 * WINDOW + SUMMARY_LEN + common,
     }
 }
 
@@ -35,7 +45,7 @@ pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
 pub fn state_dim(mode: ObsMode, n_agents: usize, n_targets: usize, rows: usize, cols: usize) -> usize {
     match mode {
         ObsMode::Reference => (4 + PITS + n_targets + rows + cols) * n_agents,
-        ObsMode::Local => obs_dim(mode, n_agents, n_targets) * n_agents,
+        ObsMode::Local | ObsMode::Memory => obs_dim(mode, n_agents, n_targets) * n_agents,
     }
 }
 
@@ -84,8 +94,15 @@ impl Env {
                 4 + PITS
             }
             ObsMode::Local => {
-                self.write_window(i, me, &mut out[..2 * WINDOW]);
+                let memory = &self.memory[i * self.padded_len..(i + 1) * self.padded_len];
+                self.write_window(me, memory, &mut out[..2 * WINDOW]);
                 2 * WINDOW
+            }
+            ObsMode::Memory => {
+                self.write_window(me, &self.team_grid, &mut out[..2 * WINDOW]);
+                let summary = &self.summaries[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN];
+                out[2 * WINDOW..2 * WINDOW + SUMMARY_LEN].copy_from_slice(summary);
+                2 * WINDOW + SUMMARY_LEN
             }
         };
         for &b in &self.board {
@@ -109,12 +126,12 @@ impl Env {
         debug_assert_eq!(k, out.len());
     }
 
-    fn write_window(&self, i: usize, me: Pos, out: &mut [f32]) {
+    /// The windows of walls and of `memory` (a padded visit grid) around `me`.
+    fn write_window(&self, me: Pos, memory: &[f32], out: &mut [f32]) {
         // Both grids are padded by the radius, so each window row is one contiguous copy.
         let (walls, visits) = out.split_at_mut(WINDOW);
         let side = (2 * LOCAL_RADIUS + 1) as usize;
         let stride = self.map.cols() + 2 * LOCAL_RADIUS as usize;
-        let memory = &self.memory[i * self.padded_len..(i + 1) * self.padded_len];
         for r in 0..side {
             let start = (me.row as usize + r) * stride + me.col as usize;
             walls[r * side..(r + 1) * side].copy_from_slice(&self.padded_walls[start..start + side]);
@@ -149,7 +166,7 @@ impl Env {
                     tail[base + rows + p.col as usize] = 1.0;
                 }
             }
-            ObsMode::Local => {
+            ObsMode::Local | ObsMode::Memory => {
                 let d = self.obs_dim;
                 out[..n * d].copy_from_slice(&self.obs[..n * d]);
             }

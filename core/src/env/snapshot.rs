@@ -91,6 +91,16 @@ impl Env {
         self.found_at.clone_from(&s.found_at);
         self.board.clone_from(&s.board);
         self.team_visits.clone_from(&s.team_visits);
+        // The team memory is what the team counts say: rebuilt, not stored twice.
+        self.team.clear();
+        self.team_grid.fill(0.0);
+        for idx in 0..self.team_visits.len() {
+            if self.team_visits[idx] > 0 {
+                let p = self.map.pos(idx);
+                self.team.visit(p);
+                self.team_grid[super::observe::padded_index(&self.map, p)] = 1.0;
+            }
+        }
         self.memory = s.memory.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
         self.over = s.over;
         self.info = Info {

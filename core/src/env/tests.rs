@@ -97,6 +97,35 @@ fn local_observation_window() {
 }
 
 #[test]
+fn memory_observation_reads_the_team_memory() {
+    let mut s = scenario(ROOM, &[C, C, A], RewardStructure::Coverage);
+    s.env.observation = ObsMode::Memory;
+    let mut env = Env::new(&s, 0);
+    assert_eq!(env.obs_dim(), 98 + 9 + 1 + 2 + 4);
+    let o = env.observations()[..env.obs_dim()].to_vec();
+    // Agent 1 at (1,1) sees its own cell and its teammate's start (3,1), two rows down, as visited.
+    assert_eq!((o[49 + 24], o[49 + 38]), (1.0, 1.0));
+    // Down (2,1) and right (1,2) are unvisited: both lead closer; up and left are walls.
+    assert_eq!(&o[98..102], &[0.0, 1.0, 0.0, 1.0]);
+    // 10 of the 12 reachable cells are unvisited: 7 in the rows below, 9 in the columns right.
+    assert_eq!(&o[102..106], &[0.0, 7.0 / 12.0, 0.0, 9.0 / 12.0]);
+    assert_eq!(o[106], 1.0 / 11.0);
+    // The adversary's visits are not the team's: its start stays unvisited after it leaves.
+    env.step(&[RIGHT, UP, LEFT]).unwrap();
+    let o = &env.observations()[..env.obs_dim()];
+    assert_eq!(o[49 + 24], 1.0, "agent 1 stands on (1,2), now visited");
+    assert_eq!(o[49 + 24 + 2], 0.0, "(1,4), two to the right, unvisited");
+    assert_eq!(env.team_memory().unvisited(), 8);
+    assert_eq!(env.state().len(), env.obs_dim() * 3);
+    // A restored snapshot rebuilds the same memory.
+    let snap = env.snapshot();
+    let want = env.observations().to_vec();
+    env.reset(None);
+    env.restore(&snap).unwrap();
+    assert_eq!(env.observations(), &want[..]);
+}
+
+#[test]
 fn same_seed_same_trajectory_and_no_overlap() {
     let mut s = scenario(ROOM, &[C, C, A], RewardStructure::Coverage);
     s.env.random_transition = 0.5;

@@ -10,9 +10,12 @@ use serde::{Deserialize, Serialize};
 use super::config::TrainConfig;
 use super::trainer::Trainer;
 use crate::baseline::Policy;
-use crate::env::{Action, Env};
+use rand::Rng as _;
+
+use crate::env::{Action, Env, STAY, target_cell};
 use crate::intrinsic::IntrinsicKind;
 use crate::rng::Rng;
+use crate::sac::team::{argmax, sample_categorical};
 use crate::sac::{Team, TeamShape};
 use crate::scenario::{ObsMode, Role, Scenario, ScenarioFile};
 use crate::{Error, Result};
@@ -55,6 +58,10 @@ pub struct PolicyManifest {
     pub adversary_agents: Vec<usize>,
     /// The head selector's probabilities at the end of training.
     pub head_probs: Vec<f64>,
+    /// Whether the policy acts with moves into walls masked (renormalised over the open moves):
+    /// set for the memory observation's policies; the older policies play as they were trained.
+    #[serde(default)]
+    pub mask_walls: bool,
     /// Evaluation figures added after training (free-form JSON).
     #[serde(default)]
     pub evaluation: Option<serde_json::Value>,
@@ -86,6 +93,7 @@ impl Trainer {
             coop_agents: self.scenario.cooperative(),
             adversary_agents: self.scenario.adversaries(),
             head_probs: self.selector.probs(),
+            mask_walls: self.scenario.env.observation == ObsMode::Memory,
             evaluation: None,
         };
         Ok((bytes, manifest))
@@ -112,6 +120,7 @@ pub struct LearnedPolicy {
     team: Team,
     head: usize,
     greedy: bool,
+    mask_walls: bool,
     rows: Vec<f32>,
 }
 
@@ -184,7 +193,7 @@ impl LearnedPolicy {
                 .min(n_heads - 1),
             Role::Adversary => 0,
         };
-        Ok(Self { name: name.to_owned(), team, head, greedy: false, rows: Vec::new() })
+        Ok(Self { name: name.to_owned(), team, head, greedy: false, mask_walls: manifest.mask_walls, rows: Vec::new() })
     }
 
     /// Takes the most probable action instead of sampling (the reference samples, SPEC 3.5).
@@ -219,7 +228,23 @@ impl Policy for LearnedPolicy {
         for &i in &self.team.shape.team_agents {
             self.rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
         }
-        match self.team.act(&self.rows, self.head, self.greedy, rng) {
+        let acted = if self.mask_walls {
+            self.team.probs(&self.rows, self.head).map(|mut probs| {
+                let a = self.team.shape.n_actions;
+                let team = &self.team.shape.team_agents;
+                probs
+                    .chunks_mut(a)
+                    .zip(team)
+                    .map(|(p, &i)| {
+                        mask_blocked_moves(env, i, p);
+                        if self.greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
+                    })
+                    .collect()
+            })
+        } else {
+            self.team.act(&self.rows, self.head, self.greedy, rng)
+        };
+        match acted {
             Ok(actions) => {
                 for &i in agents {
                     // An agent this team was not trained for gets an invalid action, which the
@@ -232,5 +257,20 @@ impl Policy for LearnedPolicy {
             // makes the evaluation stop with an error.
             Err(_) => agents.iter().for_each(|&i| out[i] = Action::MAX),
         }
+    }
+}
+
+/// Zeroes the probabilities of agent `i`'s moves that a wall or the edge blocks and renormalises
+/// (left as they are when every move is blocked; staying is never blocked).
+fn mask_blocked_moves(env: &Env, i: usize, p: &mut [f32]) {
+    let here = env.positions()[i];
+    for (a, v) in p.iter_mut().enumerate() {
+        if a != usize::from(STAY) && target_cell(env.map(), here, a as Action) == here {
+            *v = 0.0;
+        }
+    }
+    let sum: f32 = p.iter().sum();
+    if sum > 0.0 {
+        p.iter_mut().for_each(|v| *v /= sum);
     }
 }
