@@ -170,6 +170,7 @@ function mapChanged() {
   stopSim();
   problems = validateMap(mapText());
   showProblems();
+  fillPolicies();
   saveHash();
   draw();
 }
@@ -751,10 +752,37 @@ async function evaluate() {
 // ---------------------------------------------------------------------------------------------
 // Start-up.
 
-/** The label of a trained policy: its case and the map it was trained on. */
+/** How the lists name what a trained policy observes. */
+const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory' };
+
+/** The label of a trained policy: its case, the map it was trained on and what it observes. */
 function learnedLabel(info) {
   const how = info.case ? `case ${info.case}` : `${info.steps} steps`;
-  return `${info.name} (${how}, map ${info.trainingMap})`;
+  return `${info.name} (${how}, map ${info.trainingMap}, ${OBSERVATIONS[info.observation] ?? info.observation})`;
+}
+
+/**
+ * Why the trained policy of select value `value` cannot play `side` on the drawn map, or ''.
+ * Judged in Rust from the manifest (a `Sim` adopts the policy's observation), before any Play.
+ */
+function unfit(value, side) {
+  const e = learned.get(value);
+  if (!e || problems.length) return '';
+  const probe = e.file ?? new PolicyFile(e.name, e.manifest, new Uint8Array());
+  try {
+    return probe.fits(side, mapText(), roleList());
+  } finally {
+    if (!e.file) probe.free();
+  }
+}
+
+/** The map-general trained policy with the best measured mean that can play the drawn map. */
+function bestLearned() {
+  const candidates = [...learned.entries()]
+    .filter(([value, e]) => value !== TRAINED && !e.info.case && e.info.qualityMean != null)
+    .filter(([value]) => !unfit(value, 'cooperative'))
+    .sort(([, a], [, b]) => a.info.qualityMean - b.info.qualityMean);
+  return candidates.length ? candidates[0][0] : null;
 }
 
 /** Fills the three policy selects: baselines, then pretrained policies, then the one trained here. */
@@ -765,16 +793,24 @@ function fillPolicies() {
     const keep = select.value;
     select.replaceChildren(...list.map((n) => new Option(LABELS[n] || n, n)));
     const fits = [...learned.entries()].filter(([, e]) => (side === 'adversary' ? e.info.adversary : e.info.cooperative).length);
+    // A policy that cannot play the drawn map is listed disabled, with the reason as its tooltip.
+    const option = (value, e) => {
+      const why = unfit(value, side);
+      const o = new Option(learnedLabel(e.info) + (why ? ' (cannot play this map)' : ''), value);
+      o.disabled = Boolean(why);
+      o.title = why || e.info.quality || '';
+      return o;
+    };
     const pretrained = fits.filter(([value]) => value !== TRAINED);
     if (pretrained.length) {
       const group = document.createElement('optgroup');
       group.label = 'pretrained';
-      for (const [value, e] of pretrained) group.append(new Option(learnedLabel(e.info), value));
+      for (const [value, e] of pretrained) group.append(option(value, e));
       select.append(group);
     }
     const trained = fits.find(([value]) => value === TRAINED);
-    const here = new Option(trained ? learnedLabel(trained[1].info) : 'trained here (train one below)', TRAINED);
-    here.disabled = !trained;
+    const here = trained ? option(TRAINED, trained[1]) : new Option('trained here (train one below)', TRAINED);
+    if (!trained) here.disabled = true;
     select.append(here);
     if ([...select.options].some((o) => o.value === keep && !o.disabled)) select.value = keep;
   };
@@ -792,12 +828,16 @@ async function loadPretrainedList() {
     const response = await fetch(`pretrained/${encodeURIComponent(name)}/manifest.json`);
     if (!response.ok) continue;
     const manifest = await response.text();
-    const m = JSON.parse(manifest);
-    const digits = (agents) => agents.map((i) => i + 1);
-    const info = {
-      name, case: m.case, trainingMap: m.scenario?.name ?? 'unnamed', steps: m.steps,
-      cooperative: digits(m.coop_agents), adversary: digits(m.adversary_agents),
-    };
+    // The manifest is read in Rust (a PolicyFile without weights), which also sums up its results.
+    let info;
+    try {
+      const probe = new PolicyFile(name, manifest, new Uint8Array());
+      info = probe.info();
+      probe.free();
+    } catch (e) {
+      status(`pretrained/${name}: ${e.message}`, true);
+      continue;
+    }
     learned.set(`pretrained:${name}`, { name, manifest, info, weights: null, file: null });
   }
   // The listing's order is the server's; list them sorted.
@@ -812,7 +852,8 @@ function showPolicyInfo() {
     const e = learned.get($(id).value);
     if (!e) continue;
     const adv = e.info.adversary.length ? `, adversary ${e.info.adversary.join(', ')}` : '';
-    lines.push(`${label}: ${learnedLabel(e.info)}; agents ${e.info.cooperative.join(', ')}${adv}`);
+    const quality = e.info.quality ? `\n  measured: ${e.info.quality}` : '';
+    lines.push(`${label}: ${learnedLabel(e.info)}; agents ${e.info.cooperative.join(', ')}${adv}${quality}`);
   }
   $('policy-info').textContent = lines.join('\n');
 }
@@ -843,7 +884,9 @@ async function startTraining() {
   training.state = 'starting';
   training.dirty = true;
   const totalSteps = Math.max(100, Math.min(1_000_000, Number($('train-steps').value) || 30_000));
-  trainWorker().postMessage({ command: 'train', scenario, seed: run.seed, totalSteps });
+  const goal = $('train-goal').value;
+  const observation = $('train-observation').value;
+  trainWorker().postMessage({ command: 'train', scenario, seed: run.seed, totalSteps, goal, observation });
   showTraining();
 }
 
@@ -966,6 +1009,7 @@ async function main() {
   $('coop-policy').value = 'nearest';
   $('adv-policy').value = 'shadow';
   $('compare-policy').value = 'frontier';
+  $('compare-policy').value = 'frontier';
   $('map-select').replaceChildren(...maps.filter((n) => n.endsWith('.txt')).map((n) => new Option(n, n)));
   if (maps.includes('map_a.txt')) $('map-select').value = 'map_a.txt';
 
@@ -1040,11 +1084,20 @@ async function main() {
     syncSize();
     showPolicyInfo();
     mapChanged();
-  } else if (maps.includes('map_a.txt')) {
-    await loadShippedMap('map_a.txt');
   } else {
-    editor.grid = emptyGrid(20, 20);
-    mapChanged();
+    if (maps.includes('map_a.txt')) {
+      await loadShippedMap('map_a.txt');
+    } else {
+      editor.grid = emptyGrid(20, 20);
+      mapChanged();
+    }
+    // A first visit watches the best learned searcher that can play the map.
+    const best = bestLearned();
+    if (best) {
+      $('coop-policy').value = best;
+      saveHash();
+      showPolicyInfo();
+    }
   }
   requestAnimationFrame(tick);
   document.body.dataset.ready = 'true';

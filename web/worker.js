@@ -87,7 +87,7 @@ async function evaluate(job) {
 
 function startTraining(job) {
   if (training.trainer) training.trainer.free();
-  training.trainer = new Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0);
+  training.trainer = new Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0, job.goal, job.observation);
   training.paused = false;
   self.postMessage({ status: 'started', totalSteps: training.trainer.totalSteps });
   loop();

@@ -21,7 +21,8 @@ pub struct EvalArgs {
     /// folder holding `manifest.json` and `policy.safetensors`.
     #[arg(long, default_value = "random,nearest,frontier")]
     policy: String,
-    /// The adversaries' policy: `shadow`, `random`, `none`, or `learned` (the policy folder's own).
+    /// The adversaries' policy: `shadow`, `random`, `none`, `learned` (the adversary of the first
+    /// policy folder in `--policy`, played against every policy), or a policy folder.
     #[arg(long, default_value = "shadow")]
     adversary: String,
     /// With a map file: how many of the last start digits are adversaries (default: the first
@@ -48,15 +49,41 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let specs: Vec<&str> = args.policy.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
     let mut notes = Vec::new();
     let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
-    let first_learned = specs.iter().find(|s| policy_dir::is_policy_dir(s));
+    let first_learned: Option<&str> = specs.iter().copied().find(|s| policy_dir::is_policy_dir(s));
     if let (true, None, Some(spec)) = (is_map, args.adversaries, first_learned) {
         let m = policy_dir::manifest(Path::new(spec))?;
-        if m.n_agents == scenario.n_agents() && !m.adversary_agents.is_empty() {
+        // A map with more start digits than the policy has agents plays the first ones, as the
+        // case studies do (case I's two searchers on a three-agent map).
+        if m.n_agents < scenario.n_agents() {
+            let starts = scenario.map.starts()[..m.n_agents].to_vec();
+            let map = scenario.map.with_starts(starts).map_err(|e| anyhow!("{}", adversar::Error::Map(e)))?;
+            let roles = scenario.roles[..m.n_agents].to_vec();
+            scenario = Scenario::new(&scenario.name, map, roles, scenario.env.clone(), scenario.seed)?;
+            notes.push(format!("{spec} has {} agents: the map's first {} start digits play", m.n_agents, m.n_agents));
+        }
+        if m.n_agents == scenario.n_agents() {
             let roles = (0..m.n_agents)
                 .map(|i| if m.adversary_agents.contains(&i) { Role::Adversary } else { Role::Cooperative })
                 .collect();
             scenario = Scenario::new(&scenario.name, scenario.map.clone(), roles, scenario.env.clone(), scenario.seed)?;
-            notes.push(format!("roles from {spec}'s manifest: agents {:?} are adversaries", m.adversary_agents));
+            if !m.adversary_agents.is_empty() {
+                let digits: Vec<String> = m.adversary_agents.iter().map(|i| (i + 1).to_string()).collect();
+                notes.push(format!("roles from {spec}'s manifest: start digit {} is the adversary", digits.join(", ")));
+            }
+        }
+    }
+    // A learned adversary reads its own observation, so every row plays with it (the classical
+    // policies read the environment, not the observation).
+    let adversary_dir = match args.adversary.as_str() {
+        "learned" => first_learned,
+        other if policy_dir::is_policy_dir(other) => Some(other),
+        _ => None,
+    };
+    if let Some(dir) = adversary_dir {
+        let observation = policy_dir::manifest(Path::new(dir))?.observation;
+        if observation != scenario.env.observation {
+            notes.push(format!("every row plays with the {observation:?} observation of {dir}'s adversary"));
+            scenario.env.observation = observation;
         }
     }
     let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: None };
@@ -71,7 +98,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             }
             scenario.env.stay_action = m.n_actions == 5;
         }
-        let (mut coop, mut adversary) = policies(spec, &args.adversary, &scenario)?;
+        let (mut coop, mut adversary) = policies(spec, &args.adversary, first_learned, &scenario)?;
         let report = evaluate(&scenario, coop.as_mut(), adversary.as_mut(), &cfg)
             .with_context(|| format!("evaluating `{spec}`"))?;
         reports.push(report);
@@ -88,7 +115,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 }
 
 /// The cooperative and adversary policies for a `--policy` entry and `--adversary`.
-fn policies(spec: &str, adversary: &str, scenario: &Scenario) -> Result<(Box<dyn Policy>, Box<dyn Policy>)> {
+fn policies(
+    spec: &str,
+    adversary: &str,
+    first_learned: Option<&str>,
+    scenario: &Scenario,
+) -> Result<(Box<dyn Policy>, Box<dyn Policy>)> {
     let learned = policy_dir::is_policy_dir(spec);
     let coop: Box<dyn Policy> = if learned {
         Box::new(policy_dir::load(spec, scenario, Role::Cooperative)?)
@@ -98,10 +130,9 @@ fn policies(spec: &str, adversary: &str, scenario: &Scenario) -> Result<(Box<dyn
         })?
     };
     let adv: Box<dyn Policy> = if adversary == "learned" {
-        if !learned {
-            return Err(anyhow!("--adversary learned needs a trained policy folder in --policy"));
-        }
-        Box::new(policy_dir::load(spec, scenario, Role::Adversary)?)
+        let from =
+            first_learned.ok_or_else(|| anyhow!("--adversary learned needs a trained policy folder in --policy"))?;
+        Box::new(policy_dir::load(from, scenario, Role::Adversary)?)
     } else if policy_dir::is_policy_dir(adversary) {
         Box::new(policy_dir::load(adversary, scenario, Role::Adversary)?)
     } else {

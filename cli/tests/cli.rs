@@ -79,3 +79,39 @@ fn every_shipped_scenario_evaluates() {
         assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2, "{}", path.display());
     }
 }
+
+#[test]
+fn eval_plays_every_pretrained_policy_on_a_plain_map_file() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root.join("pretrained")).unwrap() {
+        let dir = entry.unwrap().path();
+        if !dir.join("manifest.json").is_file() {
+            continue;
+        }
+        // No --adversaries and no observation: both come from the policy's manifest.
+        let spec = format!("{},nearest", dir.display());
+        let out = adversar()
+            .args(["eval", "--scenario", "maps/map_a.txt", "--envs", "2", "--cap", "400", "--policy", &spec])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}: {}", dir.display(), String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("nearest") && text.contains("per-instantiation"), "{}: {text}", dir.display());
+        seen += 1;
+    }
+    assert!(seen >= 5, "expected the shipped policies in pretrained/, found {seen}");
+}
+
+#[test]
+fn a_learned_adversary_plays_every_row_with_its_own_observation() {
+    let out = adversar()
+        .args(["eval", "--scenario", "maps/map_a.txt", "--envs", "2", "--cap", "400"])
+        .args(["--policy", "pretrained/general,nearest", "--adversary", "learned"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("note: roles from pretrained/general's manifest"), "{text}");
+    assert!(text.contains("observation of pretrained/general's adversary"), "{text}");
+}

@@ -215,6 +215,21 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.screenshot({ path: join(SHOTS, '06-trained-plays.png'), fullPage: true });
   });
 
+  await t.test('a searcher trained here to the end finds the target on its map', async () => {
+    // The default: learn to search (coverage reward, random targets) with the team memory.
+    assert.equal(await page.locator('#train-goal').inputValue(), 'search');
+    assert.equal(await page.locator('#train-observation').inputValue(), 'memory');
+    await page.fill('#train-steps', '3000');
+    await page.click('#train-start');
+    await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 300_000 });
+    assert.equal(await page.locator('#coop-policy').inputValue(), 'trained');
+    await page.fill('#speed', '7');
+    await page.dispatchEvent('#speed', 'input');
+    await page.click('#play');
+    await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
+    assert.match(await page.locator('#status').textContent(), /^every target found: flow time \d+ steps$/);
+  });
+
   await t.test('a broken map shows every bad cell with its reason', async () => {
     await page.fill('#import-text', '#####\n#1?A#\n  2 #\n#####\n');
     await page.click('#import-apply');
@@ -241,14 +256,26 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     const offered = await page.locator('#coop-policy optgroup[label="pretrained"] option').evaluateAll(
       (os) => os.map((o) => [o.value, o.textContent]));
     assert.deepEqual(offered.map(([v]) => v), folders.map((f) => `pretrained:${f}`));
-    // Each is shown with its case (or its steps) and the map it was trained on, from its manifest.
+    // Each is shown with its case (or its steps), the map it was trained on and what it observes,
+    // from its manifest; one that cannot play the open map says so.
     const manifests = Object.fromEntries(
       folders.map((f) => [f, JSON.parse(readFileSync(join(dir, f, 'manifest.json'), 'utf8'))]));
+    const observations = { reference: "paper's observation", local: 'local window', memory: 'team memory' };
     for (const [value, label] of offered) {
       const m = manifests[value.slice('pretrained:'.length)];
       const how = m.case ? `case ${m.case}` : `${m.steps} steps`;
-      assert.equal(label, `${value.slice('pretrained:'.length)} (${how}, map ${m.scenario.name})`);
+      const want = `${value.slice('pretrained:'.length)} (${how}, map ${m.scenario.name}, ${observations[m.observation]})`;
+      assert.ok(label === want || label === `${want} (cannot play this map)`, `${label} / ${want}`);
     }
+    // Map A has three agents: case I's two-agent team is disabled before anyone presses Play, with
+    // the reason as its tooltip; the others can play it.
+    const caseI = page.locator('#coop-policy option[value="pretrained:case_i"]');
+    assert.equal(await caseI.isDisabled(), true);
+    assert.match(await caseI.getAttribute('title'), /agent count 2.*has 3/);
+    assert.equal(await page.locator('#coop-policy option[value="pretrained:general"]').isDisabled(), false);
+    // A first visit watches the best learned searcher, which states its measured result.
+    assert.equal(await page.locator('#coop-policy').inputValue(), 'pretrained:general');
+    assert.match(await page.locator('#policy-info').textContent(), /measured: held-out maps: \d+\/\d+ finished/);
     // Only policies with adversary weights are offered for the adversary.
     const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
     const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);

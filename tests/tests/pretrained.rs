@@ -34,6 +34,8 @@ fn every_pretrained_case_plays_on_map_a() {
     for folder in folders() {
         let (manifest, weights) = load(&folder);
         let Some(case) = manifest.case.as_deref() else { continue };
+        let mut base = base.clone();
+        base.env.observation = manifest.observation;
         let scenario = Case::parse(case).unwrap().inference(&base).unwrap();
         let name = folder.display().to_string();
         // Case II's third agent becomes the adversary at inference; a shadow plays it here.

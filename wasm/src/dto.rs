@@ -111,6 +111,12 @@ pub struct PolicyInfo {
     pub steps: u64,
     /// The training preset's name.
     pub preset: &'static str,
+    /// What it observes: `reference` (the paper's), `local` or `memory`; a `Sim` adopts it.
+    pub observation: String,
+    /// Its measured result from the manifest, in one line, when the manifest has one.
+    pub quality: Option<String>,
+    /// The mean flow time that line quotes (lower is better), for choosing the best policy.
+    pub quality_mean: Option<f64>,
 }
 
 impl PolicyInfo {
@@ -128,8 +134,43 @@ impl PolicyInfo {
             adversary: digits(&m.adversary_agents),
             steps: m.steps,
             preset: m.train.preset.name(),
+            observation: format!("{:?}", m.observation).to_lowercase(),
+            quality: quality(m).map(|(line, _)| line),
+            quality_mean: quality(m).map(|(_, mean)| mean),
         }
     }
+}
+
+/// The manifest's measured result as one line and the mean it quotes: for a map-general policy,
+/// the held-out generated maps against the shadowing adversary beside nearest-unvisited; for a
+/// case policy, its mean on the training map over the seeds.
+fn quality(m: &adversar::train::PolicyManifest) -> Option<(String, f64)> {
+    let results = m.evaluation.as_ref()?.get("results")?;
+    if let Some(summary) = results.get("summary").and_then(|s| s.as_array()) {
+        let find = |who: &str| {
+            summary.iter().find(|r| r["set"] == "generated" && r["adversary"] == "shadow" && r["who"] == who)
+        };
+        let (me, nearest) = (find("general")?, find("nearest")?);
+        let mean = me["mean"].as_f64()?;
+        let line = format!(
+            "held-out maps: {}/{} finished, mean {:.0} steps (nearest-unvisited {:.0})",
+            me["finished"].as_u64()?,
+            me["instantiations"].as_u64()?,
+            mean,
+            nearest["mean"].as_f64()?
+        );
+        return Some((line, mean));
+    }
+    let rows = results.as_array()?;
+    let own = rows.iter().find(|r| r["map_role"] == "training")?;
+    let mean = own["flow_time"]["mean"].as_f64()?;
+    let line = format!(
+        "training map: {}/{} finished, mean {:.0} steps",
+        own["successes"].as_u64()?,
+        own["instantiations"].as_u64()?,
+        mean
+    );
+    Some((line, mean))
 }
 
 /// One finished training episode, for the page's curves.

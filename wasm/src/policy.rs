@@ -49,6 +49,16 @@ impl PolicyFile {
     pub fn name(&self) -> String {
         self.name.clone()
     }
+
+    /// Why this policy cannot play `side` (`"cooperative"` or `"adversary"`) on a map with these
+    /// roles (with its own observation, which a `Sim` adopts), or an empty string when it can:
+    /// the page disables what cannot play before anyone presses Play.
+    pub fn fits(&self, side: &str, map_text: &str, roles: Vec<String>) -> String {
+        match self.check(side, map_text, &roles) {
+            Ok(()) => String::new(),
+            Err(e) => e.message(),
+        }
+    }
 }
 
 impl PolicyFile {
@@ -65,8 +75,41 @@ impl PolicyFile {
         Ok(Self { name: name.to_owned(), manifest, weights })
     }
 
+    /// The observation the policy reads.
+    pub(crate) fn observation(&self) -> adversar::ObsMode {
+        self.manifest.observation
+    }
+
     pub(crate) fn from_parts(name: &str, manifest: PolicyManifest, weights: Vec<u8>) -> Self {
         Self { name: name.to_owned(), manifest, weights }
+    }
+
+    fn check(&self, side: &str, map_text: &str, roles: &[String]) -> Result<(), Failure> {
+        let role = crate::dto::role_from_name(side)
+            .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
+        let mut scenario = crate::sim::page_scenario(map_text, roles)?;
+        scenario.env.observation = self.manifest.observation;
+        self.manifest.check_fits(&scenario, role, &self.name)?;
+        self.check_agents(role, &scenario)
+    }
+
+    /// Every agent of `role` in the scenario must be one the file has a policy for.
+    fn check_agents(&self, role: Role, scenario: &adversar::Scenario) -> Result<(), Failure> {
+        let trained = match role {
+            Role::Cooperative => &self.manifest.coop_agents,
+            Role::Adversary => &self.manifest.adversary_agents,
+        };
+        let side = crate::dto::role_name(role);
+        let here: Vec<usize> = scenario.roles.iter().enumerate().filter(|(_, r)| **r == role).map(|(i, _)| i).collect();
+        if let Some(&stray) = here.iter().find(|i| !trained.contains(i)) {
+            return Err(Failure::Input(format!(
+                "policy `{}` was trained for {side} agents {}, but agent {} is {side} here",
+                self.name,
+                digits(trained),
+                stray + 1
+            )));
+        }
+        Ok(())
     }
 
     /// `role`'s team of this file, ready to play `scenario`, and the name of the head it plays.
@@ -83,15 +126,7 @@ impl PolicyFile {
             return Err(Failure::Input(format!("policy `{}` has no {side} weights", self.name)));
         }
         let policy = LearnedPolicy::load(&self.manifest, &self.weights, role, scenario, &self.name)?;
-        let here: Vec<usize> = scenario.roles.iter().enumerate().filter(|(_, r)| **r == role).map(|(i, _)| i).collect();
-        if let Some(&stray) = here.iter().find(|i| !trained.contains(i)) {
-            return Err(Failure::Input(format!(
-                "policy `{}` was trained for {side} agents {}, but agent {} is {side} here",
-                self.name,
-                digits(trained),
-                stray + 1
-            )));
-        }
+        self.check_agents(role, scenario)?;
         let head = match role {
             Role::Cooperative => self.manifest.heads.get(policy.head()).map_or("?", |k| k.name()),
             Role::Adversary => "adversary",

@@ -9,7 +9,7 @@ use std::collections::VecDeque;
 use adversar::baseline::{self, Policy};
 use adversar::env::{Action, Env, TraceHash};
 use adversar::rng::{self, Rng};
-use adversar::{Map, Pos, Role, Scenario, ScenarioFile};
+use adversar::{Map, ObsMode, Pos, Role, Scenario, ScenarioFile};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::{self, Frame};
@@ -122,6 +122,8 @@ pub(crate) struct SimState {
     head: String,
     coop_ids: Vec<usize>,
     adv_ids: Vec<usize>,
+    /// The observation each side's trained policy reads (none for a classical policy).
+    learned_obs: [Option<ObsMode>; 2],
     rngs: (Rng, Rng),
     actions: Vec<Action>,
     trails: Vec<VecDeque<Pos>>,
@@ -132,17 +134,7 @@ pub(crate) struct SimState {
 
 impl SimState {
     fn from_map(text: &str, roles: &[String]) -> Result<Self, Failure> {
-        let map = Map::parse(text).map_err(adversar::Error::Map)?;
-        let roles = roles
-            .iter()
-            .enumerate()
-            .map(|(i, r)| {
-                dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}")))
-            })
-            .collect::<Result<Vec<Role>, _>>()?;
-        let env = adversar::EnvConfig::paper(adversar::RewardStructure::Baseline);
-        let scenario = Scenario::new("page", map, roles, env, 0)?;
-        Ok(Self::build(scenario))
+        Ok(Self::build(page_scenario(text, roles)?))
     }
 
     fn from_scenario(text: &str) -> Result<Self, Failure> {
@@ -162,6 +154,7 @@ impl SimState {
             head: "nearest".to_owned(),
             coop_ids: scenario.cooperative(),
             adv_ids: scenario.adversaries(),
+            learned_obs: [None, None],
             rngs: seeded_rngs(seed),
             actions: vec![0; n],
             trails: vec![VecDeque::with_capacity(TRAIL); n],
@@ -179,6 +172,7 @@ impl SimState {
         let coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
         let adv = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
         (self.coop, self.adversary) = (coop, adv);
+        self.learned_obs = [None, None];
         self.head = cooperative.to_owned();
         self.reset(self.seed);
         Ok(())
@@ -187,7 +181,27 @@ impl SimState {
     pub(crate) fn use_policy(&mut self, side: &str, file: &PolicyFile) -> Result<(), Failure> {
         let role = dto::role_from_name(side)
             .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
-        let (player, head) = file.player(role, &self.scenario)?;
+        // A trained policy fixes what it observes: the simulation adopts it, unless the other
+        // side's trained policy reads another observation.
+        let wanted = file.observation();
+        let (mine, other) = match role {
+            Role::Cooperative => (0, 1),
+            Role::Adversary => (1, 0),
+        };
+        if let Some(theirs) = self.learned_obs[other].filter(|&o| o != wanted) {
+            return Err(Failure::Input(format!(
+                "policy `{}` reads the {} observation, but the other side's trained policy reads the {} one; \
+                 choose policies of one observation",
+                file.name(),
+                obs_name(wanted),
+                obs_name(theirs)
+            )));
+        }
+        let mut scenario = self.scenario.clone();
+        scenario.env.observation = wanted;
+        let (player, head) = file.player(role, &scenario)?;
+        self.scenario = scenario;
+        self.learned_obs[mine] = Some(wanted);
         match role {
             Role::Cooperative => {
                 self.coop = Box::new(player);
@@ -263,6 +277,18 @@ impl SimState {
     }
 }
 
+/// The page's scenario of a drawn map: `roles[i]` for start digit `i + 1`, the paper's settings.
+pub(crate) fn page_scenario(text: &str, roles: &[String]) -> Result<Scenario, Failure> {
+    let map = Map::parse(text).map_err(adversar::Error::Map)?;
+    let roles = roles
+        .iter()
+        .enumerate()
+        .map(|(i, r)| dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}"))))
+        .collect::<Result<Vec<Role>, _>>()?;
+    let env = adversar::EnvConfig::paper(adversar::RewardStructure::Baseline);
+    Ok(Scenario::new("page", map, roles, env, 0)?)
+}
+
 /// A scenario file (JSON or TOML) with its map inline, and its seed.
 pub(crate) fn parse_scenario(text: &str) -> Result<(Scenario, u32), Failure> {
     let file = ScenarioFile::parse(text)?;
@@ -285,4 +311,9 @@ fn seeded_rngs(seed: u32) -> (Rng, Rng) {
 
 fn unknown_policy(name: &str) -> Failure {
     Failure::Input(format!("unknown policy {name:?} (known: {})", baseline::NAMES.join(", ")))
+}
+
+/// How messages name an observation mode.
+pub(crate) fn obs_name(mode: ObsMode) -> String {
+    format!("{mode:?}").to_lowercase()
 }

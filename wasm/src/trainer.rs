@@ -8,6 +8,7 @@
 
 use adversar::intrinsic::IntrinsicKind;
 use adversar::train::{TrainConfig, Trainer as CoreTrainer};
+use adversar::{RewardStructure, TargetMode};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::{TrainEpisode, TrainProgress};
@@ -28,9 +29,15 @@ pub struct Trainer {
 impl Trainer {
     /// The `quick` preset on a scenario file (JSON or TOML, map inline) from `seed`; a positive
     /// `total_steps` replaces the preset's length (environment steps summed over environments).
+    ///
+    /// `goal` says what is learned on the scenario's map and roles: `"search"` trains a searcher
+    /// as case IV does (the coverage reward, targets placed at random each episode, episodes run
+    /// to their length), `"fixed"` learns the drawn targets' places as case III does (the baseline
+    /// reward, fixed targets). `observation` is `"memory"`, `"reference"` (the paper's) or `"local"`.
     #[wasm_bindgen(constructor)]
-    pub fn new(scenario: &str, seed: u32, total_steps: u32) -> Result<Trainer, JsValue> {
-        Self::with_config(scenario, seed, TrainConfig::quick(), total_steps)
+    pub fn new(scenario: &str, seed: u32, total_steps: u32, goal: &str, observation: &str) -> Result<Trainer, JsValue> {
+        let scenario = for_goal(scenario, goal, observation).map_err(into_js_error)?;
+        Self::with_config(&scenario, seed, TrainConfig::quick(), total_steps)
     }
 
     /// Runs up to `n` trainer steps, stopping early once training is done.
@@ -116,4 +123,28 @@ impl Trainer {
     fn head_name(&self, head: usize) -> &'static str {
         self.trainer.config().heads.get(head).map_or("?", |k: &IntrinsicKind| k.name())
     }
+}
+
+/// The page's scenario set up for `goal` with `observation`, as a scenario file again.
+fn for_goal(text: &str, goal: &str, observation: &str) -> Result<String, Failure> {
+    let (mut scenario, seed) = parse_scenario(text)?;
+    scenario.env.observation = serde_json::from_value(serde_json::Value::from(observation)).map_err(|_| {
+        Failure::Input(format!("observation: {observation:?} is none of \"memory\", \"reference\", \"local\""))
+    })?;
+    match goal {
+        "search" => {
+            scenario.env.reward = RewardStructure::Coverage;
+            scenario.env.targets = TargetMode::Random;
+            scenario.env.stop_when_found = false;
+        }
+        "fixed" => {
+            scenario.env.reward = RewardStructure::Baseline;
+            scenario.env.targets = TargetMode::Fixed;
+            scenario.env.stop_when_found = true;
+        }
+        other => return Err(Failure::Input(format!("goal: {other:?} is neither \"search\" nor \"fixed\""))),
+    }
+    let mut file = scenario.to_file();
+    file.seed = u64::from(seed);
+    serde_json::to_string(&file).map_err(|e| Failure::Input(format!("scenario: {e}")))
 }

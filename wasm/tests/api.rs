@@ -155,6 +155,10 @@ const CASE_IV: (&str, &[u8]) = (
     include_str!("../../pretrained/case_iv/manifest.json"),
     include_bytes!("../../pretrained/case_iv/policy.safetensors"),
 );
+const GENERAL: (&str, &[u8]) = (
+    include_str!("../../pretrained/general/manifest.json"),
+    include_bytes!("../../pretrained/general/policy.safetensors"),
+);
 const CASE_I: (&str, &[u8]) = (
     include_str!("../../pretrained/case_i/manifest.json"),
     include_bytes!("../../pretrained/case_i/policy.safetensors"),
@@ -220,13 +224,16 @@ fn a_policy_that_does_not_fit_says_why() {
     let (text, _) = message(swapped.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap_err());
     assert!(text.contains("agents 1, 2") && text.contains("agent 3 is cooperative"), "{text}");
 
-    // A local-observation scenario reads another observation than the reference one it learned.
+    // A policy fixes what it observes: a local-observation scenario takes case IV's reference one.
     let mut cfg = EnvConfig::paper(RewardStructure::Baseline);
     cfg.observation = adversar::ObsMode::Local;
     let scenario = Scenario::new("local", Map::parse(MAP_A).unwrap(), role_list(), cfg, 0).unwrap();
     let mut local = Sim::from_scenario(&serde_json::to_string(&scenario.to_file()).unwrap()).unwrap();
-    let (text, _) = message(local.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap_err());
-    assert!(text.contains("observation mode"), "{text}");
+    local.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap();
+    assert!(local.scenario_json().contains("\"observation\": \"reference\""), "{}", local.scenario_json());
+    // The other side's trained policy cannot read another observation at the same time.
+    let (text, _) = message(local.use_policy("adversary", &file("general", GENERAL)).unwrap_err());
+    assert!(text.contains("general") && text.contains("reference"), "{text}");
 
     let Err(error) = PolicyFile::new("broken", "{\"format\": 1", Vec::new()) else { panic!("bad JSON") };
     let (text, _) = message(error);
@@ -339,7 +346,9 @@ fn the_trainer_needs_the_map_inline() {
             .to_file();
     file.map_inline = None;
     file.map = Some("map_a.txt".into());
-    let Err(error) = Trainer::new(&serde_json::to_string(&file).unwrap(), 0, 0) else { panic!("no map") };
+    let Err(error) = Trainer::new(&serde_json::to_string(&file).unwrap(), 0, 0, "search", "memory") else {
+        panic!("no map")
+    };
     let (text, _) = message(error);
     assert!(text.contains("map_inline"), "{text}");
 }

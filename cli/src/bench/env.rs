@@ -71,6 +71,13 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             if r.meets_target { "met" } else { "NOT met" }
         );
     }
+    let sps = |name: &str| rows.iter().find(|r| r.observation == name).map_or(f64::NAN, |r| r.steps_per_s);
+    // The memory observation's budget: at most 2x the cost of the local one, same run.
+    let slowdown = sps("local") / sps("memory");
+    println!(
+        "memory vs local: {slowdown:.2}x slower in this run (budget 2x: {})",
+        if slowdown <= 2.0 { "met" } else { "NOT met" }
+    );
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 //! (and the map-general policy), resumably, then writes `results.json`, `RESULTS.md` and figures.
 
 mod figures;
+mod general;
 mod plan;
 mod pretrained;
 mod results;
@@ -86,10 +87,10 @@ impl From<ObservationArg> for ObsMode {
 /// Runs the reproduction.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let start = Instant::now();
-    if args.pretrained.is_some() && args.observation != ObservationArg::Reference {
+    if args.pretrained.is_some() && args.observation == ObservationArg::Local {
         anyhow::bail!(
-            "--pretrained ships the paper's case policies, which use the reference observation; \
-             drop --pretrained or --observation local"
+            "--pretrained ships the case policies of the reference or the memory observation; \
+             drop --pretrained or choose --observation reference or memory"
         );
     }
     let cases = args
@@ -111,6 +112,16 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         Some(Some(dir)) => Some(dir.clone()),
         Some(None) => Some(crate::load::reference_maps(&repo).context("--maps-from")?),
     };
+    // The map-general policy is also tested on the reference maps, when they are there.
+    let reference_maps = match crate::load::reference_maps(&repo) {
+        Ok(dir) => Some(dir),
+        Err(e) => {
+            if !args.no_general {
+                eprintln!("the map-general policy is tested on generated maps only: {e}");
+            }
+            None
+        }
+    };
     let plan = plan::Plan::new(
         &plan::PlanArgs {
             cases,
@@ -122,6 +133,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             general: !args.no_general,
             out: &args.out,
             cap: args.cap,
+            reference_maps: reference_maps.as_deref(),
         },
         &repo,
     )?;

@@ -87,6 +87,8 @@ pub struct Plan {
     pub out: PathBuf,
     /// Step cap of every evaluation (the paper's 18000).
     pub cap: u32,
+    /// The authors' reference maps, where found: the map-general policy is also tested on them.
+    pub reference_maps: Option<PathBuf>,
 }
 
 /// The command-line choices the plan is made from.
@@ -110,6 +112,8 @@ pub struct PlanArgs<'a> {
     pub out: &'a Path,
     /// Step cap of every evaluation.
     pub cap: u32,
+    /// The reference maps folder, if found.
+    pub reference_maps: Option<&'a Path>,
 }
 
 /// Environment steps per case run of the `quick` preset in the reproduction.
@@ -158,6 +162,7 @@ impl Plan {
             general,
             out: args.out.to_owned(),
             cap: args.cap,
+            reference_maps: args.reference_maps.map(Path::to_owned),
         })
     }
 

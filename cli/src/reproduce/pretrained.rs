@@ -1,5 +1,6 @@
-//! Shipping trained policies: the first seed's run of every case and the map-general policy are
-//! copied into `pretrained/<name>/` with their evaluation numbers in the manifest, plus a short
+//! Shipping trained policies: the first seed's run of every case (`case_i`, or `case_i_memory` for
+//! the memory observation) and the map-general policy are copied into `pretrained/<name>/` with
+//! their evaluation numbers in the manifest, plus a short
 //! check on the policy's own map that `tests/tests/pretrained.rs` replays.
 
 use std::path::Path;
@@ -65,7 +66,12 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
             "results": rows,
             "check": Check { case: case.name().into(), adversary: adversary.into(), envs: CHECK_ENVS, cap: CHECK_CAP, seed: 0, mean_all: values[0], spread },
         });
-        let name = format!("case_{}", case.name().to_ascii_lowercase());
+        // The paper-observation policies keep the plain names; the others say what they observe.
+        let suffix = match plan.observation {
+            adversar::ObsMode::Reference => String::new(),
+            other => format!("_{}", format!("{other:?}").to_lowercase()),
+        };
+        let name = format!("case_{}{suffix}", case.name().to_ascii_lowercase());
         ship(&RunId { case, seed: seed0 }.dir(&plan.out), &dest.join(&name), evaluation)?;
         written.push(name);
     }
@@ -77,7 +83,10 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
             .collect::<Result<Vec<_>>>()?;
         let spread = Spread::of(&values).context("no seeds")?;
         let evaluation = serde_json::json!({
-            "source": format!("adversar reproduce: the map-general policy (local observation, generated maps; the seed-{seed0} run)"),
+            "source": format!(
+                "adversar reproduce: the map-general policy ({} observation, generated maps; the seed-{seed0} run)",
+                format!("{:?}", super::plan::GENERAL_OBSERVATION).to_lowercase()
+            ),
             // Its own rows only: the classical policies' rows are in results.json, and the page
             // bundle counts these bytes.
             "results": super::results::General {

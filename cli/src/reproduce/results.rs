@@ -11,7 +11,8 @@ use adversar::train::Case;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
-use super::plan::{GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, Plan};
+use super::general::{GENERATED, Summary, adversary_of, set_of, summaries};
+use super::plan::{GENERAL_OBSERVATION, GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, Plan};
 use super::run::{BASELINE_SETTINGS, BASELINES, EVAL_FILE, MapEval, TIMING_FILE, Timing, read_json};
 
 /// The format tag of `results.json`.
@@ -143,6 +144,10 @@ pub struct General {
     /// Each seed's mean over the held-out maps.
     #[serde(default)]
     pub per_seed: Vec<GeneralSeed>,
+    /// Every (test set, adversary, policy) over all maps, instantiations and seeds: finished,
+    /// mean, median, worst.
+    #[serde(default)]
+    pub summary: Vec<Summary>,
 }
 
 /// One training seed of the map-general policy: its mean flow time over the held-out maps, and
@@ -311,6 +316,7 @@ type PolicyOnMap = (String, String);
 /// order, then the means over maps.
 fn general(plan: &Plan) -> Result<General> {
     let mut reports: Vec<(PolicyOnMap, Vec<(u64, EvalReport)>)> = Vec::new();
+    let mut by_seed = Vec::new();
     let (mut steps, mut train_seconds) = (0, 0.0);
     for &seed in &plan.seeds {
         let dir = plan.general_dir(seed);
@@ -320,13 +326,14 @@ fn general(plan: &Plan) -> Result<General> {
             steps = t.steps;
             train_seconds += t.train_seconds;
         }
-        for e in evals {
+        for e in evals.iter().filter(|e| set_of(e) == GENERATED && adversary_of(e) == "shadow").cloned() {
             let key = (e.setting.clone(), e.map_role.clone());
             match reports.iter_mut().find(|(k, _)| *k == key) {
                 Some((_, v)) => v.push((seed, e.report)),
                 None => reports.push((key, vec![(seed, e.report)])),
             }
         }
+        by_seed.push((seed, evals));
     }
     let rows: Vec<Row> = reports
         .iter()
@@ -374,6 +381,7 @@ fn general(plan: &Plan) -> Result<General> {
         mean_over_maps,
         maps_ahead_of_nearest,
         per_seed,
+        summary: summaries(&by_seed, plan.cap),
     })
 }
 
@@ -395,13 +403,7 @@ pub fn markdown(r: &Results) -> String {
     );
     let maps: Vec<String> = r.maps.iter().map(|m| format!("{} = `{}`", m.role, m.name)).collect();
     let _ = writeln!(s, "Maps: {}.", maps.join(", "));
-    let observation = match r.observation {
-        ObsMode::Reference => "reference (the paper's, SPEC 1.7: no memory of visited cells)",
-        ObsMode::Local => "local (beyond the paper: a window of walls and the agent's own visits)",
-        ObsMode::Memory => {
-            "memory (beyond the paper: a window of walls and the team's visits, and where the nearest unvisited cells lie)"
-        }
-    };
+    let observation = observation_name(r.observation);
     let _ = writeln!(s, "Case policies observe: {observation}.\n");
     let _ = writeln!(s, "## Case studies\n");
     let _ = writeln!(
@@ -447,7 +449,41 @@ pub fn markdown(r: &Results) -> String {
         );
     }
     if let Some(g) = &r.general {
-        let _ = writeln!(s, "\n## Map-general policy (local observation) on held-out generated maps\n");
+        let _ = writeln!(
+            s,
+            "\n## Map-general policy ({} observation) on maps training never saw\n",
+            format!("{GENERAL_OBSERVATION:?}").to_lowercase()
+        );
+        if !g.summary.is_empty() {
+            let _ = writeln!(
+                s,
+                "Every instantiation of every test map and training seed (an unfinished one counts as the cap {}). Test sets: `generated` = {} maps of `adversar maps generate --seed {}`, `reference` = the authors' maps with three start digits and a target (none used in training). Adversaries: the shadowing planner, and the policy's own learned adversary (the same seed's).\n",
+                r.cap, g.test_maps, g.test_seed
+            );
+            let _ = writeln!(
+                s,
+                "| test set | adversary | policy | maps | finished | mean | median | worst | per-seed means |"
+            );
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+            for m in &g.summary {
+                let seeds: Vec<String> = m.per_seed.iter().map(|(seed, v)| format!("{seed}: {v:.1}")).collect();
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {}/{} | {:.1} | {:.1} | {} | {} |",
+                    m.set,
+                    m.adversary,
+                    m.who,
+                    m.maps,
+                    m.finished,
+                    m.instantiations,
+                    m.mean,
+                    m.median,
+                    if m.finished < m.instantiations { format!(">{}", r.cap) } else { m.worst.to_string() },
+                    seeds.join(", ")
+                );
+            }
+            let _ = writeln!(s, "\nPer held-out generated map, against the shadowing adversary:\n");
+        }
         let _ = writeln!(
             s,
             "One policy per seed {:?}, each trained on {} generated 20x20 maps with random targets for {} steps ({:.0} s in all); tested on {} held-out maps (`adversar maps generate --seed {} --count {}`), each 12 instantiations against a shadowing adversary, with the seed's evaluation seed. Flow times are means over the seeds.\n",
@@ -531,4 +567,15 @@ fn spread(s: &Spread) -> String {
 pub fn write(out: &Path, results: &Results) -> Result<()> {
     super::run::write_json(&out.join("results.json"), results)?;
     crate::checkpoint::write_atomic(&out.join("RESULTS.md"), markdown(results).as_bytes())
+}
+
+/// How `RESULTS.md` names an observation mode.
+fn observation_name(mode: ObsMode) -> &'static str {
+    match mode {
+        ObsMode::Reference => "reference (the paper's, SPEC 1.7: no memory of visited cells)",
+        ObsMode::Local => "local (beyond the paper: a window of walls and the agent's own visits)",
+        ObsMode::Memory => {
+            "memory (beyond the paper: a window of walls and the team's visits, and where the nearest unvisited cells lie)"
+        }
+    }
 }

@@ -15,7 +15,8 @@ use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar};
 use serde::{Deserialize, Serialize};
 
-use super::plan::{Plan, PlanMap, RunId, general_tests, general_training};
+use super::general::evaluate_general;
+use super::plan::{Plan, PlanMap, RunId, general_training};
 use crate::checkpoint;
 use crate::cmd_train::{MetricsFormat, Outcome, Run, drive, stop_flag};
 use crate::policy_dir;
@@ -32,6 +33,12 @@ pub struct MapEval {
     pub map_role: String,
     /// What played: the case, or a classical policy with its setting.
     pub setting: String,
+    /// The map-general policy's adversary (`shadow` or `learned`; none given: `shadow`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adversary: Option<String>,
+    /// The map-general policy's test set (`generated` or `reference`; none given: `generated`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub set: Option<String>,
     /// The evaluation (12 instantiations, cap 18000).
     pub report: EvalReport,
 }
@@ -201,7 +208,13 @@ fn evaluate_case(plan: &Plan, id: RunId) -> Result<()> {
     let mut evals = Vec::new();
     for map in &plan.maps {
         let report = play_case(&dir, &adversary_dir(plan, id), id.case, map, &plan.eval(id.seed))?;
-        evals.push(MapEval { map_role: map.role.into(), setting: format!("case {}", id.case.name()), report });
+        evals.push(MapEval {
+            map_role: map.role.into(),
+            setting: format!("case {}", id.case.name()),
+            adversary: None,
+            set: None,
+            report,
+        });
     }
     write_json(&dir.join(EVAL_FILE), &evals)
 }
@@ -247,7 +260,13 @@ fn baselines(plan: &Plan, seed: u64) -> Result<()> {
             let scenario = case.inference(&map.base(case)?)?;
             for name in BASELINES {
                 let report = classical(&scenario, name, adversary, &plan.eval(seed))?;
-                evals.push(MapEval { map_role: map.role.into(), setting: setting.into(), report });
+                evals.push(MapEval {
+                    map_role: map.role.into(),
+                    setting: setting.into(),
+                    adversary: None,
+                    set: None,
+                    report,
+                });
             }
         }
     }
@@ -258,28 +277,6 @@ fn classical(scenario: &Scenario, coop: &str, adversary: &str, cfg: &EvalConfig)
     let mut c = baseline::by_name(coop).with_context(|| format!("no classical policy `{coop}`"))?;
     let mut a = baseline::by_name(adversary).with_context(|| format!("no classical policy `{adversary}`"))?;
     Ok(evaluate(scenario, c.as_mut(), a.as_mut(), cfg)?)
-}
-
-/// The map-general policy of `seed` and the classical policies on every held-out generated map,
-/// all against a shadowing adversary, with that seed's evaluation seed (as for the case runs).
-fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
-    let dir = plan.general_dir(seed);
-    if dir.join(EVAL_FILE).is_file() {
-        return Ok(());
-    }
-    let mut evals = Vec::new();
-    let spec = dir.to_string_lossy();
-    for scenario in general_tests()? {
-        let cfg = plan.eval(seed);
-        let mut coop = policy_dir::load(&spec, &scenario, Role::Cooperative)?;
-        let report = evaluate(&scenario, &mut coop, &mut baseline::Shadow, &cfg)?;
-        evals.push(MapEval { map_role: scenario.name.clone(), setting: "general".into(), report });
-        for name in BASELINES {
-            let report = classical(&scenario, name, "shadow", &cfg)?;
-            evals.push(MapEval { map_role: scenario.name.clone(), setting: name.into(), report });
-        }
-    }
-    write_json(&dir.join(EVAL_FILE), &evals)
 }
 
 /// Writes `value` as pretty JSON, atomically.

@@ -15,8 +15,9 @@
 //! *team's* visits, then for each move (up, down, left, right) whether it leads one step closer to
 //! the nearest reachable cell the team has not visited, the share of such cells lying above, below,
 //! left and right of the agent, and the distance to the nearest one over `rows + cols`; then the
-//! board, position and neighbour offsets: 115 values for 3 agents and 2 targets. Its state is every
-//! agent's observation, concatenated.
+//! share of targets the board reports found (one value, so one policy fits any target count), the
+//! position and the neighbour offsets: 114 values for 3 agents. Its state is every agent's
+//! observation, concatenated.
 
 use super::Env;
 use super::memory::SUMMARY_LEN;
@@ -37,7 +38,8 @@ pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
     match mode {
         ObsMode::Reference => 4 + PITS + common,
         ObsMode::Local => 2 * WINDOW + common,
-        ObsMode::Memory => 2 * WINDOW + SUMMARY_LEN + common,
+        // One board value instead of one per target, so a policy plays maps with any target count.
+        ObsMode::Memory => 2 * WINDOW + SUMMARY_LEN + common - n_targets + 1,
     }
 }
 
@@ -105,9 +107,16 @@ impl Env {
                 2 * WINDOW + SUMMARY_LEN
             }
         };
-        for &b in &self.board {
-            out[k] = f32::from(u8::from(b));
+        if self.cfg.observation == ObsMode::Memory {
+            // Which targets are reported says nothing about where the others are: the share is enough.
+            let reported = self.board.iter().filter(|&&b| b).count();
+            out[k] = reported as f32 / self.board.len().max(1) as f32;
             k += 1;
+        } else {
+            for &b in &self.board {
+                out[k] = f32::from(u8::from(b));
+                k += 1;
+            }
         }
         out[k] = f32::from(me.row) / self.map.rows() as f32;
         out[k + 1] = f32::from(me.col) / self.map.cols() as f32;

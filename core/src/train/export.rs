@@ -101,6 +101,53 @@ impl Trainer {
 }
 
 impl PolicyManifest {
+    /// Whether `role`'s team of this policy can play `scenario`, judged from the manifest alone
+    /// (the weights' shapes are checked when they are loaded): format, observation mode and size,
+    /// agent count, actions, and that it has weights for that side. The error says what differs.
+    pub fn check_fits(&self, scenario: &Scenario, role: Role, name: &str) -> Result<()> {
+        if self.format != POLICY_FORMAT {
+            return Err(Error::Weights(format!("manifest format `{}`, expected `{POLICY_FORMAT}`", self.format)));
+        }
+        let mismatch = |what: &str, file: String, here: String| {
+            Err(Error::Weights(format!(
+                "policy `{name}` was trained with {what} {file}, but scenario `{}` has {here}",
+                scenario.name
+            )))
+        };
+        if self.observation != scenario.env.observation {
+            return mismatch(
+                "observation mode",
+                format!("{:?}", self.observation),
+                format!("{:?}", scenario.env.observation),
+            );
+        }
+        if self.n_agents != scenario.n_agents() {
+            return mismatch("agent count", self.n_agents.to_string(), scenario.n_agents().to_string());
+        }
+        let here = crate::env::obs_dim(scenario.env.observation, scenario.n_agents(), scenario.map.targets().len());
+        if self.obs_dim != here {
+            // The reference and local observations hold one board value per target.
+            let trained = self.scenario.map_inline.as_deref().and_then(|t| crate::map::Map::parse(t).ok());
+            let targets = trained.map_or_else(String::new, |m| format!(" ({} targets)", m.targets().len()));
+            return mismatch(
+                "observation size",
+                format!("{}{targets}", self.obs_dim),
+                format!("{here} ({} targets)", scenario.map.targets().len()),
+            );
+        }
+        if self.n_actions != scenario.env.n_actions() {
+            return mismatch("action count", self.n_actions.to_string(), scenario.env.n_actions().to_string());
+        }
+        let (agents, prefix) = match role {
+            Role::Cooperative => (&self.coop_agents, "coop"),
+            Role::Adversary => (&self.adversary_agents, "adversary"),
+        };
+        if agents.is_empty() {
+            return Err(Error::Weights(format!("policy `{name}` has no {prefix} weights (trained without them)")));
+        }
+        Ok(())
+    }
+
     /// `case`'s inference scenario on the map the policy trained on (the first, for map-general
     /// policies), with the policy's observation mode: where a short check of a shipped policy runs.
     pub fn own_inference(&self, case: super::Case) -> Result<Scenario> {
@@ -133,39 +180,11 @@ impl LearnedPolicy {
         scenario: &Scenario,
         name: &str,
     ) -> Result<Self> {
-        if manifest.format != POLICY_FORMAT {
-            return Err(Error::Weights(format!("manifest format `{}`, expected `{POLICY_FORMAT}`", manifest.format)));
-        }
-        let env = Env::new(scenario, 0);
-        let mismatch = |what: &str, file: String, here: String| {
-            Err(Error::Weights(format!(
-                "policy `{name}` was trained with {what} {file}, but scenario `{}` has {here}",
-                scenario.name
-            )))
-        };
-        if manifest.observation != scenario.env.observation {
-            return mismatch(
-                "observation mode",
-                format!("{:?}", manifest.observation),
-                format!("{:?}", scenario.env.observation),
-            );
-        }
-        if manifest.n_agents != scenario.n_agents() {
-            return mismatch("agent count", manifest.n_agents.to_string(), scenario.n_agents().to_string());
-        }
-        if manifest.obs_dim != env.obs_dim() {
-            return mismatch("observation size", manifest.obs_dim.to_string(), env.obs_dim().to_string());
-        }
-        if manifest.n_actions != scenario.env.n_actions() {
-            return mismatch("action count", manifest.n_actions.to_string(), scenario.env.n_actions().to_string());
-        }
+        manifest.check_fits(scenario, role, name)?;
         let (agents, n_heads, prefix) = match role {
             Role::Cooperative => (manifest.coop_agents.clone(), manifest.heads.len(), "coop"),
             Role::Adversary => (manifest.adversary_agents.clone(), 1, "adversary"),
         };
-        if agents.is_empty() {
-            return Err(Error::Weights(format!("policy `{name}` has no {prefix} weights (trained without them)")));
-        }
         let shape = TeamShape {
             n_agents: manifest.n_agents,
             obs_dim: manifest.obs_dim,
