@@ -28,6 +28,7 @@ const LABELS = {
 const COLORS = {
   wall: '#52606d', floor: '#0b0f14', grid: '#18202a', coop: '#4da3ff', adv: '#ff5d5d',
   target: '#ffb347', found: '#5fd37a', spoofed: '#c77dff', bad: '#ff3b3b', text: '#0b0f14',
+  heat: 'rgba(40, 200, 190, 0.7)', trail: 'rgba(77, 163, 255, 0.55)',
 };
 
 const $ = (id) => document.getElementById(id);
@@ -35,7 +36,9 @@ const $ = (id) => document.getElementById(id);
 /** The editor: a grid of cell characters and the role of each start digit. */
 const editor = { grid: [], roles: {}, env: null, name: 'page' };
 /** Everything about the running simulation; `simB`/`frameB` are compare mode's second board. */
-const run = { sim: null, frame: null, simB: null, frameB: null, playing: false, budget: 0, last: 0, seed: 7 };
+const run = {
+  sim: null, frame: null, simB: null, frameB: null, playing: false, budget: 0, last: 0, seed: 7, capSet: false,
+};
 /**
  * Trained policies by select value: `{ name, manifest (text), info (parsed), weights (Uint8Array,
  * fetched on first use), file (the PolicyFile handle) }`.
@@ -166,6 +169,15 @@ function applyTool(tool, r, c) {
 // ---------------------------------------------------------------------------------------------
 // Validation, the simulation and the share link.
 
+/** The episode cap of the controls; until a person sets it, one the drawn map's size calls for. */
+function episodeCap() {
+  if (!run.capSet) {
+    const free = editor.grid.flat().filter((ch) => ch !== '#').length;
+    $('cap').value = Math.max(500, 10 * free);
+  }
+  return Math.max(1, Math.min(1_000_000, Number($('cap').value) || 500));
+}
+
 function mapChanged() {
   stopSim();
   problems = validateMap(mapText());
@@ -182,7 +194,11 @@ function showProblems() {
     li.textContent = p.message;
     return li;
   }));
-  if (problems.length) status(`${problems.length} problem(s) in the map: fix the highlighted cells`, true);
+  // A problem of the whole map has no cell to highlight: its reason is the message.
+  const whole = problems.filter((p) => p.row === undefined || p.row === null);
+  if (whole.length) status(`${problems.length} problem(s) in the map: ${whole.map((p) => p.reason).join('; ')}`, true);
+  else if (problems.length) status(`${problems.length} problem(s) in the map: fix the highlighted cells`, true);
+  else if (!letters().length) status(`map ${rows()}x${cols()}: ${digits().length} agent(s) and no target yet: place one with the target tool`);
   else status(`map ${rows()}x${cols()}: ${digits().length} agent(s), ${letters().length} target(s)`);
 }
 
@@ -202,7 +218,7 @@ function stopSim() {
   showStats();
 }
 
-const isLearned = (value) => value === TRAINED || value.startsWith('pretrained:');
+const isLearned = (value) => value === TRAINED || value.startsWith('pretrained:') || value.startsWith('uploaded:');
 const comparing = () => $('compare').checked;
 
 /** Fetches the weights of every trained policy the selects name, so building a Sim can be synchronous. */
@@ -227,6 +243,7 @@ function buildSim(coop, adversary) {
     ? Sim.fromScenario(JSON.stringify({ name: editor.name, map_inline: mapText(), roles, env: editor.env, seed: run.seed }))
     : new Sim(mapText(), roles);
   try {
+    sim.setEpisodeLength(episodeCap());
     sim.setPolicies(isLearned(coop) ? 'nearest' : coop, isLearned(adversary) ? 'none' : adversary);
     if (isLearned(coop)) sim.usePolicy('cooperative', learned.get(coop).file);
     if (isLearned(adversary)) sim.usePolicy('adversary', learned.get(adversary).file);
@@ -242,7 +259,12 @@ function buildSim(coop, adversary) {
 async function ensureSim() {
   if (run.sim) return true;
   if (problems.length) {
-    status('the map has problems; fix the highlighted cells first', true);
+    const whole = problems.filter((p) => p.row === undefined || p.row === null).map((p) => p.reason);
+    status(whole.length ? `the map has problems: ${whole.join('; ')}` : 'the map has problems; fix the highlighted cells first', true);
+    return false;
+  }
+  if (!letters().length) {
+    status('the map has no target, so there is nothing to search for: place one with the target tool', true);
     return false;
   }
   try {
@@ -297,8 +319,12 @@ function saveHash() {
 }
 
 function loadHash() {
+  if (!location.hash || location.hash === '#') return false;
   const m = location.hash.match(/^#s=([A-Za-z0-9_-]+)$/);
-  if (!m) return false;
+  if (!m) {
+    run.linkNote = 'cannot read the shared link (it is not an adversar link); showing the default map instead';
+    return false;
+  }
   try {
     const b64 = m[1].replace(/-/g, '+').replace(/_/g, '/');
     const bin = atob(b64 + '='.repeat((4 - (b64.length % 4)) % 4));
@@ -307,22 +333,35 @@ function loadHash() {
     editor.roles = {};
     (state.roles || []).forEach((role, i) => { editor.roles[String(i + 1)] = role; });
     editor.env = state.env || null;
-    selectIfKnown('coop-policy', state.coop);
-    selectIfKnown('adv-policy', state.adversary);
+    // The selects judge the policies against the shared map before any is chosen.
+    problems = validateMap(mapText());
+    fillPolicies();
+    const missing = [];
+    for (const [id, value] of [['coop-policy', state.coop], ['adv-policy', state.adversary]]) {
+      if (value && !selectIfKnown(id, value)) missing.push(`${value} (playing ${$(id).value} instead)`);
+    }
     $('compare').checked = Boolean(state.compare);
-    if (state.compare) selectIfKnown('compare-policy', state.compare);
+    if (state.compare && !selectIfKnown('compare-policy', state.compare)) {
+      missing.push(`${state.compare} (comparing with ${$('compare-policy').value} instead)`);
+    }
     run.seed = (state.seed ?? 7) >>> 0;
     $('seed').value = run.seed;
+    if (missing.length) {
+      run.linkNote = `the shared link names ${missing.join(', ')}: not here, or it cannot play this map`;
+    }
     return true;
   } catch (e) {
-    status(`cannot read the shared link: ${e.message}`, true);
+    run.linkNote = `cannot read the shared link (${e.message}); showing the default map instead`;
     return false;
   }
 }
 
+/** Selects `value` in select `id` when it is offered and enabled; false when it is not. */
 function selectIfKnown(id, value) {
   const select = $(id);
-  if ([...select.options].some((o) => o.value === value && !o.disabled)) select.value = value;
+  const known = [...select.options].some((o) => o.value === value && !o.disabled);
+  if (known) select.value = value;
+  return known;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -374,7 +413,9 @@ function afterSteps() {
     const f = run.frame;
     if (run.frameB) status(`A: ${outcome(f)}; B: ${outcome(run.frameB)}`);
     else status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
-      : `episode ended at step ${f.step} with targets missing`);
+      : f.step >= run.sim.episodeLength
+        ? `the episode cap of ${run.sim.episodeLength} steps ended the episode with targets missing (raise Cap to let it run on)`
+        : `episode ended at step ${f.step} with targets missing`);
   }
   draw();
 }
@@ -400,6 +441,54 @@ function tick(now) {
   run.last = now;
   frames += 1;
   requestAnimationFrame(tick);
+}
+
+/** Keyboard shortcuts: space play/pause, s step, r reset, n new seed, ? help; not while typing. */
+function onKey(event) {
+  const typing = event.target.closest?.('input, textarea, select') && event.target.type !== 'checkbox' && event.target.type !== 'radio';
+  if (typing || event.ctrlKey || event.metaKey || event.altKey) return;
+  const actions = {
+    ' ': () => (run.playing ? pause() : play()),
+    s: stepOnce,
+    r: () => resetSim(Number($('seed').value) || 0),
+    n: () => resetSim(Math.floor(Math.random() * 2 ** 32)),
+    '?': () => ($('help').open ? $('help').close() : $('help').showModal()),
+  };
+  const action = actions[event.key];
+  if (!action) return;
+  event.preventDefault();
+  action();
+}
+
+/** A tooltip on every control that has none in the markup; the legend's swatches in the palette. */
+function addTitles() {
+  for (const el of document.querySelectorAll('.legend .sw')) el.style.background = COLORS[el.classList[1]];
+  const titles = {
+    'tool-wall': 'Paint walls: click or drag on the grid', 'tool-erase': 'Erase walls, agents and targets',
+    'tool-coop': 'Place a searcher (a cooperative agent)', 'tool-adv': 'Place an adversary, which tries to slow the team down',
+    'tool-target': 'Place a target; the team does not know where it is', 'tool-move': 'Drag an agent or a target to another cell',
+    rows: 'Rows of the grid (3 to 64)', cols: 'Columns of the grid (3 to 64)',
+    resize: 'Resize to the rows and columns above; the border moves with the edge', clear: 'An empty map of this size',
+    'map-select': 'Maps shipped in maps/', 'load-map': 'Load the chosen map', share: 'Copy a link that restores the map, roles, policies and seed',
+    'import-file': 'Import a map (.txt) or a scenario (.json or .toml)', 'import-text': 'Paste a map or a scenario here',
+    'import-apply': 'Import the pasted text', 'export-map': 'Download the map as text',
+    'export-scenario': 'Download the map with its roles and settings as a scenario file',
+    'coop-policy': "The team's policy: a classical planner or a trained policy (with its observation and measured result)",
+    'adv-policy': "The adversaries' policy", compare: 'Play a second team policy on the same map, adversary and seed, side by side',
+    'compare-policy': 'The second team policy', play: 'Play or pause (space)', step: 'One step (s)',
+    speed: 'Steps per second', seed: 'The seed: the same seed replays the same episode',
+    'reset-same': 'Restart with the same seed (r)', 'reset-new': 'Restart with a new seed (n)',
+    trails: 'Show the last cells of each agent', heatmap: "Colour cells by the team's visits",
+    'train-steps': 'Environment steps to train, summed over the 4 parallel environments',
+    'train-start': 'Train on this map and seed in the background', 'train-pause': 'Pause (the policy so far is offered) or resume',
+    'train-stop': 'Stop and keep the policy so far', 'download-weights': "Download the trained policy's weights",
+    'download-manifest': "Download the trained policy's manifest", 'eval-run': 'Evaluate the chosen policies over many seeds',
+    'eval-n': 'Instantiations to evaluate',
+  };
+  for (const [id, title] of Object.entries(titles)) {
+    const el = $(id);
+    if (el && !el.title) el.title = title;
+  }
 }
 
 /** Animation frames drawn since the page opened (the browser tests read it). */
@@ -477,7 +566,8 @@ function drawBoard(canvas, f, editable) {
         g.fillRect(c * s, r * s, s, s);
       } else if (heat && heat[r * cols() + c] > 0 && f.cols === cols()) {
         const a = 0.15 + 0.7 * Math.sqrt(heat[r * cols() + c] / maxHeat);
-        g.fillStyle = `rgba(255, 120, 40, ${a.toFixed(3)})`;
+        // Teal, so the heatmap never reads as the targets' orange.
+        g.fillStyle = `rgba(40, 200, 190, ${a.toFixed(3)})`;
         g.fillRect(c * s, r * s, s, s);
       }
       g.strokeStyle = COLORS.grid;
@@ -538,6 +628,16 @@ function drawFrame(g, f, s) {
   }
   f.positions.forEach(([r, c], i) => {
     drawAgent(g, c, r, s, f.roles[i] === 'adversary' ? COLORS.adv : COLORS.coop, String(i + 1));
+  });
+  // A found or spoofed target under an agent stays visible: a ring in its colour over the agent.
+  f.targets.forEach(([r, c], m) => {
+    const found = f.foundAt[m] !== undefined && f.foundAt[m] !== null;
+    if (!(found || f.spoofed[m]) || !f.positions.some(([pr, pc]) => pr === r && pc === c)) return;
+    g.strokeStyle = found ? COLORS.found : COLORS.spoofed;
+    g.lineWidth = Math.max(2, s / 7);
+    const pad = Math.max(1, s * 0.08);
+    g.strokeRect(c * s + pad, r * s + pad, s - 2 * pad, s - 2 * pad);
+    g.lineWidth = 1;
   });
 }
 
@@ -657,6 +757,9 @@ function loadScenario(text) {
   frame.roles.forEach((role, i) => { editor.roles[String(i + 1)] = role; });
   editor.env = file.env;
   editor.name = file.name || 'scenario';
+  // The scenario's own episode length is its cap.
+  $('cap').value = file.env.episode_length;
+  run.capSet = true;
   run.seed = frame.seed;
   $('seed').value = run.seed;
   syncSize();
@@ -712,6 +815,9 @@ function policyJob(value) {
   return { name, manifest, weights };
 }
 
+/** What the running evaluation plays, for its progress and result lines. */
+let evaluating = '';
+
 async function evaluate() {
   if (problems.length) return status('fix the map first', true);
   try {
@@ -723,10 +829,10 @@ async function evaluate() {
     worker = new Worker('worker.js', { type: 'module' });
     worker.onmessage = ({ data }) => {
       const out = $('eval-result');
-      if (data.status === 'progress') out.textContent = `episode ${data.done} of ${data.total} ...`;
+      if (data.status === 'progress') out.textContent = `${evaluating}: episode ${data.done} of ${data.total} ...`;
       else if (data.status === 'done') {
         const r = data.result;
-        out.textContent = `${r.successes}/${r.episodes} finished; mean flow time ${r.meanFlowTime === null ? '-' : r.meanFlowTime.toFixed(1)} steps`;
+        out.textContent = `${r.successes}/${r.episodes} finished; mean flow time ${r.meanFlowTime === null ? '-' : r.meanFlowTime.toFixed(1)} steps (${evaluating})`;
         $('eval-run').disabled = false;
       } else if (data.status === 'error') {
         out.textContent = `error: ${data.message}`;
@@ -735,6 +841,10 @@ async function evaluate() {
     };
   }
   $('eval-run').disabled = true;
+  // The previous result goes at once, and the running one names what plays.
+  const name = (id) => $(id).selectedOptions[0]?.textContent ?? $(id).value;
+  evaluating = `team ${name('coop-policy')}, adversary ${name('adv-policy')}`;
+  $('eval-result').textContent = `${evaluating}: starting ...`;
   worker.postMessage({
     command: 'evaluate',
     map: mapText(),
@@ -767,7 +877,7 @@ function learnedLabel(info) {
  */
 function unfit(value, side) {
   const e = learned.get(value);
-  if (!e || problems.length) return '';
+  if (!e || problems.length || !editor.grid.length) return '';
   const probe = e.file ?? new PolicyFile(e.name, e.manifest, new Uint8Array());
   try {
     return probe.fits(side, mapText(), roleList());
@@ -801,11 +911,12 @@ function fillPolicies() {
       o.title = why || e.info.quality || '';
       return o;
     };
-    const pretrained = fits.filter(([value]) => value !== TRAINED);
-    if (pretrained.length) {
+    for (const kind of ['pretrained', 'uploaded']) {
+      const listed = fits.filter(([value]) => value.startsWith(`${kind}:`));
+      if (!listed.length) continue;
       const group = document.createElement('optgroup');
-      group.label = 'pretrained';
-      for (const [value, e] of pretrained) group.append(option(value, e));
+      group.label = kind;
+      for (const [value, e] of listed) group.append(option(value, e));
       select.append(group);
     }
     const trained = fits.find(([value]) => value === TRAINED);
@@ -817,6 +928,41 @@ function fillPolicies() {
   fill('coop-policy', names.cooperative, 'cooperative');
   fill('adv-policy', names.adversary, 'adversary');
   fill('compare-policy', names.cooperative, 'cooperative');
+}
+
+/** Loads a policy a person chose from disk: its `policy.safetensors` and `manifest.json`. */
+async function loadPolicyFiles(files) {
+  const weights = files.find((f) => f.name.endsWith('.safetensors'));
+  const manifest = files.find((f) => f.name.endsWith('.json'));
+  if (!weights || !manifest) {
+    status('choose both files of a policy at once: policy.safetensors and manifest.json', true);
+    return;
+  }
+  let file;
+  const text = await manifest.text();
+  const bytes = new Uint8Array(await weights.arrayBuffer());
+  try {
+    file = new PolicyFile('uploaded', text, bytes);
+  } catch (e) {
+    status(`cannot load the policy: ${e.message}`, true);
+    return;
+  }
+  const n = [...learned.keys()].filter((k) => k.startsWith('uploaded:')).length + 1;
+  const name = `uploaded ${n}`;
+  file.free();
+  file = new PolicyFile(name, text, bytes);
+  const info = file.info();
+  learned.set(`uploaded:${n}`, { name, manifest: text, info, weights: bytes, file });
+  fillPolicies();
+  const why = unfit(`uploaded:${n}`, 'cooperative');
+  if (!why) {
+    $('coop-policy').value = `uploaded:${n}`;
+    stopSim();
+    saveHash();
+    showPolicyInfo();
+    draw();
+  }
+  status(why ? `loaded ${name}, which cannot play this map: ${why}` : `loaded ${name}: it is now the team policy`, Boolean(why));
 }
 
 /** Reads `pretrained/index.json` and each listed folder's manifest (the weights come on first use). */
@@ -876,7 +1022,10 @@ async function startTraining() {
   } catch (e) {
     return status(e.message, true);
   }
-  const scenario = sim.scenarioJson();
+  // Named after the map on the page, so the trained policy says what it was trained on.
+  const file = JSON.parse(sim.scenarioJson());
+  file.name = editor.name;
+  const scenario = JSON.stringify(file);
   sim.free();
   training.points = [];
   training.globalStep = 0;
@@ -905,7 +1054,8 @@ function onTraining(data) {
     training.dirty = true;
   } else if (data.status === 'paused') training.state = 'paused';
   else if (data.status === 'resumed') training.state = 'training';
-  else if (data.status === 'stopped') training.state = 'done';
+  else if (data.status === 'stopped') training.state = 'stopped';
+  else if (data.status === 'done') training.state = 'done';
   else if (data.status === 'policy') receivePolicy(data);
   else if (data.status === 'error') {
     training.state = 'error';
@@ -942,6 +1092,10 @@ function receivePolicy({ manifest, weights, globalStep, last }) {
 function showTraining() {
   const t = training;
   const busy = t.state === 'training' || t.state === 'paused' || t.state === 'starting';
+  // The rate falls once the replay buffer holds a batch: from then on every 100 steps also run
+  // the update cycles, which cost more than the steps themselves.
+  const left = t.stepsPerSecond > 0 ? Math.max(0, t.totalSteps - t.globalStep) / t.stepsPerSecond : 0;
+  const eta = t.state === 'training' && left > 0 ? `, about ${left < 90 ? `${left.toFixed(0)} s` : `${(left / 60).toFixed(0)} min`} left` : '';
   $('train-start').disabled = busy;
   $('train-pause').disabled = !busy;
   $('train-pause').textContent = t.state === 'paused' ? 'Resume' : 'Pause';
@@ -951,7 +1105,7 @@ function showTraining() {
   if (t.state !== 'error') {
     const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
     $('train-status').textContent = t.state === 'idle' ? 'quick preset on this map and seed'
-      : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes`;
+      : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes${eta}`;
   }
 }
 
@@ -1025,7 +1179,11 @@ async function main() {
     const c = Math.max(3, Math.min(MAX_SIDE, Number($('cols').value) || 20));
     const old = editor.grid;
     editor.grid = emptyGrid(r, c);
-    for (let i = 1; i < r - 1; i++) for (let j = 1; j < c - 1; j++) if (old[i] && old[i][j] !== undefined) editor.grid[i][j] = old[i][j];
+    // The interior is kept; the border moves with the edge (the old one does not stay as walls).
+    const [oldR, oldC] = [old.length, old[0]?.length ?? 0];
+    for (let i = 1; i < Math.min(r, oldR) - 1; i++) {
+      for (let j = 1; j < Math.min(c, oldC) - 1; j++) editor.grid[i][j] = old[i][j];
+    }
     // Entities cut off by the resize leave gaps; close them.
     for (const d of Object.keys(editor.roles)) if (!digits().includes(d)) delete editor.roles[d];
     syncSize();
@@ -1035,6 +1193,8 @@ async function main() {
     editor.grid = emptyGrid(rows(), cols());
     editor.roles = {};
     editor.env = null;
+    // A cleared map is a new one: exports are no longer named after the map it replaced.
+    editor.name = 'untitled';
     mapChanged();
   };
   $('load-map').onclick = () => loadShippedMap($('map-select').value);
@@ -1043,6 +1203,7 @@ async function main() {
     const file = e.target.files[0];
     if (file) loadText(await file.text(), file.name.replace(/\.[a-z]+$/, ''));
   };
+  $('import-policy').onchange = (e) => loadPolicyFiles([...e.target.files]);
   $('export-map').onclick = () => download(`${editor.name}.txt`, mapText(), 'text/plain');
   $('export-scenario').onclick = exportScenario;
   $('share').onclick = async () => {
@@ -1065,6 +1226,11 @@ async function main() {
   $('reset-same').onclick = () => resetSim(Number($('seed').value) || 0);
   $('reset-new').onclick = () => resetSim(Math.floor(Math.random() * 2 ** 32));
   $('seed').onchange = () => resetSim(Number($('seed').value) || 0);
+  $('cap').onchange = () => {
+    run.capSet = true;
+    stopSim();
+    draw();
+  };
   $('coop-policy').onchange = $('adv-policy').onchange = $('compare-policy').onchange = $('compare').onchange = () => {
     stopSim();
     saveHash();
@@ -1078,6 +1244,10 @@ async function main() {
   $('download-manifest').onclick = () => download('manifest.json', learned.get(TRAINED).manifest, 'application/json');
   showTraining();
   $('trails').onchange = $('heatmap').onchange = draw;
+  $('help-open').onclick = () => $('help').showModal();
+  $('help-close').onclick = () => $('help').close();
+  document.addEventListener('keydown', onKey);
+  addTitles();
   $('eval-run').onclick = evaluate;
 
   if (loadHash()) {
@@ -1099,6 +1269,8 @@ async function main() {
       showPolicyInfo();
     }
   }
+  // What a shared link could not restore is said last, so no later message hides it.
+  if (run.linkNote) status(run.linkNote, true);
   requestAnimationFrame(tick);
   document.body.dataset.ready = 'true';
 }

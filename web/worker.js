@@ -114,7 +114,7 @@ async function loop() {
         self.postMessage({ status: 'training', ...report, episodes, stepsPerSecond });
       }
       if (trainer.done) {
-        finish(true);
+        finish(true, 'done');
         break;
       }
       await new Promise((resolve) => setTimeout(resolve, 0));
@@ -141,13 +141,14 @@ function postPolicy(last) {
   }
 }
 
-function finish(last) {
+/** Ends the run with its policy; `how` is `done` (all steps taken) or `stopped` (asked to stop). */
+function finish(last, how = 'stopped') {
   if (!training.trainer) return;
   postPolicy(last);
   if (last) {
     training.trainer.free();
     training.trainer = null;
-    self.postMessage({ status: 'stopped' });
+    self.postMessage({ status: how });
   }
 }
 

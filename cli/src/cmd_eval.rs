@@ -41,6 +41,10 @@ pub struct EvalArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Record the trajectory of instantiation N (0-based): every agent's cell at every step, in
+    /// the JSON output's `trajectory`, for finding out why a run is slow or never finishes.
+    #[arg(long, value_name = "N")]
+    record: Option<usize>,
 }
 
 /// Runs the evaluation.
@@ -86,7 +90,15 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             scenario.env.observation = observation;
         }
     }
-    let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: None };
+    if args.record.is_some_and(|n| n >= args.envs) {
+        anyhow::bail!(
+            "--record {}: there are only {} instantiations (0 to {})",
+            args.record.unwrap_or(0),
+            args.envs,
+            args.envs - 1
+        );
+    }
+    let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
     let mut reports = Vec::new();
     for spec in specs {
         let mut scenario = scenario.clone();

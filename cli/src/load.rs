@@ -7,7 +7,9 @@ use anyhow::{Context, Result, anyhow};
 
 /// Reads and validates a map file; the error lists every bad cell with the file name.
 pub fn map(path: &Path) -> Result<Map> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read map {}", path.display()))?;
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read map {}", path.display()))?;
+    // Bytes that are not UTF-8 become replacement characters, which the reader reports as binary.
+    let text = String::from_utf8_lossy(&bytes);
     Map::parse(&text).map_err(|errors| {
         let lines: Vec<String> = errors.iter().map(|e| format!("{}: {e}", path.display())).collect();
         anyhow!("{} problem(s) in {}:\n{}", errors.len(), path.display(), lines.join("\n"))

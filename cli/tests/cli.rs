@@ -62,7 +62,8 @@ fn bad_flags_and_files_get_clear_errors() {
     let scenario = scratch("s.toml", "roles = [\"cooperative\"]\nmap = \"x.txt\"\n[env]\nreward = \"baseline\"\n");
     let out = adversar().arg("eval").arg("--scenario").arg(&scenario).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("s.toml") && err.contains("missing field"), "{err}");
+    // Every missing `[env]` field takes the paper's value; the missing map file is named.
+    assert!(err.contains("cannot read map") && err.contains("x.txt"), "{err}");
 }
 
 #[test]

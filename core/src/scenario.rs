@@ -58,8 +58,10 @@ pub enum ObsMode {
     Memory,
 }
 
-/// Environment settings, independent of the map.
+/// Environment settings, independent of the map. A scenario file gives only what differs from
+/// the paper's settings ([`EnvConfig::paper`] of its reward structure); the rest is filled in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "EnvFile")]
 pub struct EnvConfig {
     /// Where targets are placed each episode.
     pub targets: TargetMode,
@@ -77,6 +79,43 @@ pub struct EnvConfig {
     pub stay_action: bool,
     /// Whether the episode terminates once the cooperative agents have found every target.
     pub stop_when_found: bool,
+}
+
+/// The `[env]` table as written: every field optional.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvFile {
+    targets: Option<TargetMode>,
+    reward: Option<RewardStructure>,
+    observation: Option<ObsMode>,
+    episode_length: Option<u32>,
+    random_transition: Option<f32>,
+    spoofing: Option<bool>,
+    stay_action: Option<bool>,
+    stop_when_found: Option<bool>,
+}
+
+impl From<EnvFile> for EnvConfig {
+    fn from(f: EnvFile) -> Self {
+        let paper = EnvConfig::paper(f.reward.unwrap_or(RewardStructure::Baseline));
+        Self {
+            targets: f.targets.unwrap_or(paper.targets),
+            reward: paper.reward,
+            observation: f.observation.unwrap_or(paper.observation),
+            episode_length: f.episode_length.unwrap_or(paper.episode_length),
+            random_transition: f.random_transition.unwrap_or(paper.random_transition),
+            spoofing: f.spoofing.unwrap_or(paper.spoofing),
+            stay_action: f.stay_action.unwrap_or(paper.stay_action),
+            stop_when_found: f.stop_when_found.unwrap_or(paper.stop_when_found),
+        }
+    }
+}
+
+impl Default for EnvConfig {
+    /// The paper's settings with the baseline reward.
+    fn default() -> Self {
+        EnvConfig::paper(RewardStructure::Baseline)
+    }
 }
 
 impl EnvConfig {
@@ -200,7 +239,7 @@ impl Scenario {
 /// [env]
 /// targets = { mode = "fixed" } # or { mode = "random" } or { mode = "box", radius = 3 }
 /// reward = "baseline"          # or "coverage"
-/// observation = "reference"    # or "local"
+/// observation = "reference"    # or "local" or "memory"
 /// episode_length = 500
 /// random_transition = 0.1
 /// spoofing = true
@@ -221,7 +260,8 @@ pub struct ScenarioFile {
     pub map_inline: Option<String>,
     /// Role of each start digit.
     pub roles: Vec<Role>,
-    /// Environment settings.
+    /// Environment settings; missing ones are the paper's.
+    #[serde(default)]
     pub env: EnvConfig,
     /// Master seed.
     #[serde(default)]
@@ -282,6 +322,17 @@ mod tests {
         let text = s.to_file().to_toml();
         let back = ScenarioFile::parse(&text).unwrap().build("x", map).unwrap();
         assert_eq!(back, s);
+    }
+
+    #[test]
+    fn a_scenario_file_needs_only_what_differs_from_the_paper() {
+        let file = ScenarioFile::parse("roles = [\"cooperative\"]\n[env]\nreward = \"coverage\"\n").unwrap();
+        assert_eq!(file.env, EnvConfig::paper(RewardStructure::Coverage));
+        assert!(!file.env.stop_when_found, "the coverage reward's own default");
+        let file = ScenarioFile::parse("roles = [\"cooperative\"]\n").unwrap();
+        assert_eq!(file.env, EnvConfig::paper(RewardStructure::Baseline));
+        let err = ScenarioFile::parse("roles = [\"cooperative\"]\n[env]\nrewards = 1\n").unwrap_err();
+        assert!(err.to_string().contains("unknown field `rewards`"), "{err}");
     }
 
     #[test]

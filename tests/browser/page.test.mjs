@@ -151,6 +151,18 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.screenshot({ path: join(SHOTS, '03-found.png') });
   });
 
+  await t.test('the episode cap is a control, and the status says when it ended an episode', async () => {
+    // Set from the map's size until changed: 10 steps per free cell, at least 500.
+    assert.ok(Number(await page.locator('#cap').inputValue()) >= 500);
+    await page.fill('#cap', '3');
+    await page.dispatchEvent('#cap', 'change');
+    await page.click('#play');
+    await page.waitForFunction(() => /episode cap of 3 steps/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    assert.equal(await page.locator('#stat-step').textContent(), '3');
+    await page.fill('#cap', '500');
+    await page.dispatchEvent('#cap', 'change');
+  });
+
   await t.test('the share link restores the scenario', async () => {
     await page.click('#share');
     const url = page.url();
@@ -175,7 +187,7 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.click('#eval-run');
     await page.waitForFunction(() => /finished/.test(document.querySelector('#eval-result').textContent), null, { timeout: 60_000 });
     const text = await page.locator('#eval-result').textContent();
-    assert.match(text, /^40\/40 finished; mean flow time \d+\.\d steps$/);
+    assert.match(text, /^40\/40 finished; mean flow time \d+\.\d steps \(team nearest unvisited, adversary none \(stands still\)\)$/);
   });
 
   await t.test('training runs in the worker: the curve grows while frames keep coming', async () => {
@@ -199,7 +211,8 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.waitForFunction(() => /^training: /.test(document.querySelector('#train-status').textContent), null, { timeout: 60_000 });
     await page.screenshot({ path: join(SHOTS, '05-training.png'), fullPage: true });
     await page.click('#train-stop');
-    await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 120_000 });
+    // Stopped is not done: the status says which.
+    await page.waitForFunction(() => /^stopped: /.test(document.querySelector('#train-status').textContent), null, { timeout: 120_000 });
     assert.equal(await page.locator('#coop-policy').inputValue(), 'trained');
     assert.match(await page.locator('#status').textContent(), /trained policy ready after \d+ steps/);
 
@@ -207,6 +220,14 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     assert.equal(download.suggestedFilename(), 'policy.safetensors');
     const [manifest] = await Promise.all([page.waitForEvent('download'), page.click('#download-manifest')]);
     assert.equal(manifest.suggestedFilename(), 'manifest.json');
+    // The two downloaded files load back as a policy that plays at once.
+    const files = [join(SHOTS, 'policy.safetensors'), join(SHOTS, 'manifest.json')];
+    await download.saveAs(files[0]);
+    await manifest.saveAs(files[1]);
+    await page.setInputFiles('#import-policy', files);
+    await page.waitForFunction(() => /^loaded uploaded 1/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    assert.match(await page.locator('#status').textContent(), /^loaded uploaded 1: it is now the team policy$/);
+    assert.equal(await page.locator('#coop-policy').inputValue(), 'uploaded:1');
 
     // The trained policy plays the map it was trained on.
     await page.click('#play');
@@ -240,6 +261,24 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.click('#play');
     assert.match(await page.locator('#status').textContent(), /fix the highlighted cells first/);
     await page.screenshot({ path: join(SHOTS, '04-broken.png') });
+  });
+
+  await t.test('a map without a searcher, without a target, with a stray letter or binary: each says so', async () => {
+    const statusAfter = async (text) => {
+      await page.fill('#import-text', text);
+      await page.click('#import-apply');
+      return page.locator('#status').textContent();
+    };
+    assert.match(await statusAfter('#####\n#  A#\n#####\n'), /problem\(s\) in the map: the map has no agent start/);
+    await page.click('#play');
+    assert.match(await page.locator('#status').textContent(), /the map has problems: the map has no agent start/);
+    assert.match(await statusAfter('#####\n#1  #\n#####\n'), /no target yet: place one with the target tool/);
+    await page.click('#play');
+    assert.match(await page.locator('#status').textContent(), /no target, so there is nothing to search for/);
+    await statusAfter('#####\n#1 X#\n#####\n');
+    const errors = await page.locator('#errors li').allTextContents();
+    assert.ok(errors.some((e) => e.includes("'X' is not a target letter")), errors.join('\n'));
+    assert.match(await statusAfter('\u0089PNG\u0000\u0000garbage'), /not a map text file/);
   });
 
   await page.close();
@@ -308,6 +347,16 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     assert.equal(await again.locator('#coop-policy').inputValue(), 'pretrained:case_iv');
     assert.equal(await again.locator('#adv-policy').inputValue(), 'pretrained:case_iv');
     assert.equal(await again.locator('#seed').inputValue(), '11');
+    // A link naming a policy that is not here, and a corrupted link, each say what happened.
+    const missing = page.url().replace(/#s=.*/, '#s=' + Buffer.from(JSON.stringify({
+      v: 1, map: '#####\n#1 A#\n#####\n', roles: ['cooperative'], coop: 'pretrained:nowhere', adversary: 'none', seed: 3,
+    })).toString('base64url'));
+    const strange = await openPage(missing);
+    assert.match(await strange.locator('#status').textContent(), /names pretrained:nowhere \(playing nearest instead\)/);
+    await strange.close();
+    const corrupt = await openPage(page.url().replace(/#s=.*/, '#s=@@broken'));
+    assert.match(await corrupt.locator('#status').textContent(), /cannot read the shared link/);
+    await corrupt.close();
     await again.click('#step');
     // The click is handled once the restored policies have loaded.
     await again.waitForFunction(() => document.querySelector('#stat-step').textContent === '1', null, { timeout: 30_000 });

@@ -57,6 +57,26 @@ impl Sim {
         self.state.use_policy(side, policy).map_err(into_js_error)
     }
 
+    /// Sets the episode cap (steps after which an unfinished episode ends) and restarts the
+    /// episode with the same seed; between 1 and 1,000,000.
+    #[wasm_bindgen(js_name = setEpisodeLength)]
+    pub fn set_episode_length(&mut self, steps: u32) -> Result<(), JsValue> {
+        if !(1..=1_000_000).contains(&steps) {
+            return Err(into_js_error(Failure::Input(format!(
+                "episode cap: {steps} steps; give between 1 and 1000000"
+            ))));
+        }
+        self.state.scenario.env.episode_length = steps;
+        self.state.reset(self.state.seed);
+        Ok(())
+    }
+
+    /// The episode cap in steps.
+    #[wasm_bindgen(getter, js_name = episodeLength)]
+    pub fn episode_length(&self) -> u32 {
+        self.state.scenario.env.episode_length
+    }
+
     /// Starts a new episode from `seed`.
     pub fn reset(&mut self, seed: u32) {
         self.state.reset(seed);

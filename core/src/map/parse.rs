@@ -60,6 +60,8 @@ pub enum MapErrorKind {
     Overlap,
     /// A target that no agent can walk to.
     Unreachable,
+    /// The input is binary data (a NUL byte or bytes that are not UTF-8), not map text.
+    NotText,
 }
 
 impl MapError {
@@ -100,7 +102,13 @@ impl fmt::Display for MapError {
             MapErrorKind::DuplicateTarget(c) => write!(f, "target {c} appears twice"),
             MapErrorKind::TargetGap(c) => write!(f, "target {c} is missing but a later letter is present"),
             MapErrorKind::TooManyTargets(c) => {
-                write!(f, "target {c}: at most {MAX_TARGETS} targets ('A'-'H') are allowed")
+                write!(f, "{c:?} is not a target letter: targets are 'A' to 'H' (at most {MAX_TARGETS})")
+            }
+            MapErrorKind::NotText => {
+                write!(
+                    f,
+                    "this is not a map text file: it holds binary data (a map is rows of '#', ' ', '1'-'9', 'A'-'H')"
+                )
             }
             MapErrorKind::TargetBlocked => write!(f, "target on a wall or outside the grid"),
             MapErrorKind::StartBlocked => write!(f, "agent start on a wall or outside the grid"),
@@ -113,6 +121,10 @@ impl fmt::Display for MapError {
 impl Map {
     /// Parses the reference text format; on failure returns every problem found.
     pub fn parse(text: &str) -> Result<Map, Vec<MapError>> {
+        // A binary file (an image, a safetensors file) is one problem, not one per byte.
+        if text.chars().any(|ch| ch == '\0' || ch == char::REPLACEMENT_CHARACTER) {
+            return Err(vec![MapError::whole(MapErrorKind::NotText)]);
+        }
         // SPEC 1.1: rows are read with `rstrip()`, so CRLF and trailing blanks vanish.
         let mut lines: Vec<&str> = text.lines().map(str::trim_end).collect();
         while lines.last().is_some_and(|l| l.is_empty()) {
@@ -322,5 +334,10 @@ mod tests {
     #[test]
     fn doors_are_rejected() {
         assert!(kinds("#####\n#1$A#\n#####\n").contains(&(Some(1), Some(2), MapErrorKind::UnknownChar('$'))));
+        assert_eq!(kinds("#####\n#1\0A#\n#####\n"), vec![(None, None, MapErrorKind::NotText)]);
+        assert_eq!(
+            kinds(&String::from_utf8_lossy(&[0x89, b'P', b'N', b'G', 0xff])),
+            vec![(None, None, MapErrorKind::NotText)]
+        );
     }
 }
