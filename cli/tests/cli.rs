@@ -116,3 +116,22 @@ fn a_learned_adversary_plays_every_row_with_its_own_observation() {
     assert!(text.contains("note: roles from pretrained/general's manifest"), "{text}");
     assert!(text.contains("observation of pretrained/general's adversary"), "{text}");
 }
+
+#[test]
+fn a_minimal_scenario_file_takes_the_paper_settings() {
+    // Only the map and the roles: every `[env]` field is the paper's.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let map = root.join("maps/map_a.txt");
+    let text =
+        format!("map = {:?}\nroles = [\"cooperative\", \"cooperative\", \"adversary\"]\n", map.display().to_string());
+    let scenario = scratch("minimal.toml", &text);
+    let out = adversar()
+        .args(["eval", "--policy", "nearest", "--envs", "2", "--cap", "2000", "--json", "--scenario"])
+        .arg(&scenario)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(reports[0]["adversary"], "shadow");
+    assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2);
+}

@@ -54,6 +54,16 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
     let per_seed = general["per_seed"].as_array().unwrap();
     assert_eq!(per_seed.len(), 1, "one map-general policy per training seed");
     assert!(per_seed[0]["general"].as_f64().unwrap() >= 1.0 && per_seed[0]["nearest"].as_f64().unwrap() >= 1.0);
+    // The summary: every policy of each test set against both adversaries, instantiations counted.
+    let summary = general["summary"].as_array().unwrap();
+    for adversary in ["shadow", "learned"] {
+        let row =
+            summary.iter().find(|m| m["set"] == "generated" && m["adversary"] == adversary && m["who"] == "general");
+        let row = row.unwrap_or_else(|| panic!("no generated/{adversary} row: {summary:?}"));
+        assert_eq!(row["instantiations"].as_u64().unwrap(), general["test_maps"].as_u64().unwrap() * 12);
+        assert!(row["finished"].as_u64().unwrap() <= row["instantiations"].as_u64().unwrap());
+        assert!(row["median"].as_f64().unwrap() <= f64::from(row["worst"].as_u64().unwrap() as u32));
+    }
     assert!(json["timing"]["cores"].as_u64().unwrap() >= 1);
     assert_eq!(json["timing"]["runs"].as_array().unwrap().len(), 4);
 
@@ -116,7 +126,8 @@ fn local_observation_table_and_a_folder_bound_to_its_settings() {
         .output()
         .unwrap();
     assert!(!shipped.status.success());
-    assert!(String::from_utf8_lossy(&shipped.stderr).contains("--pretrained ships the paper's case policies"));
+    let err = String::from_utf8_lossy(&shipped.stderr);
+    assert!(err.contains("--pretrained ships the case policies of the reference or the memory observation"), "{err}");
     assert!(!out.join("pretrained").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -99,6 +99,19 @@ pub fn reference_shapes() -> (TeamShape, TeamShape) {
     (coop, adv)
 }
 
+/// The same teams as [`reference_shapes`] with the memory observation's sizes (3 agents on a
+/// 20x20 map): a longer observation, and a state of every agent's observation.
+pub fn memory_shapes() -> (TeamShape, TeamShape) {
+    let (mut coop, mut adv) = reference_shapes();
+    let obs = crate::env::obs_dim(crate::ObsMode::Memory, 3, 2);
+    let state = crate::env::state_dim(crate::ObsMode::Memory, 3, 2, 20, 20);
+    for sh in [&mut coop, &mut adv] {
+        sh.obs_dim = obs;
+        sh.state_dim = state;
+    }
+    (coop, adv)
+}
+
 /// A batch of `b` uniform random transitions for `sh`'s team (values in [-1, 1), valid actions).
 pub fn random_batch(sh: &TeamShape, b: usize, rng: &mut Rng) -> Batch {
     let (n, o, s) = (sh.n_agents, sh.obs_dim, sh.state_dim);

@@ -62,7 +62,10 @@ fn every_pretrained_policy_reproduces_its_manifest_check() {
         let mut adversary: Box<dyn Policy> = match check["adversary"].as_str().unwrap() {
             "own" => Box::new(LearnedPolicy::load(&manifest, &weights, Role::Adversary, &scenario, &name).unwrap()),
             "case_iv" => {
-                let (m, w) = load(&folder.with_file_name("case_iv"));
+                // Case II plays its sibling case IV's adversary: `case_iv` beside `case_ii`,
+                // `case_iv_memory` beside `case_ii_memory`.
+                let sibling = folder.file_name().unwrap().to_string_lossy().replace("case_ii", "case_iv");
+                let (m, w) = load(&folder.with_file_name(sibling));
                 Box::new(LearnedPolicy::load(&m, &w, Role::Adversary, &scenario, "case_iv").unwrap())
             }
             other => baseline::by_name(other).unwrap(),

@@ -35,6 +35,9 @@ struct Timings {
     fused_full_cpu_ms: f64,
     unbatched_coop_ms: f64,
     unbatched_full_ms: f64,
+    /// The fused full update at the memory observation's sizes (`workload::memory_shapes`).
+    #[serde(default)]
+    memory_full_ms: f64,
 }
 
 // The clock rule in clippy.toml is for the core; front ends own time.
@@ -97,14 +100,30 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
         u_adv.update_with_draws(&batch, Some((&u_coop, 0)), 0.0, &d)?;
         Ok(())
     })?;
+    let memory_full_ms = memory_full_ms(&cfg)?;
     Ok(Timings {
         threads,
+        memory_full_ms,
         fused_coop_ms,
         fused_full_ms,
         fused_coop_cpu_ms,
         fused_full_cpu_ms,
         unbatched_coop_ms,
         unbatched_full_ms,
+    })
+}
+
+/// Median ms of one full fused update (both teams) at the memory observation's sizes.
+fn memory_full_ms(cfg: &SacConfig) -> anyhow::Result<f64> {
+    let (csh, ash) = workload::memory_shapes();
+    let mut rng = Rng::seed_from_u64(0);
+    let mut coop = Team::new(cfg, &csh, &mut rng)?;
+    let mut adv = Team::new(cfg, &ash, &mut rng)?;
+    let batch = workload::random_batch(&csh, cfg.batch_size, &mut rng);
+    median_ms(|| {
+        coop.update(&batch, Some(OtherTeam { team: &adv, head: 0 }), 0.1, 0, &mut rng)?;
+        adv.update(&batch, Some(OtherTeam { team: &coop, head: 0 }), 0.0, 0, &mut rng)?;
+        Ok(())
     })
 }
 
@@ -135,6 +154,8 @@ pub fn run(json: bool) -> anyhow::Result<()> {
                     "pytorch_full_ms": tf,
                     "speedup_full_vs_pytorch": tf / t.fused_full_ms,
                     "speedup_full_vs_unbatched": t.unbatched_full_ms / t.fused_full_ms,
+                    "memory_full_ms": t.memory_full_ms,
+                    "memory_vs_reference_full": t.memory_full_ms / t.fused_full_ms,
                 })
             })
             .collect();
@@ -172,5 +193,16 @@ pub fn run(json: bool) -> anyhow::Result<()> {
         one.unbatched_coop_ms, all.unbatched_coop_ms, one.unbatched_full_ms, all.unbatched_full_ms, all.threads
     );
     println!("(cpu ms: process CPU time per update, all threads summed; wall time also counts waiting for a core)");
+    let (csh, _) = workload::memory_shapes();
+    for t in [&one, &all] {
+        println!(
+            "memory observation (obs {}, state {}): full update {:.1} ms at {} thread(s), {:.2}x the reference sizes' in this run",
+            csh.obs_dim,
+            csh.state_dim,
+            t.memory_full_ms,
+            t.threads,
+            t.memory_full_ms / t.fused_full_ms
+        );
+    }
     Ok(())
 }
