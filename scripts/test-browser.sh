@@ -24,6 +24,10 @@ echo "==> browser: $CHROMIUM"
 if ! command -v npm >/dev/null; then
   apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm
 fi
+if [ ! -d web/node_modules/uplot ]; then
+  echo "==> npm ci in web/ (uPlot, the page's plotting library)"
+  (cd web && npm ci --no-audit --no-fund)
+fi
 if [ ! -d tests/browser/node_modules/playwright-core ]; then
   echo "==> npm ci (playwright-core, no browser download)"
   (cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)

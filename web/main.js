@@ -46,7 +46,7 @@ const run = {
 const learned = new Map();
 /** The training run in the worker: its curve points and progress. */
 const training = {
-  worker: null, state: 'idle', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, head: '-', dirty: true,
+  worker: null, state: 'idle', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, head: '-', dirty: true, cap: 500,
 };
 let problems = [];
 let drag = null;
@@ -272,11 +272,17 @@ async function ensureSim() {
     if (run.sim) return true;
     run.sim = buildSim($('coop-policy').value, $('adv-policy').value);
     run.frame = run.sim.frame();
+    let noteB = '';
     if (comparing()) {
-      run.simB = buildSim($('compare-policy').value, $('adv-policy').value);
-      run.frameB = run.simB.frame();
+      // Board B's policy failing leaves board A playing alone, with the reason.
+      try {
+        run.simB = buildSim($('compare-policy').value, $('adv-policy').value);
+        run.frameB = run.simB.frame();
+      } catch (e) {
+        noteB = `; board B cannot play: ${e.message}`;
+      }
     }
-    status(describeRun());
+    status(describeRun() + noteB, Boolean(noteB));
     return true;
   } catch (e) {
     stopSim();
@@ -906,7 +912,8 @@ function fillPolicies() {
     // A policy that cannot play the drawn map is listed disabled, with the reason as its tooltip.
     const option = (value, e) => {
       const why = unfit(value, side);
-      const o = new Option(learnedLabel(e.info) + (why ? ' (cannot play this map)' : ''), value);
+      const quality = e.info.quality ? `: ${e.info.quality}` : '';
+      const o = new Option(learnedLabel(e.info) + (why ? ' (cannot play this map)' : quality), value);
       o.disabled = Boolean(why);
       o.title = why || e.info.quality || '';
       return o;
@@ -1025,9 +1032,17 @@ async function startTraining() {
   // Named after the map on the page, so the trained policy says what it was trained on.
   const file = JSON.parse(sim.scenarioJson());
   file.name = editor.name;
+  // Training episodes have the paper's length, whatever the playing cap is.
+  file.env.episode_length = 500;
   const scenario = JSON.stringify(file);
   sim.free();
   training.points = [];
+  training.cap = file.env.episode_length;
+  if (charts) {
+    charts.ret.destroy();
+    charts.flow.destroy();
+    charts = null;
+  }
   training.globalStep = 0;
   training.stepsPerSecond = 0;
   training.state = 'starting';
@@ -1104,9 +1119,57 @@ function showTraining() {
   $('train-progress').value = t.globalStep;
   if (t.state !== 'error') {
     const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
-    $('train-status').textContent = t.state === 'idle' ? 'quick preset on this map and seed'
+    $('train-status').textContent = t.state === 'idle'
+      ? 'quick preset on this map and seed; steps/s falls once the updates start (when the replay buffer holds a batch, after a few hundred steps), since every 100 steps then also train the networks'
       : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes${eta}`;
   }
+}
+
+/**
+ * The plotting library, uPlot, served from `web/node_modules` (`npm ci` in `web/`, which run.sh
+ * does); `null` when it is not installed, and the curves fall back to a plain canvas.
+ */
+let uPlot = null;
+/** The two uPlot charts of the training run (return, flow time), made on the first points. */
+let charts = null;
+
+/** A running mean over the last `k` values, so the trend shows through the noise. */
+function runningMean(ys, k = 10) {
+  return ys.map((_, i) => {
+    const window = ys.slice(Math.max(0, i - k + 1), i + 1);
+    return window.reduce((a, y) => a + y, 0) / window.length;
+  });
+}
+
+/** Return and flow time per finished training episode against environment steps, with uPlot. */
+function drawCharts() {
+  const xs = training.points.map((p) => p.x);
+  const data = (key) => {
+    const ys = training.points.map((p) => p[key]);
+    return [xs, ys, runningMean(ys)];
+  };
+  if (!charts) {
+    const host = $('train-plots');
+    host.replaceChildren();
+    const chart = (title, unit, color, range) => new uPlot({
+      title, width: 640, height: 150,
+      scales: { x: { time: false, range: () => [0, Math.max(1, training.totalSteps)] }, y: range ? { range } : { auto: true } },
+      axes: [{ label: 'environment steps trained', stroke: COLORS.wall }, { label: unit, stroke: COLORS.wall }],
+      series: [
+        { label: 'steps' },
+        { label: 'episode', stroke: color, paths: () => null, points: { show: true, size: 4, fill: color } },
+        { label: 'mean of the last 10', stroke: color, width: 2, points: { show: false } },
+      ],
+    }, [[], [], []], host);
+    charts = {
+      ret: chart('Return per episode', 'return', COLORS.coop, null),
+      // Flow time runs from 0 to the episode cap: an episode that did not find every target
+      // shows at the cap, so the scale does not jump with the noise.
+      flow: chart('Flow time per episode (the cap when not every target was found)', 'steps', COLORS.found, () => [0, training.cap]),
+    };
+  }
+  charts.ret.setData(data('ret'));
+  charts.flow.setData(data('flow'));
 }
 
 /** Return and flow time per finished training episode, with a running mean, on one canvas. */
@@ -1114,6 +1177,11 @@ function drawCurves() {
   training.dirty = false;
   const canvas = $('train-curve');
   canvas.dataset.points = String(training.points.length);
+  if (uPlot) {
+    canvas.hidden = true;
+    drawCharts();
+    return;
+  }
   const g = canvas.getContext('2d');
   const { width: w, height: h } = canvas;
   g.fillStyle = '#0b0f14';
@@ -1157,6 +1225,15 @@ function drawCurves() {
 
 async function main() {
   await init();
+  uPlot = await import('./node_modules/uplot/dist/uPlot.esm.js').then((m) => m.default).catch(() => null);
+  if (uPlot) {
+    const css = document.createElement('link');
+    css.rel = 'stylesheet';
+    css.href = 'node_modules/uplot/dist/uPlot.min.css';
+    document.head.append(css);
+  } else {
+    console.warn('uPlot is not installed (npm ci in web/): the training curves use a plain canvas');
+  }
   $('version').textContent = `adversar ${version()}`;
   const [maps] = await Promise.all([fetchJson('maps/index.json', []), loadPretrainedList()]);
   fillPolicies();

@@ -131,6 +131,26 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.screenshot({ path: join(SHOTS, '02-drawn.png') });
   });
 
+  await t.test('resizing moves the border with the edge', async () => {
+    await page.fill('#rows', '12');
+    await page.fill('#cols', '12');
+    await page.click('#resize');
+    const [file] = await Promise.all([page.waitForEvent('download'), page.click('#export-map')]);
+    const path = join(SHOTS, 'resized.txt');
+    await file.saveAs(path);
+    const lines = readFileSync(path, 'utf8').split('\n');
+    // The old border (row 9, column 9) is floor now; the new edge is walls.
+    assert.equal(lines[9].slice(1, 11), '          ', lines.join('\n'));
+    assert.equal(lines[3][9], ' ', lines.join('\n'));
+    assert.equal(lines[11], '############');
+    assert.ok(lines.every((l, i) => i === 12 || (l[0] === '#' && l[11] === '#')), lines.join('\n'));
+    // Back to 10x10: the drawing is as it was.
+    await page.fill('#rows', '10');
+    await page.fill('#cols', '10');
+    await page.click('#resize');
+    assert.equal(await page.locator('#status').textContent(), 'map 10x10: 2 agent(s), 1 target(s)');
+  });
+
   await t.test('the nearest-unvisited baseline finds the target and shows the flow time', async () => {
     await page.selectOption('#coop-policy', 'nearest');
     await page.selectOption('#adv-policy', 'none');
@@ -200,6 +220,9 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     const framesAfter = await page.evaluate(() => window.adversarFrames());
     assert.ok(framesAfter - framesBefore >= 20, `only ${framesAfter - framesBefore} animation frames in 2 s of training`);
     await page.waitForFunction(() => Number(document.querySelector('#train-curve').dataset.points) >= 3, null, { timeout: 240_000 });
+    // The curves are uPlot charts with axes: steps trained, and flow time from 0 to the cap.
+    assert.equal(await page.locator('#train-plots .uplot').count(), 2);
+    assert.match(await page.locator('#train-plots').textContent(), /environment steps trained/);
     assert.match(await page.locator('#train-status').textContent(), /steps\/s, head (minimum|covering|burrowing), \d+ episodes/);
 
     await page.click('#train-pause');
@@ -304,7 +327,7 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
       const m = manifests[value.slice('pretrained:'.length)];
       const how = m.case ? `case ${m.case}` : `${m.steps} steps`;
       const want = `${value.slice('pretrained:'.length)} (${how}, map ${m.scenario.name}, ${observations[m.observation]})`;
-      assert.ok(label === want || label === `${want} (cannot play this map)`, `${label} / ${want}`);
+      assert.ok(label === want || label.startsWith(`${want}: `) || label === `${want} (cannot play this map)`, `${label} / ${want}`);
     }
     // Map A has three agents: case I's two-agent team is disabled before anyone presses Play, with
     // the reason as its tooltip; the others can play it.
