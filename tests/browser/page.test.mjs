@@ -222,7 +222,8 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     await page.waitForFunction(() => Number(document.querySelector('#train-curve').dataset.points) >= 3, null, { timeout: 240_000 });
     // The curves are uPlot charts with axes: steps trained, and flow time from 0 to the cap.
     assert.equal(await page.locator('#train-plots .uplot').count(), 2);
-    assert.match(await page.locator('#train-plots').textContent(), /environment steps trained/);
+    const legend = await page.locator('#train-plots').textContent();
+    assert.match(legend, /Flow time per episode.*mean of the last 10/, legend);
     assert.match(await page.locator('#train-status').textContent(), /steps\/s, head (minimum|covering|burrowing), \d+ episodes/);
 
     await page.click('#train-pause');
@@ -360,7 +361,9 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     assert.match(await page.locator('#stat-head').textContent(), HEAD);
     assert.equal(await page.locator('#stat-seed').textContent(), '11');
     const step = Number(await page.locator('#stat-step').textContent());
-    assert.ok(step > 0 && step <= 500, `step ${step}`);
+    // The cap follows the map's size (10 steps per free cell, at least 500).
+    const cap = Number(await page.locator('#cap').inputValue());
+    assert.ok(cap >= 500 && step > 0 && step <= cap, `step ${step}, cap ${cap}`);
     await page.screenshot({ path: join(SHOTS, '07-pretrained.png') });
   });
 
