@@ -269,13 +269,23 @@ pub struct ScenarioFile {
 }
 
 impl ScenarioFile {
-    /// Parses TOML, or JSON when the text starts with `{`; errors name the field and line.
+    /// Parses TOML, or JSON when the text starts with `{`; an error names the field, what was
+    /// there and what it expects, in plain words, with the line where the parser gives one.
     pub fn parse(text: &str) -> Result<Self> {
         if text.trim_start().starts_with('{') {
-            serde_json::from_str(text)
-                .map_err(|e| scenario_err("(json)", &format!("line {}, column {}: {e}", e.line(), e.column())))
+            serde_json::from_str(text).map_err(|e| {
+                let at = format!("line {}, column {}", e.line(), e.column());
+                match serde_json::from_str::<serde_json::Value>(text) {
+                    Ok(value) => field_error(&value).unwrap_or_else(|| scenario_err("(json)", &format!("{at}: {e}"))),
+                    Err(_) => scenario_err("(json)", &format!("{at}: {e}")),
+                }
+            })
         } else {
-            toml::from_str(text).map_err(|e| scenario_err("(toml)", e.message()).with_span(text, e.span()))
+            toml::from_str(text).map_err(|e| {
+                let value = toml::from_str::<toml::Value>(text).ok().and_then(|v| serde_json::to_value(v).ok());
+                let plain = value.as_ref().and_then(field_error);
+                plain.unwrap_or_else(|| scenario_err("(toml)", e.message())).with_span(text, e.span())
+            })
         }
     }
 
@@ -290,6 +300,87 @@ impl ScenarioFile {
         let name = self.name.unwrap_or_else(|| default_name.to_owned());
         Scenario::new(&name, map, self.roles, self.env, self.seed)
     }
+}
+
+/// What each field of a scenario file expects, in plain words.
+const EXPECTED: &[(&str, &str)] = &[
+    ("name", "a string"),
+    ("map", "a string: the map file's path, relative to the scenario file"),
+    ("map_inline", "a string: the map's text"),
+    ("roles", "a list with one role per start digit, each \"cooperative\" or \"adversary\""),
+    ("seed", "a whole number, 0 or more"),
+    ("env", "a table of environment settings"),
+    ("env.targets", "{ mode = \"fixed\" }, { mode = \"random\" } or { mode = \"box\", radius = N }"),
+    ("env.reward", "\"baseline\" or \"coverage\""),
+    ("env.observation", "\"reference\", \"local\" or \"memory\""),
+    ("env.episode_length", "a whole number of steps, at least 1"),
+    ("env.random_transition", "a number between 0 and 1"),
+    ("env.spoofing", "true or false"),
+    ("env.stay_action", "true or false"),
+    ("env.stop_when_found", "true or false"),
+];
+
+/// The first field of `value` (the file read as plain data) that does not have the type its
+/// field needs, or that is unknown or missing, as an error in plain words.
+fn field_error(value: &serde_json::Value) -> Option<Error> {
+    use serde_json::Value;
+    fn fits<T: serde::de::DeserializeOwned>(v: &Value) -> bool {
+        serde_json::from_value::<T>(v.clone()).is_ok()
+    }
+    let bad = |field: &str, got: &Value| {
+        let expected = EXPECTED.iter().find(|(f, _)| *f == field).map_or("", |(_, e)| e);
+        let got = match got {
+            Value::String(s) => format!("the string {s:?}"),
+            other => other.to_string(),
+        };
+        Some(scenario_err(field, &format!("got {got}, expected {expected}")))
+    };
+    let top = value.as_object()?;
+    for (key, v) in top {
+        let ok = match key.as_str() {
+            "name" | "map" | "map_inline" => fits::<Option<String>>(v),
+            "roles" => fits::<Vec<Role>>(v),
+            "seed" => fits::<u64>(v),
+            "env" => {
+                let Some(env) = v.as_object() else { return bad("env", v) };
+                for (k, ev) in env {
+                    let field = format!("env.{k}");
+                    let ok = match k.as_str() {
+                        "targets" => fits::<TargetMode>(ev),
+                        "reward" => fits::<RewardStructure>(ev),
+                        "observation" => fits::<ObsMode>(ev),
+                        "episode_length" => fits::<u32>(ev),
+                        "random_transition" => fits::<f32>(ev),
+                        "spoofing" | "stay_action" | "stop_when_found" => fits::<bool>(ev),
+                        _ => {
+                            let known: Vec<&str> =
+                                EXPECTED.iter().filter_map(|(f, _)| f.strip_prefix("env.")).collect();
+                            return Some(scenario_err(
+                                &field,
+                                &format!("unknown setting; the settings are {}", known.join(", ")),
+                            ));
+                        }
+                    };
+                    if !ok {
+                        return bad(&field, ev);
+                    }
+                }
+                true
+            }
+            _ => {
+                let known: Vec<&str> = EXPECTED.iter().map(|(f, _)| *f).filter(|f| !f.contains('.')).collect();
+                return Some(scenario_err(key, &format!("unknown field; a scenario has {}", known.join(", "))));
+            }
+        };
+        if !ok {
+            return bad(key, v);
+        }
+    }
+    if !top.contains_key("roles") {
+        let expected = EXPECTED.iter().find(|(f, _)| *f == "roles").map_or("", |(_, e)| e);
+        return Some(scenario_err("roles", &format!("missing; expected {expected}")));
+    }
+    None
 }
 
 fn scenario_err(field: &str, reason: &str) -> Error {
@@ -332,7 +423,19 @@ mod tests {
         let file = ScenarioFile::parse("roles = [\"cooperative\"]\n").unwrap();
         assert_eq!(file.env, EnvConfig::paper(RewardStructure::Baseline));
         let err = ScenarioFile::parse("roles = [\"cooperative\"]\n[env]\nrewards = 1\n").unwrap_err();
-        assert!(err.to_string().contains("unknown field `rewards`"), "{err}");
+        assert!(err.to_string().contains("env.rewards") && err.to_string().contains("unknown setting"), "{err}");
+    }
+
+    #[test]
+    fn errors_say_in_plain_words_what_a_field_expects() {
+        let err = ScenarioFile::parse(r#"{"roles": ["cooperative"], "env": {"reward": 12}}"#).unwrap_err();
+        assert_eq!(err.to_string(), "scenario field `env.reward`: got 12, expected \"baseline\" or \"coverage\"");
+        let err = ScenarioFile::parse("roles = [\"pilot\"]\n").unwrap_err().to_string();
+        assert!(err.contains("`roles line 1`") && err.contains("\"cooperative\" or \"adversary\""), "{err}");
+        let err = ScenarioFile::parse("seed = 3\n").unwrap_err().to_string();
+        assert!(err.contains("field `roles") && err.contains("missing; expected a list"), "{err}");
+        let err = ScenarioFile::parse("roles = []\n[env]\nobservation = \"memry\"\n").unwrap_err().to_string();
+        assert!(err.contains("env.observation") && err.contains("\"memory\""), "{err}");
     }
 
     #[test]
