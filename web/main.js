@@ -935,6 +935,48 @@ function fillPolicies() {
   fill('coop-policy', names.cooperative, 'cooperative');
   fill('adv-policy', names.adversary, 'adversary');
   fill('compare-policy', names.cooperative, 'cooperative');
+  offerTrainingMaps();
+}
+
+/** For each trained team that cannot play the drawn map: the reason, and its own training map. */
+function offerTrainingMaps() {
+  const offers = [...learned.entries()]
+    .filter(([, e]) => e.info.cooperative.length)
+    .map(([value, e]) => [value, e, unfit(value, 'cooperative')])
+    .filter(([, , why]) => why);
+  $('unfit-offers').replaceChildren(...offers.map(([value, e, why]) => {
+    const li = document.createElement('li');
+    const button = document.createElement('button');
+    button.textContent = `load ${e.name}'s training map`;
+    button.dataset.policy = value;
+    button.title = why;
+    button.onclick = () => loadTrainingMap(value);
+    li.append(`${e.name} cannot play this map. `, button);
+    return li;
+  }));
+}
+
+/** Loads the map and roles a trained policy learned on (paper settings) and makes it the team. */
+function loadTrainingMap(value) {
+  const scenario = JSON.parse(learned.get(value).manifest).scenario;
+  editor.grid = gridFromText(scenario.map_inline);
+  editor.roles = {};
+  scenario.roles.forEach((role, i) => { editor.roles[String(i + 1)] = role; });
+  editor.env = null;
+  editor.name = scenario.name || 'training map';
+  syncSize();
+  mapChanged();
+  if (!unfit(value, 'cooperative')) {
+    $('coop-policy').value = value;
+    // Its adversary plays too when it has one; otherwise the shadowing planner.
+    const hasAdversary = scenario.roles.includes('adversary');
+    $('adv-policy').value = hasAdversary && !unfit(value, 'adversary') && learned.get(value).info.adversary.length ? value : (hasAdversary ? 'shadow' : 'none');
+    stopSim();
+    saveHash();
+    showPolicyInfo();
+    draw();
+    status(`loaded ${editor.name}, the map ${learned.get(value).name} was trained on: it plays the team`);
+  }
 }
 
 /** Loads a policy a person chose from disk: its `policy.safetensors` and `manifest.json`. */

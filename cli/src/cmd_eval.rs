@@ -45,6 +45,9 @@ pub struct EvalArgs {
     /// the JSON output's `trajectory`, for finding out why a run is slow or never finishes.
     #[arg(long, value_name = "N")]
     record: Option<usize>,
+    /// With `--record N`: draw that instantiation's paths, one panel per policy, as an SVG file.
+    #[arg(long, value_name = "FILE.svg", requires = "record")]
+    figure: Option<PathBuf>,
 }
 
 /// Runs the evaluation.
@@ -115,6 +118,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             .with_context(|| format!("evaluating `{spec}`"))?;
         reports.push(report);
     }
+    if let Some(path) = &args.figure {
+        figure(path, &scenario, &reports)?;
+        eprintln!("drew {}", path.display());
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&reports)?);
     } else {
@@ -153,6 +160,22 @@ fn policies(
         })?
     };
     Ok((coop, adv))
+}
+
+/// The recorded instantiation of every report side by side, one panel per policy.
+fn figure(path: &Path, scenario: &Scenario, reports: &[EvalReport]) -> Result<()> {
+    use plotters::prelude::*;
+    let root = SVGBackend::new(path, (420 * reports.len().max(1) as u32, 440)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let panels = root.split_evenly((1, reports.len().max(1)));
+    for (area, r) in panels.iter().zip(reports) {
+        let Some(t) = &r.trajectory else { continue };
+        let outcome = r.flow_times[t.env].map_or(format!("not done in {}", r.config.cap), |f| format!("flow time {f}"));
+        let title = format!("{} vs {}, instantiation {}: {outcome}", r.cooperative, r.adversary, t.env);
+        crate::reproduce::figures::panel(area, &title, &scenario.map, &scenario.roles, t)?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
 }
 
 /// The human-readable report.

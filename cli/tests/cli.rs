@@ -135,3 +135,28 @@ fn a_minimal_scenario_file_takes_the_paper_settings() {
     assert_eq!(reports[0]["adversary"], "shadow");
     assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2);
 }
+
+#[test]
+fn eval_records_an_instantiation_and_draws_it() {
+    let svg = std::env::temp_dir().join(format!("adversar-cli-test-{}-figure.svg", std::process::id()));
+    let out = adversar()
+        .args(["eval", "--scenario", "maps/map_a.txt", "--adversaries", "1", "--envs", "3", "--cap", "400"])
+        .args(["--policy", "nearest,frontier", "--record", "2", "--json", "--figure"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let trajectory = &reports[1]["trajectory"];
+    assert_eq!(trajectory["env"], 2);
+    assert_eq!(trajectory["positions"][0].as_array().unwrap().len(), 3, "every agent's cell at the start");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.contains("<svg") && text.contains("frontier vs shadow, instantiation 2"),
+        "{}",
+        &text[..200.min(text.len())]
+    );
+    let out =
+        adversar().args(["eval", "--scenario", "maps/map_a.txt", "--envs", "3", "--record", "3"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--record 3: there are only 3 instantiations"));
+}

@@ -420,6 +420,44 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
   await page.close();
 });
 
+test('every pretrained policy plays a map it can play; the searchers find every target', async (t) => {
+  const dir = join(ROOT, 'pretrained');
+  const folders = readdirSync(dir).filter((n) => existsSync(join(dir, n, 'manifest.json'))).sort();
+  const page = await openPage(baseUrl);
+  // On Map A, case I's two-agent team is offered its own training map.
+  assert.equal(await page.locator('#unfit-offers button[data-policy="pretrained:case_i"]').count(), 1);
+  for (const folder of folders) {
+    await t.test(folder, async () => {
+      const manifest = JSON.parse(readFileSync(join(dir, folder, 'manifest.json'), 'utf8'));
+      const value = `pretrained:${folder}`;
+      await page.click('#load-map');
+      await page.waitForFunction(() => /^map 20x20: 3 agent/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+      const offer = page.locator(`#unfit-offers button[data-policy="${value}"]`);
+      const onOwnMap = (await offer.count()) > 0;
+      if (onOwnMap) {
+        await offer.click();
+        assert.match(await page.locator('#status').textContent(), /the map .* was trained on: it plays the team/);
+      } else {
+        await page.selectOption('#coop-policy', value);
+      }
+      assert.equal(await page.locator('#coop-policy').inputValue(), value);
+      await page.fill('#speed', '7');
+      await page.dispatchEvent('#speed', 'input');
+      await page.click('#play');
+      await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 240_000 });
+      const check = manifest.evaluation.check;
+      // The searchers (team memory, every case but III, which learns fixed targets) finish on any
+      // map; a policy on its own training map finishes where its manifest's short check did. The
+      // paper's observation mostly does not finish at all (RESULTS.md), so those only play.
+      const searcher = manifest.observation === 'memory' && manifest.case !== 'III';
+      if (searcher || (onOwnMap && check.spread.max < check.cap)) {
+        assert.match(await page.locator('#status').textContent(), /^every target found: flow time \d+ steps$/, folder);
+      }
+    });
+  }
+  await page.close();
+});
+
 test('no console errors and nothing loaded from outside localhost', () => {
   assert.deepEqual(consoleErrors, [], 'no console errors');
   assert.deepEqual(foreignRequests, [], 'requests outside the served page');

@@ -176,7 +176,8 @@ fn trajectories(path: &Path, plan: &Plan, ids: [RunId; 2]) -> Result<()> {
     Ok(())
 }
 
-fn panel<DB: DrawingBackend>(
+/// One recorded episode on its map: walls, every agent's path, the targets.
+pub(crate) fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     map: &Map,

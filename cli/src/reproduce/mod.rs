@@ -1,7 +1,7 @@
 //! `adversar reproduce`: trains and evaluates the paper's four case studies over several seeds
 //! (and the map-general policy), resumably, then writes `results.json`, `RESULTS.md` and figures.
 
-mod figures;
+pub(crate) mod figures;
 mod general;
 mod plan;
 mod pretrained;
