@@ -952,8 +952,33 @@ function offerTrainingMaps() {
     button.title = why;
     button.onclick = () => loadTrainingMap(value);
     li.append(`${e.name} cannot play this map. `, button);
+    // Where only the roles differ (as many agents as it was trained with), its roles can follow.
+    const trained = JSON.parse(e.manifest).scenario.roles;
+    if (trained.length === digits().length && trained.join() !== roleList().join()) {
+      const roles = document.createElement('button');
+      roles.textContent = 'use its roles here';
+      roles.dataset.roles = value;
+      roles.onclick = () => adoptRoles(value, trained);
+      li.append(' ', roles);
+    }
     return li;
   }));
+}
+
+/** Gives the drawn map's start digits the roles a trained policy learned with, then picks it. */
+function adoptRoles(value, trained) {
+  editor.roles = {};
+  trained.forEach((role, i) => { editor.roles[String(i + 1)] = role; });
+  mapChanged();
+  if (!unfit(value, 'cooperative')) {
+    $('coop-policy').value = value;
+    stopSim();
+    saveHash();
+    showPolicyInfo();
+    draw();
+    const adversaries = trained.map((r, i) => (r === 'adversary' ? i + 1 : null)).filter((d) => d);
+    status(`roles changed for ${learned.get(value).name}: ${adversaries.length ? `start ${adversaries.join(', ')} is the adversary` : 'every start is a searcher'}`);
+  }
 }
 
 /** Loads the map and roles a trained policy learned on (paper settings) and makes it the team. */
@@ -1350,11 +1375,16 @@ async function main() {
     stopSim();
     draw();
   };
-  $('coop-policy').onchange = $('adv-policy').onchange = $('compare-policy').onchange = $('compare').onchange = () => {
+  $('coop-policy').onchange = $('adv-policy').onchange = $('compare-policy').onchange = $('compare').onchange = (event) => {
     stopSim();
     saveHash();
     showPolicyInfo();
     draw();
+    // A trained policy brings its observation: say so when it is not the paper's.
+    const e = learned.get(event.target.value);
+    if (e && e.info.observation !== 'reference') {
+      status(`${e.name} plays with its own observation: ${OBSERVATIONS[e.info.observation] ?? e.info.observation}`);
+    }
   };
   $('train-start').onclick = startTraining;
   $('train-pause').onclick = () => trainWorker().postMessage({ command: training.state === 'paused' ? 'resume' : 'pause' });

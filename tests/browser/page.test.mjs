@@ -348,6 +348,20 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
       ['shadow', 'random', 'none']);
   });
 
+  await t.test('where only the roles differ, a policy brings its roles', async () => {
+    // Map A with three searchers: the map-general team learned with start 3 as the adversary.
+    const mapA = readFileSync(join(ROOT, 'maps', 'map_a.txt'), 'utf8');
+    const link = page.url().replace(/#.*$/, '') + '#s=' + Buffer.from(JSON.stringify({
+      v: 1, map: mapA, roles: ['cooperative', 'cooperative', 'cooperative'], coop: 'nearest', adversary: 'none', seed: 7,
+    })).toString('base64url');
+    const three = await openPage(link);
+    assert.equal(await three.locator('#coop-policy option[value="pretrained:general"]').isDisabled(), true);
+    await three.click('#unfit-offers button[data-roles="pretrained:general"]');
+    assert.equal(await three.locator('#coop-policy').inputValue(), 'pretrained:general');
+    assert.match(await three.locator('#status').textContent(), /roles changed for general: start 3 is the adversary/);
+    await three.close();
+  });
+
   await t.test('a pretrained team and adversary play Map A with the active head shown', async () => {
     await page.selectOption('#coop-policy', 'pretrained:case_iv');
     await page.selectOption('#adv-policy', 'pretrained:case_iv');
