@@ -282,7 +282,8 @@ impl ScenarioFile {
             })
         } else {
             toml::from_str(text).map_err(|e| {
-                let value = toml::from_str::<toml::Value>(text).ok().and_then(|v| serde_json::to_value(v).ok());
+                // Read straight into JSON's plain data, so no second TOML data model is built.
+                let value = toml::from_str::<serde_json::Value>(text).ok();
                 let plain = value.as_ref().and_then(field_error);
                 plain.unwrap_or_else(|| scenario_err("(toml)", e.message())).with_span(text, e.span())
             })
