@@ -135,7 +135,7 @@ fn ship(src: &Path, dest: &Path, evaluation: serde_json::Value) -> Result<()> {
     let weights = src.join("policy.safetensors");
     std::fs::copy(&weights, dest.join("policy.safetensors"))
         .with_context(|| format!("cannot copy {} to {}", weights.display(), dest.display()))?;
-    // Compact, not pretty: the page bundle counts these bytes (issue 4's 5 MB), and the map-general
+    // Compact, not pretty: the page's 5 MB bundle budget counts these bytes, and the map-general
     // manifest's inline maps and held-out evaluation made it 32 KB pretty against 17 KB compact.
     crate::checkpoint::write_atomic(&dest.join("manifest.json"), serde_json::to_string(&manifest)?.as_bytes())
 }

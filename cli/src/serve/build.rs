@@ -63,7 +63,7 @@ pub fn bindgen(wasm: &Path, out: &Path, glue: Glue) -> Result<()> {
     // messages from the facade's one error conversion.
     bindgen.input_path(wasm).typescript(false).remove_name_section(true);
     match glue {
-        // Without omit_default_module_path(false) the web loader has no default URL for the .wasm file (issue 4).
+        // Without omit_default_module_path(false) the web loader has no default URL for the .wasm file.
         Glue::Web => bindgen.web(true)?.omit_default_module_path(false),
         Glue::Node => bindgen.nodejs(true)?,
     };

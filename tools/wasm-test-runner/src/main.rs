@@ -1,6 +1,6 @@
 //! `wasm-bindgen-test-runner` built from the `wasm-bindgen-cli` library at the pinned version.
 //!
-//! `cargo install wasm-bindgen-cli` takes minutes and fails with `--locked` here (issue 4); this
+//! `cargo install wasm-bindgen-cli` takes minutes and fails with `--locked` here; this
 //! binary is the same runner, resolved by the workspace lock file. `scripts/test-wasm.sh` builds it
 //! and hands it to cargo as the wasm32 test runner.
 
