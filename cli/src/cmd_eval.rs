@@ -58,26 +58,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
     let first_learned: Option<&str> = specs.iter().copied().find(|s| policy_dir::is_policy_dir(s));
     if let (true, None, Some(spec)) = (is_map, args.adversaries, first_learned) {
-        let m = policy_dir::manifest(Path::new(spec))?;
-        // A map with more start digits than the policy has agents plays the first ones, as the
-        // case studies do (case I's two searchers on a three-agent map).
-        if m.n_agents < scenario.n_agents() {
-            let starts = scenario.map.starts()[..m.n_agents].to_vec();
-            let map = scenario.map.with_starts(starts).map_err(|e| anyhow!("{}", adversar::Error::Map(e)))?;
-            let roles = scenario.roles[..m.n_agents].to_vec();
-            scenario = Scenario::new(&scenario.name, map, roles, scenario.env.clone(), scenario.seed)?;
-            notes.push(format!("{spec} has {} agents: the map's first {} start digits play", m.n_agents, m.n_agents));
-        }
-        if m.n_agents == scenario.n_agents() {
-            let roles = (0..m.n_agents)
-                .map(|i| if m.adversary_agents.contains(&i) { Role::Adversary } else { Role::Cooperative })
-                .collect();
-            scenario = Scenario::new(&scenario.name, scenario.map.clone(), roles, scenario.env.clone(), scenario.seed)?;
-            if !m.adversary_agents.is_empty() {
-                let digits: Vec<String> = m.adversary_agents.iter().map(|i| (i + 1).to_string()).collect();
-                notes.push(format!("roles from {spec}'s manifest: start digit {} is the adversary", digits.join(", ")));
-            }
-        }
+        scenario = agents_of(spec, scenario, &mut notes)?;
     }
     // A learned adversary reads its own observation, so every row plays with it (the classical
     // policies read the environment, not the observation).
@@ -93,13 +74,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             scenario.env.observation = observation;
         }
     }
-    if args.record.is_some_and(|n| n >= args.envs) {
-        anyhow::bail!(
-            "--record {}: there are only {} instantiations (0 to {})",
-            args.record.unwrap_or(0),
-            args.envs,
-            args.envs - 1
-        );
+    if let Some(n) = args.record.filter(|&n| n >= args.envs) {
+        anyhow::bail!("--record {n}: there are only {} instantiations (0 to {})", args.envs, args.envs - 1);
     }
     let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
     let mut reports = Vec::new();
@@ -131,6 +107,31 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         print!("{}", table(&scenario.name, &reports, &cfg));
     }
     Ok(())
+}
+
+/// A plain map's scenario with the agents the policy in folder `spec` was trained with: the map's
+/// first start digits when it has more (as the case studies do: case I's two searchers on a
+/// three-agent map), then the manifest's roles when the counts match. Each change is a note.
+fn agents_of(spec: &str, mut scenario: Scenario, notes: &mut Vec<String>) -> Result<Scenario> {
+    let m = policy_dir::manifest(Path::new(spec))?;
+    if m.n_agents < scenario.n_agents() {
+        let starts = scenario.map.starts()[..m.n_agents].to_vec();
+        let map = scenario.map.with_starts(starts).map_err(|e| anyhow!("{}", adversar::Error::Map(e)))?;
+        let roles = scenario.roles[..m.n_agents].to_vec();
+        scenario = Scenario::new(&scenario.name, map, roles, scenario.env.clone(), scenario.seed)?;
+        notes.push(format!("{spec} has {} agents: the map's first {} start digits play", m.n_agents, m.n_agents));
+    }
+    if m.n_agents == scenario.n_agents() {
+        let roles = (0..m.n_agents)
+            .map(|i| if m.adversary_agents.contains(&i) { Role::Adversary } else { Role::Cooperative })
+            .collect();
+        scenario = Scenario::new(&scenario.name, scenario.map.clone(), roles, scenario.env.clone(), scenario.seed)?;
+        if !m.adversary_agents.is_empty() {
+            let digits: Vec<String> = m.adversary_agents.iter().map(|i| (i + 1).to_string()).collect();
+            notes.push(format!("roles from {spec}'s manifest: start digit {} is the adversary", digits.join(", ")));
+        }
+    }
+    Ok(scenario)
 }
 
 /// The cooperative and adversary policies for a `--policy` entry and `--adversary`.

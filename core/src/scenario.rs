@@ -58,6 +58,17 @@ pub enum ObsMode {
     Memory,
 }
 
+impl ObsMode {
+    /// The name scenario files, manifests and messages use: `reference`, `local`, `memory`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObsMode::Reference => "reference",
+            ObsMode::Local => "local",
+            ObsMode::Memory => "memory",
+        }
+    }
+}
+
 /// Environment settings, independent of the map. A scenario file gives only what differs from
 /// the paper's settings ([`EnvConfig::paper`] of its reward structure); the rest is filled in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

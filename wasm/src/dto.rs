@@ -134,7 +134,7 @@ impl PolicyInfo {
             adversary: digits(&m.adversary_agents),
             steps: m.steps,
             preset: m.train.preset.name(),
-            observation: format!("{:?}", m.observation).to_lowercase(),
+            observation: m.observation.name().to_owned(),
             quality: quality(m).map(|(line, _)| line),
             quality_mean: quality(m).map(|(_, mean)| mean),
         }

@@ -117,14 +117,6 @@ impl PolicyFile {
     /// Besides the core's checks (observation mode and size, agent count, actions, tensor shapes),
     /// every agent of that role in the scenario must be one the file has a policy for.
     pub(crate) fn player(&self, role: Role, scenario: &adversar::Scenario) -> Result<(LearnedPolicy, String), Failure> {
-        let trained = match role {
-            Role::Cooperative => &self.manifest.coop_agents,
-            Role::Adversary => &self.manifest.adversary_agents,
-        };
-        let side = crate::dto::role_name(role);
-        if trained.is_empty() {
-            return Err(Failure::Input(format!("policy `{}` has no {side} weights", self.name)));
-        }
         let policy = LearnedPolicy::load(&self.manifest, &self.weights, role, scenario, &self.name)?;
         self.check_agents(role, scenario)?;
         let head = match role {

@@ -213,8 +213,8 @@ impl SimState {
                 "policy `{}` reads the {} observation, but the other side's trained policy reads the {} one; \
                  choose policies of one observation",
                 file.name(),
-                obs_name(wanted),
-                obs_name(theirs)
+                wanted.name(),
+                theirs.name()
             )));
         }
         let mut scenario = self.scenario.clone();
@@ -331,9 +331,4 @@ fn seeded_rngs(seed: u32) -> (Rng, Rng) {
 
 fn unknown_policy(name: &str) -> Failure {
     Failure::Input(format!("unknown policy {name:?} (known: {})", baseline::NAMES.join(", ")))
-}
-
-/// How messages name an observation mode.
-pub(crate) fn obs_name(mode: ObsMode) -> String {
-    format!("{mode:?}").to_lowercase()
 }

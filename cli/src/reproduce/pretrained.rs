@@ -69,7 +69,7 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         // The paper-observation policies keep the plain names; the others say what they observe.
         let suffix = match plan.observation {
             adversar::ObsMode::Reference => String::new(),
-            other => format!("_{}", format!("{other:?}").to_lowercase()),
+            other => format!("_{}", other.name()),
         };
         let name = format!("case_{}{suffix}", case.name().to_ascii_lowercase());
         ship(&RunId { case, seed: seed0 }.dir(&plan.out), &dest.join(&name), evaluation)?;
@@ -85,7 +85,7 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         let evaluation = serde_json::json!({
             "source": format!(
                 "adversar reproduce: the map-general policy ({} observation, generated maps; the seed-{seed0} run)",
-                format!("{:?}", super::plan::GENERAL_OBSERVATION).to_lowercase()
+                super::plan::GENERAL_OBSERVATION.name()
             ),
             // Its own rows only: the classical policies' rows are in results.json, and the page
             // bundle counts these bytes.

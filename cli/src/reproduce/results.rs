@@ -452,7 +452,7 @@ pub fn markdown(r: &Results) -> String {
         let _ = writeln!(
             s,
             "\n## Map-general policy ({} observation) on maps training never saw\n",
-            format!("{GENERAL_OBSERVATION:?}").to_lowercase()
+            GENERAL_OBSERVATION.name()
         );
         if !g.summary.is_empty() {
             let _ = writeln!(

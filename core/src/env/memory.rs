@@ -114,11 +114,6 @@ impl TeamMemory {
         true
     }
 
-    /// Whether the team has visited `p`.
-    pub fn visited(&self, p: Pos) -> bool {
-        self.visited[p.row as usize] >> p.col & 1 == 1
-    }
-
     /// Reachable cells the team has not visited.
     pub fn unvisited(&self) -> usize {
         self.unvisited

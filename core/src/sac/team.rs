@@ -87,11 +87,28 @@ impl Team {
     /// One action per team agent from head `head`: sampled from the softmax with `rng`, or the
     /// argmax when `greedy`.
     pub fn act(&self, obs: &[f32], head: usize, greedy: bool, rng: &mut Rng) -> Result<Vec<u32>> {
+        self.act_adjusted(obs, head, greedy, rng, |_, _| {})
+    }
+
+    /// As [`Team::act`], with `adjust(k, probs)` changing team agent `k`'s action probabilities
+    /// before the action is drawn (the played policy masks blocked moves this way).
+    pub fn act_adjusted(
+        &self,
+        obs: &[f32],
+        head: usize,
+        greedy: bool,
+        rng: &mut Rng,
+        mut adjust: impl FnMut(usize, &mut [f32]),
+    ) -> Result<Vec<u32>> {
         let a = self.shape.n_actions;
-        let probs = self.probs(obs, head)?;
+        let mut probs = self.probs(obs, head)?;
         Ok(probs
-            .chunks(a)
-            .map(|p| if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) })
+            .chunks_mut(a)
+            .enumerate()
+            .map(|(k, p)| {
+                adjust(k, p);
+                if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
+            })
             .collect())
     }
 

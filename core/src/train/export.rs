@@ -10,12 +10,9 @@ use serde::{Deserialize, Serialize};
 use super::config::TrainConfig;
 use super::trainer::Trainer;
 use crate::baseline::Policy;
-use rand::Rng as _;
-
 use crate::env::{Action, Env, STAY, target_cell};
 use crate::intrinsic::IntrinsicKind;
 use crate::rng::Rng;
-use crate::sac::team::{argmax, sample_categorical};
 use crate::sac::{Team, TeamShape};
 use crate::scenario::{ObsMode, Role, Scenario, ScenarioFile};
 use crate::{Error, Result};
@@ -102,11 +99,19 @@ impl Trainer {
 
 impl PolicyManifest {
     /// Whether `role`'s team of this policy can play `scenario`, judged from the manifest alone
-    /// (the weights' shapes are checked when they are loaded): format, observation mode and size,
-    /// agent count, actions, and that it has weights for that side. The error says what differs.
+    /// (the weights' shapes are checked when they are loaded): format, that it has weights for that
+    /// side, observation mode and size, agent count and actions. The error says what differs.
     pub fn check_fits(&self, scenario: &Scenario, role: Role, name: &str) -> Result<()> {
         if self.format != POLICY_FORMAT {
             return Err(Error::Weights(format!("manifest format `{}`, expected `{POLICY_FORMAT}`", self.format)));
+        }
+        // A side the policy has no weights for is the first thing to say, whatever else differs.
+        let (agents, prefix) = match role {
+            Role::Cooperative => (&self.coop_agents, "coop"),
+            Role::Adversary => (&self.adversary_agents, "adversary"),
+        };
+        if agents.is_empty() {
+            return Err(Error::Weights(format!("policy `{name}` has no {prefix} weights (trained without them)")));
         }
         let mismatch = |what: &str, file: String, here: String| {
             Err(Error::Weights(format!(
@@ -137,13 +142,6 @@ impl PolicyManifest {
         }
         if self.n_actions != scenario.env.n_actions() {
             return mismatch("action count", self.n_actions.to_string(), scenario.env.n_actions().to_string());
-        }
-        let (agents, prefix) = match role {
-            Role::Cooperative => (&self.coop_agents, "coop"),
-            Role::Adversary => (&self.adversary_agents, "adversary"),
-        };
-        if agents.is_empty() {
-            return Err(Error::Weights(format!("policy `{name}` has no {prefix} weights (trained without them)")));
         }
         Ok(())
     }
@@ -247,22 +245,13 @@ impl Policy for LearnedPolicy {
         for &i in &self.team.shape.team_agents {
             self.rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
         }
-        let acted = if self.mask_walls {
-            self.team.probs(&self.rows, self.head).map(|mut probs| {
-                let a = self.team.shape.n_actions;
-                let team = &self.team.shape.team_agents;
-                probs
-                    .chunks_mut(a)
-                    .zip(team)
-                    .map(|(p, &i)| {
-                        mask_blocked_moves(env, i, p);
-                        if self.greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
-                    })
-                    .collect()
-            })
-        } else {
-            self.team.act(&self.rows, self.head, self.greedy, rng)
-        };
+        let team = &self.team.shape.team_agents;
+        let mask = self.mask_walls;
+        let acted = self.team.act_adjusted(&self.rows, self.head, self.greedy, rng, |k, p| {
+            if mask {
+                mask_blocked_moves(env, team[k], p);
+            }
+        });
         match acted {
             Ok(actions) => {
                 for &i in agents {
