@@ -127,6 +127,9 @@ pub struct Summary {
     pub worst: u32,
     /// Each training seed's mean over the set, in seed order.
     pub per_seed: Vec<(u64, f64)>,
+    /// Mean oracle bound (targets known) over the same instantiations.
+    #[serde(default)]
+    pub oracle: Option<f64>,
 }
 
 /// The summaries of every (test set, adversary, policy) in the general runs' evaluations.
@@ -143,6 +146,7 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
     keys.into_iter()
         .map(|(set, adversary, who)| {
             let mut all = Vec::new();
+            let mut oracle = Vec::new();
             let mut per_seed = Vec::new();
             let mut maps = 0;
             for (seed, evals) in by_seed {
@@ -157,6 +161,7 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
                     per_seed.push((*seed, mean(&flows)));
                 }
                 all.extend(mine.iter().flat_map(|e| e.report.flow_times.iter().copied()));
+                oracle.extend(mine.iter().flat_map(|e| e.report.oracle.iter().flatten().copied()));
             }
             let flows: Vec<u32> = all.iter().map(|f| f.unwrap_or(cap)).collect();
             let mut sorted = flows.clone();
@@ -172,6 +177,7 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
                 median: median(&sorted),
                 worst: sorted.last().copied().unwrap_or(0),
                 per_seed,
+                oracle: (!oracle.is_empty()).then(|| mean(&oracle)),
             }
         })
         .collect()

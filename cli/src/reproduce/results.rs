@@ -462,14 +462,14 @@ pub fn markdown(r: &Results) -> String {
             );
             let _ = writeln!(
                 s,
-                "| test set | adversary | policy | maps | finished | mean | median | worst | per-seed means |"
+                "| test set | adversary | policy | maps | finished | mean | median | worst | per-seed means | oracle |"
             );
-            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
             for m in &g.summary {
                 let seeds: Vec<String> = m.per_seed.iter().map(|(seed, v)| format!("{seed}: {v:.1}")).collect();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {}/{} | {:.1} | {:.1} | {} | {} |",
+                    "| {} | {} | {} | {} | {}/{} | {:.1} | {:.1} | {} | {} | {} |",
                     m.set,
                     m.adversary,
                     m.who,
@@ -479,7 +479,8 @@ pub fn markdown(r: &Results) -> String {
                     m.mean,
                     m.median,
                     if m.finished < m.instantiations { format!(">{}", r.cap) } else { m.worst.to_string() },
-                    seeds.join(", ")
+                    seeds.join(", "),
+                    m.oracle.map_or("-".into(), |o| format!("{o:.1}"))
                 );
             }
             let _ = writeln!(s, "\nPer held-out generated map, against the shadowing adversary:\n");
