@@ -9,6 +9,9 @@ cargo build --release --locked -p adversar-cli
 # The page's plotting library (uPlot, from npm; web/package-lock.json). Without npm the page still
 # works and draws its training curves on a plain canvas.
 if [ ! -d web/node_modules/uplot ]; then
+  if ! command -v npm >/dev/null && command -v apt-get >/dev/null; then
+    apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm || true
+  fi
   if command -v npm >/dev/null; then
     (cd web && npm ci --no-audit --no-fund)
   else
