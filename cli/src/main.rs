@@ -49,7 +49,7 @@ fn main() -> std::process::ExitCode {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
-        Command::Reproduce(args) => reproduce::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),
     };

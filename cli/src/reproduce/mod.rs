@@ -3,21 +3,25 @@
 
 pub(crate) mod figures;
 mod general;
+mod piece;
 mod plan;
 mod pretrained;
 mod results;
 mod run;
+mod slurm;
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
 use adversar::ObsMode;
 use adversar::train::Case;
 use anyhow::{Context, Result};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
 
 use crate::cmd_train::PresetArg;
+use piece::{COLLECT, Piece};
 
 /// Options of `adversar reproduce`.
 #[derive(Debug, Args)]
@@ -60,6 +64,48 @@ pub struct ReproduceArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+    /// Carry out one piece of the plan and stop (what each Slurm task runs): `baselines_seed_N`,
+    /// `case_<i|ii|iii|iv>_seed_N`, `general_seed_N`, or `collect` to write the results from the
+    /// finished pieces. `--out` must already hold the plan's `plan.json`.
+    #[arg(long, value_name = "ID", conflicts_with = "slurm")]
+    piece: Option<String>,
+    /// With `--piece`: train only; the evaluation runs later (case II waits for case IV's adversary).
+    #[arg(long, requires = "piece")]
+    train_only: bool,
+    /// Show which pieces of the Slurm submission in `--out` are done, running, queued or failed.
+    #[arg(long, conflicts_with_all = ["slurm", "piece"])]
+    status: bool,
+    #[command(flatten)]
+    slurm: slurm::SlurmArgs,
+}
+
+impl ReproduceArgs {
+    /// The options that make the plan, as a task passes them on (`maps_from` already resolved).
+    fn plan_args(&self, maps_from: Option<&std::path::Path>) -> Result<Vec<String>> {
+        let name = |v: Option<clap::builder::PossibleValue>| v.map(|v| v.get_name().to_owned()).unwrap_or_default();
+        let mut args = vec![
+            "--cases".into(),
+            self.cases.clone(),
+            "--seeds".into(),
+            self.seeds.to_string(),
+            "--preset".into(),
+            name(self.preset.to_possible_value()),
+            "--observation".into(),
+            name(self.observation.to_possible_value()),
+            "--cap".into(),
+            self.cap.to_string(),
+        ];
+        if let Some(steps) = self.steps {
+            args.extend(["--steps".into(), steps.to_string()]);
+        }
+        if let Some(dir) = maps_from {
+            args.extend(["--maps-from".into(), std::path::absolute(dir)?.display().to_string()]);
+        }
+        if self.no_general {
+            args.push("--no-general".into());
+        }
+        Ok(args)
+    }
 }
 
 /// The observation of the case policies, as `--observation` names it.
@@ -84,9 +130,13 @@ impl From<ObservationArg> for ObsMode {
     }
 }
 
-/// Runs the reproduction.
-pub fn run(args: &ReproduceArgs) -> Result<()> {
+/// Runs the reproduction: here, as Slurm jobs, one piece of it, or the status of a submission.
+pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let start = Instant::now();
+    if args.status {
+        slurm::status(&args.out)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     if args.pretrained.is_some() && args.observation == ObservationArg::Local {
         anyhow::bail!(
             "--pretrained ships the case policies of the reference or the memory observation; \
@@ -137,17 +187,67 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         },
         &repo,
     )?;
+    if args.slurm.slurm {
+        plan.claim_out()?;
+        let mut collect = Vec::new();
+        if let Some(dest) = &args.pretrained {
+            collect.extend(["--pretrained".into(), std::path::absolute(dest)?.display().to_string()]);
+        }
+        slurm::submit(&plan, &args.slurm, args.plan_args(maps_from.as_deref())?, collect)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    if let Some(id) = &args.piece {
+        return run_piece(&plan, args, id, start);
+    }
     plan.claim_out()?;
     let multi = MultiProgress::new();
     if !run::execute(&plan, &multi, args.quiet, args.jobs)? {
-        return Ok(());
+        return Ok(ExitCode::SUCCESS);
     }
-    let partial = results::collect(&plan, start.elapsed().as_secs_f64(), Vec::new())?;
-    let figures = figures::draw(&plan, &partial)?;
-    let results = results::collect(&plan, start.elapsed().as_secs_f64(), figures)?;
+    finish(&plan, args, start)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--piece`: one piece of a plan whose folder is already bound to it (a Slurm task).
+fn run_piece(plan: &plan::Plan, args: &ReproduceArgs, id: &str, start: Instant) -> Result<ExitCode> {
+    if !plan.out.join(plan::PLAN_FILE).is_file() {
+        anyhow::bail!(
+            "{}: not there, so this task cannot see the folder the plan was submitted from; \
+             --out must be on a shared filesystem that every node mounts at the same path",
+            plan.out.join(plan::PLAN_FILE).display()
+        );
+    }
+    plan.claim_out()?;
+    if id == COLLECT {
+        let missing: Vec<String> =
+            Piece::all(plan).into_iter().filter(|p| !p.is_done(&plan.out)).map(|p| p.to_string()).collect();
+        if !missing.is_empty() {
+            anyhow::bail!("cannot collect the results: pieces {} are not done", missing.join(", "));
+        }
+        finish(plan, args, start)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+    let piece = Piece::parse(id)?;
+    if !Piece::all(plan).contains(&piece) {
+        anyhow::bail!("piece {piece} is not part of this plan (its cases, seeds and --no-general)");
+    }
+    if run::run_piece(plan, piece, args.train_only, args.quiet)? {
+        eprintln!("piece {piece} done in {:.0} s", start.elapsed().as_secs_f64());
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("piece {piece} interrupted: checkpoint written; running it again continues it");
+        Ok(ExitCode::from(slurm::INTERRUPTED_EXIT))
+    }
+}
+
+/// Writes the results, figures and (if asked) `pretrained/` from the finished pieces.
+fn finish(plan: &plan::Plan, args: &ReproduceArgs, start: Instant) -> Result<()> {
+    let partial = results::collect(plan, start.elapsed().as_secs_f64(), Vec::new())?;
+    let figures = figures::draw(plan, &partial)?;
+    let results = results::collect(plan, start.elapsed().as_secs_f64(), figures)?;
     results::write(&args.out, &results)?;
     if let Some(dest) = &args.pretrained {
-        let names = pretrained::export(&plan, &results, dest)?;
+        let names = pretrained::export(plan, &results, dest)?;
         eprintln!("shipped {} into {}", names.join(", "), dest.display());
     }
     eprintln!(

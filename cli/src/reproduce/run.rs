@@ -16,6 +16,7 @@ use indicatif::{MultiProgress, ProgressBar};
 use serde::{Deserialize, Serialize};
 
 use super::general::evaluate_general;
+use super::piece::Piece;
 use super::plan::{Plan, PlanMap, RunId, general_training};
 use crate::checkpoint;
 use crate::cmd_train::{MetricsFormat, Outcome, Run, drive, stop_flag};
@@ -54,26 +55,13 @@ pub struct Timing {
     pub resumed: bool,
 }
 
-/// One piece of training work: a case run or the map-general policy of a seed.
-#[derive(Debug, Clone, Copy)]
-enum Task {
-    Case(RunId),
-    General(u64),
-}
-
 /// Trains and evaluates everything in the plan that has no result file yet, `jobs` runs at a
 /// time: first every training run, seed by seed (each seed's case runs, then its map-general
 /// policy), then every evaluation (case II's needs case IV's trained adversary). Returns false
 /// when interrupted.
 pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool, jobs: usize) -> Result<bool> {
     let stop = stop_flag();
-    let mut tasks = Vec::new();
-    for &seed in &plan.seeds {
-        tasks.extend(plan.runs.iter().filter(|r| r.seed == seed).map(|id| Task::Case(*id)));
-        if plan.general.is_some() {
-            tasks.push(Task::General(seed));
-        }
-    }
+    let tasks: Vec<Piece> = Piece::all(plan).into_iter().filter(|p| !matches!(p, Piece::Baselines(_))).collect();
     let overall = bar(multi, quiet, (2 * tasks.len() + plan.seeds.len()) as u64);
     overall.set_style(
         indicatif::ProgressStyle::with_template("reproduce {bar:30} {pos}/{len} parts  elapsed {elapsed}  {msg}")
@@ -96,15 +84,42 @@ pub fn execute(plan: &Plan, multi: &MultiProgress, quiet: bool, jobs: usize) -> 
     }
     overall.set_message("evaluation");
     parallel(jobs, &tasks, |task| {
-        match task {
-            Task::Case(id) => evaluate_case(plan, *id)?,
-            Task::General(seed) => evaluate_general(plan, *seed)?,
-        }
+        evaluate_piece(plan, *task)?;
         overall.inc(1);
         Ok(true)
     })?;
     overall.finish_with_message("done");
     Ok(true)
+}
+
+/// Carries out one piece, as a Slurm array task does: trains it unless it is trained, then, unless
+/// `train_only`, evaluates it. Returns false when interrupted (the checkpoint is written).
+pub fn run_piece(plan: &Plan, piece: Piece, train_only: bool, quiet: bool) -> Result<bool> {
+    if let Piece::Baselines(seed) = piece {
+        baselines(plan, seed)?;
+        return Ok(true);
+    }
+    if !train_task(plan, piece, &MultiProgress::new(), quiet, &stop_flag())? {
+        return Ok(false);
+    }
+    if train_only {
+        return Ok(true);
+    }
+    if let Some(need) = piece.needs().filter(|n| !n.is_trained(&plan.out)) {
+        anyhow::bail!(
+            "piece {piece}: its evaluation plays the trained adversary of piece {need}, which is not trained yet"
+        );
+    }
+    evaluate_piece(plan, piece)?;
+    Ok(true)
+}
+
+fn evaluate_piece(plan: &Plan, piece: Piece) -> Result<()> {
+    match piece {
+        Piece::Baselines(seed) => baselines(plan, seed),
+        Piece::Case(id) => evaluate_case(plan, id),
+        Piece::General(seed) => evaluate_general(plan, seed),
+    }
 }
 
 /// Runs `f` on every item, `jobs` items at a time; false once any call returns false.
@@ -133,9 +148,10 @@ fn parallel<T: Sync>(jobs: usize, items: &[T], f: impl Fn(&T) -> Result<bool> + 
 }
 
 /// Trains one task in its folder; false when interrupted.
-fn train_task(plan: &Plan, task: Task, multi: &MultiProgress, quiet: bool, stop: &AtomicBool) -> Result<bool> {
+fn train_task(plan: &Plan, task: Piece, multi: &MultiProgress, quiet: bool, stop: &AtomicBool) -> Result<bool> {
     let done = match task {
-        Task::Case(id) => {
+        Piece::Baselines(_) => true,
+        Piece::Case(id) => {
             let training = id.case.training(&plan.training_map().base(id.case)?)?;
             let run_bar = bar(multi, quiet, plan.train.total_steps);
             run_bar.set_prefix(format!("case {:<3} seed {}", id.case.name(), id.seed));
@@ -145,7 +161,7 @@ fn train_task(plan: &Plan, task: Task, multi: &MultiProgress, quiet: bool, stop:
             multi.remove(&run_bar);
             done
         }
-        Task::General(seed) => {
+        Piece::General(seed) => {
             let cfg = plan.general.clone().unwrap_or_else(|| plan.train.clone());
             let run_bar = bar(multi, quiet, cfg.total_steps);
             run_bar.set_prefix(format!("general  seed {seed}"));
@@ -285,6 +301,11 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
         std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
     }
     checkpoint::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
+}
+
+/// Writes `text` to `path`, atomically.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    checkpoint::write_atomic(path, text.as_bytes())
 }
 
 /// Reads a JSON file written by [`write_json`], if it is there and readable.

@@ -1,0 +1,120 @@
+//! The plan cut into pieces that run on their own: one seed's classical baselines, one case run,
+//! one map-general policy. A local run and a Slurm array task carry a piece out through the same
+//! functions; a piece is done when its result file is in the output folder.
+
+use std::fmt;
+use std::path::Path;
+
+use adversar::train::Case;
+use anyhow::{Result, bail};
+
+use super::plan::{Plan, RunId};
+use super::run::{EVAL_FILE, TIMING_FILE};
+
+/// One independently runnable part of the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Piece {
+    /// Random, nearest-unvisited and frontier on every map at one seed.
+    Baselines(u64),
+    /// One case run: trained, then evaluated on every map.
+    Case(RunId),
+    /// The map-general policy of one seed: trained, then tested on the held-out maps.
+    General(u64),
+}
+
+/// What `--piece collect` names: the results written from every finished piece.
+pub const COLLECT: &str = "collect";
+
+impl Piece {
+    /// Parses an id as [`fmt::Display`] writes it (`baselines_seed_0`, `case_iv_seed_1`, `general_seed_2`).
+    pub fn parse(id: &str) -> Result<Self> {
+        let Some((what, seed)) = id.rsplit_once("_seed_") else {
+            bail!("piece `{id}`: expected baselines_seed_N, case_<i|ii|iii|iv>_seed_N, general_seed_N or {COLLECT}")
+        };
+        let seed: u64 = seed.parse().map_err(|_| anyhow::anyhow!("piece `{id}`: `{seed}` is not a seed number"))?;
+        Ok(match what {
+            "baselines" => Self::Baselines(seed),
+            "general" => Self::General(seed),
+            _ => match what.strip_prefix("case_") {
+                Some(case) => Self::Case(RunId { case: Case::parse(case)?, seed }),
+                None => bail!("piece `{id}`: `{what}` is not baselines, case_<i|ii|iii|iv> or general"),
+            },
+        })
+    }
+
+    /// Every piece of `plan`: each seed's baselines, case runs (case IV before case II) and
+    /// map-general policy.
+    pub fn all(plan: &Plan) -> Vec<Self> {
+        let mut pieces = Vec::new();
+        for &seed in &plan.seeds {
+            pieces.push(Self::Baselines(seed));
+            pieces.extend(plan.runs.iter().filter(|r| r.seed == seed).map(|id| Self::Case(*id)));
+            if plan.general.is_some() {
+                pieces.push(Self::General(seed));
+            }
+        }
+        pieces
+    }
+
+    /// The folder the piece trains in, if it trains.
+    fn run_dir(&self, out: &Path) -> Option<std::path::PathBuf> {
+        match self {
+            Self::Baselines(_) => None,
+            Self::Case(id) => Some(id.dir(out)),
+            Self::General(seed) => Some(out.join("runs").join(format!("general_seed_{seed}"))),
+        }
+    }
+
+    /// True when the piece's policy is trained (always for the baselines, which train nothing).
+    pub fn is_trained(&self, out: &Path) -> bool {
+        self.run_dir(out).is_none_or(|dir| dir.join("manifest.json").is_file() && dir.join(TIMING_FILE).is_file())
+    }
+
+    /// True when the piece's result file is written.
+    pub fn is_done(&self, out: &Path) -> bool {
+        match self {
+            Self::Baselines(seed) => out.join("baselines").join(format!("seed_{seed}.json")).is_file(),
+            _ => self.run_dir(out).is_some_and(|dir| dir.join(EVAL_FILE).is_file()),
+        }
+    }
+
+    /// The pieces whose trained policies this one's evaluation plays: case II plays case IV's adversary.
+    pub fn needs(&self) -> Option<Self> {
+        match self {
+            Self::Case(RunId { case: Case::Ii, seed }) => Some(Self::Case(RunId { case: Case::Iv, seed: *seed })),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for Piece {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Baselines(seed) => write!(f, "baselines_seed_{seed}"),
+            Self::Case(id) => write!(f, "case_{}_seed_{}", id.case.name().to_ascii_lowercase(), id.seed),
+            Self::General(seed) => write!(f, "general_seed_{seed}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_round_trip_and_bad_ids_say_what_is_expected() {
+        for piece in [
+            Piece::Baselines(0),
+            Piece::Case(RunId { case: Case::Ii, seed: 2 }),
+            Piece::Case(RunId { case: Case::Iv, seed: 0 }),
+            Piece::General(11),
+        ] {
+            assert_eq!(Piece::parse(&piece.to_string()).unwrap(), piece);
+        }
+        assert_eq!(Piece::parse("case_ii_seed_1").unwrap().needs().unwrap().to_string(), "case_iv_seed_1");
+        for bad in ["case_v_seed_0", "general_seed_x", "baselines", "trained_seed_0"] {
+            let msg = Piece::parse(bad).unwrap_err().to_string();
+            assert!(msg.contains(bad) || msg.contains("case"), "{bad}: {msg}");
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! `adversar reproduce --slurm` on a real Slurm cluster (`scripts/test-slurm.sh` starts a one-node
+//! one and runs these): the tiny pipeline gives the local run's results, also after a task is
+//! cancelled and the plan resubmitted, and after a task hits its time limit, checkpoints and
+//! requeues itself. Ignored by `cargo test` alone, which has no cluster.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A folder every task reaches (the test script gives one inside the checkout).
+fn base() -> PathBuf {
+    let dir =
+        std::env::var_os("ADVERSAR_SLURM_TEST_DIR").map_or_else(|| repo().join("target/slurm-test"), PathBuf::from);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn adversar(args: &[&str], out: &Path) -> Output {
+    let output = Command::new(env!("CARGO_BIN_EXE_adversar"))
+        .current_dir(repo())
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    eprintln!(
+        "$ adversar {} --out {}\n{}{}",
+        args.join(" "),
+        out.display(),
+        text(&output.stdout),
+        text(&output.stderr)
+    );
+    output
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn fresh(name: &str) -> PathBuf {
+    let out = base().join(name);
+    let _ = std::fs::remove_dir_all(&out);
+    out
+}
+
+const TINY: [&str; 8] = ["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--quiet"];
+
+/// The tiny pipeline run here, once, and its wall time.
+fn local_tiny() -> &'static (serde_json::Value, f64) {
+    static LOCAL: OnceLock<(serde_json::Value, f64)> = OnceLock::new();
+    LOCAL.get_or_init(|| {
+        let out = fresh("local");
+        let start = Instant::now();
+        assert!(adversar(&TINY, &out).status.success());
+        (results(&out), start.elapsed().as_secs_f64())
+    })
+}
+
+fn results(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
+}
+
+/// The learned and classical tables of two runs are the same, digit for digit.
+fn assert_same_tables(a: &serde_json::Value, b: &serde_json::Value) {
+    assert!(a["cases"].as_array().is_some_and(|c| !c.is_empty()), "no case table: {a}");
+    for key in ["cases", "baselines", "general"] {
+        assert_eq!(a[key], b[key], "`{key}` differs between the local run and the Slurm run");
+    }
+}
+
+/// This user's tasks in the queue (`id state`).
+fn queue() -> Vec<String> {
+    let out = Command::new("squeue").args(["--me", "-h", "-r", "-o", "%i %T"]).output().unwrap();
+    text(&out.stdout).lines().map(str::to_owned).collect()
+}
+
+/// Waits until the queue is empty, showing the status and the logs if it takes too long.
+fn wait_for_queue(out: &Path, limit: Duration) {
+    let start = Instant::now();
+    while !queue().is_empty() {
+        if start.elapsed() > limit {
+            adversar(&["reproduce", "--status"], out);
+            for log in std::fs::read_dir(out.join("slurm/logs")).unwrap() {
+                let log = log.unwrap().path();
+                eprintln!("--- {}\n{}", log.display(), std::fs::read_to_string(&log).unwrap_or_default());
+            }
+            panic!("the queue did not drain in {limit:?}: {:?}", queue());
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
+fn submit(args: &[&str], out: &Path) -> String {
+    let output = adversar(args, out);
+    assert!(output.status.success(), "the submission failed");
+    text(&output.stdout)
+}
+
+#[test]
+#[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
+fn the_tiny_pipeline_through_slurm_gives_the_local_results() {
+    let (local, local_s) = local_tiny();
+    let out = fresh("slurm");
+    let start = Instant::now();
+    let printed = submit(&[&TINY[..], &["--slurm", "--cpus-per-task", "1"]].concat(), &out);
+    assert!(printed.contains("submitted pieces as job") && printed.contains("6 task(s)"), "{printed}");
+    assert!(printed.contains("submitted case_ii") && printed.contains("submitted collect"), "{printed}");
+    wait_for_queue(&out, Duration::from_secs(600));
+    let slurm_s = start.elapsed().as_secs_f64();
+    assert_same_tables(local, &results(&out));
+    let status = adversar(&["reproduce", "--status"], &out);
+    let shown = text(&status.stdout);
+    assert!(shown.contains("8 tasks: 8 done, 0 running, 0 queued, 0 failed"), "{shown}");
+    let again = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
+    assert!(again.contains("nothing to submit"), "{again}");
+    println!(
+        "slurm overhead: the tiny pipeline took {local_s:.0} s here and {slurm_s:.0} s through the one-node \
+         cluster (1 CPU per task), {:.2}x",
+        slurm_s / local_s
+    );
+}
+
+#[test]
+#[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
+fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
+    let (local, _) = local_tiny();
+    let out = fresh("cancelled");
+    let printed = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
+    let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap().to_owned();
+    // Task 1 is case IV's training run: cancel it while it runs.
+    let task = format!("{job}_1");
+    let start = Instant::now();
+    while !queue().contains(&format!("{task} RUNNING")) {
+        assert!(start.elapsed() < Duration::from_secs(300), "{task} never ran: {:?}", queue());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(Command::new("scancel").arg(&task).status().unwrap().success());
+    wait_for_queue(&out, Duration::from_secs(600));
+    let status = text(&adversar(&["reproduce", "--status"], &out).stdout);
+    let line = status.lines().find(|l| l.starts_with("case_iv_seed_0 ")).unwrap();
+    assert!(line.contains("failed") && line.contains(&format!("pieces_{job}_1.log")), "{status}");
+    assert!(status.contains("resubmit what is missing"), "{status}");
+
+    let again = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
+    assert!(again.contains("submitted pieces as job") && again.contains(": 1 task(s)"), "only case IV again: {again}");
+    wait_for_queue(&out, Duration::from_secs(600));
+    assert_same_tables(local, &results(&out));
+}
+
+#[test]
+#[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
+fn a_task_at_its_time_limit_checkpoints_requeues_and_finishes_the_same() {
+    // Case IV alone, long enough that a one-minute limit (warned 30 s before) cuts its training.
+    let plan =
+        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "24000", "--cap", "500", "--quiet"];
+    let out = fresh("time-limit");
+    submit(&[&plan[..], &["--slurm", "--time", "1"]].concat(), &out);
+    let here = fresh("time-limit-local");
+    let local = adversar(&plan, &here);
+    assert!(local.status.success());
+    wait_for_queue(&out, Duration::from_secs(900));
+    let logs: String = std::fs::read_dir(out.join("slurm/logs"))
+        .unwrap()
+        .map(|l| std::fs::read_to_string(l.unwrap().path()).unwrap_or_default())
+        .collect();
+    assert!(logs.contains("checkpoint written before the time limit; requeueing task"), "{logs}");
+    assert!(logs.contains("restart 1"), "the task ran again after its requeue: {logs}");
+    let timing: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs/case_iv_seed_0/timing.json")).unwrap()).unwrap();
+    assert_eq!(timing["resumed"], true, "{timing}");
+    assert_same_tables(&results(&here), &results(&out));
+}
