@@ -10,7 +10,7 @@ use std::time::{Instant, SystemTime};
 use anyhow::{Context, Result, bail};
 
 /// The file wasm-bindgen writes for the facade; its age decides staleness.
-const BUNDLE_WASM: &str = "adversar_wasm_bg.wasm";
+pub const BUNDLE_WASM: &str = "adversar_wasm_bg.wasm";
 
 /// The cargo profile of the bundle (root `Cargo.toml`: release with whole-program LTO).
 const PROFILE: &str = "wasm-bundle";

@@ -5,8 +5,13 @@
 //! the canonical result must still lie inside that folder, so `..`, encoded dots and symlinks out
 //! cannot reach other files. `/maps/index.json` (the map files) and `/pretrained/index.json` (the
 //! policy folders, those with a `manifest.json`) are generated listings.
+//!
+//! A file goes out gzip-encoded (`gzip.rs`) when the request's `Accept-Encoding` allows it and the
+//! compressed bytes are fewer; `adversar bench wasm` counts the page's download through
+//! [`Site::reply`], the same path a request takes.
 
 pub(crate) mod build;
+mod gzip;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -41,8 +46,12 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
         Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
     let port = server.server_addr().to_ip().map(|a| a.port()).unwrap_or(args.port);
     // The browser tests wait for this exact line.
+    let site = Site::new(&root)?;
+    // The bundle is the largest file: compressed before the first request, so the first page
+    // load does not wait for it.
+    let _ = site.gzip.get(&build::pkg_dir(&root).join(build::BUNDLE_WASM));
     println!("serving http://127.0.0.1:{port}/");
-    serve(&server, &Site::new(&root)?);
+    serve(&server, &site);
     Ok(ExitCode::SUCCESS)
 }
 
@@ -60,20 +69,57 @@ pub(crate) fn find_root(given: Option<PathBuf>) -> Result<PathBuf> {
     Ok(root)
 }
 
-/// The folders a request may read from, canonicalised once.
-struct Site {
+/// The folders a request may read from, canonicalised once, and the files compressed so far.
+pub(crate) struct Site {
     web: PathBuf,
     maps: Option<PathBuf>,
     pretrained: Option<PathBuf>,
+    gzip: gzip::Cache,
+}
+
+/// What is sent for a request path: status, MIME type, body, and whether the body is gzip.
+pub(crate) struct Reply {
+    pub status: u16,
+    pub mime: &'static str,
+    pub body: Vec<u8>,
+    pub gzip: bool,
 }
 
 impl Site {
-    fn new(root: &Path) -> Result<Self> {
+    /// The site of the checkout at `root` (`web/` must exist; `maps/` and `pretrained/` may not).
+    pub(crate) fn new(root: &Path) -> Result<Self> {
         Ok(Self {
             web: root.join("web").canonicalize()?,
             maps: root.join("maps").canonicalize().ok(),
             pretrained: root.join("pretrained").canonicalize().ok(),
+            gzip: gzip::Cache::default(),
         })
+    }
+
+    /// The reply to a GET of `url`; a file is gzip-encoded when `gzip_ok` and that is smaller.
+    pub(crate) fn reply(&self, url: &str, gzip_ok: bool) -> Reply {
+        let not_found =
+            Reply { status: 404, mime: "text/plain; charset=utf-8", body: b"not found\n".to_vec(), gzip: false };
+        match self.route(url) {
+            Route::File(path) => {
+                let Ok(plain) = std::fs::read(&path) else { return not_found };
+                let mime = mime_type(&path);
+                if gzip_ok
+                    && let Ok(packed) = self.gzip.get(&path)
+                    && packed.len() < plain.len()
+                {
+                    return Reply { status: 200, mime, body: packed, gzip: true };
+                }
+                Reply { status: 200, mime, body: plain, gzip: false }
+            }
+            Route::Listing(names) => Reply {
+                status: 200,
+                mime: "application/json",
+                body: serde_json::to_vec(&names).unwrap_or_default(),
+                gzip: false,
+            },
+            Route::NotFound => not_found,
+        }
     }
 
     /// What a request path maps to.
@@ -213,17 +259,21 @@ fn answer(request: Request, site: &Site) -> std::io::Result<()> {
             "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:",
         ),
     ];
-    let (status, mime, body) = match site.route(request.url()) {
-        Route::File(path) => match std::fs::read(&path) {
-            Ok(bytes) => (200, mime_type(&path), bytes),
-            Err(_) => (404, "text/plain; charset=utf-8", b"not found\n".to_vec()),
-        },
-        Route::Listing(names) => (200, "application/json", serde_json::to_vec(&names).unwrap_or_default()),
-        Route::NotFound => (404, "text/plain; charset=utf-8", b"not found\n".to_vec()),
-    };
-    let mut response = Response::from_data(body).with_status_code(status).with_header(header("Content-Type", mime));
+    let gzip_ok = request
+        .headers()
+        .iter()
+        .filter(|h| h.field.equiv("Accept-Encoding"))
+        .any(|h| gzip::accepts_gzip(h.value.as_str()));
+    let reply = site.reply(request.url(), gzip_ok);
+    let mut response =
+        Response::from_data(reply.body).with_status_code(reply.status).with_header(header("Content-Type", reply.mime));
     for h in common {
         response = response.with_header(h);
+    }
+    // A file's reply depends on the request's encoding, so caches must key on it.
+    response = response.with_header(header("Vary", "Accept-Encoding"));
+    if reply.gzip {
+        response = response.with_header(header("Content-Encoding", "gzip"));
     }
     request.respond(response)
 }

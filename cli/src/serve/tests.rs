@@ -1,4 +1,4 @@
-//! Tests of routing, path traversal and MIME types, against a real server on a free port.
+//! Tests of routing, path traversal, MIME types and gzip encoding, against a real server on a free port.
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
@@ -67,11 +67,36 @@ fn symlinks_out_of_the_site_are_refused() {
 }
 
 fn get(port: u16, path: &str) -> String {
+    let (head, body) = get_with(port, path, "");
+    head + &String::from_utf8(body).unwrap()
+}
+
+/// The response's head (status line and headers, up to the blank line) and its body bytes.
+fn get_with(port: u16, path: &str, headers: &str) -> (String, Vec<u8>) {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
-    write!(stream, "GET {path} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").unwrap();
-    let mut text = String::new();
-    stream.read_to_string(&mut text).unwrap();
-    text
+    write!(stream, "GET {path} HTTP/1.1\r\nHost: localhost\r\n{headers}Connection: close\r\n\r\n").unwrap();
+    let mut bytes = Vec::new();
+    stream.read_to_end(&mut bytes).unwrap();
+    let end = bytes.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
+    let body = bytes.split_off(end);
+    let head = String::from_utf8(bytes).unwrap();
+    // tiny_http sends bodies of 32 KiB and more in chunks.
+    let body = if head.contains("Transfer-Encoding: chunked") { unchunk(&body) } else { body };
+    (head, body)
+}
+
+/// The data of a chunked body (`<hex size>\r\n<data>\r\n` ... `0\r\n\r\n`).
+fn unchunk(mut rest: &[u8]) -> Vec<u8> {
+    let mut data = Vec::new();
+    loop {
+        let line = rest.windows(2).position(|w| w == b"\r\n").unwrap();
+        let size = usize::from_str_radix(std::str::from_utf8(&rest[..line]).unwrap().trim(), 16).unwrap();
+        if size == 0 {
+            return data;
+        }
+        data.extend_from_slice(&rest[line + 2..line + 2 + size]);
+        rest = &rest[line + 2 + size + 2..];
+    }
 }
 
 #[test]
@@ -90,5 +115,36 @@ fn serves_with_mime_types_over_http() {
     assert!(evil.starts_with("HTTP/1.1 404") && !evil.contains("do not serve"), "{evil}");
     let evil = get(port, "/%2e%2e/secret.txt");
     assert!(evil.starts_with("HTTP/1.1 404") && !evil.contains("do not serve"), "{evil}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn gzip_when_accepted_and_smaller_plain_otherwise() {
+    let dir = site_dir();
+    // A bundle-like file that compresses well, as the real wasm does (about 5x).
+    let wasm: Vec<u8> = (0..64 * 1024).map(|i| (i % 251) as u8 / 4).collect();
+    std::fs::write(dir.join("web/pkg/adversar_wasm_bg.wasm"), &wasm).unwrap();
+    let server = Server::http("127.0.0.1:0").unwrap();
+    let port = server.server_addr().to_ip().unwrap().port();
+    let site = Site::new(&dir).unwrap();
+    std::thread::spawn(move || serve(&server, &site));
+    let browser = "Accept-Encoding: gzip, deflate, br, zstd\r\n";
+
+    let (head, body) = get_with(port, "/pkg/adversar_wasm_bg.wasm", browser);
+    assert!(head.starts_with("HTTP/1.1 200") && head.contains("Content-Encoding: gzip"), "{head}");
+    assert!(head.contains("Content-Type: application/wasm") && head.contains("Vary: Accept-Encoding"), "{head}");
+    assert!(body.len() < wasm.len() / 4, "{} bytes", body.len());
+    let mut decoded = Vec::new();
+    flate2::read::GzDecoder::new(body.as_slice()).read_to_end(&mut decoded).unwrap();
+    assert!(decoded == wasm, "the gzip body does not decode to the file");
+
+    for plain in ["", "Accept-Encoding: identity\r\n", "Accept-Encoding: gzip;q=0, br\r\n"] {
+        let (head, body) = get_with(port, "/pkg/adversar_wasm_bg.wasm", plain);
+        assert!(head.starts_with("HTTP/1.1 200") && !head.contains("Content-Encoding"), "{plain}: {head}");
+        assert!(body == wasm, "{plain}: the plain body is not the file");
+    }
+    // A file gzip would make larger goes out as it is.
+    let (head, body) = get_with(port, "/main.js", browser);
+    assert!(!head.contains("Content-Encoding") && body == b"export {}", "{head}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
