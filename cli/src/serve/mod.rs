@@ -45,11 +45,11 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let server =
         Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
     let port = server.server_addr().to_ip().map(|a| a.port()).unwrap_or(args.port);
-    // The browser tests wait for this exact line.
     let site = Site::new(&root)?;
     // The bundle is the largest file: compressed before the first request, so the first page
-    // load does not wait for it.
+    // load does not wait for it (if this fails, a request tries again and falls back to the plain file).
     let _ = site.gzip.get(&build::pkg_dir(&root).join(build::BUNDLE_WASM));
+    // The browser tests wait for this exact line.
     println!("serving http://127.0.0.1:{port}/");
     serve(&server, &site);
     Ok(ExitCode::SUCCESS)
