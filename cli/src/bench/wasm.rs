@@ -6,6 +6,10 @@
 //! is built for wasm32 and given Node glue in `out/bench-wasm/`; the page bundle is `web/pkg/`,
 //! built as `adversar serve` builds it. The time from page open to the first frame is measured in
 //! the browser tests (`scripts/test-browser.sh` prints it), which own a browser.
+//!
+//! The bundle's size is given twice: the bytes on disk, and the bytes a visitor downloads, each
+//! file's reply from `adversar serve`'s own code to a browser that accepts gzip. The 5 MB target
+//! is checked against the download, since a page's budget is what it costs to fetch.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -17,6 +21,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use serde::{Deserialize, Serialize};
 
+use crate::serve::Site;
 use crate::serve::build::{self, Glue};
 
 const CHILD_ENV: &str = "ADVERSAR_BENCH_WASM_CHILD";
@@ -118,11 +123,47 @@ fn in_node(root: &Path, args: &WasmArgs) -> anyhow::Result<Figures> {
     super::last_json(&String::from_utf8_lossy(&out.stdout))
 }
 
-fn size_of(path: &Path) -> u64 {
-    std::fs::read_dir(path).map_or_else(
-        |_| std::fs::metadata(path).map_or(0, |m| m.len()),
-        |entries| entries.flatten().map(|e| size_of(&e.path())).sum(),
-    )
+/// Bytes of some served files: as stored, and as sent to a browser that accepts gzip.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+struct Size {
+    raw: u64,
+    sent: u64,
+}
+
+impl std::ops::Add for Size {
+    type Output = Self;
+    fn add(self, other: Self) -> Self {
+        Self { raw: self.raw + other.raw, sent: self.sent + other.sent }
+    }
+}
+
+/// The files at or below `path` under `root`, as paths relative to `root` joined with `/`.
+fn files_below(root: &Path, path: &str) -> Vec<String> {
+    let full = root.join(path);
+    match std::fs::read_dir(&full) {
+        Ok(entries) => {
+            let mut names: Vec<String> = entries.flatten().filter_map(|e| e.file_name().into_string().ok()).collect();
+            names.sort();
+            names.iter().flat_map(|n| files_below(root, &format!("{path}/{n}"))).collect()
+        }
+        Err(_) if full.is_file() => vec![path.to_owned()],
+        Err(_) => Vec::new(),
+    }
+}
+
+/// The size of the files at or below `path` (under `web/` they are served from the site's root),
+/// each sent through [`Site::reply`] as a gzip-accepting browser would get it.
+fn served_size(site: &Site, root: &Path, path: &str) -> anyhow::Result<Size> {
+    let mut size = Size::default();
+    for file in files_below(root, path) {
+        let url = format!("/{}", file.strip_prefix("web/").unwrap_or(&file));
+        let reply = site.reply(&url, true);
+        if reply.status != 200 {
+            bail!("adversar serve answers {} to {url}", reply.status);
+        }
+        size = size + Size { raw: std::fs::metadata(root.join(&file))?.len(), sent: reply.body.len() as u64 };
+    }
+    Ok(size)
 }
 
 /// Runs the benchmark.
@@ -137,10 +178,12 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
     let wasm = in_node(&root, &args)?;
     let native: Figures = super::one_thread_child(CHILD_ENV, "native benchmark")?;
     build::ensure_bundle(&root)?;
-    let pkg = build::pkg_dir(&root);
-    let bundle = size_of(&pkg.join("adversar_wasm_bg.wasm"));
-    let glue = size_of(&pkg.join("adversar_wasm.js"));
-    let pretrained = size_of(&root.join("pretrained"));
+    let site = Site::new(&root)?;
+    let bundle = served_size(&site, &root, &format!("web/pkg/{}", build::BUNDLE_WASM))?;
+    let glue = served_size(&site, &root, "web/pkg/adversar_wasm.js")?;
+    let pretrained = served_size(&site, &root, "pretrained")?;
+    let total = bundle + glue + pretrained;
+    let met = total.sent <= TARGET_BUNDLE_BYTES;
     let rows = [
         (
             "environment, steps/s",
@@ -176,6 +219,10 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
             "bundle_wasm_bytes": bundle,
             "bundle_js_bytes": glue,
             "pretrained_bytes": pretrained,
+            "total_bytes": total,
+            "target_bytes": TARGET_BUNDLE_BYTES,
+            "target_checked_against": "sent",
+            "target_met": met,
         });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
@@ -197,14 +244,31 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
         };
         println!("{what:<36} {n:>12.3} {w:>12.3} {ratio:>13.2}x  {verdict}");
     }
-    let total = bundle + glue + pretrained;
+    let mb = |b: u64| b as f64 / 1e6;
+    let kb = |b: u64| b as f64 / 1e3;
     println!(
-        "bundle: {:.2} MB wasm (candle included) + {:.0} KB JS glue + {:.2} MB pretrained = {:.2} MB; target <= 5 MB: {}",
-        bundle as f64 / 1e6,
-        glue as f64 / 1e3,
-        pretrained as f64 / 1e6,
-        total as f64 / 1e6,
-        if total <= TARGET_BUNDLE_BYTES { "met" } else { "NOT met" }
+        "bundle on disk: {:.2} MB wasm (candle included) + {:.0} KB JS glue + {:.2} MB pretrained = {:.2} MB \
+         ({} 5 MB uncompressed)",
+        mb(bundle.raw),
+        kb(glue.raw),
+        mb(pretrained.raw),
+        mb(total.raw),
+        if total.raw <= TARGET_BUNDLE_BYTES { "within" } else { "over" }
+    );
+    println!(
+        "bundle downloaded (gzip, as adversar serve sends it): {:.2} MB wasm + {:.0} KB JS glue \
+         + {:.2} MB pretrained = {:.2} MB; target <= 5 MB: {}",
+        mb(bundle.sent),
+        kb(glue.sent),
+        mb(pretrained.sent),
+        mb(total.sent),
+        if met { "met" } else { "NOT met" }
+    );
+    println!(
+        "the 5 MB target is checked against the download: a page's budget is what a visitor fetches \
+         (all of pretrained/ is counted, though the page fetches a policy's weights only when one is chosen); \
+         the browser still compiles {:.2} MB of wasm",
+        mb(bundle.raw)
     );
     println!("time from page open to first frame: printed by scripts/test-browser.sh (a browser measures it)");
     Ok(())
