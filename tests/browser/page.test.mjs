@@ -2,7 +2,8 @@
 // wall, place agents and a target by clicking, run the nearest-unvisited baseline until the
 // target is found, reopen the share link, evaluate in the worker, train in the worker while the
 // page keeps drawing, import a broken map; play pretrained policies, compare two policies, and
-// check that the page offers exactly the policies in pretrained/.
+// check that the page offers exactly the policies in pretrained/ and that the bundle and the
+// weights come gzip-encoded.
 //
 // Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets
 // both. Screenshots are written to SCREENSHOT_DIR.
@@ -33,6 +34,8 @@ let profile;
 const consoleErrors = [];
 /** Requests to anywhere but the served page: the page must load nothing from outside. */
 const foreignRequests = [];
+/** The `Content-Encoding` each served path came with (the last response for it), '' for none. */
+const encodings = new Map();
 
 function freePort() {
   return new Promise((resolve, reject) => {
@@ -86,6 +89,10 @@ async function openPage(url) {
   page.on('request', (request) => {
     const u = request.url();
     if (!u.startsWith(baseUrl) && !u.startsWith('blob:') && !u.startsWith('data:')) foreignRequests.push(u);
+  });
+  page.on('response', (response) => {
+    const u = response.url();
+    if (u.startsWith(baseUrl)) encodings.set(new URL(u).pathname, response.headers()['content-encoding'] ?? '');
   });
   await page.goto(url);
   await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
@@ -470,6 +477,14 @@ test('every pretrained policy plays a map it can play; the searchers find every 
     });
   }
   await page.close();
+});
+
+test('the wasm bundle and the policy weights the page fetched came gzip-encoded', () => {
+  // The page became ready, so the browser decoded and compiled the gzip bundle it was sent.
+  assert.equal(encodings.get('/pkg/adversar_wasm_bg.wasm'), 'gzip');
+  const weights = [...encodings].filter(([path]) => path.endsWith('/policy.safetensors'));
+  assert.ok(weights.length > 0, 'the earlier tests fetched policy weights');
+  for (const [path, encoding] of weights) assert.equal(encoding, 'gzip', path);
 });
 
 test('no console errors and nothing loaded from outside localhost', () => {
