@@ -42,5 +42,8 @@ scripts/test-wasm.sh
 step "browser tests in headless Chromium (the page, clicked)"
 scripts/test-browser.sh
 
+step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time limit)"
+scripts/test-slurm.sh
+
 echo
 echo "all checks passed"

@@ -63,9 +63,12 @@ pub fn read(out: &Path) -> Result<Option<Files>> {
     Ok(Some(files))
 }
 
-/// Writes one file atomically: a temporary sibling, then rename.
+/// Writes one file atomically: a temporary sibling of this process's own, then rename (so two
+/// processes writing the same file never share the temporary one).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
+    let mut name = path.file_name().unwrap_or_default().to_owned();
+    name.push(format!(".tmp.{}", std::process::id()));
+    let tmp = path.with_file_name(name);
     let mut f = std::fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
     f.write_all(bytes).and_then(|()| f.sync_all()).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot rename into {}", path.display()))?;

@@ -62,14 +62,27 @@ fn local_tiny() -> &'static (serde_json::Value, f64) {
 }
 
 fn results(out: &Path) -> serde_json::Value {
+    if !out.join("results.json").is_file() && out.join("slurm/logs").is_dir() {
+        dump(out);
+        panic!("{}: no results.json", out.display());
+    }
     serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap()
 }
 
 /// The learned and classical tables of two runs are the same, digit for digit.
 fn assert_same_tables(a: &serde_json::Value, b: &serde_json::Value) {
     assert!(a["cases"].as_array().is_some_and(|c| !c.is_empty()), "no case table: {a}");
+    let tables = |v: &serde_json::Value| {
+        let mut v = v.clone();
+        // How long the map-general policy trained is a time, not a result.
+        if let Some(general) = v["general"].as_object_mut() {
+            general.remove("train_seconds");
+        }
+        v
+    };
+    let (a, b) = (tables(a), tables(b));
     for key in ["cases", "baselines", "general"] {
-        assert_eq!(a[key], b[key], "`{key}` differs between the local run and the Slurm run");
+        assert!(a[key] == b[key], "`{key}` differs between the local run and the Slurm run:\n{}\n{}", a[key], b[key]);
     }
 }
 
@@ -84,14 +97,19 @@ fn wait_for_queue(out: &Path, limit: Duration) {
     let start = Instant::now();
     while !queue().is_empty() {
         if start.elapsed() > limit {
-            adversar(&["reproduce", "--status"], out);
-            for log in std::fs::read_dir(out.join("slurm/logs")).unwrap() {
-                let log = log.unwrap().path();
-                eprintln!("--- {}\n{}", log.display(), std::fs::read_to_string(&log).unwrap_or_default());
-            }
+            dump(out);
             panic!("the queue did not drain in {limit:?}: {:?}", queue());
         }
         std::thread::sleep(Duration::from_millis(500));
+    }
+}
+
+/// The submission's status and every log, for a failure's message.
+fn dump(out: &Path) {
+    adversar(&["reproduce", "--status"], out);
+    for log in std::fs::read_dir(out.join("slurm/logs")).unwrap() {
+        let log = log.unwrap().path();
+        eprintln!("--- {}\n{}", log.display(), std::fs::read_to_string(&log).unwrap_or_default());
     }
 }
 
@@ -155,11 +173,12 @@ fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
 #[test]
 #[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
 fn a_task_at_its_time_limit_checkpoints_requeues_and_finishes_the_same() {
-    // Case IV alone, long enough that a one-minute limit (warned 30 s before) cuts its training.
+    // Case IV alone, long enough (about 100 s on one idle thread) that a two-minute limit, warned 30 s
+    // before it (so 60-90 s in: Slurm looks every 30 s), cuts its training.
     let plan =
-        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "24000", "--cap", "500", "--quiet"];
+        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "45000", "--cap", "500", "--quiet"];
     let out = fresh("time-limit");
-    submit(&[&plan[..], &["--slurm", "--time", "1"]].concat(), &out);
+    submit(&[&plan[..], &["--slurm", "--time", "2"]].concat(), &out);
     let here = fresh("time-limit-local");
     let local = adversar(&plan, &here);
     assert!(local.status.success());

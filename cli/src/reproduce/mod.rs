@@ -217,7 +217,7 @@ fn run_piece(plan: &plan::Plan, args: &ReproduceArgs, id: &str, start: Instant) 
             plan.out.join(plan::PLAN_FILE).display()
         );
     }
-    plan.claim_out()?;
+    plan.check_out()?;
     if id == COLLECT {
         let missing: Vec<String> =
             Piece::all(plan).into_iter().filter(|p| !p.is_done(&plan.out)).map(|p| p.to_string()).collect();

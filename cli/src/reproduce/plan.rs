@@ -204,6 +204,13 @@ impl Plan {
     /// one already there, so that resuming never mixes runs made with other settings in one table.
     /// Seeds and cases may grow between invocations; the settings may not.
     pub fn claim_out(&self) -> Result<()> {
+        let settings = self.check_out()?;
+        super::run::write_json(&self.out.join(PLAN_FILE), &settings)
+    }
+
+    /// Checks the output folder's `plan.json`, if any, against this plan, and returns the
+    /// settings to record; writes nothing (tasks running side by side only read it).
+    pub fn check_out(&self) -> Result<serde_json::Value> {
         let path = self.out.join(PLAN_FILE);
         let mut now = serde_json::to_value(self.settings())?;
         if let Ok(text) = std::fs::read_to_string(&path) {
@@ -224,7 +231,7 @@ impl Plan {
                 }
             }
         }
-        super::run::write_json(&path, &now)
+        Ok(now)
     }
 }
 

@@ -230,8 +230,9 @@ pub fn options(
     let mut lead = SIGNAL_LEAD_S;
     if let Some(t) = time {
         let seconds = time_seconds(t)?;
-        // The warning must come inside the limit: half of a short one.
-        lead = lead.min(seconds / 2).max(1);
+        // Slurm looks at time limits about every 30 s, so the warning can come up to that much
+        // before it is due; a quarter of a short limit still leaves the run most of its time.
+        lead = lead.min(seconds / 4).max(1);
         options.push(format!("--time={t}"));
     }
     if let Some(m) = mem {

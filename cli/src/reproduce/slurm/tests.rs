@@ -116,8 +116,8 @@ fn time_limits_and_options_are_checked_in_plain_words() {
         let msg = script::time_seconds(bad).unwrap_err().to_string();
         assert!(msg.contains("--time"), "{bad}: {msg}");
     }
-    // A one-minute limit is warned half-way, not 120 s before (which would be before it started).
-    let (_, lead) = script::options(None, 1, Some("1"), None, &[]).unwrap();
+    // A two-minute limit is warned 30 s before it, not 120 s (which would be when it starts).
+    let (_, lead) = script::options(None, 1, Some("2"), None, &[]).unwrap();
     assert_eq!(lead, 30);
     let msg = script::options(None, 1, None, None, &["qos=long".into()]).unwrap_err().to_string();
     assert!(msg.contains("--sbatch-arg") && msg.contains("qos=long"), "{msg}");
