@@ -208,6 +208,27 @@ fn table(name: &str, reports: &[EvalReport], cfg: &EvalConfig) -> String {
         let cells: Vec<String> = r.oracle.iter().map(|f| f.map_or("-".into(), |f| f.to_string())).collect();
         out.push_str(&format!("  {:<20} {}\n", "oracle bound", cells.join(" ")));
     }
+    out.push_str(&format!(
+        "\nfailure modes (held = a searcher stood still beside an adversary for {} steps or more; stalled = \
+         otherwise no new cell for {} steps or more):\n",
+        adversar::diagnose::HELD_STEPS,
+        adversar::diagnose::STALL_STEPS
+    ));
+    for r in reports {
+        let with = |mode| {
+            let k: Vec<String> = (0..r.diagnoses.len())
+                .filter(|&k| r.diagnoses[k].mode() == Some(mode))
+                .map(|k| k.to_string())
+                .collect();
+            if k.is_empty() { "none".to_owned() } else { format!("{} (instantiations {})", k.len(), k.join(" ")) }
+        };
+        out.push_str(&format!(
+            "  {:<20} held {}, stalled {}\n",
+            r.cooperative,
+            with(adversar::diagnose::FailureMode::HeldByAdversary),
+            with(adversar::diagnose::FailureMode::StalledInPocket)
+        ));
+    }
     out.push_str(
         "\n* the reference code's counter (SPEC 3.6) sums steps over all instantiations; shown so the\n  paper's numbers can be read both ways. Flow time here is per instantiation (DECISIONS).\n",
     );

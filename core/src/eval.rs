@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::baseline::Policy;
+use crate::diagnose::{Diagnosis, Tracker};
 use crate::env::{Action, Env};
 use crate::oracle::oracle_flow_time;
 use crate::rng::{self, Rng};
@@ -86,6 +87,9 @@ pub struct EvalReport {
     pub mean_oracle: Option<f64>,
     /// The recorded episode, when `config.record` asked for one.
     pub trajectory: Option<Trajectory>,
+    /// Per instantiation: its longest stall and its longest hold by an adversary (`diagnose`).
+    #[serde(default)]
+    pub diagnoses: Vec<Diagnosis>,
 }
 
 /// Plays `cfg.envs` instantiations of `scenario` with `coop` driving the cooperative agents and
@@ -114,13 +118,17 @@ pub fn evaluate(
     let mut flow_times = Vec::with_capacity(cfg.envs);
     let mut oracle = Vec::with_capacity(cfg.envs);
     let mut trajectory = None;
+    let mut diagnoses = Vec::with_capacity(cfg.envs);
     for e in 0..cfg.envs {
         let mut env = Env::new(&scenario, rng::stream_seed(cfg.seed, e as u64));
         oracle.push(oracle_flow_time(&env));
         let mut rngs = (rng::stream(cfg.seed ^ COOP_STREAM, e as u64), rng::stream(cfg.seed ^ ADV_STREAM, e as u64));
         let mut record = (cfg.record == Some(e)).then(|| vec![cells(env.positions())]);
-        let flow = play(&mut env, (coop, &coop_ids), (adversary, &adv_ids), &mut rngs, cfg.cap, &mut record)?;
+        let mut tracker = Tracker::new(&env, &coop_ids, &adv_ids);
+        let flow =
+            play(&mut env, (coop, &coop_ids), (adversary, &adv_ids), &mut rngs, cfg.cap, &mut record, &mut tracker)?;
         flow_times.push(flow);
+        diagnoses.push(tracker.finish());
         if let Some(positions) = record {
             trajectory = Some(Trajectory {
                 env: e,
@@ -130,7 +138,9 @@ pub fn evaluate(
             });
         }
     }
-    Ok(report(&scenario, coop.name(), adversary.name(), cfg, flow_times, oracle, trajectory))
+    let mut report = report(&scenario, coop.name(), adversary.name(), cfg, flow_times, oracle, trajectory);
+    report.diagnoses = diagnoses;
+    Ok(report)
 }
 
 /// One episode up to the cap; the flow time when every target was found.
@@ -141,15 +151,19 @@ fn play(
     (coop_rng, adv_rng): &mut (Rng, Rng),
     cap: u32,
     record: &mut Option<Vec<Vec<[u16; 2]>>>,
+    tracker: &mut Tracker,
 ) -> Result<Option<u32>> {
     coop.reset(env);
     adversary.reset(env);
     let mut actions: Vec<Action> = vec![0; env.roles().len()];
+    let mut before = env.positions().to_vec();
     while env.info().t < cap {
         coop.act(env, coop_ids, coop_rng, &mut actions);
         adversary.act(env, adv_ids, adv_rng, &mut actions);
+        before.copy_from_slice(env.positions());
         let step = env.step(&actions)?;
         let (terminated, truncated, found) = (step.terminated, step.truncated, step.info.all_found_at);
+        tracker.step(&before, env);
         if let Some(r) = record {
             r.push(cells(env.positions()));
         }
@@ -202,6 +216,7 @@ fn report(
         oracle,
         mean_oracle,
         trajectory,
+        diagnoses: Vec::new(),
     }
 }
 

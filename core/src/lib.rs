@@ -6,6 +6,7 @@
 #![warn(clippy::unwrap_used)]
 
 pub mod baseline;
+pub mod diagnose;
 pub mod env;
 pub mod error;
 pub mod eval;

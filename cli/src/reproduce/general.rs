@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use adversar::baseline;
+use adversar::diagnose::FailureMode;
 use adversar::eval::{EvalReport, evaluate};
 use adversar::train::Case;
 use adversar::{Role, Scenario};
@@ -130,6 +131,14 @@ pub struct Summary {
     /// Mean oracle bound (targets known) over the same instantiations.
     #[serde(default)]
     pub oracle: Option<f64>,
+    /// Instantiations in which a searcher stood still beside an adversary for
+    /// [`adversar::diagnose::HELD_STEPS`] steps or more, and how many of them did not finish.
+    #[serde(default)]
+    pub held_by_adversary: (usize, usize),
+    /// Instantiations, not held, in which the team reached no new cell for
+    /// [`adversar::diagnose::STALL_STEPS`] steps or more, and how many of them did not finish.
+    #[serde(default)]
+    pub stalled_in_pocket: (usize, usize),
 }
 
 /// The summaries of every (test set, adversary, policy) in the general runs' evaluations.
@@ -147,6 +156,7 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
         .map(|(set, adversary, who)| {
             let mut all = Vec::new();
             let mut oracle = Vec::new();
+            let mut modes = Vec::new();
             let mut per_seed = Vec::new();
             let mut maps = 0;
             for (seed, evals) in by_seed {
@@ -162,7 +172,14 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
                 }
                 all.extend(mine.iter().flat_map(|e| e.report.flow_times.iter().copied()));
                 oracle.extend(mine.iter().flat_map(|e| e.report.oracle.iter().flatten().copied()));
+                modes.extend(mine.iter().flat_map(|e| {
+                    e.report.diagnoses.iter().zip(&e.report.flow_times).map(|(d, f)| (d.mode(), f.is_none()))
+                }));
             }
+            let count = |mode: FailureMode| {
+                let hit: Vec<bool> = modes.iter().filter(|(m, _)| *m == Some(mode)).map(|(_, u)| *u).collect();
+                (hit.len(), hit.iter().filter(|u| **u).count())
+            };
             let flows: Vec<u32> = all.iter().map(|f| f.unwrap_or(cap)).collect();
             let mut sorted = flows.clone();
             sorted.sort_unstable();
@@ -178,6 +195,8 @@ pub fn summaries(by_seed: &[(u64, Vec<MapEval>)], cap: u32) -> Vec<Summary> {
                 worst: sorted.last().copied().unwrap_or(0),
                 per_seed,
                 oracle: (!oracle.is_empty()).then(|| mean(&oracle)),
+                held_by_adversary: count(FailureMode::HeldByAdversary),
+                stalled_in_pocket: count(FailureMode::StalledInPocket),
             }
         })
         .collect()

@@ -462,14 +462,14 @@ pub fn markdown(r: &Results) -> String {
             );
             let _ = writeln!(
                 s,
-                "| test set | adversary | policy | maps | finished | mean | median | worst | per-seed means | oracle |"
+                "| test set | adversary | policy | maps | finished | mean | median | worst | per-seed means | oracle | held by adversary | stalled in pocket |"
             );
-            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
             for m in &g.summary {
                 let seeds: Vec<String> = m.per_seed.iter().map(|(seed, v)| format!("{seed}: {v:.1}")).collect();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {}/{} | {:.1} | {:.1} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {}/{} | {:.1} | {:.1} | {} | {} | {} | {} ({} unfinished) | {} ({} unfinished) |",
                     m.set,
                     m.adversary,
                     m.who,
@@ -480,9 +480,19 @@ pub fn markdown(r: &Results) -> String {
                     m.median,
                     if m.finished < m.instantiations { format!(">{}", r.cap) } else { m.worst.to_string() },
                     seeds.join(", "),
-                    m.oracle.map_or("-".into(), |o| format!("{o:.1}"))
+                    m.oracle.map_or("-".into(), |o| format!("{o:.1}")),
+                    m.held_by_adversary.0,
+                    m.held_by_adversary.1,
+                    m.stalled_in_pocket.0,
+                    m.stalled_in_pocket.1,
                 );
             }
+            let _ = writeln!(
+                s,
+                "\nFailure modes, read off every instantiation's steps (`adversar::diagnose`): *held by adversary* = a searcher stood still beside an adversary for {} steps in a row or more (at a dead end's mouth, or trapped in one); *stalled in pocket* = otherwise, the team entered no new cell for {} steps in a row or more (oscillating where everything is visited).",
+                adversar::diagnose::HELD_STEPS,
+                adversar::diagnose::STALL_STEPS
+            );
             let _ = writeln!(s, "\nPer held-out generated map, against the shadowing adversary:\n");
         }
         let _ = writeln!(

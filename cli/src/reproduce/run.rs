@@ -99,11 +99,16 @@ pub fn run_piece(plan: &Plan, piece: Piece, train_only: bool, quiet: bool) -> Re
         baselines(plan, seed)?;
         return Ok(true);
     }
-    if !train_task(plan, piece, &MultiProgress::new(), quiet, &stop_flag())? {
+    let stop = stop_flag();
+    if !train_task(plan, piece, &MultiProgress::new(), quiet, &stop)? {
         return Ok(false);
     }
     if train_only {
         return Ok(true);
+    }
+    // Warned while the last steps trained: evaluate in the next allocation, not up to the limit.
+    if stop.load(Ordering::SeqCst) {
+        return Ok(false);
     }
     if let Some(need) = piece.needs().filter(|n| !n.is_trained(&plan.out)) {
         anyhow::bail!(

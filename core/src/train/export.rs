@@ -59,6 +59,11 @@ pub struct PolicyManifest {
     /// set for the memory observation's policies; the older policies play as they were trained.
     #[serde(default)]
     pub mask_walls: bool,
+    /// Whether moves into a cell another agent stands on are masked too: without it a searcher
+    /// can wait at a dead end's mouth for ever while an adversary that cannot get out holds the
+    /// target inside. Set for the memory observation's policies.
+    #[serde(default)]
+    pub mask_agents: bool,
     /// Evaluation figures added after training (free-form JSON).
     #[serde(default)]
     pub evaluation: Option<serde_json::Value>,
@@ -91,6 +96,7 @@ impl Trainer {
             adversary_agents: self.scenario.adversaries(),
             head_probs: self.selector.probs(),
             mask_walls: self.scenario.env.observation == ObsMode::Memory,
+            mask_agents: self.scenario.env.observation == ObsMode::Memory,
             evaluation: None,
         };
         Ok((bytes, manifest))
@@ -166,6 +172,7 @@ pub struct LearnedPolicy {
     head: usize,
     greedy: bool,
     mask_walls: bool,
+    mask_agents: bool,
     rows: Vec<f32>,
 }
 
@@ -210,7 +217,15 @@ impl LearnedPolicy {
                 .min(n_heads - 1),
             Role::Adversary => 0,
         };
-        Ok(Self { name: name.to_owned(), team, head, greedy: false, mask_walls: manifest.mask_walls, rows: Vec::new() })
+        Ok(Self {
+            name: name.to_owned(),
+            team,
+            head,
+            greedy: false,
+            mask_walls: manifest.mask_walls,
+            mask_agents: manifest.mask_agents,
+            rows: Vec::new(),
+        })
     }
 
     /// Takes the most probable action instead of sampling (the reference samples, SPEC 3.5).
@@ -246,10 +261,10 @@ impl Policy for LearnedPolicy {
             self.rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
         }
         let team = &self.team.shape.team_agents;
-        let mask = self.mask_walls;
+        let (walls, agents_too) = (self.mask_walls, self.mask_agents);
         let acted = self.team.act_adjusted(&self.rows, self.head, self.greedy, rng, |k, p| {
-            if mask {
-                mask_blocked_moves(env, team[k], p);
+            if walls {
+                mask_blocked_moves(env, team[k], agents_too, p);
             }
         });
         match acted {
@@ -268,12 +283,15 @@ impl Policy for LearnedPolicy {
     }
 }
 
-/// Zeroes the probabilities of agent `i`'s moves that a wall or the edge blocks and renormalises
-/// (left as they are when every move is blocked; staying is never blocked).
-fn mask_blocked_moves(env: &Env, i: usize, p: &mut [f32]) {
+/// Zeroes the probabilities of agent `i`'s moves that a wall or the edge blocks (and, with
+/// `agents_too`, another agent's cell) and renormalises (left as they are when every move is
+/// blocked; staying is never blocked).
+fn mask_blocked_moves(env: &Env, i: usize, agents_too: bool, p: &mut [f32]) {
     let here = env.positions()[i];
     for (a, v) in p.iter_mut().enumerate() {
-        if a != usize::from(STAY) && target_cell(env.map(), here, a as Action) == here {
+        let to = target_cell(env.map(), here, a as Action);
+        let held = agents_too && env.positions().iter().enumerate().any(|(j, &q)| j != i && q == to);
+        if a != usize::from(STAY) && (to == here || held) {
             *v = 0.0;
         }
     }

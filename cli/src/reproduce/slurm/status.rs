@@ -105,10 +105,10 @@ pub fn status(out: &Path) -> Result<()> {
             line.push_str(&format!(" ({r})"));
         }
         println!("{line}");
-        if state == "failed" {
-            if let Some(last) = last_line(&task.log) {
-                println!("    last log line: {last}");
-            }
+        if state == "failed"
+            && let Some(last) = last_line(&task.log)
+        {
+            println!("    last log line: {last}");
         }
     }
     if count("failed") > 0 {
