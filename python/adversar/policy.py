@@ -1,0 +1,27 @@
+"""The core's classical policies (nearest unvisited, frontier, shadow, random, none) as opponents
+or baselines for agents of a `parallel_env`."""
+
+from __future__ import annotations
+
+from . import _adversar
+from .parallel import AdversarEnv
+
+
+class BaselinePolicy:
+    """A classical policy by name driving `agents` of `env`, drawing from stream `stream` of `seed`.
+
+    Call `reset(env)` after every `env.reset` and `act(env)` before every step.
+    """
+
+    def __init__(self, name: str, env: AdversarEnv, agents: list[str], seed: int, stream: int):
+        self.agents = list(agents)
+        index = {a: i for i, a in enumerate(env.possible_agents)}
+        self._policy = _adversar.Baseline(name, [index[a] for a in self.agents], seed, stream)
+
+    def reset(self, env: AdversarEnv) -> None:
+        """Forgets the previous episode."""
+        self._policy.reset(env._env)
+
+    def act(self, env: AdversarEnv) -> dict[str, int]:
+        """This policy's action for each of its agents."""
+        return dict(zip(self.agents, self._policy.act(env._env)))
