@@ -39,6 +39,9 @@ cargo test --workspace --locked "${skip[@]}"
 step "wasm tests in headless Node (the facade; trajectory hash equals native)"
 scripts/test-wasm.sh
 
+step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
+scripts/test-python.sh
+
 step "browser tests in headless Chromium (the page, clicked)"
 scripts/test-browser.sh
 
