@@ -62,7 +62,7 @@ fn core_is_pure() {
 #[test]
 fn every_file_has_a_module_doc() {
     let mut missing = Vec::new();
-    for dir in ["core", "cli", "wasm", "tests"] {
+    for dir in ["core", "cli", "wasm", "python", "tests"] {
         for file in files_in(dir) {
             let text = read_text(&file);
             let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
@@ -74,10 +74,41 @@ fn every_file_has_a_module_doc() {
     assert!(missing.is_empty(), "files without a `//!` first line:\n{}", missing.join("\n"));
 }
 
+/// Every Python module of the binding opens with a docstring saying what it is.
+#[test]
+fn every_python_module_has_a_docstring() {
+    let mut missing = Vec::new();
+    for dir in ["python/adversar", "python/tests"] {
+        let entries = std::fs::read_dir(workspace_root().join(dir)).unwrap_or_else(|e| panic!("{dir}: {e}"));
+        for path in entries.map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "py")) {
+            let text = read_text(&path);
+            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
+            if !first.starts_with("\"\"\"") {
+                missing.push(path.display().to_string());
+            }
+        }
+    }
+    assert!(missing.is_empty(), "Python modules without a docstring first:\n{}", missing.join("\n"));
+}
+
+/// Architecture Invariant: only the python crate depends on PyO3 or NumPy's bindings.
+#[test]
+fn only_python_touches_pyo3() {
+    for krate in ["core", "cli", "wasm", "tests"] {
+        let manifest = read_text(&workspace_root().join(krate).join("Cargo.toml"));
+        for dep in ["pyo3", "numpy"] {
+            let uses = manifest.lines().any(|l| l.trim_start().starts_with(dep));
+            assert!(!uses, "{krate}/Cargo.toml depends on {dep}");
+        }
+    }
+    let python = read_text(&workspace_root().join("python/Cargo.toml"));
+    assert!(python.lines().any(|l| l.starts_with("pyo3")), "python/Cargo.toml no longer names pyo3");
+}
+
 /// Architecture Invariant: only the wasm crate depends on wasm-bindgen, js-sys or web-sys.
 #[test]
 fn only_wasm_touches_the_web() {
-    for krate in ["core", "cli", "tests"] {
+    for krate in ["core", "cli", "python", "tests"] {
         let manifest = read_text(&workspace_root().join(krate).join("Cargo.toml"));
         for dep in ["wasm-bindgen", "js-sys", "web-sys", "serde-wasm-bindgen"] {
             let uses = manifest.lines().any(|l| l.trim_start().starts_with(dep) && !l.contains("cli-support"));
