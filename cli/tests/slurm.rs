@@ -162,6 +162,7 @@ fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
     let status = text(&adversar(&["reproduce", "--status"], &out).stdout);
     let line = status.lines().find(|l| l.starts_with("case_iv_seed_0 ")).unwrap();
     assert!(line.contains("failed") && line.contains(&format!("pieces_{job}_1.log")), "{status}");
+    assert!(line.contains("Slurm: CANCELLED"), "how it ended, from scontrol: {status}");
     assert!(status.contains("resubmit what is missing"), "{status}");
 
     let again = submit(&[&TINY[..], &["--slurm"]].concat(), &out);

@@ -52,8 +52,23 @@ fn state_of(task: &TaskRecord, out: &Path, queue: &HashMap<String, (String, Stri
             let reason = (!reason.is_empty() && reason != "None").then(|| reason.clone());
             (word.into(), reason)
         }
-        None => ("failed".into(), None),
+        None => ("failed".into(), ended(&task.task)),
     }
+}
+
+/// How Slurm says a task that left the queue ended (`CANCELLED, exit code 0:15`), while the
+/// controller still remembers it (`MinJobAge`; accounting may be off).
+fn ended(task: &str) -> Option<String> {
+    let output = Command::new("scontrol").args(["-o", "show", "job", task]).output().ok()?;
+    let text = String::from_utf8_lossy(&output.stdout);
+    let field = |name: &str| {
+        text.split_whitespace().find_map(|f| f.strip_prefix(name).and_then(|v| v.strip_prefix('='))).map(str::to_owned)
+    };
+    let state = field("JobState")?;
+    Some(match field("ExitCode") {
+        Some(code) => format!("Slurm: {state}, exit code {code}"),
+        None => format!("Slurm: {state}"),
+    })
 }
 
 /// Prints the state of every piece of the submissions in `out`, and records it in `jobs.json`.
