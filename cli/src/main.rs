@@ -1,5 +1,5 @@
-//! The `adversar` command line: check and show maps, evaluate policies, benchmark, and (as the
-//! issues land) train, reproduce the paper and serve the page.
+//! The `adversar` command line: check, show and generate maps, evaluate, train, reproduce the
+//! paper (here or on Slurm), benchmark, and serve the page.
 
 use clap::{Parser, Subcommand};
 

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 /// The authors' Python environment on this machine kind: 3 agents, in-process, random actions.
 const REFERENCE_STEPS_PER_S: f64 = 1455.0;
-/// The target for the native environment.
+/// The target speed of the native environment (steps per second, one thread).
 const TARGET_STEPS_PER_S: f64 = 2_000_000.0;
 
 /// Options of `bench env`.

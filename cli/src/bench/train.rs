@@ -1,6 +1,6 @@
 //! `adversar bench train`: end-to-end training speed (environment steps per second, rollouts and
 //! update cycles together) of the `paper` preset, with the `quick` preset measured in the same run
-//! and the authors' figure (9-15 env-steps/s for their code, quoted from the issue) beside it.
+//! and the authors' figure (9-15 env-steps/s for their code, as measured on their code) beside it.
 //!
 //! Timing starts after the first update cycle, so the figure is the steady state: every
 //! `steps_per_update` environment steps one cycle of `N_iter,c` + `N_iter,adv` updates.
@@ -14,7 +14,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 
-/// The authors' end-to-end training speed, env-steps/s (low, high), as the issue quotes it.
+/// The authors' end-to-end training speed, env-steps/s (low, high), as measured on their code.
 const REFERENCE_SPS: (f64, f64) = (9.0, 15.0);
 
 /// Arguments of `adversar bench train`.

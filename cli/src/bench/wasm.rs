@@ -30,7 +30,7 @@ const WARMUP: usize = 3;
 const RUNS: usize = 5;
 /// Products per matmul run (`wasm.cjs` uses the same).
 const MATMUL_REPS: u32 = 100;
-/// The targets: wasm at least half as fast as native, bundle at most 5 MB.
+/// The page's targets: wasm at least half as fast as native, a download of at most 5 MB.
 const TARGET_RATIO: f64 = 0.5;
 const TARGET_BUNDLE_BYTES: u64 = 5_000_000;
 
