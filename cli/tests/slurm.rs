@@ -1,11 +1,10 @@
 //! `adversar reproduce --slurm` on a real Slurm cluster (`scripts/test-slurm.sh` starts a one-node
-//! one and runs these): the tiny pipeline gives the local run's results, also after a task is
-//! cancelled and the plan resubmitted, and after a task hits its time limit, checkpoints and
-//! requeues itself. Ignored by `cargo test` alone, which has no cluster.
+//! one and runs these): the tiny pipeline gives the local run's results, and so do small plans
+//! whose case IV task is cancelled while it trains and resubmitted, or hits its time limit,
+//! checkpoints and requeues itself. Ignored by `cargo test` alone, which has no cluster.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 fn repo() -> PathBuf {
@@ -50,15 +49,12 @@ fn fresh(name: &str) -> PathBuf {
 
 const TINY: [&str; 8] = ["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--quiet"];
 
-/// The tiny pipeline run here, once, and its wall time.
-fn local_tiny() -> &'static (serde_json::Value, f64) {
-    static LOCAL: OnceLock<(serde_json::Value, f64)> = OnceLock::new();
-    LOCAL.get_or_init(|| {
-        let out = fresh("local");
-        let start = Instant::now();
-        assert!(adversar(&TINY, &out).status.success());
-        (results(&out), start.elapsed().as_secs_f64())
-    })
+/// The tiny pipeline run here, and its wall time.
+fn local_tiny() -> (serde_json::Value, f64) {
+    let out = fresh("local");
+    let start = Instant::now();
+    assert!(adversar(&TINY, &out).status.success());
+    (results(&out), start.elapsed().as_secs_f64())
 }
 
 fn results(out: &Path) -> serde_json::Value {
@@ -130,7 +126,7 @@ fn the_tiny_pipeline_through_slurm_gives_the_local_results() {
     assert!(printed.contains("submitted case_ii") && printed.contains("submitted collect"), "{printed}");
     wait_for_queue(&out, Duration::from_secs(600));
     let slurm_s = start.elapsed().as_secs_f64();
-    assert_same_tables(local, &results(&out));
+    assert_same_tables(&local, &results(&out));
     let status = adversar(&["reproduce", "--status"], &out);
     let shown = text(&status.stdout);
     assert!(shown.contains("8 tasks: 8 done, 0 running, 0 queued, 0 failed"), "{shown}");
@@ -146,29 +142,37 @@ fn the_tiny_pipeline_through_slurm_gives_the_local_results() {
 #[test]
 #[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
 fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
-    let (local, _) = local_tiny();
+    // Case IV trains long enough here (several seconds) to be cancelled while it runs; case II
+    // plays its adversary, so its evaluation waits for it too.
+    let plan =
+        ["reproduce", "--cases", "iv,ii", "--seeds", "1", "--no-general", "--steps", "6000", "--cap", "500", "--quiet"];
+    let here = fresh("cancelled-local");
+    assert!(adversar(&plan, &here).status.success());
     let out = fresh("cancelled");
-    let printed = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
+    let printed = submit(&[&plan[..], &["--slurm"]].concat(), &out);
     let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap().to_owned();
-    // Task 1 is case IV's training run: cancel it while it runs.
+    // Task 1 is case IV's piece: cancel it once its training has started.
     let task = format!("{job}_1");
+    let metrics = out.join("runs/case_iv_seed_0/metrics.jsonl");
     let start = Instant::now();
-    while !queue().contains(&format!("{task} RUNNING")) {
-        assert!(start.elapsed() < Duration::from_secs(300), "{task} never ran: {:?}", queue());
+    while !(queue().contains(&format!("{task} RUNNING")) && metrics.is_file()) {
+        assert!(start.elapsed() < Duration::from_secs(300), "{task} never trained: {:?}", queue());
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(Command::new("scancel").arg(&task).status().unwrap().success());
     wait_for_queue(&out, Duration::from_secs(600));
+    assert!(!out.join("runs/case_iv_seed_0/eval.json").is_file(), "case IV finished before it was cancelled");
     let status = text(&adversar(&["reproduce", "--status"], &out).stdout);
     let line = status.lines().find(|l| l.starts_with("case_iv_seed_0 ")).unwrap();
     assert!(line.contains("failed") && line.contains(&format!("pieces_{job}_1.log")), "{status}");
     assert!(line.contains("Slurm: CANCELLED"), "how it ended, from scontrol: {status}");
     assert!(status.contains("resubmit what is missing"), "{status}");
 
-    let again = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
-    assert!(again.contains("submitted pieces as job") && again.contains(": 1 task(s)"), "only case IV again: {again}");
+    let again = submit(&[&plan[..], &["--slurm"]].concat(), &out);
+    let pieces = again.lines().find(|l| l.starts_with("submitted pieces as job")).unwrap_or_default();
+    assert!(pieces.ends_with(": 1 task(s)"), "only case IV trains again: {again}");
     wait_for_queue(&out, Duration::from_secs(600));
-    assert_same_tables(local, &results(&out));
+    assert_same_tables(&results(&here), &results(&out));
 }
 
 #[test]

@@ -98,7 +98,7 @@ impl JobSpec {
         directive(format!("--output={}", log.join(pattern).display()));
         directive("--open-mode=append".into());
         directive("--requeue".into());
-        directive(format!("--signal=B:TERM@{}", common.signal_lead_s));
+        directive(format!("--signal=B:USR1@{}", common.signal_lead_s));
         directive("--kill-on-invalid-dep=yes".into());
         for option in &common.options {
             directive(option.clone());
@@ -140,13 +140,16 @@ impl JobSpec {
         let _ = writeln!(s, "{} &", command.join(" "));
         s.push_str(concat!(
             "child=$!\n",
-            "# Slurm's warning before the time limit reaches this shell: pass it on, so the run checkpoints.\n",
+            "# Slurm's warning before the time limit (USR1) and scancel's TERM both reach this shell: pass\n",
+            "# them on, so the run checkpoints; only after the warning does the task requeue itself.\n",
+            "warned=0\n",
+            "trap 'warned=1; kill -TERM \"$child\" 2>/dev/null' USR1\n",
             "trap 'kill -TERM \"$child\" 2>/dev/null' TERM\n",
             "wait \"$child\"\n",
             "while kill -0 \"$child\" 2>/dev/null; do wait \"$child\"; done\n",
             "wait \"$child\"; rc=$?\n",
         ));
-        let _ = writeln!(s, "if [ \"$rc\" -eq {INTERRUPTED_EXIT} ]; then");
+        let _ = writeln!(s, "if [ \"$rc\" -eq {INTERRUPTED_EXIT} ] && [ \"$warned\" = 1 ]; then");
         s.push_str(concat!(
             "  echo \"piece $piece: checkpoint written before the time limit; requeueing task $task\"\n",
             "  trap '' TERM\n",

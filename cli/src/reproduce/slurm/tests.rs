@@ -60,7 +60,8 @@ fn the_dry_run_submits_one_array_of_pieces_then_case_ii_then_collect() {
         "#SBATCH --partition=cpu",
         "#SBATCH --time=01:00:00",
         "#SBATCH --mem=4G",
-        "#SBATCH --signal=B:TERM@120",
+        "#SBATCH --signal=B:USR1@120",
+        "trap 'warned=1; kill -TERM \"$child\" 2>/dev/null' USR1",
         "#SBATCH --requeue",
         "#SBATCH --output=/shared/runs/quick/slurm/logs/pieces_%A_%a.log",
         "export RAYON_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"",
@@ -71,7 +72,7 @@ fn the_dry_run_submits_one_array_of_pieces_then_case_ii_then_collect() {
         let wanted = !line.starts_with("#SBATCH --array");
         assert_eq!(text.contains(line), wanted, "{line}:\n{text}");
     }
-    assert!(text.contains(&format!("if [ \"$rc\" -eq {INTERRUPTED_EXIT} ]")));
+    assert!(text.contains(&format!("if [ \"$rc\" -eq {INTERRUPTED_EXIT} ] && [ \"$warned\" = 1 ]")));
 
     // Case II's evaluations wait for their own training and case IV's whole piece, task by task.
     let (case_ii, text, args) = &jobs[1];
