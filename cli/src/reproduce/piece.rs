@@ -8,7 +8,7 @@ use std::path::Path;
 use adversar::train::Case;
 use anyhow::{Result, bail};
 
-use super::plan::{Plan, RunId};
+use super::plan::{self, Plan, RunId};
 use super::run::{EVAL_FILE, TIMING_FILE};
 
 /// One independently runnable part of the plan.
@@ -61,7 +61,7 @@ impl Piece {
         match self {
             Self::Baselines(_) => None,
             Self::Case(id) => Some(id.dir(out)),
-            Self::General(seed) => Some(out.join("runs").join(format!("general_seed_{seed}"))),
+            Self::General(seed) => Some(plan::general_dir(out, *seed)),
         }
     }
 
@@ -73,7 +73,7 @@ impl Piece {
     /// True when the piece's result file is written.
     pub fn is_done(&self, out: &Path) -> bool {
         match self {
-            Self::Baselines(seed) => out.join("baselines").join(format!("seed_{seed}.json")).is_file(),
+            Self::Baselines(seed) => plan::baselines_file(out, *seed).is_file(),
             _ => self.run_dir(out).is_some_and(|dir| dir.join(EVAL_FILE).is_file()),
         }
     }

@@ -185,7 +185,12 @@ impl Plan {
 
     /// The folder of the map-general policy trained from `seed`.
     pub fn general_dir(&self, seed: u64) -> PathBuf {
-        self.out.join("runs").join(format!("general_seed_{seed}"))
+        general_dir(&self.out, seed)
+    }
+
+    /// The classical baselines' result file of `seed`.
+    pub fn baselines_file(&self, seed: u64) -> PathBuf {
+        baselines_file(&self.out, seed)
     }
 
     /// The settings every run and evaluation in the output folder shares.
@@ -233,6 +238,16 @@ impl Plan {
         }
         Ok(now)
     }
+}
+
+/// The folder of the map-general policy trained from `seed` under the output folder `out`.
+pub fn general_dir(out: &Path, seed: u64) -> PathBuf {
+    out.join("runs").join(format!("general_seed_{seed}"))
+}
+
+/// The classical baselines' result file of `seed` under the output folder `out`.
+pub fn baselines_file(out: &Path, seed: u64) -> PathBuf {
+    out.join("baselines").join(format!("seed_{seed}.json"))
 }
 
 /// The file in the output folder that records its [`Settings`].

@@ -214,7 +214,7 @@ pub fn collect(plan: &Plan, wall_seconds: f64, figures: Vec<String>) -> Result<R
     let mut baselines = Vec::new();
     let mut by_seed = Vec::new();
     for &seed in &plan.seeds {
-        let path = plan.out.join("baselines").join(format!("seed_{seed}.json"));
+        let path = plan.baselines_file(seed);
         let evals: Vec<MapEval> =
             read_json(&path).with_context(|| format!("{}: missing or unreadable", path.display()))?;
         by_seed.push((seed, evals));

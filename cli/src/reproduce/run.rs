@@ -271,7 +271,7 @@ pub const BASELINES: [&str; 3] = ["random", "nearest", "frontier"];
 
 /// Random, nearest-unvisited and frontier on every map, same seeds as the learned runs.
 fn baselines(plan: &Plan, seed: u64) -> Result<()> {
-    let path = plan.out.join("baselines").join(format!("seed_{seed}.json"));
+    let path = plan.baselines_file(seed);
     if path.is_file() {
         return Ok(());
     }
