@@ -3,7 +3,7 @@
 //! candle splits each matmul across `RAYON_NUM_THREADS` rayon threads and runs its element-wise
 //! kernels on its own worker pool of `CANDLE_NUM_THREADS` (default: the same number). At the
 //! learner's sizes a matmul split across threads is slower than one thread, while the custom ops
-//! (`adversar::sac::critic_nets` and `policy_nets`, one net or agent per task) and the
+//! (the critic and policy kernels under `adversar::sac`, one net or agent per task) and the
 //! element-wise kernels scale over candle's pool. When this policy was introduced,
 //! `adversar bench sac` measured the full reference update at 58.8 ms with candle's defaults on
 //! 2 threads and 48.3 ms with it. So the thread count a user asks for goes to candle's pool, and

@@ -73,6 +73,16 @@ impl Adam {
     }
 }
 
+/// Gradients of `vars` from a backward pass; zeros for a variable the loss does not reach.
+pub(crate) fn grads_of(grads: &candle_core::backprop::GradStore, vars: &[&Var]) -> Result<Vec<Tensor>> {
+    vars.iter()
+        .map(|v| match grads.get(v.as_tensor()) {
+            Some(g) => Ok(g.clone()),
+            None => Ok(v.as_tensor().zeros_like()?),
+        })
+        .collect()
+}
+
 /// The squared L2 norm of each gradient summed, as an f64 (torch's `clip_grad_norm_` total norm).
 pub fn grad_norm(grads: &[Tensor]) -> Result<f64> {
     let mut total = 0.0f64;

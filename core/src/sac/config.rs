@@ -25,10 +25,6 @@ pub struct SacConfig {
     pub gamma_i: f64,
     /// Entropy coefficient: `1 / reward_scale` with `reward_scale = 100` (SPEC 4.3).
     pub alpha: f64,
-    /// Tune alpha automatically towards `target_entropy_scale * ln(A)` (off in the paper).
-    pub autotune: bool,
-    /// Fraction of the maximal entropy `ln(A)` that autotuning aims at (CleanRL's 0.89).
-    pub target_entropy_scale: f64,
     /// Soft target update rate.
     pub tau: f64,
     /// Global gradient-norm clip of the critic.
@@ -59,8 +55,6 @@ impl SacConfig {
             gamma_e: 0.99,
             gamma_i: 0.99,
             alpha: 0.01,
-            autotune: false,
-            target_entropy_scale: 0.89,
             tau: 0.005,
             critic_clip: 10.0,
             policy_clip: 0.1,

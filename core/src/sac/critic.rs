@@ -4,9 +4,9 @@
 use candle_core::{Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
-use super::critic_nets::{ActiveRows, critic_nets};
-use super::init::{StackedLinear, scale_grad, torch_uniform};
-use super::relu::relu;
+use super::init::{StackedLinear, copy_var, scale_grad, torch_uniform};
+use super::kernels::{ActiveRows, critic_nets, relu};
+use super::layout::JointActions;
 use crate::Result;
 use crate::rng::Rng;
 
@@ -31,6 +31,7 @@ pub struct Critic {
     /// `[n_nets, C, A]`.
     pub fc2: StackedLinear,
     encoder_grad_scale: f64,
+    shape: TeamShape,
 }
 
 impl Critic {
@@ -46,22 +47,23 @@ impl Critic {
             fc2: StackedLinear::new(n, c, shape.n_actions, rng)?,
             // SPEC 4.2: the reference divides the encoder's gradient by the number of nets using it.
             encoder_grad_scale: if cfg.scale_shared_grads { 1.0 / n as f64 } else { 1.0 },
+            shape: shape.clone(),
         })
     }
 
-    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and, per net and sample, the rows of
-    /// the one-hot-and-bias weight that the others' actions switch on ([`ActiveRows`]).
+    /// Q-values `[n_nets, B, A]` from the state `[B, S]` and every agent's action: net `(kind,
+    /// head, agent)` reads the other agents' actions of its head.
     ///
     /// The encoder's bias rides in its matmul (a ones column times a bias row): candle's backward
     /// of a broadcast add reduces over the middle dimension, which was the slowest op of the update.
-    pub fn forward(&self, state: &Tensor, others: ActiveRows) -> Result<Tensor> {
+    pub fn forward(&self, state: &Tensor, actions: JointActions<'_>) -> Result<Tensor> {
         let b = state.dim(0)?;
         let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
         let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
         let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
         let w2 = Tensor::cat(&[self.fc2.weight.as_tensor(), self.fc2.bias.as_tensor()], 1)?;
-        critic_nets(&enc, self.fc1_state.as_tensor(), &w1, &w2, others)
+        critic_nets(&enc, self.fc1_state.as_tensor(), &w1, &w2, others_rows(&self.shape, actions, b))
     }
 
     /// The variables in the order of [`Self::named_vars`].
@@ -84,7 +86,6 @@ impl Critic {
 
     /// A copy with its own storage (the hard-copied target critic).
     pub fn deep_clone(&self) -> Result<Self> {
-        use super::init::copy_var;
         Ok(Self {
             encoder_w: copy_var(&self.encoder_w)?,
             encoder_b: copy_var(&self.encoder_b)?,
@@ -92,7 +93,31 @@ impl Critic {
             fc1_others: copy_var(&self.fc1_others)?,
             fc1_b: copy_var(&self.fc1_b)?,
             fc2: self.fc2.deep_clone()?,
-            ..*self
+            encoder_grad_scale: self.encoder_grad_scale,
+            shape: self.shape.clone(),
         })
     }
+}
+
+/// The critic kernel's input for `actions`: per net `(kind, head, agent)` and sample, the rows of
+/// the one-hot-and-bias weight that the N - 1 other agents' actions switch on (the `p`-th other
+/// agent in index order with action `a`: row `p A + a`), then the bias row `A (N - 1)`.
+fn others_rows(sh: &TeamShape, actions: JointActions<'_>, b: usize) -> ActiveRows {
+    let (n, a_n, h_n, t_n) = (sh.n_agents, sh.n_actions, sh.n_heads, sh.n_team());
+    let per = n; // N - 1 others and the bias
+    let mut rows = vec![sh.others_dim() as u32; sh.n_nets() * b * per];
+    for k in 0..sh.n_kinds() {
+        for h in 0..h_n {
+            let set = if actions.heads == 1 { 0 } else { h };
+            for (t, &i) in sh.team_agents.iter().enumerate() {
+                let net = (k * h_n + h) * t_n + t;
+                for (p, j) in (0..n).filter(|&j| j != i).enumerate() {
+                    for (s, &a) in actions.actions[(set * n + j) * b..][..b].iter().enumerate() {
+                        rows[(net * b + s) * per + p] = (p * a_n) as u32 + a;
+                    }
+                }
+            }
+        }
+    }
+    ActiveRows { n_nets: sh.n_nets(), batch: b, per, rows }
 }

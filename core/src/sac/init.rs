@@ -4,7 +4,7 @@
 //! from [`crate::rng::Rng`] instead, with PyTorch's default `Linear` rule (SPEC 4.2):
 //! `W, b ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in))`.
 
-use candle_core::{DType, Device, Tensor, Var};
+use candle_core::{Device, Tensor, Var};
 use rand::Rng as _;
 
 use crate::Result;
@@ -34,7 +34,8 @@ pub fn scale_grad(x: &Tensor, s: f64) -> Result<Tensor> {
     Ok((&d + ((x - &d)? * s)?)?)
 }
 
-/// `G` independent linear layers applied in one batched matmul: `x [G, B, in] -> [G, B, out]`.
+/// The weights of `G` independent linear layers, `x [G, B, in] -> [G, B, out]`, which the kernels
+/// apply together.
 ///
 /// Weights are stored `[G, in, out]` (transposed from PyTorch's `[out, in]`) so `x @ W` needs no copy.
 #[derive(Debug)]
@@ -53,21 +54,8 @@ impl StackedLinear {
         Ok(Self { weight, bias })
     }
 
-    /// `x [G, B, in] @ W + b`.
-    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        Ok(x.matmul(self.weight.as_tensor())?.broadcast_add(self.bias.as_tensor())?)
-    }
-
     /// A deep copy with its own storage.
     pub fn deep_clone(&self) -> Result<Self> {
         Ok(Self { weight: copy_var(&self.weight)?, bias: copy_var(&self.bias)? })
     }
 }
-
-/// A dense `[rows, cols]` f32 tensor on the CPU from a vector.
-pub fn tensor2(data: Vec<f32>, rows: usize, cols: usize) -> Result<Tensor> {
-    Ok(Tensor::from_vec(data, (rows, cols), &Device::Cpu)?)
-}
-
-/// The dtype of every network here.
-pub const DTYPE: DType = DType::F32;

@@ -9,37 +9,38 @@
 //! - Weights come from our seeded [`crate::rng::Rng`] with PyTorch's `Linear` init, never from
 //!   candle's unseeded generator ([`init`]).
 //! - All agents and heads of a team are stacked weights (`[G, in, out]`): every agent's policy
-//!   is one custom op ([`policy_nets`]) and every (kind, head, agent) critic net after the shared
-//!   encoder another ([`critic_nets`]), each with a hand-written backward over gemm and one task
-//!   per agent or net on candle's worker pool.
+//!   is one custom op and every (kind, head, agent) critic net after the shared encoder another,
+//!   each with a hand-written backward over gemm and one task per agent or net on candle's worker
+//!   pool (the crate-private `kernels`, below [`Policy`] and [`Critic`], whose `forward` take
+//!   observations and joint actions).
 //! - Exact expectation over the agent's own action in both the critic target and the policy
 //!   loss; the entropy term sits inside `gamma (1 - d)` (DECISIONS).
 //! - Teammates' actions are sampled with our generator from uniforms drawn up front ([`Draws`]).
 //! - Adam is hand-written for torch's coupled weight decay ([`adam`]); policy gradients are
-//!   clipped per agent, the critic's globally.
+//!   clipped per agent, the critic's globally. The entropy coefficient is fixed, as in the paper.
 //! - A non-finite loss returns [`crate::Error::NonFinite`] and leaves every weight as it was.
-//! - [`unbatched`] is the straightforward loop version, for the benchmark and a cross-check.
+//! - `unbatched` (tests and the `bench` feature only) is the straightforward loop version, kept to
+//!   be compared with.
 
 pub mod adam;
 pub mod buffer;
 pub mod config;
 pub mod critic;
-pub mod critic_nets;
-mod gemm;
 pub mod init;
+mod kernels;
+mod layout;
 pub mod policy;
-pub mod policy_nets;
-pub mod relu;
 pub mod selector;
 mod state;
-mod tasks;
 pub mod team;
+#[cfg(any(test, feature = "bench"))]
 pub mod unbatched;
 pub mod update;
 
 pub use buffer::{Batch, ReplayBuffer, RewardOf, Transition};
 pub use config::{SacConfig, TeamShape};
 pub use critic::Critic;
+pub use layout::JointActions;
 pub use policy::Policy;
 pub use selector::HeadSelector;
 pub use team::Team;

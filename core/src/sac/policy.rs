@@ -4,7 +4,7 @@ use candle_core::{D, Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
 use super::init::StackedLinear;
-use super::policy_nets::{PolicyDims, policy_nets};
+use super::kernels::{PolicyDims, policy_nets};
 use crate::Result;
 use crate::rng::Rng;
 

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use candle_core::{DType, Device, Tensor};
+use candle_core::{Device, Tensor, Var};
 use safetensors::tensor::{Dtype, TensorView};
 
 use super::adam::Adam;
@@ -21,6 +21,36 @@ fn meta_get<T: std::str::FromStr>(meta: &HashMap<String, String>, key: &str) -> 
         .ok_or_else(|| Error::Weights(format!("checkpoint metadata `{key}` missing or malformed")))
 }
 
+/// The tensor of `loaded` for each `(name, like)`, once every one is there with `like`'s shape and
+/// dtype: a caller that sets them afterwards changes all or nothing.
+fn fitting<'a>(loaded: &'a HashMap<String, Tensor>, wanted: &[(String, &Tensor)]) -> Result<Vec<&'a Tensor>> {
+    wanted
+        .iter()
+        .map(|(name, like)| {
+            let t = loaded.get(name).ok_or_else(|| Error::Weights(format!("missing tensor `{name}`")))?;
+            if t.dims() != like.dims() || t.dtype() != like.dtype() {
+                return Err(Error::Weights(format!(
+                    "tensor `{name}`: expected {:?} {:?}, the file has {:?} {:?}",
+                    like.dtype(),
+                    like.dims(),
+                    t.dtype(),
+                    t.dims()
+                )));
+            }
+            Ok(t)
+        })
+        .collect()
+}
+
+/// Sets each named variable to its tensor in `loaded`, or none of them unless all fit.
+fn set_all(vars: &[(String, &Var)], loaded: &HashMap<String, Tensor>) -> Result<()> {
+    let wanted: Vec<(String, &Tensor)> = vars.iter().map(|(n, v)| (n.clone(), v.as_tensor())).collect();
+    for ((_, var), t) in vars.iter().zip(fitting(loaded, &wanted)?) {
+        var.set(t)?;
+    }
+    Ok(())
+}
+
 impl Adam {
     fn push_state(&self, prefix: &str, out: &mut Vec<(String, Tensor)>, meta: &mut HashMap<String, String>) {
         meta.insert(format!("{prefix}.t"), self.t.to_string());
@@ -31,19 +61,12 @@ impl Adam {
     }
 
     fn load_state(&mut self, prefix: &str, t: &HashMap<String, Tensor>, meta: &HashMap<String, String>) -> Result<()> {
-        let get = |name: String, like: &Tensor| -> Result<Tensor> {
-            let x = t.get(&name).ok_or_else(|| Error::Weights(format!("missing tensor `{name}`")))?;
-            if x.dims() != like.dims() {
-                return Err(Error::Weights(format!(
-                    "tensor `{name}`: expected {:?}, found {:?}",
-                    like.dims(),
-                    x.dims()
-                )));
-            }
-            Ok(x.clone())
+        let named = |kind: &str, like: &[Tensor]| -> Result<Vec<Tensor>> {
+            let wanted: Vec<(String, &Tensor)> =
+                like.iter().enumerate().map(|(i, x)| (format!("{prefix}.{kind}.{i}"), x)).collect();
+            Ok(fitting(t, &wanted)?.into_iter().cloned().collect())
         };
-        let m = (0..self.m.len()).map(|i| get(format!("{prefix}.m.{i}"), &self.m[i])).collect::<Result<Vec<_>>>()?;
-        let v = (0..self.v.len()).map(|i| get(format!("{prefix}.v.{i}"), &self.v[i])).collect::<Result<Vec<_>>>()?;
+        let (m, v) = (named("m", &self.m)?, named("v", &self.v)?);
         self.t = meta_get(meta, &format!("{prefix}.t"))?;
         self.m = m;
         self.v = v;
@@ -52,6 +75,19 @@ impl Adam {
 }
 
 impl Team {
+    /// All weights as safetensors bytes (optimizer moments are not saved).
+    pub fn to_safetensors(&self) -> Result<Vec<u8>> {
+        let tensors: Vec<(String, Tensor)> =
+            self.named_vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
+        safetensors::serialize(tensors, None).map_err(weights_err)
+    }
+
+    /// Loads weights saved by [`Team::to_safetensors`]; nothing changes unless every tensor fits.
+    pub fn load_safetensors(&mut self, bytes: &[u8]) -> Result<()> {
+        let loaded = candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(weights_err)?;
+        set_all(&self.named_vars(), &loaded)
+    }
+
     /// Everything this learner needs to continue exactly: weights, targets, Adam moments, counters.
     pub fn state_to_safetensors(&self) -> Result<Vec<u8>> {
         let mut tensors: Vec<(String, Tensor)> =
@@ -60,10 +96,6 @@ impl Team {
         self.q_optimizer.push_state("adam_q", &mut tensors, &mut meta);
         self.policy_optimizer.push_state("adam_pi", &mut tensors, &mut meta);
         meta.insert("n_updates".into(), self.n_updates.to_string());
-        meta.insert("log_alpha".into(), format!("{:e}", self.log_alpha));
-        for (i, a) in self.alpha_adam.iter().enumerate() {
-            meta.insert(format!("alpha_adam.{i}"), format!("{a:e}"));
-        }
         safetensors::serialize(tensors, Some(meta)).map_err(weights_err)
     }
 
@@ -77,15 +109,10 @@ impl Team {
         q.load_state("adam_q", &tensors, &meta)?;
         pi.load_state("adam_pi", &tensors, &meta)?;
         let n_updates = meta_get(&meta, "n_updates")?;
-        let log_alpha = meta_get(&meta, "log_alpha")?;
-        let alpha_adam =
-            [meta_get(&meta, "alpha_adam.0")?, meta_get(&meta, "alpha_adam.1")?, meta_get(&meta, "alpha_adam.2")?];
-        self.load_safetensors(bytes)?;
+        set_all(&self.named_vars(), &tensors)?;
         self.q_optimizer = q;
         self.policy_optimizer = pi;
         self.n_updates = n_updates;
-        self.log_alpha = log_alpha;
-        self.alpha_adam = alpha_adam;
         Ok(())
     }
 
@@ -96,24 +123,9 @@ impl Team {
 
     /// Loads policy weights saved by [`Team::policy_tensors`] (targets get the same values).
     pub fn load_policy_tensors(&mut self, prefix: &str, tensors: &HashMap<String, Tensor>) -> Result<()> {
-        let vars = self.policy.named_vars();
-        for (n, var) in &vars {
-            let name = format!("{prefix}.{n}");
-            let t = tensors.get(&name).ok_or_else(|| Error::Weights(format!("missing tensor `{name}`")))?;
-            if t.dims() != var.dims() || t.dtype() != DType::F32 {
-                return Err(Error::Weights(format!(
-                    "tensor `{name}`: this scenario needs f32 {:?}, the file has {:?} {:?}",
-                    var.dims(),
-                    t.dtype(),
-                    t.dims()
-                )));
-            }
-        }
-        for (n, var) in &vars {
-            if let Some(t) = tensors.get(&format!("{prefix}.{n}")) {
-                var.set(t)?;
-            }
-        }
+        let vars: Vec<(String, &Var)> =
+            self.policy.named_vars().into_iter().map(|(n, v)| (format!("{prefix}.{n}"), v)).collect();
+        set_all(&vars, tensors)?;
         let src = self.policy.named_vars();
         for ((_, dst), (_, s)) in self.policy_target.named_vars().into_iter().zip(src) {
             dst.set(s.as_tensor())?;

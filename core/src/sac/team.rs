@@ -1,7 +1,4 @@
-//! One team's learner state: policies, critic, their targets and optimizers; acting and
-//! saving to safetensors bytes.
-
-use std::collections::HashMap;
+//! One team's learner state: policies, critic, their targets and optimizers; acting.
 
 use candle_core::{D, Device, Tensor, Var};
 use rand::Rng as _;
@@ -31,9 +28,6 @@ pub struct Team {
     pub qf_target: Critic,
     pub(crate) q_optimizer: Adam,
     pub(crate) policy_optimizer: Adam,
-    /// `ln(alpha)`, learned when `cfg.autotune` is set.
-    pub(crate) log_alpha: f64,
-    pub(crate) alpha_adam: [f64; 3],
     /// Updates done so far.
     pub n_updates: u64,
 }
@@ -58,15 +52,13 @@ impl Team {
             qf_target,
             q_optimizer,
             policy_optimizer,
-            log_alpha: cfg.alpha.ln(),
-            alpha_adam: [0.0; 3],
             n_updates: 0,
         })
     }
 
-    /// The entropy coefficient now.
+    /// The entropy coefficient (fixed, as in the paper: SPEC 4.3).
     pub fn alpha(&self) -> f64 {
-        self.log_alpha.exp()
+        self.cfg.alpha
     }
 
     /// Action probabilities `[T, A]` of head `head` for one observation row per team agent `[T, O]`.
@@ -122,40 +114,6 @@ impl Team {
             out.extend(q.named_vars().into_iter().map(|(n, v)| (format!("{prefix}.{n}"), v)));
         }
         out
-    }
-
-    /// All weights as safetensors bytes (optimizer moments are not saved).
-    pub fn to_safetensors(&self) -> Result<Vec<u8>> {
-        let tensors: Vec<(String, Tensor)> =
-            self.named_vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
-        safetensors::serialize(tensors, None).map_err(|e| Error::Weights(e.to_string()))
-    }
-
-    /// Loads weights saved by [`Team::to_safetensors`]; nothing changes unless every tensor fits.
-    pub fn load_safetensors(&mut self, bytes: &[u8]) -> Result<()> {
-        let loaded: HashMap<String, Tensor> =
-            candle_core::safetensors::load_buffer(bytes, &Device::Cpu).map_err(|e| Error::Weights(e.to_string()))?;
-        let vars = self.named_vars();
-        for (name, var) in &vars {
-            let Some(t) = loaded.get(name) else {
-                return Err(Error::Weights(format!("missing tensor `{name}`")));
-            };
-            if t.dims() != var.dims() || t.dtype() != var.dtype() {
-                return Err(Error::Weights(format!(
-                    "tensor `{name}`: expected {:?} {:?}, found {:?} {:?}",
-                    var.dtype(),
-                    var.dims(),
-                    t.dtype(),
-                    t.dims()
-                )));
-            }
-        }
-        for (name, var) in &vars {
-            if let Some(t) = loaded.get(name) {
-                var.set(t)?;
-            }
-        }
-        Ok(())
     }
 }
 

@@ -1,16 +1,18 @@
-//! The same update written the straightforward way: one linear layer per (head, agent) network,
-//! looped. It exists as the benchmark's baseline and as a cross-check of the fused version.
+//! A reference to compare the fused update with: the same update written the straightforward way,
+//! one linear layer per (head, agent) network, looped (the `bench sac` baseline and a test's
+//! cross-check; compiled for tests and with the `bench` feature only).
 
 use candle_core::{D, Device, Tensor, Var};
 use candle_nn::Module;
 use candle_nn::ops::{log_softmax, softmax};
 
-use super::adam::{Adam, clip_grad_norm, track};
+use super::adam::{Adam, clip_grad_norm, grads_of, track};
 use super::buffer::Batch;
 use super::config::{SacConfig, TeamShape};
 use super::init::scale_grad;
+use super::layout::rewards_and_discounts;
 use super::team::{Team, sample_categorical};
-use super::update::{Draws, Losses, grads_of, huber, targets_rb};
+use super::update::{Draws, Losses, huber};
 use crate::{Error, Result};
 
 /// One PyTorch-layout linear layer: weight `[out, in]`, bias `[out]`.
@@ -216,7 +218,7 @@ impl UnbatchedTeam {
                 }
             }
         }
-        let (rewards, discounts) = targets_rb(&self.cfg, &sh, batch);
+        let (rewards, discounts) = rewards_and_discounts(&self.cfg, &sh, batch);
         let next_enc = self.qf_target.encode(&next_state, 1.0)?;
         let enc = self.qf.encode(&state, enc_scale)?;
         let mut qf_loss = Tensor::zeros((), candle_core::DType::F32, &dev)?;

@@ -12,8 +12,7 @@ use std::sync::Mutex;
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
 use super::gemm::{View, matmul};
-use super::relu::read_f32;
-use super::tasks::{cpu_f32, for_each_task, lock};
+use super::tasks::{cpu_f32, for_each_task, lock, read_f32};
 use crate::Result;
 
 /// The policy's sizes: `T` agents, `H` heads, observation `O`, trunk width `W`, head width `P`,

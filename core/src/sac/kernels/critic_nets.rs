@@ -15,8 +15,7 @@ use std::sync::Mutex;
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
 use super::gemm::{View, matmul};
-use super::relu::read_f32;
-use super::tasks::{cpu_f32, for_each_task as for_each_net, lock};
+use super::tasks::{cpu_f32, for_each_task as for_each_net, lock, read_f32};
 use crate::Result;
 
 /// For every net and sample, the rows of the net's `[D + 1, C]` weight `W1` that its input

@@ -1,13 +1,13 @@
-//! ReLU as a candle custom op with a one-pass backward, and the strided reads custom ops share.
+//! ReLU as a candle custom op with a one-pass backward.
 //!
 //! candle 0.11's own ReLU backward builds `(x >= 0)` as a u8 tensor, converts it to f32 and
 //! multiplies: four passes and three allocations. This op does one pass each way. The gradient
 //! is PyTorch's: 0 where the output is 0. No crate offers fused CPU element-wise kernels for
 //! candle, hence these few lines by hand.
 
-use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Shape, Tensor};
 
+use super::tasks::read_f32;
 use crate::Result;
 
 /// `max(x, 0)`, with gradient `g * (y > 0)`.
@@ -61,65 +61,6 @@ fn same_shape(l1: &Layout, l2: &Layout, op: &'static str) -> candle_core::Result
         Ok(())
     } else {
         Err(candle_core::Error::ShapeMismatchBinaryOp { lhs: l1.shape().clone(), rhs: l2.shape().clone(), op })
-    }
-}
-
-fn f32_slice<'a>(s: &'a CpuStorage, op: &'static str) -> candle_core::Result<&'a [f32]> {
-    match s {
-        CpuStorage::F32(v) => Ok(v),
-        other => Err(candle_core::Error::UnsupportedDTypeForOp(other.dtype(), op)),
-    }
-}
-
-/// The elements of `s` in `l`'s logical order: borrowed when contiguous, gathered otherwise.
-pub(super) fn read_f32<'a>(
-    s: &'a CpuStorage,
-    l: &Layout,
-    op: &'static str,
-) -> candle_core::Result<std::borrow::Cow<'a, [f32]>> {
-    let v = f32_slice(s, op)?;
-    if let Some((start, end)) = l.contiguous_offsets() {
-        return Ok(std::borrow::Cow::Borrowed(&v[start..end]));
-    }
-    let mut out = Vec::with_capacity(l.shape().elem_count());
-    for_each_block(l, |start, len| out.extend_from_slice(&v[start..start + len]));
-    Ok(std::borrow::Cow::Owned(out))
-}
-
-/// Calls `f(start, len)` for each run of `l` along its last dimension, in logical order
-/// (runs of length 1 when the last stride is not 1). candle keeps its own block iterator private.
-fn for_each_block(l: &Layout, mut f: impl FnMut(usize, usize)) {
-    let (dims, stride) = (l.dims(), l.stride());
-    if l.shape().elem_count() == 0 {
-        return;
-    }
-    let Some((&last, outer)) = dims.split_last() else {
-        return f(l.start_offset(), 1);
-    };
-    let (len, step) = if stride[dims.len() - 1] == 1 { (last, 0) } else { (1, stride[dims.len() - 1]) };
-    let mut index = vec![0usize; outer.len()];
-    loop {
-        let base = l.start_offset() + index.iter().zip(stride).map(|(i, s)| i * s).sum::<usize>();
-        if len == last {
-            f(base, len);
-        } else {
-            for k in 0..last {
-                f(base + k * step, 1);
-            }
-        }
-        // Odometer over the outer dimensions, last one fastest.
-        let mut d = outer.len();
-        loop {
-            if d == 0 {
-                return;
-            }
-            d -= 1;
-            index[d] += 1;
-            if index[d] < outer[d] {
-                break;
-            }
-            index[d] = 0;
-        }
     }
 }
 

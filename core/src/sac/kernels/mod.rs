@@ -1,0 +1,16 @@
+//! The hand-written candle custom ops under the networks: every critic net after the shared
+//! encoder as one op, every agent's policy as another, ReLU with a one-pass backward, the checked
+//! gemm wrapper they call and the task pool they share.
+//!
+//! Crate-private: the networks ([`super::critic`], [`super::policy`]) build these ops' input
+//! formats themselves, so nothing above them knows how a kernel lays out its operands.
+
+mod critic_nets;
+mod gemm;
+mod policy_nets;
+mod relu;
+mod tasks;
+
+pub(crate) use critic_nets::{ActiveRows, critic_nets};
+pub(crate) use policy_nets::{PolicyDims, policy_nets};
+pub(crate) use relu::relu;

@@ -1,0 +1,86 @@
+//! What the hand-written custom ops share: independent tasks on candle's CPU worker pool, their
+//! per-task output blocks, and reading a tensor's storage in a backward pass.
+
+use std::borrow::Cow;
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+use candle_core::backend::BackendStorage;
+use candle_core::{CpuStorage, Layout, Storage};
+
+/// Runs `f(i)` for `i in 0..n` on candle's CPU worker pool: the threads candle's own element-wise
+/// kernels run on (`CANDLE_NUM_THREADS`, else `RAYON_NUM_THREADS`; the calling thread alone in
+/// wasm). Core spawns no thread of its own.
+pub(super) fn for_each_task(n: usize, f: impl Fn(usize) + Sync) {
+    candle_core::utils::barrier_pool().execute_chunked(n, |tasks| tasks.for_each(&f));
+}
+
+/// Locks a task's own output block (never contended: each block belongs to one task).
+pub(super) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The elements of a CPU f32 tensor's storage in logical order (borrowed when contiguous).
+pub(super) fn cpu_f32<'a>(s: &'a Storage, l: &Layout) -> candle_core::Result<Cow<'a, [f32]>> {
+    match s {
+        Storage::Cpu(s) => read_f32(s, l, "adversar custom op"),
+        other => Err(candle_core::Error::Msg(format!(
+            "custom op: {:?} tensors are not supported",
+            other.device().location()
+        ))),
+    }
+}
+
+fn f32_slice<'a>(s: &'a CpuStorage, op: &'static str) -> candle_core::Result<&'a [f32]> {
+    match s {
+        CpuStorage::F32(v) => Ok(v),
+        other => Err(candle_core::Error::UnsupportedDTypeForOp(other.dtype(), op)),
+    }
+}
+
+/// The elements of `s` in `l`'s logical order: borrowed when contiguous, gathered otherwise.
+pub(super) fn read_f32<'a>(s: &'a CpuStorage, l: &Layout, op: &'static str) -> candle_core::Result<Cow<'a, [f32]>> {
+    let v = f32_slice(s, op)?;
+    if let Some((start, end)) = l.contiguous_offsets() {
+        return Ok(Cow::Borrowed(&v[start..end]));
+    }
+    let mut out = Vec::with_capacity(l.shape().elem_count());
+    for_each_block(l, |start, len| out.extend_from_slice(&v[start..start + len]));
+    Ok(Cow::Owned(out))
+}
+
+/// Calls `f(start, len)` for each run of `l` along its last dimension, in logical order
+/// (runs of length 1 when the last stride is not 1). candle keeps its own block iterator private.
+fn for_each_block(l: &Layout, mut f: impl FnMut(usize, usize)) {
+    let (dims, stride) = (l.dims(), l.stride());
+    if l.shape().elem_count() == 0 {
+        return;
+    }
+    let Some((&last, outer)) = dims.split_last() else {
+        return f(l.start_offset(), 1);
+    };
+    let (len, step) = if stride[dims.len() - 1] == 1 { (last, 0) } else { (1, stride[dims.len() - 1]) };
+    let mut index = vec![0usize; outer.len()];
+    loop {
+        let base = l.start_offset() + index.iter().zip(stride).map(|(i, s)| i * s).sum::<usize>();
+        if len == last {
+            f(base, len);
+        } else {
+            for k in 0..last {
+                f(base + k * step, 1);
+            }
+        }
+        // Odometer over the outer dimensions, last one fastest.
+        let mut d = outer.len();
+        loop {
+            if d == 0 {
+                return;
+            }
+            d -= 1;
+            index[d] += 1;
+            if index[d] < outer[d] {
+                break;
+            }
+            index[d] = 0;
+        }
+    }
+}
