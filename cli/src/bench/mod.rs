@@ -6,6 +6,7 @@ use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 
 mod env;
+mod peer;
 mod sac;
 mod train;
 mod wasm;
@@ -17,12 +18,9 @@ pub enum BenchCommand {
     Env(env::EnvArgs),
     /// The environment and one SAC update in wasm (Node) against native, as ratios; bundle size.
     Wasm(wasm::WasmArgs),
-    /// One SAC update at the reference sizes: fused vs unbatched, 1 thread and all threads.
-    Sac {
-        /// Print JSON instead of a table.
-        #[arg(long)]
-        json: bool,
-    },
+    /// One SAC update at the reference sizes: fused vs unbatched, 1 thread and all threads, and
+    /// with `--peer` a peer implementation timed in the same run.
+    Sac(sac::SacArgs),
     /// End-to-end training speed (env-steps/s) of the paper and quick presets.
     Train(train::TrainBenchArgs),
 }
@@ -31,7 +29,7 @@ pub enum BenchCommand {
 pub fn run(cmd: BenchCommand) -> Result<ExitCode> {
     match cmd {
         BenchCommand::Env(args) => env::run(&args),
-        BenchCommand::Sac { json } => sac::run(json),
+        BenchCommand::Sac(args) => sac::run(&args),
         BenchCommand::Train(args) => train::run(&args),
         BenchCommand::Wasm(args) => wasm::run(&args),
     }

@@ -1,5 +1,6 @@
 //! `adversar bench sac`: times one SAC update at the reference sizes, fused and unbatched, at one
-//! thread and at all threads, against the authors' PyTorch figures on this machine.
+//! thread and at all threads, and, with `--peer`, a peer implementation round by round in the same
+//! run, as ratios.
 //!
 //! candle's CPU matmul reads `RAYON_NUM_THREADS` on every call and that variable is process-wide,
 //! so the one-thread figures come from a child process: the current executable re-run with the
@@ -15,13 +16,27 @@ use adversar::workload;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
+use super::peer::{self, PeerReport};
+
 const CHILD_ENV: &str = "ADVERSAR_BENCH_SAC_CHILD";
 const WARMUP: usize = 3;
 const REPS: usize = 20;
 
-/// The authors' PyTorch update times on this machine, ms: (full at 2 threads, full at 1 thread,
-/// cooperative only at 2 threads, cooperative only at 1 thread).
-const TORCH_MS: (f64, f64, f64, f64) = (177.0, 220.0, 106.0, 135.0);
+/// `adversar bench sac`'s flags.
+#[derive(Debug, clap::Args)]
+pub struct SacArgs {
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// A peer implementation timed in the same run: a shell command that prints
+    /// `torch-sac-peer.sh`'s JSON and takes `--threads 1,N` (appended), for example
+    /// `../shared/peers/torch-sac-peer.sh --variant eager`. Repeat it for several peers.
+    #[arg(long, value_name = "COMMAND")]
+    peer: Vec<String>,
+    /// Rounds of ours then every peer, interleaved (with `--peer`).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=50))]
+    rounds: u32,
+}
 
 /// Median milliseconds per update at one thread count.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -127,74 +142,124 @@ fn memory_full_ms(cfg: &SacConfig) -> anyhow::Result<f64> {
     })
 }
 
-/// Runs the benchmark and prints a table, or JSON with `json`.
-pub fn run(json: bool) -> anyhow::Result<()> {
+/// Ours at one thread (a child process) and at every thread.
+fn ours() -> anyhow::Result<[Timings; 2]> {
+    let one: Timings = super::one_thread_child(CHILD_ENV, "one-thread benchmark")?;
+    Ok([one, measure(super::threads())?])
+}
+
+/// One peer's reports, one per round.
+struct PeerRuns {
+    command: String,
+    reports: Vec<PeerReport>,
+}
+
+impl PeerRuns {
+    /// The peer's median full update per round at `threads`.
+    fn full_ms(&self, threads: usize) -> Vec<f64> {
+        self.reports.iter().filter_map(|r| r.full_ms(threads)).collect()
+    }
+
+    fn label(&self) -> String {
+        self.reports[0].label(&self.command)
+    }
+}
+
+/// Runs the benchmark and prints a table, or JSON with `--json`.
+pub fn run(args: &SacArgs) -> anyhow::Result<()> {
     if std::env::var_os(CHILD_ENV).is_some() {
         println!("{}", serde_json::to_string(&measure(1)?)?);
         return Ok(());
     }
-    let one: Timings = super::one_thread_child(CHILD_ENV, "one-thread benchmark")?;
-    let all = measure(super::threads())?;
-    let (t_full2, t_full1, t_coop2, t_coop1) = TORCH_MS;
-    let torch = |t: &Timings| if t.threads == 1 { (t_full1, t_coop1) } else { (t_full2, t_coop2) };
-    if json {
-        let rows: Vec<serde_json::Value> = [&one, &all]
-            .iter()
-            .map(|t| {
-                let (tf, tc) = torch(t);
-                serde_json::json!({
-                    "threads": t.threads,
-                    "fused_coop_ms": t.fused_coop_ms,
-                    "fused_full_ms": t.fused_full_ms,
-                    "fused_coop_cpu_ms": t.fused_coop_cpu_ms,
-                    "fused_full_cpu_ms": t.fused_full_cpu_ms,
-                    "unbatched_coop_ms": t.unbatched_coop_ms,
-                    "unbatched_full_ms": t.unbatched_full_ms,
-                    "pytorch_coop_ms": tc,
-                    "pytorch_full_ms": tf,
-                    "speedup_full_vs_pytorch": tf / t.fused_full_ms,
-                    "speedup_full_vs_unbatched": t.unbatched_full_ms / t.fused_full_ms,
-                    "memory_full_ms": t.memory_full_ms,
-                    "memory_vs_reference_full": t.memory_full_ms / t.fused_full_ms,
-                })
-            })
-            .collect();
-        let doc = serde_json::json!({
-            "bench": "sac_update",
-            "sizes": { "agents": 3, "coop": 2, "adversary": 1, "obs": 17, "state": 153, "actions": 4,
-                       "batch": 1024, "coop_heads": 3, "critic_hidden": 128 },
-            "median_of": REPS,
-            "results": rows,
-        });
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-        return Ok(());
-    }
-    println!("SAC update, reference sizes (2 coop + 1 adversary, batch 1024), median of {REPS}, ms/update");
-    println!(
-        "{:>7}  {:>22}  {:>10}  {:>8}  {:>8}  {:>9}  {:>8}",
-        "threads", "what", "fused", "cpu ms", "pytorch", "x pytorch", "x loops"
-    );
-    for t in [&one, &all] {
-        let (tf, tc) = torch(t);
-        for (what, fused, cpu, loops, pt) in [
-            ("cooperative only", t.fused_coop_ms, t.fused_coop_cpu_ms, t.unbatched_coop_ms, tc),
-            ("cooperative+adversary", t.fused_full_ms, t.fused_full_cpu_ms, t.unbatched_full_ms, tf),
-        ] {
-            println!(
-                "{:>7}  {what:>22}  {fused:>10.1}  {cpu:>8.1}  {pt:>8.0}  {:>9.2}  {:>8.2}",
-                t.threads,
-                pt / fused,
-                loops / fused
-            );
+    let rounds = if args.peer.is_empty() { 1 } else { args.rounds as usize };
+    let mut mine: Vec<[Timings; 2]> = Vec::with_capacity(rounds);
+    let mut peers: Vec<PeerRuns> =
+        args.peer.iter().map(|c| PeerRuns { command: c.clone(), reports: Vec::new() }).collect();
+    for round in 0..rounds {
+        if rounds > 1 {
+            eprintln!("round {} of {rounds}: ours, then {} peer(s)", round + 1, peers.len());
+        }
+        let t = ours()?;
+        let threads = [t[0].threads, t[1].threads];
+        mine.push(t);
+        for p in &mut peers {
+            p.reports.push(peer::run(&p.command, &threads)?);
         }
     }
-    println!(
-        "(unbatched loops: cooperative only {:.1} / {:.1} ms, full {:.1} / {:.1} ms at 1 / {} threads)",
-        one.unbatched_coop_ms, all.unbatched_coop_ms, one.unbatched_full_ms, all.unbatched_full_ms, all.threads
-    );
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json_report(&mine, &peers))?);
+    } else {
+        print_table(&mine, &peers);
+    }
+    Ok(())
+}
+
+/// Per round, the peer's full update over ours at the thread count of `slot` (0: one thread).
+fn ratios(mine: &[[Timings; 2]], p: &PeerRuns, slot: usize) -> Vec<f64> {
+    mine.iter()
+        .zip(&p.reports)
+        .map(|(t, r)| r.full_ms(t[slot].threads).unwrap_or(f64::NAN) / t[slot].fused_full_ms)
+        .collect()
+}
+
+fn json_report(mine: &[[Timings; 2]], peers: &[PeerRuns]) -> serde_json::Value {
+    let last = &mine[mine.len() - 1];
+    let rows: Vec<serde_json::Value> = (0..2)
+        .map(|slot| {
+            let t = &last[slot];
+            let peer_rows: Vec<serde_json::Value> = peers
+                .iter()
+                .map(|p| {
+                    serde_json::json!({
+                        "command": p.command,
+                        "label": p.label(),
+                        "full_ms_per_round": p.full_ms(t.threads),
+                        "peer_over_ours_per_round": ratios(mine, p, slot),
+                    })
+                })
+                .collect();
+            serde_json::json!({
+                "threads": t.threads,
+                "fused_full_ms_per_round": mine.iter().map(|m| m[slot].fused_full_ms).collect::<Vec<_>>(),
+                "fused_coop_ms": t.fused_coop_ms,
+                "fused_full_ms": t.fused_full_ms,
+                "fused_coop_cpu_ms": t.fused_coop_cpu_ms,
+                "fused_full_cpu_ms": t.fused_full_cpu_ms,
+                "unbatched_coop_ms": t.unbatched_coop_ms,
+                "unbatched_full_ms": t.unbatched_full_ms,
+                "speedup_full_vs_unbatched": t.unbatched_full_ms / t.fused_full_ms,
+                "memory_full_ms": t.memory_full_ms,
+                "memory_vs_reference_full": t.memory_full_ms / t.fused_full_ms,
+                "peers": peer_rows,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "bench": "sac_update",
+        "sizes": { "agents": 3, "coop": 2, "adversary": 1, "obs": 17, "state": 153, "actions": 4,
+                   "batch": 1024, "coop_heads": 3, "critic_hidden": 128 },
+        "median_of": REPS,
+        "rounds": mine.len(),
+        "peer_measured": !peers.is_empty(),
+        "results": rows,
+    })
+}
+
+fn print_table(mine: &[[Timings; 2]], peers: &[PeerRuns]) {
+    let last = &mine[mine.len() - 1];
+    println!("SAC update, reference sizes (2 coop + 1 adversary, batch 1024), median of {REPS}, ms/update");
+    println!("{:>7}  {:>22}  {:>10}  {:>8}  {:>8}", "threads", "what", "fused", "cpu ms", "x loops");
+    for t in last {
+        for (what, fused, cpu, loops) in [
+            ("cooperative only", t.fused_coop_ms, t.fused_coop_cpu_ms, t.unbatched_coop_ms),
+            ("cooperative+adversary", t.fused_full_ms, t.fused_full_cpu_ms, t.unbatched_full_ms),
+        ] {
+            println!("{:>7}  {what:>22}  {fused:>10.1}  {cpu:>8.1}  {:>8.2}", t.threads, loops / fused);
+        }
+    }
     println!("(cpu ms: process CPU time per update, all threads summed; wall time also counts waiting for a core)");
     let (csh, _) = workload::memory_shapes();
-    for t in [&one, &all] {
+    for t in last {
         println!(
             "memory observation (obs {}, state {}): full update {:.1} ms at {} thread(s), {:.2}x the reference sizes' in this run",
             csh.obs_dim,
@@ -204,5 +269,34 @@ pub fn run(json: bool) -> anyhow::Result<()> {
             t.memory_full_ms / t.fused_full_ms
         );
     }
-    Ok(())
+    if peers.is_empty() {
+        println!(
+            "no peer measured: pass --peer COMMAND (for example ../shared/peers/torch-sac-peer.sh) to time one in the same run"
+        );
+        return;
+    }
+    println!(
+        "\nfull update against peers in this run, {} rounds interleaved (median, min-max over rounds)",
+        mine.len()
+    );
+    println!("{:>7}  {:>28}  {:>18}  {:>18}  {:>20}", "threads", "peer", "ours ms", "peer ms", "peer / ours");
+    for slot in 0..2 {
+        let threads = last[slot].threads;
+        let (om, olo, ohi) = peer::spread(&mine.iter().map(|t| t[slot].fused_full_ms).collect::<Vec<_>>());
+        let mut fastest: Option<(f64, String)> = None;
+        for p in peers {
+            let (pm, plo, phi) = peer::spread(&p.full_ms(threads));
+            let (rm, rlo, rhi) = peer::spread(&ratios(mine, p, slot));
+            println!(
+                "{threads:>7}  {:>28}  {om:>6.1} ({olo:.1}-{ohi:.1})  {pm:>6.1} ({plo:.1}-{phi:.1})  {rm:>6.2}x ({rlo:.2}-{rhi:.2})",
+                p.label()
+            );
+            if fastest.as_ref().is_none_or(|(b, _)| pm < *b) {
+                fastest = Some((pm, p.label()));
+            }
+        }
+        if let (Some((_, label)), true) = (fastest, peers.len() > 1) {
+            println!("{threads:>7}  fastest peer at {threads} thread(s): {label}");
+        }
+    }
 }
