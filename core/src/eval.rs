@@ -17,6 +17,9 @@ const COOP_STREAM: u64 = 0xC0_0505_EED0;
 /// Mixed into the seed for the adversary policy's streams.
 const ADV_STREAM: u64 = 0xADE5_5EED;
 
+/// Instantiations of the paper's evaluation protocol (DECISIONS "Evaluation").
+pub const INSTANTIATIONS: usize = 12;
+
 /// How to evaluate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalConfig {
@@ -33,7 +36,7 @@ pub struct EvalConfig {
 impl EvalConfig {
     /// The paper's protocol: 12 instantiations capped at 18000 steps.
     pub fn paper(seed: u64) -> Self {
-        Self { envs: 12, cap: 18_000, seed, record: None }
+        Self { envs: INSTANTIATIONS, cap: 18_000, seed, record: None }
     }
 }
 

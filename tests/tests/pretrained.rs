@@ -1,12 +1,13 @@
 //! Every shipped policy in `pretrained/` loads, plays its case on Map A, and replays the short check
-//! its manifest records (its case's inference scenario on its own training map) to within the
-//! spread its training seeds showed; the folder stays small enough for the page.
+//! its manifest records (`adversar::train::Check`, the code that made it: its case's inference
+//! scenario on its own training map) to within the spread its seeds showed; the folder stays small
+//! enough for the page.
 
 use std::path::Path;
 
-use adversar::baseline::{self, Policy, Shadow};
+use adversar::baseline::Shadow;
 use adversar::eval::{EvalConfig, evaluate};
-use adversar::train::{Case, LearnedPolicy, PolicyManifest};
+use adversar::train::{Case, Check, CheckAdversary, LearnedPolicy, PolicyBytes, PolicyManifest};
 use adversar::{Map, RewardStructure, Role, Scenario};
 use adversar_tests::{maps_dir, read_text, workspace_root};
 
@@ -55,36 +56,23 @@ fn every_pretrained_policy_reproduces_its_manifest_check() {
         let (manifest, weights) = load(&folder);
         let name = folder.display().to_string();
         let evaluation = manifest.evaluation.as_ref().unwrap_or_else(|| panic!("{name}: manifest has no evaluation"));
-        let check = &evaluation["check"];
-        let case = Case::parse(check["case"].as_str().unwrap()).unwrap();
-        let scenario = manifest.own_inference(case).unwrap();
-        let mut coop = LearnedPolicy::load(&manifest, &weights, Role::Cooperative, &scenario, &name).unwrap();
-        let mut adversary: Box<dyn Policy> = match check["adversary"].as_str().unwrap() {
-            "own" => Box::new(LearnedPolicy::load(&manifest, &weights, Role::Adversary, &scenario, &name).unwrap()),
-            "case_iv" => {
-                // Case II plays its sibling case IV's adversary: `case_iv` beside `case_ii`,
-                // `case_iv_memory` beside `case_ii_memory`.
-                let sibling = folder.file_name().unwrap().to_string_lossy().replace("case_ii", "case_iv");
-                let (m, w) = load(&folder.with_file_name(sibling));
-                Box::new(LearnedPolicy::load(&m, &w, Role::Adversary, &scenario, "case_iv").unwrap())
-            }
-            other => baseline::by_name(other).unwrap(),
-        };
-        let cfg = EvalConfig {
-            envs: check["envs"].as_u64().unwrap() as usize,
-            cap: check["cap"].as_u64().unwrap() as u32,
-            seed: check["seed"].as_u64().unwrap(),
-            record: None,
-        };
-        let report = evaluate(&scenario, &mut coop, adversary.as_mut(), &cfg).unwrap();
-        let spread: adversar::summary::Spread = serde_json::from_value(check["spread"].clone()).unwrap();
-        let recorded = check["mean_all"].as_f64().unwrap();
-        assert!(spread.admits(recorded, 0.0), "{name}: the recorded check lies outside its own spread");
+        let check: Check = serde_json::from_value(evaluation["check"].clone())
+            .unwrap_or_else(|e| panic!("{name}: the manifest's check does not read: {e}"));
+        // Case II plays its sibling case IV's adversary: `case_iv` beside `case_ii`,
+        // `case_iv_memory` beside `case_ii_memory`.
+        let sibling = (check.adversary == CheckAdversary::CaseIv).then(|| {
+            let sibling = folder.file_name().unwrap().to_string_lossy().replace("case_ii", "case_iv");
+            load(&folder.with_file_name(sibling))
+        });
+        let policy = PolicyBytes { manifest: &manifest, weights: &weights, name: &name };
+        let sibling = sibling.as_ref().map(|(m, w)| PolicyBytes { manifest: m, weights: w, name: "case_iv" });
+        let now = check.replay(check.seed, policy, sibling).unwrap();
+        let spread = check.spread;
+        assert!(spread.admits(check.mean_all, 0.0), "{name}: the recorded check lies outside its own spread");
         assert!(
-            spread.admits(report.mean_all, spread.std),
-            "{name}: mean flow time {} now, {recorded} recorded, seeds spread {:?}",
-            report.mean_all,
-            spread
+            spread.admits(now, spread.std),
+            "{name}: mean flow time {now} now, {} recorded, seeds spread {spread:?}",
+            check.mean_all
         );
         seen += 1;
     }

@@ -20,6 +20,9 @@ pub enum Case {
 }
 
 impl Case {
+    /// The four cases in table order.
+    pub const ALL: [Case; 4] = [Case::I, Case::Ii, Case::Iii, Case::Iv];
+
     /// Parses `i`, `ii`, `iii`, `iv` (any case).
     pub fn parse(s: &str) -> Result<Self> {
         match s.to_ascii_lowercase().as_str() {
@@ -39,6 +42,35 @@ impl Case {
             Case::Iii => "III",
             Case::Iv => "IV",
         }
+    }
+
+    /// Where the adversary of this case's inference comes from: none for case I (no adversary),
+    /// the run's own learned adversary for cases III and IV, case IV's for case II (its training
+    /// had three searchers and no adversary; at inference agent 3 is case IV's adversary).
+    pub fn adversary_from(self) -> Option<Case> {
+        match self {
+            Case::I => None,
+            Case::Ii => Some(Case::Iv),
+            Case::Iii | Case::Iv => Some(self),
+        }
+    }
+
+    /// What plays beside the team at inference, in words (the results table's setting).
+    pub fn setting(self) -> &'static str {
+        match self {
+            Case::I => "2 agents, no adversary",
+            Case::Ii => "2 agents + case IV's learned adversary",
+            Case::Iii | Case::Iv => "2 agents + its learned adversary",
+        }
+    }
+
+    /// The runs that `asked` needs, in the order they train: a case whose adversary another case
+    /// plays comes first (case IV before case II), then the others in table order.
+    pub fn training_order(asked: &[Case]) -> Vec<Case> {
+        let lent = |c: Case| asked.iter().any(|a| a.adversary_from() == Some(c) && *a != c);
+        let first = Case::ALL.into_iter().filter(|&c| lent(c));
+        let rest = Case::ALL.into_iter().filter(|&c| asked.contains(&c) && !lent(c));
+        first.chain(rest).collect()
     }
 
     /// The training scenario of this case on a map with at least 3 start digits (2 for case I).
@@ -85,4 +117,18 @@ fn with_agents(base: &Scenario, n: usize, adversaries: usize) -> Result<Scenario
     let map = base.map.with_starts(starts[..n].to_vec()).map_err(Error::Map)?;
     let roles = (0..n).map(|i| if i + adversaries < n { Role::Cooperative } else { Role::Adversary }).collect();
     Scenario::new(&base.name, map, roles, base.env.clone(), base.seed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn case_iv_trains_before_case_ii_whose_inference_plays_its_adversary() {
+        assert_eq!(Case::training_order(&Case::ALL), [Case::Iv, Case::I, Case::Ii, Case::Iii]);
+        assert_eq!(Case::training_order(&[Case::Ii]), [Case::Iv, Case::Ii]);
+        assert_eq!(Case::training_order(&[Case::Iii, Case::I]), [Case::I, Case::Iii]);
+        assert_eq!(Case::Ii.adversary_from(), Some(Case::Iv));
+        assert_eq!(Case::I.adversary_from(), None);
+    }
 }

@@ -1,8 +1,9 @@
 //! Training: the paper's Algorithm 1 (alternating cooperative and adversary updates) around the
-//! SAC learner, the presets, the case studies, intrinsic relabelling, checkpoints and exported
-//! policies.
+//! SAC learner, the presets, the case studies, intrinsic relabelling, checkpoints, exported
+//! policies and the short check a shipped policy records.
 
 mod case;
+mod check;
 mod checkpoint;
 mod config;
 mod export;
@@ -10,6 +11,7 @@ mod relabel;
 mod trainer;
 
 pub use case::Case;
+pub use check::{CHECK_CAP, CHECK_ENVS, CHECK_SEEDS, Check, CheckAdversary, PolicyBytes};
 pub use config::{Preset, TrainConfig};
 pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest};
 pub use relabel::Intrinsic;
