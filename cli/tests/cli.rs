@@ -39,15 +39,19 @@ fn eval_json_has_every_policy_and_the_oracle_is_a_lower_bound() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let reports = reports.as_array().unwrap();
-    assert_eq!(reports.len(), 3);
+    let names: Vec<&str> = reports.iter().map(|r| r["cooperative"].as_str().unwrap()).collect();
+    assert_eq!(names, ["random", "nearest", "frontier"]);
     for r in reports {
+        let who = &r["cooperative"];
         let flows = r["flow_times"].as_array().unwrap();
         let oracle = r["oracle"].as_array().unwrap();
-        assert_eq!(flows.len(), 4);
-        for (f, o) in flows.iter().zip(oracle) {
-            if let (Some(f), Some(o)) = (f.as_u64(), o.as_u64()) {
-                assert!(o <= f, "oracle {o} above flow time {f} for {}", r["cooperative"]);
-            }
+        assert_eq!((flows.len(), oracle.len()), (4, 4), "{who}");
+        // Seeded, and at the paper's cap of 18000 steps every policy finishes every instantiation
+        // on Map A (random, the slowest, in under 3000), so each one has a flow time to bound.
+        for (k, (f, o)) in flows.iter().zip(oracle).enumerate() {
+            let f = f.as_u64().unwrap_or_else(|| panic!("{who}: instantiation {k} did not finish"));
+            let o = o.as_u64().unwrap_or_else(|| panic!("{who}: instantiation {k} has no oracle bound"));
+            assert!(o >= 1 && o <= f, "oracle {o} above flow time {f} for {who}");
         }
     }
 }
@@ -68,16 +72,35 @@ fn bad_flags_and_files_get_clear_errors() {
 
 #[test]
 fn every_shipped_scenario_evaluates() {
-    for entry in std::fs::read_dir(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios")).unwrap() {
-        let path = entry.unwrap().path();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    paths.sort();
+    let names: Vec<String> = paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    // The examples `scenario.rs` documents; a new one is added here, so none goes unevaluated.
+    assert_eq!(
+        names,
+        [
+            "corridor_local.json",
+            "map_a_shadow.toml",
+            "training_room_coverage.toml",
+            "training_room_coverage_local.toml"
+        ]
+    );
+    for path in &paths {
         let out = adversar()
             .args(["eval", "--policy", "nearest", "--envs", "2", "--cap", "2000", "--json", "--scenario"])
-            .arg(&path)
+            .arg(path)
             .output()
             .unwrap();
         assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
         let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2, "{}", path.display());
+        let reports = reports.as_array().unwrap_or_else(|| panic!("{}: no reports", path.display()));
+        assert_eq!(reports.len(), 1, "{}: one report for the one policy", path.display());
+        assert_eq!(reports[0]["cooperative"], "nearest", "{}", path.display());
+        // Nearest-unvisited finishes each of these small scenarios well within the cap.
+        let flows = reports[0]["flow_times"].as_array().unwrap();
+        assert_eq!(flows.len(), 2, "{}", path.display());
+        assert!(flows.iter().all(|f| f.as_u64().is_some_and(|f| f >= 1)), "{}: {flows:?}", path.display());
     }
 }
 
