@@ -7,12 +7,14 @@ use std::path::Path;
 use adversar::eval::{EvalConfig, Trajectory};
 use adversar::train::Case;
 use adversar::{Cell, Map, Pos, Role};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use plotters::prelude::*;
 
+use super::layout::{self, Layout};
+use super::names::MapRole;
 use super::plan::{Plan, RunId};
 use super::results::Results;
-use super::run::{adversary_dir, play_case};
+use super::run::play_case;
 use crate::cmd_train::snapshot_dir;
 
 /// Steps of the one recorded episode drawn in a trajectory panel.
@@ -22,20 +24,20 @@ const STAGES: [&str; 3] = ["early (10%)", "middle (50%)", "final"];
 
 /// Draws every figure the plan has data for; returns their paths relative to the output folder.
 pub fn draw(plan: &Plan, results: &Results) -> Result<Vec<String>> {
-    let dir = plan.out.join("figures");
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let dir = plan.folder.figures_dir();
+    layout::create_dir(&dir)?;
     let mut out = Vec::new();
     bars(&dir.join("flow_times.svg"), results)?;
-    out.push("figures/flow_times.svg".to_owned());
+    out.push(Layout::figure_name("flow_times.svg"));
     curves(&dir.join("training_curves.svg"), plan)?;
-    out.push("figures/training_curves.svg".to_owned());
+    out.push(Layout::figure_name("training_curves.svg"));
     if let Some(&seed) = plan.seeds.first() {
         for (a, b, name) in
             [(Case::I, Case::Ii, "trajectories_i_vs_ii.svg"), (Case::Iii, Case::Iv, "trajectories_iii_vs_iv.svg")]
         {
             if plan.cases.contains(&a) && plan.cases.contains(&b) {
                 trajectories(&dir.join(name), plan, [RunId { case: a, seed }, RunId { case: b, seed }])?;
-                out.push(format!("figures/{name}"));
+                out.push(Layout::figure_name(name));
             }
         }
     }
@@ -91,16 +93,13 @@ fn bars(path: &Path, results: &Results) -> Result<()> {
 fn curves(path: &Path, plan: &Plan) -> Result<()> {
     let root = SVGBackend::new(path, (1000, 700)).into_drawing_area();
     root.fill(&WHITE)?;
-    let cases: Vec<Case> = [Case::I, Case::Ii, Case::Iii, Case::Iv]
-        .into_iter()
-        .filter(|c| plan.runs.iter().any(|r| r.case == *c))
-        .collect();
+    let cases: Vec<Case> = Case::ALL.into_iter().filter(|c| plan.runs.iter().any(|r| r.case == *c)).collect();
     let panels = root.split_evenly((2, 2));
     for (case, area) in cases.iter().zip(panels.iter()) {
         let series: Vec<(u64, Vec<(f64, f64)>)> = plan
             .seeds
             .iter()
-            .map(|&seed| (seed, returns(&RunId { case: *case, seed }.dir(&plan.out).join("metrics.jsonl"))))
+            .map(|&seed| (seed, returns(&layout::metrics_file(&RunId { case: *case, seed }.dir(&plan.folder)))))
             .collect();
         let all = series.iter().flat_map(|(_, s)| s.iter().map(|p| p.1));
         let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
@@ -149,17 +148,17 @@ fn returns(path: &Path) -> Vec<(f64, f64)> {
 
 /// Two cases (rows) at three training stages (columns): one recorded inference episode on Map A.
 fn trajectories(path: &Path, plan: &Plan, ids: [RunId; 2]) -> Result<()> {
-    let map = plan.maps.iter().find(|m| m.role == "map_a").unwrap_or(&plan.maps[0]);
+    let map = plan.maps.iter().find(|m| m.role == MapRole::MapA).unwrap_or(&plan.maps[0]);
     let root = SVGBackend::new(path, (1200, 820)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 3));
     let cfg = EvalConfig { envs: 1, cap: TRAJECTORY_CAP.min(plan.cap), seed: ids[0].seed, record: Some(0) };
     for (r, id) in ids.iter().enumerate() {
-        let dir = id.dir(&plan.out);
+        let dir = id.dir(&plan.folder);
         let [early, middle] = plan.snapshots();
         let stages = [snapshot_dir(&dir, early), snapshot_dir(&dir, middle), dir.clone()];
         for (c, stage) in stages.iter().enumerate() {
-            let report = play_case(stage, &adversary_dir(plan, *id), id.case, map, &cfg)?;
+            let report = play_case(stage, &plan.adversary_dir(*id), id.case, map, &cfg)?;
             let scenario = id.case.inference(&map.base(id.case)?)?;
             let title = format!(
                 "case {} {}: {}",

@@ -3,6 +3,8 @@
 
 pub(crate) mod figures;
 mod general;
+mod layout;
+mod names;
 mod piece;
 mod plan;
 mod pretrained;
@@ -134,7 +136,7 @@ impl From<ObservationArg> for ObsMode {
 pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let start = Instant::now();
     if args.status {
-        slurm::status(&args.out)?;
+        slurm::status(&layout::Layout::new(&args.out))?;
         return Ok(ExitCode::SUCCESS);
     }
     if args.pretrained.is_some() && args.observation == ObservationArg::Local {
@@ -210,17 +212,17 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
 
 /// `--piece`: one piece of a plan whose folder is already bound to it (a Slurm task).
 fn run_piece(plan: &plan::Plan, args: &ReproduceArgs, id: &str, start: Instant) -> Result<ExitCode> {
-    if !plan.out.join(plan::PLAN_FILE).is_file() {
+    if !plan.folder.plan_file().is_file() {
         anyhow::bail!(
             "{}: not there, so this task cannot see the folder the plan was submitted from; \
              --out must be on a shared filesystem that every node mounts at the same path",
-            plan.out.join(plan::PLAN_FILE).display()
+            plan.folder.plan_file().display()
         );
     }
     plan.check_out()?;
     if id == COLLECT {
         let missing: Vec<String> =
-            Piece::all(plan).into_iter().filter(|p| !p.is_done(&plan.out)).map(|p| p.to_string()).collect();
+            Piece::all(plan).into_iter().filter(|p| !p.is_done(&plan.folder)).map(|p| p.to_string()).collect();
         if !missing.is_empty() {
             anyhow::bail!("cannot collect the results: pieces {} are not done", missing.join(", "));
         }
@@ -242,10 +244,11 @@ fn run_piece(plan: &plan::Plan, args: &ReproduceArgs, id: &str, start: Instant) 
 
 /// Writes the results, figures and (if asked) `pretrained/` from the finished pieces.
 fn finish(plan: &plan::Plan, args: &ReproduceArgs, start: Instant) -> Result<()> {
-    let partial = results::collect(plan, start.elapsed().as_secs_f64(), Vec::new())?;
-    let figures = figures::draw(plan, &partial)?;
-    let results = results::collect(plan, start.elapsed().as_secs_f64(), figures)?;
-    results::write(&args.out, &results)?;
+    let mut results = results::collect(plan, start.elapsed().as_secs_f64())?;
+    results.figures = figures::draw(plan, &results)?;
+    // The wall-clock time includes the figures.
+    results.timing.wall_seconds = start.elapsed().as_secs_f64();
+    results::write(&plan.folder, &results)?;
     if let Some(dest) = &args.pretrained {
         let names = pretrained::export(plan, &results, dest)?;
         eprintln!("shipped {} into {}", names.join(", "), dest.display());
@@ -254,8 +257,8 @@ fn finish(plan: &plan::Plan, args: &ReproduceArgs, start: Instant) -> Result<()>
         "reproduced {} case runs in {:.0} s: {} and {}",
         plan.runs.len(),
         start.elapsed().as_secs_f64(),
-        args.out.join("RESULTS.md").display(),
-        args.out.join("results.json").display()
+        plan.folder.results_md().display(),
+        plan.folder.results_json().display()
     );
     Ok(())
 }

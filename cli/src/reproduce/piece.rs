@@ -3,13 +3,13 @@
 //! functions; a piece is done when its result file is in the output folder.
 
 use std::fmt;
-use std::path::Path;
+use std::path::PathBuf;
 
 use adversar::train::Case;
 use anyhow::{Result, bail};
 
-use super::plan::{self, Plan, RunId};
-use super::run::{EVAL_FILE, TIMING_FILE};
+use super::layout::{self, Layout};
+use super::plan::{Plan, RunId};
 
 /// One independently runnable part of the plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,31 +57,32 @@ impl Piece {
     }
 
     /// The folder the piece trains in, if it trains.
-    fn run_dir(&self, out: &Path) -> Option<std::path::PathBuf> {
+    fn run_dir(&self, folder: &Layout) -> Option<PathBuf> {
         match self {
             Self::Baselines(_) => None,
-            Self::Case(id) => Some(id.dir(out)),
-            Self::General(seed) => Some(plan::general_dir(out, *seed)),
+            Self::Case(id) => Some(id.dir(folder)),
+            Self::General(seed) => Some(folder.general_dir(*seed)),
         }
     }
 
     /// True when the piece's policy is trained (always for the baselines, which train nothing).
-    pub fn is_trained(&self, out: &Path) -> bool {
-        self.run_dir(out).is_none_or(|dir| dir.join("manifest.json").is_file() && dir.join(TIMING_FILE).is_file())
+    pub fn is_trained(&self, folder: &Layout) -> bool {
+        self.run_dir(folder).is_none_or(|dir| layout::is_trained(&dir))
     }
 
     /// True when the piece's result file is written.
-    pub fn is_done(&self, out: &Path) -> bool {
+    pub fn is_done(&self, folder: &Layout) -> bool {
         match self {
-            Self::Baselines(seed) => plan::baselines_file(out, *seed).is_file(),
-            _ => self.run_dir(out).is_some_and(|dir| dir.join(EVAL_FILE).is_file()),
+            Self::Baselines(seed) => folder.baselines_file(*seed).is_file(),
+            _ => self.run_dir(folder).is_some_and(|dir| layout::is_evaluated(&dir)),
         }
     }
 
-    /// The pieces whose trained policies this one's evaluation plays: case II plays case IV's adversary.
+    /// The piece whose trained policy this one's evaluation plays besides its own: the case
+    /// whose adversary it plays, when that is another case (case II plays case IV's).
     pub fn needs(&self) -> Option<Self> {
         match self {
-            Self::Case(RunId { case: Case::Ii, seed }) => Some(Self::Case(RunId { case: Case::Iv, seed: *seed })),
+            Self::Case(id) => id.adversary_run().filter(|a| a != id).map(Self::Case),
             _ => None,
         }
     }

@@ -1,6 +1,6 @@
 //! The reproduction's plan: which case studies on which seeds, trained on which map and evaluated
-//! on which maps (DECISIONS "Evaluation"), the map-general policy's generated maps, and where each
-//! run lives on disk.
+//! on which maps (DECISIONS "Evaluation"), what the classical baselines play, the map-general
+//! policy's generated maps, and the settings its output folder is bound to (`plan.json`).
 
 use std::path::{Path, PathBuf};
 
@@ -9,6 +9,9 @@ use adversar::train::{Case, Preset, TrainConfig};
 use adversar::{Map, ObsMode, RewardStructure, Scenario, TargetMode};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
+
+use super::layout::{self, Layout};
+use super::names::{BaselineSetting, Classical, MapRole};
 
 /// Generated maps the map-general policy trains on, and the held-out ones it is tested on.
 pub const GENERAL_TRAIN_MAPS: usize = 16;
@@ -22,8 +25,8 @@ pub const GENERAL_TEST_SEED: u64 = 2;
 /// One map of the plan: the 3-agent version (cases II-IV) and the 2-agent one (case I).
 #[derive(Debug, Clone)]
 pub struct PlanMap {
-    /// `training`, `map_a` or `map_b`.
-    pub role: &'static str,
+    /// Its part in the plan.
+    pub role: MapRole,
     /// The file stem(s) it was read from.
     pub name: String,
     /// The map with three start digits.
@@ -46,7 +49,7 @@ impl PlanMap {
 
     /// True for the paper's Map B (the paper's second column).
     pub fn is_map_b(&self) -> bool {
-        self.role == "map_b"
+        self.role == MapRole::MapB
     }
 }
 
@@ -61,8 +64,14 @@ pub struct RunId {
 
 impl RunId {
     /// Its folder under the output folder.
-    pub fn dir(&self, out: &Path) -> PathBuf {
-        out.join("runs").join(format!("case_{}_seed_{}", self.case.name().to_ascii_lowercase(), self.seed))
+    pub fn dir(&self, folder: &Layout) -> PathBuf {
+        folder.case_dir(self.case, self.seed)
+    }
+
+    /// The run whose learned adversary this run's inference plays (itself for cases III and IV,
+    /// case IV's of the same seed for case II), if the case has one.
+    pub fn adversary_run(&self) -> Option<RunId> {
+        self.case.adversary_from().map(|case| RunId { case, seed: self.seed })
     }
 }
 
@@ -84,7 +93,7 @@ pub struct Plan {
     /// The map-general policy's training settings, if it is part of the plan.
     pub general: Option<TrainConfig>,
     /// The output folder.
-    pub out: PathBuf,
+    pub folder: Layout,
     /// Step cap of every evaluation (the paper's 18000).
     pub cap: u32,
     /// The authors' reference maps, where found: the map-general policy is also tested on them.
@@ -141,13 +150,7 @@ impl Plan {
             train.total_steps = s;
         }
         let seeds: Vec<u64> = (0..args.seeds).collect();
-        let mut order = Vec::new();
-        for c in [Case::Iv, Case::I, Case::Ii, Case::Iii] {
-            let needed = args.cases.contains(&c) || (c == Case::Iv && args.cases.contains(&Case::Ii));
-            if needed {
-                order.push(c);
-            }
-        }
+        let order = Case::training_order(&args.cases);
         let runs = seeds.iter().flat_map(|&seed| order.iter().map(move |&case| RunId { case, seed })).collect();
         let mut cases = args.cases.clone();
         cases.sort_by_key(|c| *c as u8);
@@ -160,7 +163,7 @@ impl Plan {
             maps: maps(args.maps_from, repo, args.observation)?,
             observation: args.observation,
             general,
-            out: args.out.to_owned(),
+            folder: Layout::new(args.out),
             cap: args.cap,
             reference_maps: args.reference_maps.map(Path::to_owned),
         })
@@ -173,7 +176,7 @@ impl Plan {
         [(t / 10).max(1), (t / 2).max(1)]
     }
 
-    /// The evaluation protocol at `seed`: 12 instantiations up to the cap.
+    /// The evaluation protocol at `seed`: the paper's instantiations up to the cap.
     pub fn eval(&self, seed: u64) -> adversar::eval::EvalConfig {
         adversar::eval::EvalConfig { cap: self.cap, ..adversar::eval::EvalConfig::paper(seed) }
     }
@@ -185,12 +188,12 @@ impl Plan {
 
     /// The folder of the map-general policy trained from `seed`.
     pub fn general_dir(&self, seed: u64) -> PathBuf {
-        general_dir(&self.out, seed)
+        self.folder.general_dir(seed)
     }
 
-    /// The classical baselines' result file of `seed`.
-    pub fn baselines_file(&self, seed: u64) -> PathBuf {
-        baselines_file(&self.out, seed)
+    /// The folder whose learned adversary run `id`'s inference plays (its own where it has none).
+    pub fn adversary_dir(&self, id: RunId) -> PathBuf {
+        id.adversary_run().unwrap_or(id).dir(&self.folder)
     }
 
     /// The settings every run and evaluation in the output folder shares.
@@ -200,7 +203,7 @@ impl Plan {
             steps_per_run: self.train.total_steps,
             general_steps: self.general.as_ref().map(|g| g.total_steps),
             observation: self.observation,
-            maps: self.maps.iter().map(|m| format!("{}={}", m.role, m.name)).collect(),
+            maps: self.maps.iter().map(|m| format!("{}={}", m.role.name(), m.name)).collect(),
             cap: self.cap,
         }
     }
@@ -210,13 +213,13 @@ impl Plan {
     /// Seeds and cases may grow between invocations; the settings may not.
     pub fn claim_out(&self) -> Result<()> {
         let settings = self.check_out()?;
-        super::run::write_json(&self.out.join(PLAN_FILE), &settings)
+        layout::write_json(&self.folder.plan_file(), &settings)
     }
 
     /// Checks the output folder's `plan.json`, if any, against this plan, and returns the
     /// settings to record; writes nothing (tasks running side by side only read it).
     pub fn check_out(&self) -> Result<serde_json::Value> {
-        let path = self.out.join(PLAN_FILE);
+        let path = self.folder.plan_file();
         let mut now = serde_json::to_value(self.settings())?;
         if let Ok(text) = std::fs::read_to_string(&path) {
             let then: serde_json::Value =
@@ -240,18 +243,10 @@ impl Plan {
     }
 }
 
-/// The folder of the map-general policy trained from `seed` under the output folder `out`.
-pub fn general_dir(out: &Path, seed: u64) -> PathBuf {
-    out.join("runs").join(format!("general_seed_{seed}"))
-}
-
-/// The classical baselines' result file of `seed` under the output folder `out`.
-pub fn baselines_file(out: &Path, seed: u64) -> PathBuf {
-    out.join("baselines").join(format!("seed_{seed}.json"))
-}
-
-/// The file in the output folder that records its [`Settings`].
-pub const PLAN_FILE: &str = "plan.json";
+/// The classical cooperative policies beside every learned result.
+pub const BASELINES: [Classical; 3] = [Classical::Random, Classical::Nearest, Classical::Frontier];
+/// The settings the classical baselines play in.
+pub const BASELINE_SETTINGS: [BaselineSetting; 2] = [BaselineSetting::Alone, BaselineSetting::Shadowed];
 
 /// What a reproduction's output folder is bound to (its `plan.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -276,16 +271,18 @@ fn maps(maps_from: Option<&Path>, repo: &Path, observation: ObsMode) -> Result<V
     let mut out = Vec::new();
     match maps_from {
         None => {
-            for (role, stem) in [("training", "training_room"), ("map_a", "map_a"), ("map_b", "map_b")] {
+            for (role, stem) in
+                [(MapRole::Training, "training_room"), (MapRole::MapA, "map_a"), (MapRole::MapB, "map_b")]
+            {
                 let map = read(repo.join("maps").join(format!("{stem}.txt")))?;
                 out.push(PlanMap { role, name: stem.into(), three: map.clone(), two: map, observation });
             }
         }
         Some(dir) => {
             for (role, three, two) in [
-                ("training", "map350_2", "map340_2"),
-                ("map_a", "map354_2", "map344_2"),
-                ("map_b", "map356_2", "map346_2"),
+                (MapRole::Training, "map350_2", "map340_2"),
+                (MapRole::MapA, "map354_2", "map344_2"),
+                (MapRole::MapB, "map356_2", "map346_2"),
             ] {
                 let file = |stem: &str| dir.join(format!("{stem}_multi.txt"));
                 out.push(PlanMap {

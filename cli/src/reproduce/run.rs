@@ -13,47 +13,15 @@ use adversar::train::{Case, Trainer};
 use adversar::{Role, Scenario};
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar};
-use serde::{Deserialize, Serialize};
 
 use super::general::evaluate_general;
+use super::layout::{self, MapEval, Timing};
+use super::names::Classical;
 use super::piece::Piece;
-use super::plan::{Plan, PlanMap, RunId, general_training};
+use super::plan::{BASELINE_SETTINGS, BASELINES, Plan, PlanMap, RunId, general_training};
 use crate::checkpoint;
 use crate::cmd_train::{MetricsFormat, Outcome, Run, drive, stop_flag};
 use crate::policy_dir;
-
-/// Result file of a run's evaluation.
-pub const EVAL_FILE: &str = "eval.json";
-/// Result file of a run's training time.
-pub const TIMING_FILE: &str = "timing.json";
-
-/// One evaluation of a policy on one map of the plan.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct MapEval {
-    /// `training`, `map_a`, `map_b`, or a generated map's name.
-    pub map_role: String,
-    /// What played: the case, or a classical policy with its setting.
-    pub setting: String,
-    /// The map-general policy's adversary (`shadow` or `learned`; none given: `shadow`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adversary: Option<String>,
-    /// The map-general policy's test set (`generated` or `reference`; none given: `generated`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub set: Option<String>,
-    /// The evaluation (12 instantiations, cap 18000).
-    pub report: EvalReport,
-}
-
-/// How long a run trained.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Timing {
-    /// Environment steps trained.
-    pub steps: u64,
-    /// Wall-clock seconds of training, summed over the invocations that trained it.
-    pub train_seconds: f64,
-    /// Whether the run was continued from a checkpoint.
-    pub resumed: bool,
-}
 
 /// Trains and evaluates everything in the plan that has no result file yet, `jobs` runs at a
 /// time: first every training run, seed by seed (each seed's case runs, then its map-general
@@ -110,7 +78,7 @@ pub fn run_piece(plan: &Plan, piece: Piece, train_only: bool, quiet: bool) -> Re
     if stop.load(Ordering::SeqCst) {
         return Ok(false);
     }
-    if let Some(need) = piece.needs().filter(|n| !n.is_trained(&plan.out)) {
+    if let Some(need) = piece.needs().filter(|n| !n.is_trained(&plan.folder)) {
         anyhow::bail!(
             "piece {piece}: its evaluation plays the trained adversary of piece {need}, which is not trained yet"
         );
@@ -160,7 +128,7 @@ fn train_task(plan: &Plan, task: Piece, multi: &MultiProgress, quiet: bool, stop
             let training = id.case.training(&plan.training_map().base(id.case)?)?;
             let run_bar = bar(multi, quiet, plan.train.total_steps);
             run_bar.set_prefix(format!("case {:<3} seed {}", id.case.name(), id.seed));
-            let done = train(&id.dir(&plan.out), &run_bar, stop, Some(id.case), &plan.snapshots(), || {
+            let done = train(&id.dir(&plan.folder), &run_bar, stop, Some(id.case), &plan.snapshots(), || {
                 Trainer::new(plan.train.clone(), training.clone(), id.seed)
             })?;
             multi.remove(&run_bar);
@@ -195,10 +163,10 @@ fn train(
     snapshots: &[u64],
     fresh: impl FnOnce() -> adversar::Result<Trainer>,
 ) -> Result<bool> {
-    if dir.join("manifest.json").is_file() && dir.join(TIMING_FILE).is_file() {
+    if layout::is_trained(dir) {
         return Ok(true);
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    layout::create_dir(dir)?;
     let (mut trainer, resumed) = match checkpoint::read(dir)? {
         Some(files) => (
             Trainer::resume(&files).with_context(|| format!("{}: the checkpoint cannot be restored", dir.display()))?,
@@ -206,46 +174,35 @@ fn train(
         ),
         None => (fresh()?, false),
     };
-    let before: f64 = read_json::<Timing>(&dir.join("timing.partial.json")).map_or(0.0, |t| t.train_seconds);
+    let before: f64 = layout::read_partial_timing(dir).map_or(0.0, |t| t.train_seconds);
     let start = Instant::now();
     let run = Run { out: dir, metrics: MetricsFormat::Jsonl, resume: resumed, snapshots, case, bar };
     let outcome = drive(&mut trainer, &run, stop)?;
     let timing =
         Timing { steps: trainer.global_step(), train_seconds: before + start.elapsed().as_secs_f64(), resumed };
-    if outcome == Outcome::Interrupted {
-        write_json(&dir.join("timing.partial.json"), &timing)?;
-        return Ok(false);
-    }
-    write_json(&dir.join(TIMING_FILE), &timing)?;
-    Ok(true)
+    let finished = outcome != Outcome::Interrupted;
+    layout::write_timing(dir, &timing, finished)?;
+    Ok(finished)
 }
 
 /// The case's learned team plays its inference scenario on every map of the plan.
 fn evaluate_case(plan: &Plan, id: RunId) -> Result<()> {
-    let dir = id.dir(&plan.out);
-    if dir.join(EVAL_FILE).is_file() {
+    let dir = id.dir(&plan.folder);
+    if layout::is_evaluated(&dir) {
         return Ok(());
     }
     let mut evals = Vec::new();
     for map in &plan.maps {
-        let report = play_case(&dir, &adversary_dir(plan, id), id.case, map, &plan.eval(id.seed))?;
+        let report = play_case(&dir, &plan.adversary_dir(id), id.case, map, &plan.eval(id.seed))?;
         evals.push(MapEval {
-            map_role: map.role.into(),
+            map_role: map.role.name().into(),
             setting: format!("case {}", id.case.name()),
             adversary: None,
             set: None,
             report,
         });
     }
-    write_json(&dir.join(EVAL_FILE), &evals)
-}
-
-/// Where the adversary of a case's inference comes from: its own run, case IV's for case II.
-pub fn adversary_dir(plan: &Plan, id: RunId) -> std::path::PathBuf {
-    match id.case {
-        Case::Ii => RunId { case: Case::Iv, seed: id.seed }.dir(&plan.out),
-        _ => id.dir(&plan.out),
-    }
+    layout::write_json(&layout::eval_file(&dir), &evals)
 }
 
 /// Plays policy folder `dir` (and the adversary of `adv_dir`) in `case`'s inference scenario on `map`.
@@ -262,28 +219,22 @@ pub fn play_case(dir: &Path, adv_dir: &Path, case: Case, map: &PlanMap, cfg: &Ev
         .with_context(|| format!("evaluating {} on {}", dir.display(), map.name))
 }
 
-/// Settings the classical baselines play in: the case I team alone, and two searchers against a
-/// shadowing adversary (cases II-IV).
-pub const BASELINE_SETTINGS: [(&str, Case, &str); 2] =
-    [("2 agents, no adversary", Case::I, "none"), ("2 agents + shadow adversary", Case::Iv, "shadow")];
-/// The classical cooperative policies beside every learned result.
-pub const BASELINES: [&str; 3] = ["random", "nearest", "frontier"];
-
 /// Random, nearest-unvisited and frontier on every map, same seeds as the learned runs.
 fn baselines(plan: &Plan, seed: u64) -> Result<()> {
-    let path = plan.baselines_file(seed);
+    let path = plan.folder.baselines_file(seed);
     if path.is_file() {
         return Ok(());
     }
     let mut evals = Vec::new();
     for map in &plan.maps {
-        for (setting, case, adversary) in BASELINE_SETTINGS {
+        for setting in BASELINE_SETTINGS {
+            let case = setting.case();
             let scenario = case.inference(&map.base(case)?)?;
-            for name in BASELINES {
-                let report = classical(&scenario, name, adversary, &plan.eval(seed))?;
+            for coop in BASELINES {
+                let report = classical(&scenario, coop, setting.adversary(), &plan.eval(seed))?;
                 evals.push(MapEval {
-                    map_role: map.role.into(),
-                    setting: setting.into(),
+                    map_role: map.role.name().into(),
+                    setting: setting.name().into(),
                     adversary: None,
                     set: None,
                     report,
@@ -291,29 +242,17 @@ fn baselines(plan: &Plan, seed: u64) -> Result<()> {
             }
         }
     }
-    write_json(&path, &evals)
+    layout::write_json(&path, &evals)
 }
 
-fn classical(scenario: &Scenario, coop: &str, adversary: &str, cfg: &EvalConfig) -> Result<EvalReport> {
-    let mut c = baseline::by_name(coop).with_context(|| format!("no classical policy `{coop}`"))?;
+/// Classical policy `coop` against the classical adversary `adversary` in `scenario`.
+fn classical(scenario: &Scenario, coop: Classical, adversary: &str, cfg: &EvalConfig) -> Result<EvalReport> {
+    let mut c = classical_policy(coop)?;
     let mut a = baseline::by_name(adversary).with_context(|| format!("no classical policy `{adversary}`"))?;
     Ok(evaluate(scenario, c.as_mut(), a.as_mut(), cfg)?)
 }
 
-/// Writes `value` as pretty JSON, atomically.
-pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
-    }
-    checkpoint::write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
-}
-
-/// Writes `text` to `path`, atomically.
-pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    checkpoint::write_atomic(path, text.as_bytes())
-}
-
-/// Reads a JSON file written by [`write_json`], if it is there and readable.
-pub fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Option<T> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+/// The core's policy for `c`.
+pub fn classical_policy(c: Classical) -> Result<Box<dyn Policy>> {
+    baseline::by_name(c.name()).with_context(|| format!("no classical policy `{}`", c.name()))
 }

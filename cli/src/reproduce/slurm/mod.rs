@@ -4,6 +4,7 @@
 
 mod script;
 mod status;
+mod submission;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -16,9 +17,10 @@ use serde::{Deserialize, Serialize};
 pub use script::INTERRUPTED_EXIT;
 pub use status::status;
 
-use super::piece::{COLLECT, Piece};
+use super::layout::{self, Layout};
+use super::piece::Piece;
 use super::plan::Plan;
-use super::run::{read_json, write_json};
+use submission::{Decision, Outgoing};
 
 /// Options of `reproduce --slurm`.
 #[derive(Debug, Args)]
@@ -93,17 +95,14 @@ pub struct TaskRecord {
     pub state: String,
 }
 
-/// The file under `--out` that records the submissions.
-pub const JOBS_FILE: &str = "slurm/jobs.json";
-
 impl Jobs {
-    /// Reads `out`'s record, if any.
-    pub fn read(out: &Path) -> Result<Option<Self>> {
-        let path = out.join(JOBS_FILE);
+    /// Reads the folder's record, if any.
+    pub fn read(folder: &Layout) -> Result<Option<Self>> {
+        let path = folder.jobs_file();
         if !path.is_file() {
             return Ok(None);
         }
-        read_json(&path)
+        layout::read_json(&path)
             .map(Some)
             .with_context(|| format!("{}: not a Slurm job record (move it away to start over)", path.display()))
     }
@@ -121,12 +120,13 @@ impl Jobs {
 /// Submits what `plan` still needs (or, with `--dry-run`, writes the scripts and prints the
 /// commands). `plan_args` are the plan's own options, `collect_args` what only the collect job adds.
 pub fn submit(plan: &Plan, args: &SlurmArgs, plan_args: Vec<String>, collect_args: Vec<String>) -> Result<()> {
-    let out = std::path::absolute(&plan.out).with_context(|| format!("--out {}", plan.out.display()))?;
+    let folder = plan.folder.absolute()?;
+    let out = folder.out();
     let exe = std::env::current_exe().context("cannot find the adversar binary to run in the tasks")?;
     let workdir = std::env::current_dir().context("cannot read the working directory")?;
     if !args.dry_run {
         which("sbatch")?;
-        check_reachable(&[("--out", &out), ("the adversar binary", &exe), ("the working directory", &workdir)], args)?;
+        check_reachable(&[("--out", out), ("the adversar binary", &exe), ("the working directory", &workdir)], args)?;
     }
     let (options, signal_lead_s) = script::options(
         args.partition.as_deref(),
@@ -135,93 +135,75 @@ pub fn submit(plan: &Plan, args: &SlurmArgs, plan_args: Vec<String>, collect_arg
         args.mem.as_deref(),
         &args.sbatch_args,
     )?;
-    let mut record = Jobs::read(&out)?.unwrap_or_default();
+    let mut record = Jobs::read(&folder)?.unwrap_or_default();
     let queue = if args.dry_run { HashMap::new() } else { status::squeue()? };
-    let in_queue = |piece: &str, train_only: bool| {
+    let queued = |piece: &str, train_only: bool| {
         record.latest(piece, train_only).filter(|t| queue.contains_key(&t.task)).map(|t| t.task.clone())
     };
-    let pending: Vec<Piece> = Piece::all(plan).into_iter().filter(|p| !p.is_done(&out)).collect();
-    if pending.is_empty() && out.join("results.json").is_file() {
-        println!("every piece of {} is done and its results are written; nothing to submit", out.display());
-        return Ok(());
-    }
-    let queued_collect = in_queue(COLLECT, false);
-    let specs = script::jobs(&pending, &|p| p.is_trained(&out), &|p, t| in_queue(&p.to_string(), t));
-    if specs.len() == 1 && queued_collect.is_some() {
-        println!("nothing new to submit: every missing piece, and the collect job, is already in the queue");
-        return Ok(());
-    }
-    let dir = out.join("slurm");
-    std::fs::create_dir_all(dir.join("logs")).with_context(|| format!("cannot create {}", dir.display()))?;
-    let base = script::Common {
+    let state = submission::State {
+        pending: Piece::all(plan).into_iter().filter(|p| !p.is_done(&folder)).collect(),
+        trained: &|p| p.is_trained(&folder),
+        queued: &queued,
+        collected: folder.results_json().is_file(),
+    };
+    let common = script::Common {
         exe,
         workdir,
-        out: out.clone(),
+        out: out.to_owned(),
         plan_args,
         reference_maps: plan.reference_maps.as_deref().map(std::path::absolute).transpose()?,
         options,
         signal_lead_s,
     };
-    let mut ids: Vec<Option<String>> = vec![None; specs.len()];
-    let mut jobs = Vec::new();
-    for (k, spec) in specs.iter().enumerate() {
-        let mut common = base.clone();
-        if spec.name == COLLECT {
-            common.plan_args.extend(collect_args.iter().cloned());
+    let (outgoing, replaces) = match submission::plan(&state, &folder, &common, &collect_args) {
+        Decision::Finished => {
+            println!("every piece of {} is done and its results are written; nothing to submit", out.display());
+            return Ok(());
         }
-        let path = dir.join(format!("{}.sh", spec.name));
-        super::run::write_text(&path, &spec.script(&common))?;
-        let sbatch = spec.sbatch_args(&path, &ids, &specs);
-        if args.dry_run {
-            let shown: Vec<String> = sbatch.iter().map(|a| script::quote(a)).collect();
-            println!("{}=$(sbatch {})", spec.name.to_ascii_uppercase(), shown.join(" "));
-            continue;
+        Decision::AllQueued => {
+            println!("nothing new to submit: every missing piece, and the collect job, is already in the queue");
+            return Ok(());
         }
-        let id = run_sbatch(spec.name, &sbatch)?;
-        let log_dir = dir.join("logs");
-        let tasks = if spec.tasks.is_empty() {
-            vec![TaskRecord {
-                task: id.clone(),
-                piece: COLLECT.into(),
-                train_only: false,
-                log: log_dir.join(format!("{}_{id}.log", spec.name)),
-                state: "submitted".into(),
-            }]
-        } else {
-            spec.tasks
-                .iter()
-                .enumerate()
-                .map(|(t, (piece, train_only))| TaskRecord {
-                    task: format!("{id}_{t}"),
-                    piece: piece.to_string(),
-                    train_only: *train_only,
-                    log: log_dir.join(format!("{}_{id}_{t}.log", spec.name)),
-                    state: "submitted".into(),
-                })
-                .collect()
-        };
-        let after = sbatch
-            .iter()
-            .find_map(|a| a.strip_prefix("--dependency=afterok:"))
-            .map(|d| d.split(':').map(str::to_owned).collect())
-            .unwrap_or_default();
-        println!("submitted {} as job {id}: {} task(s)", spec.name, tasks.len());
-        jobs.push(JobRecord { name: spec.name.into(), id: id.clone(), script: path, after, tasks });
-        ids[k] = Some(id);
-    }
+        Decision::Send { jobs, replaces } => (jobs, replaces),
+    };
+    let jobs = send(&folder, &outgoing, args.dry_run)?;
     if args.dry_run {
-        println!("dry run: the scripts are in {}; nothing was submitted", dir.display());
+        println!("dry run: the scripts are in {}; nothing was submitted", folder.slurm_dir().display());
         return Ok(());
     }
-    if let Some(old) = queued_collect {
+    if let Some(old) = replaces {
         // The new collect job waits for everything; the old one would run before the new pieces.
         let _ = Command::new("scancel").arg(&old).status();
     }
     let submitted_unix = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     record.submissions.push(Submission { submitted_unix, jobs });
-    write_json(&out.join(JOBS_FILE), &record)?;
+    layout::write_json(&folder.jobs_file(), &record)?;
     println!("follow it with: adversar reproduce --status --out {}", out.display());
     Ok(())
+}
+
+/// Writes the batch scripts of `outgoing` and submits them in order, each waiting for the ids of
+/// those before it; with `dry_run`, prints the `sbatch` lines instead. Returns the records.
+fn send(folder: &Layout, outgoing: &[Outgoing], dry_run: bool) -> Result<Vec<JobRecord>> {
+    layout::create_dir(&folder.logs_dir())?;
+    let specs: Vec<script::JobSpec> = outgoing.iter().map(|o| o.spec.clone()).collect();
+    let mut ids: Vec<Option<String>> = vec![None; specs.len()];
+    let mut jobs = Vec::new();
+    for (k, job) in outgoing.iter().enumerate() {
+        layout::write_text(&job.script, &job.text)?;
+        let sbatch = job.spec.sbatch_args(&job.script, &ids, &specs);
+        if dry_run {
+            let shown: Vec<String> = sbatch.iter().map(|a| script::quote(a)).collect();
+            println!("{}=$(sbatch {})", job.spec.name.to_ascii_uppercase(), shown.join(" "));
+            continue;
+        }
+        let id = run_sbatch(job.spec.name, &sbatch)?;
+        let record = submission::record(&job.spec, &id, job.script.clone(), &sbatch, folder);
+        println!("submitted {} as job {id}: {} task(s)", job.spec.name, record.tasks.len());
+        jobs.push(record);
+        ids[k] = Some(id);
+    }
+    Ok(jobs)
 }
 
 /// Runs `sbatch`, returning the job id it printed.
@@ -311,15 +293,17 @@ fn mount_type(mounts: &str, path: &Path) -> Option<String> {
 /// The batch scripts of `plan` for a dry run, in submission order: what the unit tests read.
 #[cfg(test)]
 fn dry_scripts(plan: &Plan, common: &script::Common) -> Vec<(script::JobSpec, String, Vec<String>)> {
-    let pending = Piece::all(plan);
-    let specs = script::jobs(&pending, &|_| false, &|_, _| None);
+    let state =
+        submission::State { pending: Piece::all(plan), trained: &|_| false, queued: &|_, _| None, collected: false };
+    let Decision::Send { jobs, .. } = submission::plan(&state, &plan.folder, common, &[]) else {
+        panic!("a plan with nothing done sends its jobs")
+    };
+    let specs: Vec<script::JobSpec> = jobs.iter().map(|o| o.spec.clone()).collect();
     let ids = vec![None; specs.len()];
-    specs
-        .iter()
-        .map(|s| {
-            let text = s.script(common);
-            let args = s.sbatch_args(&PathBuf::from(format!("{}.sh", s.name)), &ids, &specs);
-            (s.clone(), text, args)
+    jobs.into_iter()
+        .map(|o| {
+            let args = o.spec.sbatch_args(&o.script, &ids, &specs);
+            (o.spec, o.text, args)
         })
         .collect()
 }

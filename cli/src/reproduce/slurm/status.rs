@@ -7,9 +7,9 @@ use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 
+use super::super::layout::{self, Layout};
 use super::super::piece::{COLLECT, Piece};
-use super::super::run::write_json;
-use super::{JOBS_FILE, Jobs, TaskRecord};
+use super::{Jobs, TaskRecord};
 
 /// Slurm's view of this user's queue: task id (`123_4` for array elements) to `(state, reason)`.
 pub fn squeue() -> Result<HashMap<String, (String, String)>> {
@@ -29,13 +29,13 @@ pub fn squeue() -> Result<HashMap<String, (String, String)>> {
 }
 
 /// The state of one task: `done` from the folder, else the queue's word, else `failed`.
-fn state_of(task: &TaskRecord, out: &Path, queue: &HashMap<String, (String, String)>) -> (String, Option<String>) {
+fn state_of(task: &TaskRecord, folder: &Layout, queue: &HashMap<String, (String, String)>) -> (String, Option<String>) {
     let finished = if task.piece == COLLECT {
-        out.join("results.json").is_file() && out.join("RESULTS.md").is_file()
+        folder.has_results()
     } else {
         match Piece::parse(&task.piece) {
-            Ok(p) if task.train_only => p.is_trained(out),
-            Ok(p) => p.is_done(out),
+            Ok(p) if task.train_only => p.is_trained(folder),
+            Ok(p) => p.is_done(folder),
             Err(_) => false,
         }
     };
@@ -72,11 +72,12 @@ fn ended(task: &str) -> Option<String> {
 }
 
 /// Prints the state of every piece of the submissions in `out`, and records it in `jobs.json`.
-pub fn status(out: &Path) -> Result<()> {
-    let Some(mut jobs) = Jobs::read(out)? else {
+pub fn status(folder: &Layout) -> Result<()> {
+    let out = folder.out();
+    let Some(mut jobs) = Jobs::read(folder)? else {
         bail!(
             "{}: no Slurm submission here (`adversar reproduce --slurm --out {}` makes one)",
-            out.join(JOBS_FILE).display(),
+            folder.jobs_file().display(),
             out.display()
         );
     };
@@ -86,7 +87,7 @@ pub fn status(out: &Path) -> Result<()> {
     for submission in jobs.submissions.iter_mut().rev() {
         for job in &mut submission.jobs {
             for task in &mut job.tasks {
-                let (state, reason) = state_of(task, out, &queue);
+                let (state, reason) = state_of(task, folder, &queue);
                 task.state.clone_from(&state);
                 let key = (task.piece.clone(), task.train_only);
                 if !seen.contains(&key) {
@@ -96,7 +97,7 @@ pub fn status(out: &Path) -> Result<()> {
             }
         }
     }
-    write_json(&out.join(JOBS_FILE), &jobs)?;
+    layout::write_json(&folder.jobs_file(), &jobs)?;
     rows.reverse();
     let count = |s: &str| rows.iter().filter(|r| r.1 == s).count();
     println!(

@@ -1,9 +1,11 @@
-//! The dry run's scripts for a small plan: array sizes, dependencies, threads and the requeue.
+//! The dry run's scripts for a small plan (array sizes, dependencies, threads, the requeue), and
+//! the submission's plan and records, none of which touch the cluster.
 
 use std::path::PathBuf;
 
 use super::script::{self, Common, Dep};
 use super::*;
+use crate::reproduce::piece::COLLECT;
 use crate::reproduce::plan::{Plan, PlanArgs};
 
 fn plan(seeds: u64, cases: &str) -> Plan {
@@ -124,4 +126,50 @@ fn time_limits_and_options_are_checked_in_plain_words() {
     assert!(msg.contains("--sbatch-arg") && msg.contains("qos=long"), "{msg}");
     assert_eq!(script::quote("it's here"), "'it'\\''s here'");
     assert_eq!(script::quote("/a/b-c_d.e"), "/a/b-c_d.e");
+}
+
+#[test]
+fn a_submission_sends_nothing_when_done_or_queued_and_replaces_a_queued_collect_job() {
+    let plan = plan(1, "ii,iv");
+    let common = common();
+    let folder = plan.folder.clone();
+    let all = Piece::all(&plan);
+    let plan_with = |pending: Vec<Piece>, queued: &dyn Fn(&str, bool) -> Option<String>, collected| {
+        let state = submission::State { pending, trained: &|_| false, queued, collected };
+        submission::plan(&state, &folder, &common, &["--pretrained".into(), "/shared/pretrained".into()])
+    };
+    assert!(matches!(plan_with(Vec::new(), &|_, _| None, true), Decision::Finished));
+    // Everything missing is queued, and so is the collect job: nothing new.
+    let everything = |_: &str, _: bool| Some("7".to_owned());
+    assert!(matches!(plan_with(all.clone(), &everything, false), Decision::AllQueued));
+    // Nothing done but results missing: the collect job alone, waiting for nothing.
+    let Decision::Send { jobs, replaces } = plan_with(Vec::new(), &|_, _| None, false) else { panic!("sends") };
+    assert_eq!((jobs.len(), replaces), (1, None));
+    // A queued collect job is replaced; only the collect job's script gets `--pretrained`.
+    let collect_queued = |p: &str, _: bool| (p == COLLECT).then(|| "9".to_owned());
+    let Decision::Send { jobs, replaces } = plan_with(all, &collect_queued, false) else { panic!("sends") };
+    assert_eq!(replaces.as_deref(), Some("9"));
+    let names: Vec<&str> = jobs.iter().map(|j| j.spec.name).collect();
+    assert_eq!(names, ["pieces", "case_ii", COLLECT]);
+    assert_eq!(jobs[2].script, PathBuf::from("/shared/runs/quick/slurm/collect.sh"));
+    for job in &jobs {
+        assert_eq!(job.text.contains("--pretrained /shared/pretrained"), job.spec.name == COLLECT, "{}", job.text);
+    }
+}
+
+#[test]
+fn a_submitted_job_is_recorded_with_its_tasks_logs_and_dependencies() {
+    let plan = plan(1, "ii,iv");
+    let specs = script::jobs(&Piece::all(&plan), &|_| false, &|_, _| None);
+    let sbatch = specs[1].sbatch_args(&PathBuf::from("case_ii.sh"), &[Some("41".into()), None, None], &specs);
+    let record = submission::record(&specs[1], "42", "case_ii.sh".into(), &sbatch, &plan.folder);
+    assert_eq!((record.name.as_str(), record.id.as_str()), ("case_ii", "42"));
+    assert_eq!(record.after, ["41_2", "41_1"]);
+    let task = &record.tasks[0];
+    assert_eq!((task.task.as_str(), task.piece.as_str(), task.train_only), ("42_0", "case_ii_seed_0", false));
+    assert_eq!(task.log, PathBuf::from("/shared/runs/quick/slurm/logs/case_ii_42_0.log"));
+    let collect = submission::record(&specs[2], "43", "collect.sh".into(), &[], &plan.folder);
+    assert_eq!((collect.tasks.len(), collect.tasks[0].task.as_str()), (1, "43"));
+    assert_eq!(collect.tasks[0].piece, COLLECT);
+    assert!(collect.after.is_empty());
 }

@@ -1,0 +1,162 @@
+//! Collecting a finished plan's result files (each run's `eval.json` and `timing.json`, each
+//! seed's baselines) into [`Results`], rows joined on the typed names of `names`.
+
+use adversar::eval::{EvalReport, INSTANTIATIONS};
+use adversar::summary::{Spread, paper_flow_time, paper_form};
+use anyhow::{Context, Result};
+
+use super::general::general;
+use super::machine::Machine;
+use super::schema::{MapName, PaperNumber, RESULTS_FORMAT, Results, Row, SeedResult, TimingSummary};
+use crate::reproduce::layout::{self, MapEval};
+use crate::reproduce::names::{BaselineSetting, Classical, MapRole};
+use crate::reproduce::plan::{BASELINE_SETTINGS, BASELINES, Plan, RunId};
+
+/// Collects every result file of the plan into [`Results`], without figures (they are drawn from
+/// these results, then listed in them).
+pub fn collect(plan: &Plan, wall_seconds: f64) -> Result<Results> {
+    let mut cases = Vec::new();
+    let mut runs = Vec::new();
+    for &case in &plan.cases {
+        let mut per_map: Vec<Vec<(u64, EvalReport)>> = vec![Vec::new(); plan.maps.len()];
+        for &seed in &plan.seeds {
+            let dir = RunId { case, seed }.dir(&plan.folder);
+            let path = layout::eval_file(&dir);
+            let mut evals = layout::read_evals(&path)?
+                .into_iter()
+                .map(|e| Ok((MapRole::parse(&e.map_role)?, e)))
+                .collect::<Result<Vec<(MapRole, MapEval)>>>()
+                .with_context(|| path.display().to_string())?;
+            for (map, reports) in plan.maps.iter().zip(&mut per_map) {
+                let k = evals
+                    .iter()
+                    .position(|(role, _)| *role == map.role)
+                    .with_context(|| format!("{}: no evaluation on {}", path.display(), map.role.name()))?;
+                reports.push((seed, evals.swap_remove(k).1.report));
+            }
+            if let Some(t) = layout::read_timing(&dir) {
+                runs.push((case.name().to_owned(), seed, t.steps, t.train_seconds));
+            }
+        }
+        for (map, reports) in plan.maps.iter().zip(per_map) {
+            let paper = (map.role != MapRole::Training).then(|| PaperNumber {
+                form: paper_form(case, map.is_map_b()),
+                value: paper_flow_time(case, map.is_map_b()),
+            });
+            cases.push(row(case.name(), case.setting(), map.role.name(), &reports, paper, plan.cap));
+        }
+    }
+    let baselines = baselines(plan)?;
+    let general = match plan.general {
+        Some(_) => Some(general(plan)?),
+        None => None,
+    };
+    let train_seconds: f64 = runs.iter().map(|r| r.3).sum();
+    let steps: u64 = runs.iter().map(|r| r.2).sum();
+    let machine = Machine::probe();
+    Ok(Results {
+        format: RESULTS_FORMAT.into(),
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        preset: plan.train.preset.name().into(),
+        steps_per_run: plan.train.total_steps,
+        observation: plan.observation,
+        seeds: plan.seeds.clone(),
+        instantiations: INSTANTIATIONS,
+        cap: plan.cap,
+        maps: plan.maps.iter().map(|m| MapName { role: m.role.name().into(), name: m.name.clone() }).collect(),
+        cases,
+        baselines,
+        general,
+        timing: TimingSummary {
+            runs,
+            train_seconds,
+            steps_per_second: steps as f64 / train_seconds.max(1e-9),
+            wall_seconds,
+            cores: machine.cores,
+            cpu: machine.cpu,
+            os: machine.os,
+        },
+        figures: Vec::new(),
+    })
+}
+
+/// `(map, setting, policy)`: the key of a classical baseline's evaluation.
+type BaselineKey = (MapRole, BaselineSetting, Classical);
+
+/// One row per map, setting and classical policy, over the seeds' baselines files.
+fn baselines(plan: &Plan) -> Result<Vec<Row>> {
+    let mut by_seed: Vec<(u64, Vec<(BaselineKey, EvalReport)>)> = Vec::new();
+    for &seed in &plan.seeds {
+        let path = plan.folder.baselines_file(seed);
+        let evals = layout::read_evals(&path)?
+            .into_iter()
+            .map(|e| {
+                let key = (
+                    MapRole::parse(&e.map_role)?,
+                    BaselineSetting::parse(&e.setting)?,
+                    Classical::parse(&e.report.cooperative)?,
+                );
+                Ok((key, e.report))
+            })
+            .collect::<Result<Vec<_>>>()
+            .with_context(|| path.display().to_string())?;
+        by_seed.push((seed, evals));
+    }
+    let mut rows = Vec::new();
+    for map in &plan.maps {
+        for setting in BASELINE_SETTINGS {
+            for coop in BASELINES {
+                let key = (map.role, setting, coop);
+                let reports: Vec<(u64, EvalReport)> = by_seed
+                    .iter()
+                    .filter_map(|(seed, evals)| evals.iter().find(|(k, _)| *k == key).map(|(_, r)| (*seed, r.clone())))
+                    .collect();
+                if !reports.is_empty() {
+                    rows.push(row(coop.name(), setting.name(), map.role.name(), &reports, None, plan.cap));
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// One policy's row: each seed's evaluation and their spread.
+pub(super) fn row(
+    who: &str,
+    setting: &str,
+    map_role: &str,
+    reports: &[(u64, EvalReport)],
+    paper: Option<PaperNumber>,
+    cap: u32,
+) -> Row {
+    let per_seed: Vec<SeedResult> = reports
+        .iter()
+        .map(|(seed, r)| SeedResult {
+            seed: *seed,
+            successes: r.successes,
+            mean_all: r.mean_all,
+            mean_successes: r.mean_successes,
+            paper_form: r.paper_form.clone(),
+            mean_reference_summed_counter: r.mean_reference_summed_counter,
+            mean_oracle: r.mean_oracle,
+        })
+        .collect();
+    let means: Vec<f64> = per_seed.iter().map(|s| s.mean_all).collect();
+    let flow_time =
+        Spread::of(&means).unwrap_or(Spread { n: 0, mean: f64::NAN, std: 0.0, min: f64::NAN, max: f64::NAN });
+    let successes = reports.iter().map(|(_, r)| r.successes).sum();
+    let instantiations = reports.iter().map(|(_, r)| r.flow_times.len()).sum();
+    let oracle: Vec<f64> = per_seed.iter().filter_map(|s| s.mean_oracle).collect();
+    Row {
+        who: who.into(),
+        setting: setting.into(),
+        map_role: map_role.into(),
+        per_seed,
+        flow_time,
+        successes,
+        instantiations,
+        paper_form: adversar::eval::paper_form(successes, instantiations, flow_time.mean, cap),
+        oracle: Spread::of(&oracle),
+        paper,
+    }
+}
