@@ -37,10 +37,13 @@ impl GeneralEval {
     }
 }
 
+/// `(player, held-out map's name)`: the key of the map-general policy's rows.
+type PlayerOnMap = (Player, String);
+
 /// The map-general policy's rows: for each `(player, map)` one report per training seed, in seed
 /// order, then the means over maps.
 pub fn general(plan: &Plan) -> Result<General> {
-    let mut reports: Vec<((Player, String), Vec<(u64, EvalReport)>)> = Vec::new();
+    let mut reports: Vec<(PlayerOnMap, Vec<(u64, EvalReport)>)> = Vec::new();
     let mut by_seed = Vec::new();
     let (mut steps, mut train_seconds) = (0, 0.0);
     for &seed in &plan.seeds {
