@@ -13,7 +13,6 @@ use anyhow::{Context, Result};
 use super::layout::{self, MapEval};
 use super::names::{Classical, Opponent, Player, TestSet};
 use super::plan::{BASELINES, GENERAL_OBSERVATION, Plan, general_tests};
-use super::run::classical_policy;
 use crate::policy_dir;
 
 /// The classical policies played against the learned adversary too.
@@ -83,13 +82,13 @@ pub fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
             let mut coop = policy_dir::load(&spec, scenario, Role::Cooperative)?;
             push(Opponent::Shadow, Player::General, evaluate(scenario, &mut coop, &mut baseline::Shadow, &cfg)?);
             for c in BASELINES {
-                let report = evaluate(scenario, classical_policy(c)?.as_mut(), &mut baseline::Shadow, &cfg)?;
+                let report = evaluate(scenario, c.policy()?.as_mut(), &mut baseline::Shadow, &cfg)?;
                 push(Opponent::Shadow, Player::Classical(c), report);
             }
             let mut adversary = policy_dir::load(&spec, scenario, Role::Adversary)?;
             push(Opponent::Learned, Player::General, evaluate(scenario, &mut coop, &mut adversary, &cfg)?);
             for c in AGAINST_LEARNED {
-                let report = evaluate(scenario, classical_policy(c)?.as_mut(), &mut adversary, &cfg)?;
+                let report = evaluate(scenario, c.policy()?.as_mut(), &mut adversary, &cfg)?;
                 push(Opponent::Learned, Player::Classical(c), report);
             }
         }

@@ -3,7 +3,7 @@
 //! players. Each has the one string the result files carry, and is parsed back from it here, so
 //! the results join rows on these types rather than on strings.
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 
 use adversar::train::Case;
 
@@ -52,6 +52,13 @@ pub enum Classical {
     Frontier,
 }
 named!(Classical, "classical policy", [(Random, "random"), (Nearest, "nearest"), (Frontier, "frontier")]);
+
+impl Classical {
+    /// The core's policy of this name.
+    pub fn policy(self) -> Result<Box<dyn adversar::baseline::Policy>> {
+        adversar::baseline::by_name(self.name()).with_context(|| format!("no classical policy `{}`", self.name()))
+    }
+}
 
 /// The settings the classical baselines play in beside the learned results.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -247,12 +247,7 @@ fn baselines(plan: &Plan, seed: u64) -> Result<()> {
 
 /// Classical policy `coop` against the classical adversary `adversary` in `scenario`.
 fn classical(scenario: &Scenario, coop: Classical, adversary: &str, cfg: &EvalConfig) -> Result<EvalReport> {
-    let mut c = classical_policy(coop)?;
+    let mut c = coop.policy()?;
     let mut a = baseline::by_name(adversary).with_context(|| format!("no classical policy `{adversary}`"))?;
     Ok(evaluate(scenario, c.as_mut(), a.as_mut(), cfg)?)
-}
-
-/// The core's policy for `c`.
-pub fn classical_policy(c: Classical) -> Result<Box<dyn Policy>> {
-    baseline::by_name(c.name()).with_context(|| format!("no classical policy `{}`", c.name()))
 }
