@@ -5,10 +5,10 @@
 //! visitor downloads is the compressed size. A file is compressed again only when its
 //! modification time or size changes, so a rebuilt bundle is never served from a stale copy.
 
-use std::cell::RefCell;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 use std::time::SystemTime;
 
 use flate2::Compression;
@@ -47,7 +47,7 @@ type Version = (Option<SystemTime>, u64);
 /// Compressed files by path, each with the version it was made from.
 #[derive(Default)]
 pub struct Cache {
-    files: RefCell<HashMap<PathBuf, (Version, Vec<u8>)>>,
+    files: Mutex<HashMap<PathBuf, (Version, Vec<u8>)>>,
 }
 
 impl Cache {
@@ -56,13 +56,13 @@ impl Cache {
     pub fn get(&self, path: &Path) -> std::io::Result<Vec<u8>> {
         let meta = std::fs::metadata(path)?;
         let version = (meta.modified().ok(), meta.len());
-        if let Some((v, bytes)) = self.files.borrow().get(path)
+        if let Some((v, bytes)) = self.files.lock().unwrap_or_else(PoisonError::into_inner).get(path)
             && *v == version
         {
             return Ok(bytes.clone());
         }
         let bytes = compress(&std::fs::read(path)?)?;
-        self.files.borrow_mut().insert(path.to_path_buf(), (version, bytes.clone()));
+        self.files.lock().unwrap_or_else(PoisonError::into_inner).insert(path.to_path_buf(), (version, bytes.clone()));
         Ok(bytes)
     }
 }

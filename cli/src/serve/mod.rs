@@ -237,13 +237,19 @@ fn header(name: &str, value: &str) -> Header {
     Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("valid header")
 }
 
-/// Answers requests one at a time until the server shuts down.
+/// Answers every request on a thread of its own until the server shuts down, so that a response
+/// the browser reads slowly (a large file it has put off while it fetches the page's modules)
+/// holds up no other request.
 fn serve(server: &Server, site: &Site) {
-    for request in server.incoming_requests() {
-        if let Err(e) = answer(request, site) {
-            eprintln!("serve: {e}");
+    std::thread::scope(|s| {
+        for request in server.incoming_requests() {
+            s.spawn(move || {
+                if let Err(e) = answer(request, site) {
+                    eprintln!("serve: {e}");
+                }
+            });
         }
-    }
+    });
 }
 
 fn answer(request: Request, site: &Site) -> std::io::Result<()> {

@@ -99,6 +99,27 @@ fn unchunk(mut rest: &[u8]) -> Vec<u8> {
     }
 }
 
+/// A browser may leave a large response unread while it fetches other files; the server must
+/// answer those meanwhile.
+#[test]
+fn a_response_left_unread_holds_up_no_other_request() {
+    let dir = site_dir();
+    std::fs::write(dir.join("web/pkg/adversar_wasm_bg.wasm"), vec![7u8; 64 << 20]).unwrap();
+    let server = Server::http("127.0.0.1:0").unwrap();
+    let port = server.server_addr().to_ip().unwrap().port();
+    let site = Site::new(&dir).unwrap();
+    std::thread::spawn(move || serve(&server, &site));
+    let mut unread = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    write!(unread, "GET /pkg/adversar_wasm_bg.wasm HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || tx.send(get(port, "/main.js")).unwrap());
+    let reply = rx.recv_timeout(std::time::Duration::from_secs(20)).expect("/main.js waited for the unread response");
+    assert!(reply.starts_with("HTTP/1.1 200") && reply.ends_with("export {}"), "{reply}");
+    drop(unread);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn serves_with_mime_types_over_http() {
     let dir = site_dir();
