@@ -2,10 +2,7 @@
 
 use std::fmt;
 
-use super::{
-    Cell, FIRST_AGENT, FIRST_TARGET, FLOOR, FLOOR_READ, LAST_AGENT, MAX_AGENTS, MAX_SIDE, MAX_TARGETS, Map, Pos, WALL,
-    agent_char, bfs, target_char,
-};
+use super::{Cell, MAX_AGENTS, MAX_SIDE, MAX_TARGETS, Map, Pos, bfs};
 
 /// One problem with a map, at a cell when it has one (rows and columns count from 0).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -159,12 +156,12 @@ impl Map {
                 let pos = Pos::new(r, c);
                 let cell = &mut cells[r * cols + c];
                 match ch {
-                    WALL => *cell = Cell::Wall,
-                    FLOOR | FLOOR_READ => *cell = Cell::Floor,
+                    '#' => *cell = Cell::Wall,
+                    ' ' | '!' => *cell = Cell::Floor,
                     '0' => errors.push(MapError::at(r, c, MapErrorKind::ZeroAgent)),
-                    FIRST_AGENT..=LAST_AGENT => {
+                    '1'..='9' => {
                         *cell = Cell::Floor;
-                        let d = ch as u8 - FIRST_AGENT as u8 + 1;
+                        let d = ch as u8 - b'0';
                         let slot = &mut starts[usize::from(d - 1)];
                         if slot.is_some() {
                             errors.push(MapError::at(r, c, MapErrorKind::DuplicateAgent(d)));
@@ -172,10 +169,9 @@ impl Map {
                             *slot = Some(pos);
                         }
                     }
-                    // Letters past the last target are read as targets, to say there are too many.
-                    FIRST_TARGET..='Z' => {
+                    'A'..='Z' => {
                         *cell = Cell::Floor;
-                        let m = usize::from(ch as u8 - FIRST_TARGET as u8);
+                        let m = usize::from(ch as u8 - b'A');
                         if m >= MAX_TARGETS {
                             errors.push(MapError::at(r, c, MapErrorKind::TooManyTargets(ch)));
                         } else if targets[m].is_some() {
@@ -189,7 +185,8 @@ impl Map {
             }
         }
         let starts = contiguous(&starts, &mut errors, |i| MapErrorKind::AgentGap(i as u8 + 1));
-        let targets = contiguous(&targets[..MAX_TARGETS], &mut errors, |i| MapErrorKind::TargetGap(target_char(i)));
+        let targets =
+            contiguous(&targets[..MAX_TARGETS], &mut errors, |i| MapErrorKind::TargetGap((b'A' + i as u8) as char));
         if starts.is_empty() && !errors.iter().any(|e| matches!(e.kind, MapErrorKind::ZeroAgent)) {
             errors.push(MapError::whole(MapErrorKind::NoAgents));
         }
@@ -216,14 +213,14 @@ impl Map {
     /// The character the text format uses for `p`.
     pub fn char_at(&self, p: Pos) -> char {
         if let Some(i) = self.starts.iter().position(|&s| s == p) {
-            return agent_char(i);
+            return (b'1' + i as u8) as char;
         }
         if let Some(m) = self.targets.iter().position(|&t| t == p) {
-            return target_char(m);
+            return (b'A' + m as u8) as char;
         }
         match self.cell(p) {
-            Cell::Wall => WALL,
-            Cell::Floor => FLOOR,
+            Cell::Wall => '#',
+            Cell::Floor => ' ',
         }
     }
 
@@ -244,7 +241,7 @@ impl Map {
             errors.push(MapError::whole(MapErrorKind::AgentGap(MAX_AGENTS as u8 + 1)));
         }
         if self.targets.len() > MAX_TARGETS {
-            errors.push(MapError::whole(MapErrorKind::TooManyTargets(target_char(MAX_TARGETS))));
+            errors.push(MapError::whole(MapErrorKind::TooManyTargets((b'A' + MAX_TARGETS as u8) as char)));
         }
         let mut seen = std::collections::HashSet::new();
         for (i, &p) in self.starts.iter().chain(&self.targets).enumerate() {
