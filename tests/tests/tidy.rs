@@ -116,3 +116,88 @@ fn only_wasm_touches_the_web() {
         }
     }
 }
+
+/// Every source file under `dir` (Rust, JavaScript, Python, shell, the page's HTML and CSS), as
+/// paths relative to the workspace root with `/` separators.
+fn source_files(root: &Path, dir: &Path, out: &mut Vec<String>) {
+    for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+        let path = entry.unwrap().path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        let skipped = matches!(name, "target" | "node_modules" | "pkg" | "__pycache__") || name.starts_with('.');
+        if path.is_dir() && !skipped {
+            source_files(root, &path, out);
+        } else if path.is_file()
+            && path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| matches!(e, "rs" | "js" | "mjs" | "py" | "sh" | "html" | "css"))
+        {
+            let rel = path.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            out.push(rel);
+        }
+    }
+}
+
+/// The backticked words of `text` that look like paths (`core/src/env/mod.rs`, `sac/`, `run.sh`).
+fn backticked_paths(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, piece) in text.split('`').enumerate() {
+        if i % 2 == 1 && !piece.contains(' ') && (piece.contains('/') || piece.contains('.')) {
+            out.push(piece.trim_start_matches("./").to_owned());
+        }
+    }
+    out
+}
+
+/// Whether `name` names `file` and no other of `files`: it is `file`'s path or a tail of it that
+/// starts at a folder boundary (`sac/update.rs` for `core/src/sac/update.rs`), and a folder
+/// (`sac/kernels/`) names its `mod.rs`.
+fn names(name: &str, file: &str, files: &[String]) -> bool {
+    let target = match name.strip_suffix('/') {
+        Some(folder) => format!("{folder}/mod.rs"),
+        None => name.to_owned(),
+    };
+    let tail = |f: &str| f == target || f.ends_with(&format!("/{target}"));
+    tail(file) && files.iter().filter(|f| tail(f)).count() == 1
+}
+
+/// ARCHITECTURE.md's code map names every source file, each unambiguously, so that a file added
+/// without its line fails here rather than going unmentioned.
+#[test]
+fn the_code_map_names_every_source_file() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    source_files(&root, &root, &mut files);
+    files.sort();
+    let map = backticked_paths(&read_text(&root.join("ARCHITECTURE.md")));
+    let unnamed: Vec<&String> = files.iter().filter(|f| !map.iter().any(|n| names(n, f, &files))).collect();
+    assert!(
+        unnamed.is_empty(),
+        "ARCHITECTURE.md does not name these {} source files (a backticked path, or a tail of it that names only that file):\n{}",
+        unnamed.len(),
+        unnamed.iter().map(|f| f.as_str()).collect::<Vec<_>>().join("\n")
+    );
+}
+
+/// Comments speak of the code, never of the tracker: no source file mentions an issue number.
+#[test]
+fn no_comment_names_an_issue() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    source_files(&root, &root, &mut files);
+    let mut hits = Vec::new();
+    for file in &files {
+        for (n, line) in read_text(&root.join(file)).lines().enumerate() {
+            let lower = line.to_lowercase();
+            let mentions = ["issue ", "issue #", "issues "].iter().any(|w| {
+                lower.match_indices(w).any(|(i, w)| {
+                    lower[i + w.len()..].trim_start_matches('#').starts_with(|c: char| c.is_ascii_digit())
+                })
+            });
+            if mentions {
+                hits.push(format!("{file}:{}: {}", n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(hits.is_empty(), "comments that name an issue number:\n{}", hits.join("\n"));
+}
