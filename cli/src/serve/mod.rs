@@ -13,11 +13,20 @@
 pub(crate) mod build;
 mod gzip;
 
+use std::convert::Infallible;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
-use anyhow::{Result, anyhow};
-use tiny_http::{Header, Method, Request, Response, Server};
+use anyhow::{Context as _, Result, anyhow};
+use http_body_util::Full;
+use hyper::body::{Bytes, Incoming};
+use hyper::header::{self, HeaderValue};
+use hyper::server::conn::http1;
+use hyper::service::service_fn;
+use hyper::{Method, Request, Response, StatusCode};
+use hyper_util::rt::TokioIo;
+use tokio::net::TcpListener;
 
 /// Arguments of `adversar serve`.
 #[derive(Debug, clap::Args)]
@@ -42,17 +51,21 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
     } else if !build::pkg_dir(&root).exists() {
         return Err(anyhow!("{} is missing; run without --no-build", build::pkg_dir(&root).display()));
     }
-    let server =
-        Server::http(("127.0.0.1", args.port)).map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
-    let port = server.server_addr().to_ip().map(|a| a.port()).unwrap_or(args.port);
-    let site = Site::new(&root)?;
+    let site = Arc::new(Site::new(&root)?);
     // The bundle is the largest file: compressed before the first request, so the first page
     // load does not wait for it (if this fails, a request tries again and falls back to the plain file).
     let _ = site.gzip.get(&build::pkg_dir(&root).join(build::BUNDLE_WASM));
-    // The browser tests wait for this exact line.
-    println!("serving http://127.0.0.1:{port}/");
-    serve(&server, &site);
-    Ok(ExitCode::SUCCESS)
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_io().build().context("cannot start the server")?;
+    runtime.block_on(async {
+        let listener = TcpListener::bind(("127.0.0.1", args.port))
+            .await
+            .map_err(|e| anyhow!("cannot listen on port {}: {e}", args.port))?;
+        let port = listener.local_addr()?.port();
+        // The browser tests wait for this exact line.
+        println!("serving http://127.0.0.1:{port}/");
+        serve(listener, site).await;
+        Ok::<_, anyhow::Error>(ExitCode::SUCCESS)
+    })
 }
 
 /// The checkout to serve: `given`, else the current folder if it has web/index.html, else the
@@ -232,56 +245,64 @@ fn mime_type(path: &Path) -> &'static str {
     }
 }
 
-fn header(name: &str, value: &str) -> Header {
-    // Header names and values here are ASCII constants or MIME types, which tiny_http accepts.
-    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("valid header")
-}
-
-/// Answers every request on a thread of its own until the server shuts down, so that a response
-/// the browser reads slowly (a large file it has put off while it fetches the page's modules)
-/// holds up no other request.
-fn serve(server: &Server, site: &Site) {
-    std::thread::scope(|s| {
-        for request in server.incoming_requests() {
-            s.spawn(move || {
-                if let Err(e) = answer(request, site) {
-                    eprintln!("serve: {e}");
-                }
-            });
-        }
-    });
-}
-
-fn answer(request: Request, site: &Site) -> std::io::Result<()> {
-    if !matches!(request.method(), Method::Get | Method::Head) {
-        return request.respond(Response::from_string("method not allowed\n").with_status_code(405));
+/// Answers every connection on a task of its own and every request's file on the blocking pool,
+/// so that neither a connection the browser keeps open nor a response it reads slowly (a large
+/// file put off while it fetches the page's modules) holds up another.
+async fn serve(listener: TcpListener, site: Arc<Site>) {
+    loop {
+        let stream = match listener.accept().await {
+            Ok((stream, _)) => stream,
+            Err(e) => {
+                eprintln!("serve: {e}");
+                continue;
+            }
+        };
+        let site = site.clone();
+        tokio::spawn(async move {
+            let service = service_fn(move |request| answer(request, site.clone()));
+            if let Err(e) = http1::Builder::new().serve_connection(TokioIo::new(stream), service).await {
+                eprintln!("serve: {e}");
+            }
+        });
     }
-    let common = [
-        header("Cache-Control", "no-cache"),
-        header("X-Content-Type-Options", "nosniff"),
-        // The page loads nothing from elsewhere; wasm compilation needs 'wasm-unsafe-eval'.
-        header(
-            "Content-Security-Policy",
-            "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:",
-        ),
-    ];
+}
+
+async fn answer(request: Request<Incoming>, site: Arc<Site>) -> Result<Response<Full<Bytes>>, Infallible> {
+    if !matches!(*request.method(), Method::GET | Method::HEAD) {
+        let mut response = Response::new(Full::from("method not allowed\n"));
+        *response.status_mut() = StatusCode::METHOD_NOT_ALLOWED;
+        return Ok(response);
+    }
     let gzip_ok = request
         .headers()
+        .get_all(header::ACCEPT_ENCODING)
         .iter()
-        .filter(|h| h.field.equiv("Accept-Encoding"))
-        .any(|h| gzip::accepts_gzip(h.value.as_str()));
-    let reply = site.reply(request.url(), gzip_ok);
-    let mut response =
-        Response::from_data(reply.body).with_status_code(reply.status).with_header(header("Content-Type", reply.mime));
-    for h in common {
-        response = response.with_header(h);
-    }
+        .filter_map(|v| v.to_str().ok())
+        .any(gzip::accepts_gzip);
+    let url = request.uri().path().to_owned();
+    let reply = tokio::task::spawn_blocking(move || site.reply(&url, gzip_ok)).await.unwrap_or_else(|_| Reply {
+        status: 500,
+        mime: "text/plain; charset=utf-8",
+        body: b"the server failed to read the file\n".to_vec(),
+        gzip: false,
+    });
+    let mut response = Response::new(Full::from(reply.body));
+    *response.status_mut() = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+    let headers = response.headers_mut();
+    headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(reply.mime));
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    headers.insert(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff"));
+    // The page loads nothing from elsewhere; wasm compilation needs 'wasm-unsafe-eval'.
+    headers.insert(
+        header::CONTENT_SECURITY_POLICY,
+        HeaderValue::from_static("default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:"),
+    );
     // A file's reply depends on the request's encoding, so caches must key on it.
-    response = response.with_header(header("Vary", "Accept-Encoding"));
+    headers.insert(header::VARY, HeaderValue::from_static("Accept-Encoding"));
     if reply.gzip {
-        response = response.with_header(header("Content-Encoding", "gzip"));
+        headers.insert(header::CONTENT_ENCODING, HeaderValue::from_static("gzip"));
     }
-    request.respond(response)
+    Ok(response)
 }
 
 #[cfg(test)]

@@ -66,12 +66,29 @@ fn symlinks_out_of_the_site_are_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A server for the checkout at `dir` on a free port, answering on a thread of its own until the
+/// test process ends.
+fn start(dir: &Path) -> u16 {
+    let site = Arc::new(Site::new(dir).unwrap());
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_io().build().unwrap();
+        runtime.block_on(async {
+            let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+            tx.send(listener.local_addr().unwrap().port()).unwrap();
+            serve(listener, site).await;
+        });
+    });
+    rx.recv().unwrap()
+}
+
 fn get(port: u16, path: &str) -> String {
     let (head, body) = get_with(port, path, "");
     head + &String::from_utf8(body).unwrap()
 }
 
-/// The response's head (status line and headers, up to the blank line) and its body bytes.
+/// The response's head (status line and headers, up to the blank line, lowercased: header names
+/// are case-insensitive) and its body bytes.
 fn get_with(port: u16, path: &str, headers: &str) -> (String, Vec<u8>) {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
     write!(stream, "GET {path} HTTP/1.1\r\nHost: localhost\r\n{headers}Connection: close\r\n\r\n").unwrap();
@@ -79,24 +96,9 @@ fn get_with(port: u16, path: &str, headers: &str) -> (String, Vec<u8>) {
     stream.read_to_end(&mut bytes).unwrap();
     let end = bytes.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
     let body = bytes.split_off(end);
-    let head = String::from_utf8(bytes).unwrap();
-    // tiny_http sends bodies of 32 KiB and more in chunks.
-    let body = if head.contains("Transfer-Encoding: chunked") { unchunk(&body) } else { body };
+    let head = String::from_utf8(bytes).unwrap().to_lowercase();
+    assert!(!head.contains("transfer-encoding"), "every body goes out with its length: {head}");
     (head, body)
-}
-
-/// The data of a chunked body (`<hex size>\r\n<data>\r\n` ... `0\r\n\r\n`).
-fn unchunk(mut rest: &[u8]) -> Vec<u8> {
-    let mut data = Vec::new();
-    loop {
-        let line = rest.windows(2).position(|w| w == b"\r\n").unwrap();
-        let size = usize::from_str_radix(std::str::from_utf8(&rest[..line]).unwrap().trim(), 16).unwrap();
-        if size == 0 {
-            return data;
-        }
-        data.extend_from_slice(&rest[line + 2..line + 2 + size]);
-        rest = &rest[line + 2 + size + 2..];
-    }
 }
 
 /// A browser may leave a large response unread while it fetches other files; the server must
@@ -105,17 +107,14 @@ fn unchunk(mut rest: &[u8]) -> Vec<u8> {
 fn a_response_left_unread_holds_up_no_other_request() {
     let dir = site_dir();
     std::fs::write(dir.join("web/pkg/adversar_wasm_bg.wasm"), vec![7u8; 64 << 20]).unwrap();
-    let server = Server::http("127.0.0.1:0").unwrap();
-    let port = server.server_addr().to_ip().unwrap().port();
-    let site = Site::new(&dir).unwrap();
-    std::thread::spawn(move || serve(&server, &site));
+    let port = start(&dir);
     let mut unread = TcpStream::connect(("127.0.0.1", port)).unwrap();
     write!(unread, "GET /pkg/adversar_wasm_bg.wasm HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
     std::thread::sleep(std::time::Duration::from_millis(300));
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || tx.send(get(port, "/main.js")).unwrap());
     let reply = rx.recv_timeout(std::time::Duration::from_secs(20)).expect("/main.js waited for the unread response");
-    assert!(reply.starts_with("HTTP/1.1 200") && reply.ends_with("export {}"), "{reply}");
+    assert!(reply.starts_with("http/1.1 200") && reply.ends_with("export {}"), "{reply}");
     drop(unread);
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -123,19 +122,16 @@ fn a_response_left_unread_holds_up_no_other_request() {
 #[test]
 fn serves_with_mime_types_over_http() {
     let dir = site_dir();
-    let server = Server::http("127.0.0.1:0").unwrap();
-    let port = server.server_addr().to_ip().unwrap().port();
-    let site = Site::new(&dir).unwrap();
-    std::thread::spawn(move || serve(&server, &site));
+    let port = start(&dir);
     let wasm = get(port, "/pkg/adversar_wasm_bg.wasm");
-    assert!(wasm.starts_with("HTTP/1.1 200"), "{wasm}");
-    assert!(wasm.contains("Content-Type: application/wasm"), "{wasm}");
-    assert!(get(port, "/main.js").contains("Content-Type: text/javascript"));
-    assert!(get(port, "/maps/a.txt").contains("Content-Type: text/plain"));
+    assert!(wasm.starts_with("http/1.1 200"), "{wasm}");
+    assert!(wasm.contains("content-type: application/wasm"), "{wasm}");
+    assert!(get(port, "/main.js").contains("content-type: text/javascript"));
+    assert!(get(port, "/maps/a.txt").contains("content-type: text/plain"));
     let evil = get(port, "/../secret.txt");
-    assert!(evil.starts_with("HTTP/1.1 404") && !evil.contains("do not serve"), "{evil}");
+    assert!(evil.starts_with("http/1.1 404") && !evil.contains("do not serve"), "{evil}");
     let evil = get(port, "/%2e%2e/secret.txt");
-    assert!(evil.starts_with("HTTP/1.1 404") && !evil.contains("do not serve"), "{evil}");
+    assert!(evil.starts_with("http/1.1 404") && !evil.contains("do not serve"), "{evil}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -145,15 +141,12 @@ fn gzip_when_accepted_and_smaller_plain_otherwise() {
     // A bundle-like file that compresses well, as the real wasm does (about 5x).
     let wasm: Vec<u8> = (0..64 * 1024).map(|i| (i % 251) as u8 / 4).collect();
     std::fs::write(dir.join("web/pkg/adversar_wasm_bg.wasm"), &wasm).unwrap();
-    let server = Server::http("127.0.0.1:0").unwrap();
-    let port = server.server_addr().to_ip().unwrap().port();
-    let site = Site::new(&dir).unwrap();
-    std::thread::spawn(move || serve(&server, &site));
+    let port = start(&dir);
     let browser = "Accept-Encoding: gzip, deflate, br, zstd\r\n";
 
     let (head, body) = get_with(port, "/pkg/adversar_wasm_bg.wasm", browser);
-    assert!(head.starts_with("HTTP/1.1 200") && head.contains("Content-Encoding: gzip"), "{head}");
-    assert!(head.contains("Content-Type: application/wasm") && head.contains("Vary: Accept-Encoding"), "{head}");
+    assert!(head.starts_with("http/1.1 200") && head.contains("content-encoding: gzip"), "{head}");
+    assert!(head.contains("content-type: application/wasm") && head.contains("vary: accept-encoding"), "{head}");
     assert!(body.len() < wasm.len() / 4, "{} bytes", body.len());
     let mut decoded = Vec::new();
     flate2::read::GzDecoder::new(body.as_slice()).read_to_end(&mut decoded).unwrap();
@@ -161,11 +154,46 @@ fn gzip_when_accepted_and_smaller_plain_otherwise() {
 
     for plain in ["", "Accept-Encoding: identity\r\n", "Accept-Encoding: gzip;q=0, br\r\n"] {
         let (head, body) = get_with(port, "/pkg/adversar_wasm_bg.wasm", plain);
-        assert!(head.starts_with("HTTP/1.1 200") && !head.contains("Content-Encoding"), "{plain}: {head}");
+        assert!(head.starts_with("http/1.1 200") && !head.contains("content-encoding"), "{plain}: {head}");
         assert!(body == wasm, "{plain}: the plain body is not the file");
     }
     // A file gzip would make larger goes out as it is.
     let (head, body) = get_with(port, "/main.js", browser);
-    assert!(!head.contains("Content-Encoding") && body == b"export {}", "{head}");
+    assert!(!head.contains("content-encoding") && body == b"export {}", "{head}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A browser opens several keep-alive connections at once and keeps them open; every one of them
+/// must be answered while the others stay open.
+#[test]
+fn connections_opened_together_are_all_answered_while_they_stay_open() {
+    let dir = site_dir();
+    let port = start(&dir);
+    for round in 0..20 {
+        let start = std::sync::Arc::new(std::sync::Barrier::new(12));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let held: Vec<_> = (0..12)
+            .map(|_| {
+                let (start, tx) = (start.clone(), tx.clone());
+                std::thread::spawn(move || {
+                    start.wait();
+                    let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+                    write!(stream, "GET /main.js HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
+                    let mut head = Vec::new();
+                    let mut byte = [0u8; 1];
+                    while !head.ends_with(b"export {}") && stream.read(&mut byte).unwrap() == 1 {
+                        head.push(byte[0]);
+                    }
+                    tx.send(()).unwrap();
+                    stream // kept open, as a browser keeps its connections
+                })
+            })
+            .collect();
+        for k in 0..12 {
+            rx.recv_timeout(std::time::Duration::from_secs(10))
+                .unwrap_or_else(|_| panic!("round {round}: {k} of 12 connections answered in 10 s"));
+        }
+        drop(held.into_iter().map(|h| h.join().unwrap()).collect::<Vec<_>>());
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
