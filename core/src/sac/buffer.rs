@@ -1,12 +1,16 @@
 //! The replay buffer (SPEC 4.5): a preallocated FIFO ring, sampled uniformly with replacement.
 //!
-//! Per transition it stores `4 * (2 S + 2 N O) + N + 4 + 4 + 1 + 4 N + 2` bytes: states and
-//! observations as f32, actions as u8, the two team rewards as f32, `done` as u8, every agent's
-//! next cell as two u16 and the environment index as u16. For the reference sizes (S = 153,
-//! N = 3, O = 17) that is 1 658 bytes, so the paper's 1e6 transitions take 1.66 GB.
+//! States and observations are stored losslessly as one code per value (`packed.rs`): they take
+//! few distinct values, so a code is one byte, and they are expanded to f32 only for a sampled
+//! batch. Per transition that is `w (2 S + 2 N O) + N + 4 + 4 + 1 + 4 N + 2` bytes with `w` = 1
+//! (2 or 4 bytes once more than 256 or 65 536 distinct values were stored): actions as u8, the two
+//! team rewards as f32, `done` as u8, every agent's next cell as two u16 and the environment index
+//! as u16. For the reference sizes (S = 153, N = 3, O = 17) that is 434 bytes, so the paper's 1e6
+//! transitions take 434 MB (1.66 GB as f32).
 
 use rand::Rng as _;
 
+use super::packed::PackedF32;
 use crate::rng::Rng;
 use crate::{Error, Result};
 
@@ -80,10 +84,10 @@ pub struct ReplayBuffer {
     pub(super) state_dim: usize,
     pub(super) len: usize,
     pub(super) next: usize,
-    pub(super) state: Vec<f32>,
-    pub(super) next_state: Vec<f32>,
-    pub(super) obs: Vec<f32>,
-    pub(super) next_obs: Vec<f32>,
+    pub(super) state: PackedF32,
+    pub(super) next_state: PackedF32,
+    pub(super) obs: PackedF32,
+    pub(super) next_obs: PackedF32,
     pub(super) actions: Vec<u8>,
     pub(super) coop_reward: Vec<f32>,
     pub(super) adv_reward: Vec<f32>,
@@ -105,10 +109,10 @@ impl ReplayBuffer {
             state_dim,
             len: 0,
             next: 0,
-            state: vec![0.0; capacity * state_dim],
-            next_state: vec![0.0; capacity * state_dim],
-            obs: vec![0.0; capacity * n_agents * obs_dim],
-            next_obs: vec![0.0; capacity * n_agents * obs_dim],
+            state: PackedF32::zeros(capacity * state_dim),
+            next_state: PackedF32::zeros(capacity * state_dim),
+            obs: PackedF32::zeros(capacity * n_agents * obs_dim),
+            next_obs: PackedF32::zeros(capacity * n_agents * obs_dim),
             actions: vec![0; capacity * n_agents],
             coop_reward: vec![0.0; capacity],
             adv_reward: vec![0.0; capacity],
@@ -118,14 +122,21 @@ impl ReplayBuffer {
         })
     }
 
-    /// Bytes one transition occupies.
-    pub fn bytes_per_transition(n_agents: usize, obs_dim: usize, state_dim: usize) -> usize {
-        4 * (2 * state_dim + 2 * n_agents * obs_dim) + n_agents + 4 + 4 + 1 + 4 * n_agents + 2
+    /// Bytes one transition occupies when states and observations take `width` bytes a value.
+    pub fn bytes_per_transition(n_agents: usize, obs_dim: usize, state_dim: usize, width: usize) -> usize {
+        width * (2 * state_dim + 2 * n_agents * obs_dim) + n_agents + 4 + 4 + 1 + 4 * n_agents + 2
     }
 
-    /// Bytes of storage held (the whole capacity, allocated at construction).
+    /// Bytes a state or observation value takes now: 1, 2 or 4 (the widest of the four arrays).
+    pub fn value_width(&self) -> usize {
+        [&self.state, &self.next_state, &self.obs, &self.next_obs].iter().map(|p| p.width()).max().unwrap_or(1)
+    }
+
+    /// Bytes of storage held (the whole capacity, allocated at construction, and the tables of
+    /// distinct values).
     pub fn bytes(&self) -> usize {
-        self.capacity * Self::bytes_per_transition(self.n_agents, self.obs_dim, self.state_dim)
+        let packed: usize = [&self.state, &self.next_state, &self.obs, &self.next_obs].iter().map(|p| p.bytes()).sum();
+        packed + self.capacity * Self::bytes_per_transition(self.n_agents, 0, 0, 0)
     }
 
     /// Transitions stored.
@@ -160,10 +171,10 @@ impl ReplayBuffer {
             return Err(Error::Actions(format!("action index too large: {:?}", t.actions)));
         };
         let i = self.next;
-        self.state[i * s..(i + 1) * s].copy_from_slice(t.state);
-        self.next_state[i * s..(i + 1) * s].copy_from_slice(t.next_state);
-        self.obs[i * n * o..(i + 1) * n * o].copy_from_slice(t.obs);
-        self.next_obs[i * n * o..(i + 1) * n * o].copy_from_slice(t.next_obs);
+        self.state.write(i * s, t.state);
+        self.next_state.write(i * s, t.next_state);
+        self.obs.write(i * n * o, t.obs);
+        self.next_obs.write(i * n * o, t.next_obs);
         self.actions[i * n..(i + 1) * n].copy_from_slice(&actions);
         self.next_pos[i * n..(i + 1) * n].copy_from_slice(t.next_pos);
         self.coop_reward[i] = t.coop_reward;
@@ -190,8 +201,8 @@ impl ReplayBuffer {
         let (n, o, s, b) = (self.n_agents, self.obs_dim, self.state_dim, idx.len());
         let mut batch = Batch {
             batch_size: b,
-            state: Vec::with_capacity(b * s),
-            next_state: Vec::with_capacity(b * s),
+            state: vec![0.0; b * s],
+            next_state: vec![0.0; b * s],
             obs: vec![0.0; n * b * o],
             next_obs: vec![0.0; n * b * o],
             actions: vec![0; n * b],
@@ -206,13 +217,13 @@ impl ReplayBuffer {
             RewardOf::Adversary => &self.adv_reward,
         };
         for (k, &i) in idx.iter().enumerate() {
-            batch.state.extend_from_slice(&self.state[i * s..(i + 1) * s]);
-            batch.next_state.extend_from_slice(&self.next_state[i * s..(i + 1) * s]);
+            self.state.read(i * s, &mut batch.state[k * s..(k + 1) * s]);
+            self.next_state.read(i * s, &mut batch.next_state[k * s..(k + 1) * s]);
             for a in 0..n {
                 let src = (i * n + a) * o;
                 let dst = (a * b + k) * o;
-                batch.obs[dst..dst + o].copy_from_slice(&self.obs[src..src + o]);
-                batch.next_obs[dst..dst + o].copy_from_slice(&self.next_obs[src..src + o]);
+                self.obs.read(src, &mut batch.obs[dst..dst + o]);
+                self.next_obs.read(src, &mut batch.next_obs[dst..dst + o]);
                 batch.actions[a * b + k] = u32::from(self.actions[i * n + a]);
                 batch.next_pos[a * b + k] = self.next_pos[i * n + a];
             }

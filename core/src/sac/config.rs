@@ -66,7 +66,7 @@ impl SacConfig {
     }
 
     /// The same method at a size for quick runs and the browser: batch 256, buffer 50 000
-    /// (about 83 MB for the reference sizes instead of 1.66 GB); networks unchanged.
+    /// (about 22 MB for the reference sizes instead of 434 MB); networks unchanged.
     pub fn quick() -> Self {
         Self { batch_size: 256, buffer_size: 50_000, ..Self::paper() }
     }

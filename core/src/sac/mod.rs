@@ -18,6 +18,8 @@
 //! - Teammates' actions are sampled with our generator from uniforms drawn up front ([`Draws`]).
 //! - Adam is hand-written for torch's coupled weight decay ([`adam`]); policy gradients are
 //!   clipped per agent, the critic's globally. The entropy coefficient is fixed, as in the paper.
+//! - The replay buffer stores states and observations as one-byte codes of their distinct values
+//!   (`packed`), lossless, and expands them to f32 only for a sampled batch.
 //! - A non-finite loss returns [`crate::Error::NonFinite`] and leaves every weight as it was.
 //! - `unbatched` (tests and the `bench` feature only) is the straightforward loop version, kept to
 //!   be compared with.
@@ -29,6 +31,7 @@ pub mod critic;
 pub mod init;
 mod kernels;
 mod layout;
+mod packed;
 pub mod policy;
 pub mod selector;
 mod state;

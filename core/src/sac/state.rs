@@ -148,11 +148,16 @@ impl ReplayBuffer {
         let n = self.len;
         let (s, o, a) = (self.state_dim, self.obs_dim, self.n_agents);
         let pos: Vec<u16> = self.next_pos[..n * a].iter().flatten().copied().collect();
+        let plain = |p: &super::packed::PackedF32, len: usize| {
+            let mut v = vec![0.0; len];
+            p.read(0, &mut v);
+            f32_bytes(&v)
+        };
         let owned: Vec<(&str, Dtype, Vec<usize>, Vec<u8>)> = vec![
-            ("state", Dtype::F32, vec![n, s], f32_bytes(&self.state[..n * s])),
-            ("next_state", Dtype::F32, vec![n, s], f32_bytes(&self.next_state[..n * s])),
-            ("obs", Dtype::F32, vec![n, a * o], f32_bytes(&self.obs[..n * a * o])),
-            ("next_obs", Dtype::F32, vec![n, a * o], f32_bytes(&self.next_obs[..n * a * o])),
+            ("state", Dtype::F32, vec![n, s], plain(&self.state, n * s)),
+            ("next_state", Dtype::F32, vec![n, s], plain(&self.next_state, n * s)),
+            ("obs", Dtype::F32, vec![n, a * o], plain(&self.obs, n * a * o)),
+            ("next_obs", Dtype::F32, vec![n, a * o], plain(&self.next_obs, n * a * o)),
             ("actions", Dtype::U8, vec![n, a], self.actions[..n * a].to_vec()),
             ("coop_reward", Dtype::F32, vec![n], f32_bytes(&self.coop_reward[..n])),
             ("adv_reward", Dtype::F32, vec![n], f32_bytes(&self.adv_reward[..n])),
@@ -202,10 +207,10 @@ impl ReplayBuffer {
         let done = get("done", n)?;
         let pos = get("next_pos", 4 * n * a)?;
         let env = get("env", 2 * n)?;
-        self.state[..n * s].copy_from_slice(&state);
-        self.next_state[..n * s].copy_from_slice(&next_state);
-        self.obs[..n * a * o].copy_from_slice(&obs);
-        self.next_obs[..n * a * o].copy_from_slice(&next_obs);
+        self.state.write(0, &state);
+        self.next_state.write(0, &next_state);
+        self.obs.write(0, &obs);
+        self.next_obs.write(0, &next_obs);
         self.actions[..n * a].copy_from_slice(&actions);
         self.coop_reward[..n].copy_from_slice(&coop_reward);
         self.adv_reward[..n].copy_from_slice(&adv_reward);

@@ -426,8 +426,8 @@ fn acting_is_seeded_and_greedy_takes_the_argmax() {
 fn replay_buffer_is_a_fifo_ring() {
     let (n, o, s) = (2, 2, 3);
     let mut buf = ReplayBuffer::new(3, n, o, s).unwrap();
-    assert_eq!(buf.bytes(), 3 * ReplayBuffer::bytes_per_transition(n, o, s));
-    assert_eq!(ReplayBuffer::bytes_per_transition(3, 17, 153), 1658);
+    assert_eq!(ReplayBuffer::bytes_per_transition(3, 17, 153, 4), 1658);
+    assert_eq!(ReplayBuffer::bytes_per_transition(3, 17, 153, 1), 434);
     for k in 0..5u16 {
         let x = f32::from(k);
         buf.push(&Transition {
@@ -445,6 +445,8 @@ fn replay_buffer_is_a_fifo_ring() {
         .unwrap();
     }
     assert_eq!(buf.len(), 3);
+    assert_eq!(buf.value_width(), 1);
+    assert!(buf.bytes() >= 3 * ReplayBuffer::bytes_per_transition(n, o, s, 1));
     // Slots hold transitions 3, 4, 2 (the oldest two were overwritten).
     let batch = buf.gather(&[0, 1, 2], RewardOf::Adversary);
     assert_eq!(batch.reward, vec![-3.0, -4.0, -2.0]);

@@ -146,3 +146,20 @@ fn training_on_several_maps_plays_each_and_resumes_to_the_same_weights() {
     let bad = Map::parse("#####\n#1 A#\n#2 3#\n#####\n").unwrap();
     assert!(Trainer::on_maps(tiny(), scenario(), vec![bad], 0).is_err(), "maps of another size are refused");
 }
+
+#[test]
+fn the_paper_buffer_keeps_a_million_reference_transitions_under_500_mb() {
+    // The reference sizes: 20x20, three agents (one adversary), two targets; S = 153, O = 17.
+    let map = Map::parse(include_str!("../../../maps/map_a.txt")).unwrap();
+    let scenario = Scenario::paper("map_a", map, 1, RewardStructure::Coverage).unwrap();
+    let mut cfg = tiny();
+    cfg.total_steps = 2_000;
+    cfg.sac.buffer_size = 2_000;
+    let mut t = Trainer::new(cfg, scenario, 3).unwrap();
+    run(&mut t, 2_000);
+    assert_eq!(t.buffer.len(), 2_000);
+    assert_eq!(t.buffer.value_width(), 1, "reference states and observations take at most 256 distinct values");
+    let per_transition = t.buffer.bytes() / 2_000;
+    assert_eq!(per_transition, crate::sac::ReplayBuffer::bytes_per_transition(3, 17, 153, 1));
+    assert!(per_transition * 1_000_000 <= 500_000_000, "{per_transition} bytes a transition");
+}
