@@ -183,3 +183,25 @@ fn eval_records_an_instantiation_and_draws_it() {
         adversar().args(["eval", "--scenario", "maps/map_a.txt", "--envs", "3", "--record", "3"]).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("--record 3: there are only 3 instantiations"));
 }
+
+#[test]
+fn bench_env_times_a_peer_in_the_same_run_and_says_when_there_is_none() {
+    let out = adversar()
+        .args(["bench", "env", "--steps", "2000", "--json", "--peer", r#"echo '{"steps_per_s": 1000}'"#])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ours = doc["results"][0]["steps_per_s"].as_f64().unwrap();
+    assert_eq!(doc["results"][0]["observation"], "reference");
+    assert_eq!(doc["peer_measured"], true);
+    let ratio = doc["peers"][0]["ours_over_peer"].as_f64().unwrap();
+    assert!((ratio - ours / 1000.0).abs() < 1e-9 * ratio, "{doc}");
+
+    let out = adversar().args(["bench", "env", "--steps", "2000"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("no peer measured"), "{text}");
+    let out = adversar().args(["bench", "env", "--steps", "2000", "--peer", "echo '{}'"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("without a positive number `steps_per_s`"), "{err}");
+}

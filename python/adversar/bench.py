@@ -66,7 +66,7 @@ def native_steps_per_s(binary: str, steps: int) -> dict[str, float]:
         map_path.write_text(MAPS["map_a"])
         cmd = [binary, "bench", "env", "--map", str(map_path), "--steps", str(steps), "--json"]
         out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return {row["observation"]: row["steps_per_s"] for row in json.loads(out)}
+    return {row["observation"]: row["steps_per_s"] for row in json.loads(out)["results"]}
 
 
 def main() -> None:

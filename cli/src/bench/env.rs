@@ -1,4 +1,5 @@
-//! `adversar bench env`: environment steps per second against the authors' Python environment.
+//! `adversar bench env`: environment steps per second in every observation mode, and with
+//! `--peer`, another environment timed in the same run (the authors' Python one, for example).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -8,8 +9,6 @@ use anyhow::Result;
 use clap::Args;
 use serde::Serialize;
 
-/// The authors' Python environment on this machine kind: 3 agents, in-process, random actions.
-const REFERENCE_STEPS_PER_S: f64 = 1455.0;
 /// The target speed of the native environment (steps per second, one thread).
 const TARGET_STEPS_PER_S: f64 = 2_000_000.0;
 
@@ -25,6 +24,19 @@ pub struct EnvArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Another environment timed in the same run, after ours in the reference mode: a shell
+    /// command that steps it with random actions (3 agents, Map A's sizes) and prints
+    /// `{"steps_per_s": X}` as its last JSON line. Repeat it for several.
+    #[arg(long)]
+    peer: Vec<String>,
+}
+
+/// A peer's rate and ours in the reference mode beside it.
+#[derive(Debug, Serialize)]
+struct PeerRow {
+    command: String,
+    steps_per_s: f64,
+    ours_over_peer: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -33,7 +45,6 @@ struct Row {
     steps: u64,
     seconds: f64,
     steps_per_s: f64,
-    ratio_to_reference: f64,
     meets_target: bool,
 }
 
@@ -41,6 +52,7 @@ struct Row {
 pub fn run(args: &EnvArgs) -> Result<()> {
     let map = crate::load::map(&args.map)?;
     let mut rows = Vec::new();
+    let mut peers = Vec::new();
     for (mode, name) in [(ObsMode::Reference, "reference"), (ObsMode::Local, "local"), (ObsMode::Memory, "memory")] {
         let mut scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Baseline)?;
         scenario.env.observation = mode;
@@ -51,25 +63,36 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             steps: args.steps,
             seconds,
             steps_per_s: sps,
-            ratio_to_reference: sps / REFERENCE_STEPS_PER_S,
             meets_target: sps >= TARGET_STEPS_PER_S,
         });
+        if mode == ObsMode::Reference {
+            for command in &args.peer {
+                let theirs = super::peer::rate(command, "steps_per_s")?;
+                peers.push(PeerRow { command: command.clone(), steps_per_s: theirs, ours_over_peer: sps / theirs });
+            }
+        }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        let doc = serde_json::json!({ "bench": "env", "results": rows, "peer_measured": !peers.is_empty(), "peers": peers });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
     println!("bench env: {} ({} agents), single thread, random actions", args.map.display(), map.starts().len());
-    println!("{:<10} {:>14} {:>12} {:>18}  target 2,000,000/s", "obs", "env-steps/s", "seconds", "x reference 1,455");
+    println!("{:<10} {:>14} {:>12}  target 2,000,000/s", "obs", "env-steps/s", "seconds");
     for r in &rows {
         println!(
-            "{:<10} {:>14.0} {:>12.3} {:>17.0}x  {}",
+            "{:<10} {:>14.0} {:>12.3}  {}",
             r.observation,
             r.steps_per_s,
             r.seconds,
-            r.ratio_to_reference,
             if r.meets_target { "met" } else { "NOT met" }
         );
+    }
+    if peers.is_empty() {
+        println!("no peer measured: pass --peer COMMAND (printing {{\"steps_per_s\": X}}) to time another environment in the same run");
+    }
+    for p in &peers {
+        println!("reference mode vs `{}` in this run: {:.0} env-steps/s, ours {:.0}x", p.command, p.steps_per_s, p.ours_over_peer);
     }
     let sps = |name: &str| rows.iter().find(|r| r.observation == name).map_or(f64::NAN, |r| r.steps_per_s);
     // The memory observation's budget: at most 2x the cost of the local one, same run.

@@ -1,6 +1,7 @@
 //! Peer implementations timed in the same run as ours: a command that prints one JSON report
-//! (`../shared/peers/torch-sac-peer.sh`'s format), run between our own rounds so that both see
-//! the same machine, and the ratio of the two per round.
+//! (`../shared/peers/torch-sac-peer.sh`'s format for `bench sac`, one named rate for `bench env`
+//! and `bench train`), run between our own measurements so that both see the same machine, and
+//! the ratio of the two.
 
 use std::process::Command;
 
@@ -58,18 +59,8 @@ impl PeerReport {
 pub fn run(command: &str, threads: &[usize]) -> Result<PeerReport> {
     let list = threads.iter().map(ToString::to_string).collect::<Vec<_>>().join(",");
     let line = format!("{command} --threads {list}");
-    let out =
-        Command::new("sh").arg("-c").arg(&line).output().with_context(|| format!("--peer: cannot run `{line}`"))?;
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        let tail: Vec<&str> = err.lines().rev().take(5).collect();
-        bail!("--peer: `{line}` failed ({}):\n{}", out.status, tail.into_iter().rev().collect::<Vec<_>>().join("\n"));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let json = text.lines().rev().find(|l| l.trim_start().starts_with('{')).with_context(|| {
-        format!("--peer: `{line}` printed no JSON line (expected {{\"results\": [{{\"threads\", \"full_ms\": {{\"median\"}}}}]}})")
-    })?;
-    let report: PeerReport = serde_json::from_str(json).with_context(|| {
+    let json = last_json_line(&line, r#"{"results": [{"threads", "full_ms": {"median"}}]}"#)?;
+    let report: PeerReport = serde_json::from_str(&json).with_context(|| {
         format!("--peer: `{line}` printed JSON without `results[].threads` and `results[].full_ms.median`")
     })?;
     for &t in threads {
@@ -78,6 +69,33 @@ pub fn run(command: &str, threads: &[usize]) -> Result<PeerReport> {
         }
     }
     Ok(report)
+}
+
+/// Runs `command` through `sh -c` as it is and reads the positive number `field` of the last JSON
+/// line it prints (for `bench env`, `{"steps_per_s": ...}`).
+pub fn rate(command: &str, field: &str) -> Result<f64> {
+    let json = last_json_line(command, &format!(r#"{{"{field}": <number>}}"#))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&json).with_context(|| format!("--peer: `{command}` printed a line that is not JSON"))?;
+    match value.get(field).and_then(serde_json::Value::as_f64) {
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => bail!("--peer: `{command}` printed JSON without a positive number `{field}`: {json}"),
+    }
+}
+
+/// The last line of standard output of `sh -c line` that starts with `{`; `expected` describes
+/// the JSON for the error when there is none.
+fn last_json_line(line: &str, expected: &str) -> Result<String> {
+    let out =
+        Command::new("sh").arg("-c").arg(line).output().with_context(|| format!("--peer: cannot run `{line}`"))?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let tail: Vec<&str> = err.lines().rev().take(5).collect();
+        bail!("--peer: `{line}` failed ({}):\n{}", out.status, tail.into_iter().rev().collect::<Vec<_>>().join("\n"));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let json = text.lines().rev().find(|l| l.trim_start().starts_with('{'));
+    json.map(str::to_owned).with_context(|| format!("--peer: `{line}` printed no JSON line (expected {expected})"))
 }
 
 /// Median, minimum and maximum of a non-empty list.
@@ -108,6 +126,15 @@ mod tests {
         assert!(err.contains("failed") && err.contains("oops"), "{err}");
         let err = format!("{:#}", run("echo not json", &[1]).unwrap_err());
         assert!(err.contains("printed no JSON line"), "{err}");
+    }
+
+    #[test]
+    fn a_peer_rate_is_the_named_positive_number() {
+        assert_eq!(rate(r#"echo progress; echo '{"steps_per_s": 1455.5}'"#, "steps_per_s").unwrap(), 1455.5);
+        for bad in [r#"echo '{"steps": 3}'"#, r#"echo '{"steps_per_s": -1}'"#, r#"echo '{"steps_per_s": "fast"}'"#] {
+            let err = format!("{:#}", rate(bad, "steps_per_s").unwrap_err());
+            assert!(err.contains("without a positive number `steps_per_s`"), "{bad}: {err}");
+        }
     }
 
     #[test]

@@ -1,9 +1,11 @@
 //! `adversar bench train`: end-to-end training speed (environment steps per second, rollouts and
 //! update cycles together) of the `paper` preset, with the `quick` preset measured in the same run
-//! and the authors' figure (9-15 env-steps/s for their code, as measured on their code) beside it.
+//! and, with `--peer`, another trainer (the authors' code, for example) timed between the two.
 //!
 //! Timing starts after the first update cycle, so the figure is the steady state: every
-//! `steps_per_update` environment steps one cycle of `N_iter,c` + `N_iter,adv` updates.
+//! `steps_per_update` environment steps one cycle of `N_iter,c` + `N_iter,adv` updates. The
+//! default 20 000 timed steps are long enough for slowdowns that build up over a run (subnormal
+//! weights did, once) to show.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -14,8 +16,6 @@ use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 
-/// The authors' end-to-end training speed, env-steps/s (low, high), as measured on their code.
-const REFERENCE_SPS: (f64, f64) = (9.0, 15.0);
 
 /// Arguments of `adversar bench train`.
 #[derive(Debug, Args)]
@@ -27,7 +27,7 @@ pub struct TrainBenchArgs {
     #[arg(long, default_value = "iv")]
     case: String,
     /// Environment steps (summed over environments) to time after the first update cycle.
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 20_000)]
     steps: u64,
     /// Training seed.
     #[arg(long, default_value_t = 0)]
@@ -35,6 +35,19 @@ pub struct TrainBenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Another trainer timed in the same run, between the two presets: a shell command that
+    /// trains the paper's setting and prints `{"env_steps_per_s": X}` as its last JSON line.
+    /// Repeat it for several.
+    #[arg(long)]
+    peer: Vec<String>,
+}
+
+/// A peer's rate and the paper preset's beside it.
+#[derive(Debug, Serialize)]
+struct PeerRow {
+    command: String,
+    env_steps_per_s: f64,
+    paper_over_peer: f64,
 }
 
 /// One preset's measurement.
@@ -86,20 +99,27 @@ fn measure(preset: Preset, args: &TrainBenchArgs) -> Result<Row> {
 
 /// Runs the benchmark: the paper preset, then the quick one, on the same scenario.
 pub fn run(args: &TrainBenchArgs) -> Result<()> {
-    let rows = [Preset::Paper, Preset::Quick]
-        .into_iter()
-        .map(|p| measure(p, args).with_context(|| format!("benchmarking the {} preset", p.name())))
-        .collect::<Result<Vec<_>>>()?;
-    let (lo, hi) = REFERENCE_SPS;
+    let preset = |p: Preset| measure(p, args).with_context(|| format!("benchmarking the {} preset", p.name()));
+    let paper = preset(Preset::Paper)?;
+    let mut peers = Vec::new();
+    for command in &args.peer {
+        let theirs = super::peer::rate(command, "env_steps_per_s")?;
+        peers.push(PeerRow {
+            command: command.clone(),
+            env_steps_per_s: theirs,
+            paper_over_peer: paper.env_steps_per_s / theirs,
+        });
+    }
+    let rows = [paper, preset(Preset::Quick)?];
     if args.json {
         let doc = serde_json::json!({
             "bench": "train",
             "scenario": args.scenario,
             "case": args.case,
             "threads": super::threads(),
-            "reference_env_steps_per_s": [lo, hi],
             "results": rows,
-            "speedup_paper_vs_reference": [rows[0].env_steps_per_s / hi, rows[0].env_steps_per_s / lo],
+            "peer_measured": !peers.is_empty(),
+            "peers": peers,
         });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
@@ -127,11 +147,16 @@ pub fn run(args: &TrainBenchArgs) -> Result<()> {
             r.total_steps
         );
     }
-    let p = &rows[0];
-    println!(
-        "paper preset vs the authors' code ({lo}-{hi} env-steps/s): {:.2}x to {:.2}x",
-        p.env_steps_per_s / hi,
-        p.env_steps_per_s / lo
-    );
+    if peers.is_empty() {
+        println!(
+            "no peer measured: pass --peer COMMAND (printing {{\"env_steps_per_s\": X}}) to time another trainer in the same run"
+        );
+    }
+    for p in &peers {
+        println!(
+            "paper preset vs `{}` in this run: {:.1} env-steps/s, ours {:.2}x",
+            p.command, p.env_steps_per_s, p.paper_over_peer
+        );
+    }
     Ok(())
 }
