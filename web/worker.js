@@ -2,15 +2,17 @@
 // `{command, ...}` in and `{status, ...}` out.
 //
 // Commands:
-// - `evaluate` plays `episodes` episodes of a scenario (seeds `seed`, `seed + 1`, ...) with the
-//   chosen policies and reports flow times (`progress`, then `done`).
+// - `evaluate` plays `episodes` episodes of `scene` (seeds `scene.seed`, `scene.seed + 1`, ...)
+//   with `cooperative` and `adversary` (a baseline's name or a trained policy's file) and reports
+//   flow times (`progress`, then `done`).
 // - `train` runs the learner (the `quick` preset) on `scenario` from `seed` for `totalSteps`
 //   environment steps, in chunks of about CHUNK_MS, posting `training` after each chunk with the
 //   episodes that ended and the steps per second; `pause`, `resume` and `stop` act between chunks.
 //   On pause, stop and the end it posts `policy` with the manifest and the weights so far.
 // - `stop` also abandons an evaluation after its current episode.
 
-import init, { PolicyFile, Sim, Trainer } from './pkg/adversar_wasm.js';
+import init, { Trainer } from './pkg/adversar_wasm.js';
+import { buildSimFromFiles } from './build-sim.js';
 
 /** How long one training chunk runs before the worker reports and reads its messages. */
 const CHUNK_MS = 150;
@@ -36,35 +38,14 @@ self.onmessage = async ({ data }) => {
   }
 };
 
-function build({ map, roles, env, seed }) {
-  if (env) return Sim.fromScenario(JSON.stringify({ name: 'worker', map_inline: map, roles, env, seed }));
-  return new Sim(map, roles);
-}
-
-/** Builds the simulation of a job and lets its policies play, trained ones from their files. */
-function withPolicies(job) {
-  const sim = build(job);
-  try {
-    sim.setPolicies(job.cooperative, job.adversary);
-    for (const [side, file] of [['cooperative', job.cooperativeFile], ['adversary', job.adversaryFile]]) {
-      if (!file) continue;
-      const policy = new PolicyFile(file.name, file.manifest, file.weights);
-      try { sim.usePolicy(side, policy); } finally { policy.free(); }
-    }
-    return sim;
-  } catch (e) {
-    sim.free();
-    throw e;
-  }
-}
-
 async function evaluate(job) {
   stopRequested = false;
-  const sim = withPolicies(job);
+  const { scene, cooperative, adversary } = job;
+  const sim = buildSimFromFiles(scene, { cooperative, adversary });
   try {
     const flowTimes = [];
     for (let e = 0; e < job.episodes && !stopRequested; e++) {
-      sim.reset((job.seed + e) >>> 0);
+      sim.reset((scene.seed + e) >>> 0);
       while (!sim.over) sim.run(1000);
       const frame = sim.frame();
       flowTimes.push(frame.flowTime ?? null);

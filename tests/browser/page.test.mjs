@@ -204,17 +204,26 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
   });
 
   await t.test('evaluation runs in the worker while the page keeps drawing', async () => {
-    await page.fill('#eval-n', '40');
-    const framesBefore = await page.evaluate(() => new Promise((resolve) => {
-      let n = 0;
-      const count = () => { n += 1; if (n < 10) requestAnimationFrame(count); else resolve(n); };
-      requestAnimationFrame(count);
+    // Enough episodes that the evaluation lasts long enough to count frames in.
+    await page.fill('#eval-n', '1000');
+    // Count animation frames from the click until the result shows, in the page: were the
+    // evaluation on the page's thread, or the frame loop stopped, no frame would come meanwhile.
+    const during = await page.evaluate(() => new Promise((resolve) => {
+      const out = document.querySelector('#eval-result');
+      const started = performance.now();
+      const before = window.adversarFrames();
+      new MutationObserver((_, observer) => {
+        if (!/finished/.test(out.textContent)) return;
+        observer.disconnect();
+        resolve({ frames: window.adversarFrames() - before, ms: performance.now() - started });
+      }).observe(out, { childList: true, characterData: true, subtree: true });
+      document.querySelector('#eval-run').click();
     }));
-    assert.equal(framesBefore, 10);
-    await page.click('#eval-run');
-    await page.waitForFunction(() => /finished/.test(document.querySelector('#eval-result').textContent), null, { timeout: 60_000 });
+    console.log(`evaluation: ${during.frames} animation frames in ${during.ms.toFixed(0)} ms`);
+    assert.ok(during.ms >= 300, `the evaluation took ${during.ms.toFixed(0)} ms: too short to count frames in`);
+    assert.ok(during.frames >= during.ms / 100, `only ${during.frames} animation frames in ${during.ms.toFixed(0)} ms of evaluation`);
     const text = await page.locator('#eval-result').textContent();
-    assert.match(text, /^40\/40 finished; mean flow time \d+\.\d steps \(team nearest unvisited, adversary none \(stands still\)\)$/);
+    assert.match(text, /^1000\/1000 finished; mean flow time \d+\.\d steps \(team nearest unvisited, adversary none \(stands still\)\)$/);
   });
 
   await t.test('training runs in the worker: the curve grows while frames keep coming', async () => {
@@ -431,9 +440,13 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     await page.click('#play');
     await page.waitForFunction(() => /^A: .*; B: .*/.test(document.querySelector('#status').textContent), null, { timeout: 120_000 });
     const text = await page.locator('#status').textContent();
-    for (const [board, id] of [['A', '#stat-flow'], ['B', '#stat-flow-b']]) {
-      const flow = await page.locator(id).textContent();
-      if (flow !== '-') assert.ok(text.includes(`${board}: flow time ${flow} steps`), `${text} / ${flow}`);
+    // Each board ended on its own, and the status says how, as its stats show: the flow time,
+    // or the step it ended at with targets missing.
+    for (const [board, suffix] of [['A', ''], ['B', '-b']]) {
+      const flow = await page.locator(`#stat-flow${suffix}`).textContent();
+      const step = await page.locator(`#stat-step${suffix}`).textContent();
+      const said = flow === '-' ? `${board}: ended at step ${step} with targets missing` : `${board}: flow time ${flow} steps`;
+      assert.ok(text.includes(said), `${text} / ${said}`);
     }
     await page.screenshot({ path: join(SHOTS, '08-compare.png'), fullPage: true });
   });

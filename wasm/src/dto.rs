@@ -3,8 +3,9 @@
 //!
 //! Field names are camelCase on the JS side; cells are `[row, col]` pairs, rows from the top.
 
+use adversar::map::{self, MAX_AGENTS, MAX_SIDE, MAX_TARGETS};
 use adversar::{MapError, Role};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One problem with a map, at a cell when it has one.
 #[derive(Debug, Clone, Serialize)]
@@ -28,8 +29,50 @@ impl MapProblem {
     }
 }
 
+/// The map text format's alphabet and limits as core's parser reads them, so the page's editor
+/// keeps no copy of its own.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct MapRules {
+    /// The wall character, `#`.
+    pub wall: char,
+    /// The floor character written, a space.
+    pub floor: char,
+    /// Every character read as floor (the space and `!`).
+    pub floors: Vec<char>,
+    /// The start digits in agent order, `1` to `9`.
+    pub agents: String,
+    /// The target letters in order, `A` to `H`.
+    pub targets: String,
+    /// The largest side, in cells.
+    pub max_side: usize,
+    /// The most agents a map may place.
+    pub max_agents: usize,
+    /// The most targets a map may place.
+    pub max_targets: usize,
+    /// The longest episode cap `Sim.setEpisodeLength` takes.
+    pub max_episode_length: u32,
+}
+
+impl MapRules {
+    /// The rules of core's `map` module.
+    pub fn of_core(max_episode_length: u32) -> Self {
+        Self {
+            wall: map::WALL,
+            floor: map::FLOOR,
+            floors: vec![map::FLOOR, map::FLOOR_READ],
+            agents: (0..MAX_AGENTS).map(map::agent_char).collect(),
+            targets: (0..MAX_TARGETS).map(map::target_char).collect(),
+            max_side: MAX_SIDE,
+            max_agents: MAX_AGENTS,
+            max_targets: MAX_TARGETS,
+            max_episode_length,
+        }
+    }
+}
+
 /// What the page draws after each tick: a small copy of the simulation's state.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct Frame {
     /// Grid rows.
@@ -47,7 +90,7 @@ pub struct Frame {
     /// Each agent's cell.
     pub positions: Vec<[u16; 2]>,
     /// Each agent's role: `"cooperative"` or `"adversary"`.
-    pub roles: Vec<&'static str>,
+    pub roles: Vec<String>,
     /// Each target's true cell.
     pub targets: Vec<[u16; 2]>,
     /// The step at which each target was found by the team.

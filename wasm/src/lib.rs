@@ -20,7 +20,7 @@ pub use trainer::Trainer;
 use adversar::Map;
 use wasm_bindgen::prelude::*;
 
-use crate::dto::MapProblem;
+use crate::dto::{MapProblem, MapRules};
 use crate::error::to_js;
 
 /// Every problem of a map text, each with row, column and reason; an empty array when it is valid.
@@ -31,6 +31,13 @@ pub fn validate_map(text: &str) -> Result<JsValue, JsValue> {
         Err(errors) => errors.iter().map(MapProblem::from_core).collect(),
     };
     to_js(&problems)
+}
+
+/// The map text format's alphabet and limits (`MapRules`), from core's `map` module: the page's
+/// editor places and counts characters by these, and `validateMap` judges the result.
+#[wasm_bindgen(js_name = mapRules)]
+pub fn map_rules() -> Result<JsValue, JsValue> {
+    to_js(&MapRules::of_core(sim::MAX_EPISODE_LENGTH))
 }
 
 /// The policy names the page may offer: `{ cooperative: [...], adversary: [...] }`.

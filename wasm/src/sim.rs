@@ -18,6 +18,8 @@ use crate::policy::PolicyFile;
 
 /// How many recent cells of each agent a frame carries.
 const TRAIL: usize = 32;
+/// The longest episode cap `setEpisodeLength` takes.
+pub const MAX_EPISODE_LENGTH: u32 = 1_000_000;
 /// Stream indices of the two policies' generators (the environment uses the seed itself).
 const COOP_STREAM: u64 = 1;
 const ADV_STREAM: u64 = 2;
@@ -58,12 +60,12 @@ impl Sim {
     }
 
     /// Sets the episode cap (steps after which an unfinished episode ends) and restarts the
-    /// episode with the same seed; between 1 and 1,000,000.
+    /// episode with the same seed; between 1 and `MAX_EPISODE_LENGTH`.
     #[wasm_bindgen(js_name = setEpisodeLength)]
     pub fn set_episode_length(&mut self, steps: u32) -> Result<(), JsValue> {
-        if !(1..=1_000_000).contains(&steps) {
+        if !(1..=MAX_EPISODE_LENGTH).contains(&steps) {
             return Err(into_js_error(Failure::Input(format!(
-                "episode cap: {steps} steps; give between 1 and 1000000"
+                "episode cap: {steps} steps; give between 1 and {MAX_EPISODE_LENGTH}"
             ))));
         }
         self.state.scenario.env.episode_length = steps;
@@ -275,7 +277,7 @@ impl SimState {
             flow_time: env.info().all_found_at,
             oracle: self.oracle,
             positions: env.positions().iter().map(cell).collect(),
-            roles: env.roles().iter().map(|&r| dto::role_name(r)).collect(),
+            roles: env.roles().iter().map(|&r| dto::role_name(r).to_owned()).collect(),
             targets: env.targets().iter().map(cell).collect(),
             found_at: env.found_at().to_vec(),
             board: env.board().to_vec(),

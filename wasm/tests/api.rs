@@ -8,7 +8,8 @@
 
 use adversar::train::TrainConfig;
 use adversar::{EnvConfig, Map, RewardStructure, Role, Scenario};
-use adversar_wasm::{PolicyFile, Sim, Trainer, policy_names, validate_map};
+use adversar_wasm::dto::{Frame, MapRules};
+use adversar_wasm::{PolicyFile, Sim, Trainer, map_rules, policy_names, validate_map};
 use serde::Deserialize;
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::wasm_bindgen_test;
@@ -25,25 +26,6 @@ struct Problem {
     row: Option<usize>,
     col: Option<usize>,
     reason: String,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Frame {
-    rows: usize,
-    cols: usize,
-    step: u32,
-    over: bool,
-    flow_time: Option<u32>,
-    oracle: Option<u32>,
-    positions: Vec<[u16; 2]>,
-    roles: Vec<String>,
-    found_at: Vec<Option<u32>>,
-    visits: Vec<u32>,
-    trails: Vec<Vec<[u16; 2]>>,
-    cooperative: String,
-    adversary: String,
-    head: String,
 }
 
 fn roles(names: &[&str]) -> Vec<String> {
@@ -105,14 +87,32 @@ fn a_search_runs_to_its_flow_time() {
     let end = frame(&sim);
     assert!(end.over && sim.over());
     assert_eq!(end.step, taken + 1);
-    if let Some(flow) = end.flow_time {
-        assert!(flow >= oracle, "flow time {flow} below the oracle bound {oracle}");
-        assert!(end.found_at.iter().all(Option::is_some));
-    }
+    let flow = end.flow_time.expect("nearest unvisited finds both targets of map_a from seed 3");
+    assert!(flow >= oracle, "flow time {flow} below the oracle bound {oracle}");
+    assert_eq!(end.step, flow, "the episode ends when the last target is found");
+    assert!(end.found_at.iter().all(Option::is_some));
     assert_eq!(end.visits.len(), 400);
     assert!(end.trails.iter().all(|t| !t.is_empty() && t.len() <= 32));
     assert_eq!(end.positions.len(), 3);
     assert!(!sim.step().unwrap(), "an ended episode does not step");
+}
+
+#[wasm_bindgen_test]
+fn map_rules_are_the_parsers() {
+    let rules: MapRules = serde_wasm_bindgen::from_value(map_rules().unwrap()).unwrap();
+    assert_eq!((rules.wall, rules.floor, rules.floors.as_slice()), ('#', ' ', &[' ', '!'][..]));
+    assert_eq!((rules.agents.as_str(), rules.targets.as_str()), ("123456789", "ABCDEFGH"));
+    assert_eq!((rules.max_side, rules.max_agents, rules.max_targets), (64, 9, 8));
+    // What the rules allow, the parser and the Sim take; one past each limit they refuse. The
+    // room is one row high and `n` cells wide, with one agent and one target.
+    let side = |n: usize| format!("{wall}\n#1A{floor}#\n{wall}\n", wall = "#".repeat(n), floor = " ".repeat(n - 4));
+    assert!(Map::parse(&side(rules.max_side)).is_ok());
+    assert!(Map::parse(&side(rules.max_side + 1)).is_err());
+    let past = char::from(rules.targets.chars().last().unwrap() as u8 + 1);
+    assert!(Map::parse(&format!("#####\n#1 {past}#\n#####\n")).is_err(), "{past} is past the last target");
+    let mut sim = Sim::new(MAP_A, roles(&["cooperative"; 3])).unwrap();
+    assert!(sim.set_episode_length(rules.max_episode_length).is_ok());
+    assert!(sim.set_episode_length(rules.max_episode_length + 1).is_err());
 }
 
 #[wasm_bindgen_test]

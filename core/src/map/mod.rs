@@ -20,6 +20,29 @@ pub const MAX_AGENTS: usize = 9;
 /// The most targets a map may place (letters `A`-`H`).
 pub const MAX_TARGETS: usize = 8;
 
+/// The text format's wall character.
+pub const WALL: char = '#';
+/// The text format's floor character, the one we write.
+pub const FLOOR: char = ' ';
+/// Also read as floor (SPEC 1.1); never written.
+pub const FLOOR_READ: char = '!';
+/// The start digit of the first agent; agent `i` (from 0) is the `i`-th digit after it.
+pub const FIRST_AGENT: char = '1';
+/// The letter of the first target; target `m` (from 0) is the `m`-th letter after it.
+pub const FIRST_TARGET: char = 'A';
+/// The start digit of the last agent a map may place (`9`).
+pub const LAST_AGENT: char = agent_char(MAX_AGENTS - 1);
+
+/// The start digit of agent `i` (from 0); `i` below [`MAX_AGENTS`].
+pub const fn agent_char(i: usize) -> char {
+    (FIRST_AGENT as u8 + i as u8) as char
+}
+
+/// The letter of target `m` (from 0); `m` below [`MAX_TARGETS`] for a valid map.
+pub const fn target_char(m: usize) -> char {
+    (FIRST_TARGET as u8 + m as u8) as char
+}
+
 /// A cell position: row from the top, column from the left (the reference's `(x, y)`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Pos {

@@ -2,7 +2,10 @@
 
 use std::fmt;
 
-use super::{Cell, MAX_AGENTS, MAX_SIDE, MAX_TARGETS, Map, Pos, bfs};
+use super::{
+    Cell, FIRST_AGENT, FIRST_TARGET, FLOOR, FLOOR_READ, LAST_AGENT, MAX_AGENTS, MAX_SIDE, MAX_TARGETS, Map, Pos, WALL,
+    agent_char, bfs, target_char,
+};
 
 /// One problem with a map, at a cell when it has one (rows and columns count from 0).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -156,12 +159,12 @@ impl Map {
                 let pos = Pos::new(r, c);
                 let cell = &mut cells[r * cols + c];
                 match ch {
-                    '#' => *cell = Cell::Wall,
-                    ' ' | '!' => *cell = Cell::Floor,
+                    WALL => *cell = Cell::Wall,
+                    FLOOR | FLOOR_READ => *cell = Cell::Floor,
                     '0' => errors.push(MapError::at(r, c, MapErrorKind::ZeroAgent)),
-                    '1'..='9' => {
+                    FIRST_AGENT..=LAST_AGENT => {
                         *cell = Cell::Floor;
-                        let d = ch as u8 - b'0';
+                        let d = ch as u8 - FIRST_AGENT as u8 + 1;
                         let slot = &mut starts[usize::from(d - 1)];
                         if slot.is_some() {
                             errors.push(MapError::at(r, c, MapErrorKind::DuplicateAgent(d)));
@@ -169,9 +172,10 @@ impl Map {
                             *slot = Some(pos);
                         }
                     }
-                    'A'..='Z' => {
+                    // Letters past the last target are read as targets, to say there are too many.
+                    FIRST_TARGET..='Z' => {
                         *cell = Cell::Floor;
-                        let m = usize::from(ch as u8 - b'A');
+                        let m = usize::from(ch as u8 - FIRST_TARGET as u8);
                         if m >= MAX_TARGETS {
                             errors.push(MapError::at(r, c, MapErrorKind::TooManyTargets(ch)));
                         } else if targets[m].is_some() {
@@ -185,8 +189,7 @@ impl Map {
             }
         }
         let starts = contiguous(&starts, &mut errors, |i| MapErrorKind::AgentGap(i as u8 + 1));
-        let targets =
-            contiguous(&targets[..MAX_TARGETS], &mut errors, |i| MapErrorKind::TargetGap((b'A' + i as u8) as char));
+        let targets = contiguous(&targets[..MAX_TARGETS], &mut errors, |i| MapErrorKind::TargetGap(target_char(i)));
         if starts.is_empty() && !errors.iter().any(|e| matches!(e.kind, MapErrorKind::ZeroAgent)) {
             errors.push(MapError::whole(MapErrorKind::NoAgents));
         }
@@ -213,14 +216,14 @@ impl Map {
     /// The character the text format uses for `p`.
     pub fn char_at(&self, p: Pos) -> char {
         if let Some(i) = self.starts.iter().position(|&s| s == p) {
-            return (b'1' + i as u8) as char;
+            return agent_char(i);
         }
         if let Some(m) = self.targets.iter().position(|&t| t == p) {
-            return (b'A' + m as u8) as char;
+            return target_char(m);
         }
         match self.cell(p) {
-            Cell::Wall => '#',
-            Cell::Floor => ' ',
+            Cell::Wall => WALL,
+            Cell::Floor => FLOOR,
         }
     }
 
@@ -241,7 +244,7 @@ impl Map {
             errors.push(MapError::whole(MapErrorKind::AgentGap(MAX_AGENTS as u8 + 1)));
         }
         if self.targets.len() > MAX_TARGETS {
-            errors.push(MapError::whole(MapErrorKind::TooManyTargets((b'A' + MAX_TARGETS as u8) as char)));
+            errors.push(MapError::whole(MapErrorKind::TooManyTargets(target_char(MAX_TARGETS))));
         }
         let mut seen = std::collections::HashSet::new();
         for (i, &p) in self.starts.iter().chain(&self.targets).enumerate() {

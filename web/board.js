@@ -1,0 +1,128 @@
+// The board renderer: draws a grid, and a frame or the editor's agents and targets, from what it is given.
+//
+// It reads nothing from the page: `view` = `{ editor, rules, frame, problems, cell, trails, heatmap }`
+// says what to draw (the frame of a playing Sim, or null for the map being edited; the problems to
+// highlight, or none) and `palette` the colours.
+
+import { cellAt, colCount, isAgent, isTarget, isUnknown, rowCount } from './editor.js';
+import { heatColor } from './palette.js';
+
+/** The cell size in pixels that fits a `rows` x `cols` grid in `px` (at least 4). */
+export const cellSize = (px, rows, cols) => Math.max(4, Math.floor(px / Math.max(rows, cols)));
+
+/** Draws one board on `canvas`, resizing it to the grid. */
+export function drawBoard(canvas, view, palette) {
+  const { editor, frame: f, cell: s } = view;
+  const [rows, cols] = [rowCount(editor), colCount(editor)];
+  const w = cols * s;
+  const h = rows * s;
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  const g = canvas.getContext('2d');
+  g.fillStyle = palette.floor;
+  g.fillRect(0, 0, w, h);
+  const heat = f && view.heatmap ? f.visits : null;
+  const maxHeat = heat ? Math.max(1, ...heat) : 1;
+  for (let r = 0; r < rows; r++) {
+    for (let c = 0; c < cols; c++) {
+      const ch = cellAt(editor, r, c);
+      if (ch === undefined) {
+        g.fillStyle = palette.outside;
+        g.fillRect(c * s, r * s, s, s);
+      } else if (ch === view.rules.wall) {
+        g.fillStyle = palette.wall;
+        g.fillRect(c * s, r * s, s, s);
+      } else if (heat && heat[r * cols + c] > 0 && f.cols === cols) {
+        g.fillStyle = heatColor(palette, 0.15 + 0.7 * Math.sqrt(heat[r * cols + c] / maxHeat));
+        g.fillRect(c * s, r * s, s, s);
+      }
+      g.strokeStyle = palette.grid;
+      g.strokeRect(c * s + 0.5, r * s + 0.5, s - 1, s - 1);
+    }
+  }
+  if (f) drawFrame(g, f, s, view, palette); else drawEditorEntities(g, view, s, palette);
+  drawProblems(g, view, s, palette);
+}
+
+/** The problems' cells outlined, and unknown characters drawn as themselves so the reason shows in place. */
+function drawProblems(g, { editor, rules, problems }, s, palette) {
+  for (const p of problems) {
+    if (p.row === undefined || p.row === null) continue;
+    const c = p.col ?? 0;
+    g.strokeStyle = palette.bad;
+    g.lineWidth = Math.max(2, s / 8);
+    g.strokeRect(c * s + 1, p.row * s + 1, s - 2, s - 2);
+    g.fillStyle = palette.badFill;
+    g.fillRect(c * s, p.row * s, s, s);
+    g.lineWidth = 1;
+  }
+  if (!problems.length) return;
+  editor.grid.forEach((row, r) => row.forEach((ch, c) => {
+    if (isUnknown(rules, ch)) label(g, ch, c, r, s, palette.bad);
+  }));
+}
+
+function drawEditorEntities(g, { editor, rules }, s, palette) {
+  editor.grid.forEach((row, r) => row.forEach((ch, c) => {
+    if (isTarget(rules, ch)) drawTarget(g, c, r, s, palette.target, ch, palette);
+    else if (isAgent(rules, ch)) drawAgent(g, c, r, s, editor.roles[ch] === 'adversary' ? palette.adv : palette.coop, ch, palette);
+  }));
+}
+
+function drawFrame(g, f, s, { rules, trails }, palette) {
+  const found = (m) => f.foundAt[m] !== undefined && f.foundAt[m] !== null;
+  f.targets.forEach(([r, c], m) => {
+    const color = found(m) ? palette.found : f.spoofed[m] ? palette.spoofed : palette.target;
+    drawTarget(g, c, r, s, color, rules.targets[m], palette);
+  });
+  if (trails) {
+    f.trails.forEach((trail, i) => {
+      if (trail.length < 2) return;
+      g.strokeStyle = f.roles[i] === 'adversary' ? palette.trailAdv : palette.trail;
+      g.lineWidth = Math.max(1.5, s / 6);
+      g.beginPath();
+      trail.forEach(([r, c], k) => {
+        const x = (c + 0.5) * s;
+        const y = (r + 0.5) * s;
+        if (k === 0) g.moveTo(x, y); else g.lineTo(x, y);
+      });
+      g.stroke();
+      g.lineWidth = 1;
+    });
+  }
+  f.positions.forEach(([r, c], i) => {
+    drawAgent(g, c, r, s, f.roles[i] === 'adversary' ? palette.adv : palette.coop, rules.agents[i], palette);
+  });
+  // A found or spoofed target under an agent stays visible: a ring in its colour over the agent.
+  f.targets.forEach(([r, c], m) => {
+    if (!(found(m) || f.spoofed[m]) || !f.positions.some(([pr, pc]) => pr === r && pc === c)) return;
+    g.strokeStyle = found(m) ? palette.found : palette.spoofed;
+    g.lineWidth = Math.max(2, s / 7);
+    const pad = Math.max(1, s * 0.08);
+    g.strokeRect(c * s + pad, r * s + pad, s - 2 * pad, s - 2 * pad);
+    g.lineWidth = 1;
+  });
+}
+
+function drawTarget(g, c, r, s, color, text, palette) {
+  const pad = Math.max(1, s * 0.12);
+  g.fillStyle = color;
+  g.fillRect(c * s + pad, r * s + pad, s - 2 * pad, s - 2 * pad);
+  label(g, text, c, r, s, palette.label);
+}
+
+function drawAgent(g, c, r, s, color, text, palette) {
+  g.fillStyle = color;
+  g.beginPath();
+  g.arc((c + 0.5) * s, (r + 0.5) * s, s * 0.42, 0, Math.PI * 2);
+  g.fill();
+  label(g, text, c, r, s, palette.label);
+}
+
+function label(g, text, c, r, s, color) {
+  if (s < 10) return;
+  g.fillStyle = color;
+  g.font = `bold ${Math.floor(s * 0.6)}px system-ui, sans-serif`;
+  g.textAlign = 'center';
+  g.textBaseline = 'middle';
+  g.fillText(text, (c + 0.5) * s, (r + 0.55) * s);
+}

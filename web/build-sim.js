@@ -1,0 +1,49 @@
+// Building a Sim from a scene and two sides' policies: one module for the page and the worker, so both play the same thing.
+
+import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
+
+/** Whether a policy select value names a trained policy rather than a classical baseline. */
+export const isLearned = (value) => value === 'trained' || value.startsWith('pretrained:') || value.startsWith('uploaded:');
+
+/**
+ * A Sim of `scene` = `{ name, map, roles, env, seed }` (`env` null for the paper's settings) with
+ * `sides.cooperative` and `sides.adversary` playing: each a baseline's name or a trained
+ * policy's `PolicyFile`. `cap`, when given, is the episode cap. The Sim is reset to the seed.
+ */
+export function buildSim(scene, sides, cap) {
+  const { name, map, roles, env, seed } = scene;
+  const sim = env ? Sim.fromScenario(JSON.stringify({ name, map_inline: map, roles, env, seed })) : new Sim(map, roles);
+  try {
+    if (cap !== undefined) sim.setEpisodeLength(cap);
+    // A trained side first gets a baseline's place, which `usePolicy` then takes.
+    const baseline = (policy, fallback) => (typeof policy === 'string' ? policy : fallback);
+    sim.setPolicies(baseline(sides.cooperative, 'nearest'), baseline(sides.adversary, 'none'));
+    for (const side of ['cooperative', 'adversary']) {
+      if (typeof sides[side] !== 'string') sim.usePolicy(side, sides[side]);
+    }
+    sim.reset(seed >>> 0);
+    return sim;
+  } catch (e) {
+    sim.free();
+    throw e;
+  }
+}
+
+/**
+ * `buildSim` with the trained policies as plain files `{ name, manifest, weights }`, as they
+ * cross to the worker; the `PolicyFile` handles made for it are freed once the Sim holds them.
+ */
+export function buildSimFromFiles(scene, sides, cap) {
+  const handles = [];
+  const open = (policy) => {
+    if (typeof policy === 'string') return policy;
+    const file = new PolicyFile(policy.name, policy.manifest, policy.weights);
+    handles.push(file);
+    return file;
+  };
+  try {
+    return buildSim(scene, { cooperative: open(sides.cooperative), adversary: open(sides.adversary) }, cap);
+  } finally {
+    for (const file of handles) file.free();
+  }
+}

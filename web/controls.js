@@ -1,0 +1,168 @@
+// The controls' actions: each changes the state, then shows what changed (the map re-validated in Rust, the policies re-judged, the link saved, the boards redrawn).
+
+import { validateMap } from './pkg/adversar_wasm.js';
+import { OBSERVATIONS, fillPolicies, learned, offered, showPolicyInfo, unfit } from './catalogue.js';
+import { colCount, emptyGrid, gridFromText, mapText, resize, rowCount, setRoles } from './editor.js';
+import { fetchShippedMap, importPolicy, importText } from './files.js';
+import { stopSession } from './session.js';
+import { saveHash } from './share.js';
+import { state } from './state.js';
+import { $, draw, showChoice, showProblems, status } from './view.js';
+
+/** The rows and columns fields show the map's size. */
+export function syncSize() {
+  $('rows').value = rowCount(state.editor);
+  $('cols').value = colCount(state.editor);
+}
+
+/** After any edit of the map: the session ends, Rust judges the map and the policies again. */
+export function mapChanged() {
+  stopSession();
+  state.problems = validateMap(mapText(state.editor));
+  showProblems();
+  fillPolicies();
+  saveHash();
+  draw();
+}
+
+/** After the policies, the comparison or the cap changed: the session ends and the page shows the new choice. */
+export function choiceChanged() {
+  stopSession();
+  saveHash();
+  showPolicyInfo();
+  showChoice();
+  draw();
+}
+
+/** A select chose `value` for choice `key` (`cooperative`, `adversary`, `compare`). */
+export function choosePolicy(key, value) {
+  state.choice[key] = value;
+  choiceChanged();
+  // A trained policy brings its observation: say so when it is not the paper's.
+  const e = learned.get(value);
+  if (e && e.info.observation !== 'reference') {
+    status(`${e.name} plays with its own observation: ${OBSERVATIONS[e.info.observation] ?? e.info.observation}`);
+  }
+}
+
+export function resizeMap(rows, cols) {
+  const { maxSide } = state.rules;
+  // The smallest map that holds a cell inside its ring of walls is 3x3.
+  const clamp = (n) => Math.max(3, Math.min(maxSide, Number(n) || 20));
+  resize(state.editor, state.rules, clamp(rows), clamp(cols));
+  syncSize();
+  mapChanged();
+}
+
+export function clearMap() {
+  const { editor, rules } = state;
+  editor.grid = emptyGrid(rules, rowCount(editor), colCount(editor));
+  editor.roles = {};
+  editor.env = null;
+  // A cleared map is a new one: exports are no longer named after the map it replaced.
+  editor.name = 'untitled';
+  mapChanged();
+}
+
+/** Map or scenario text into the editor. */
+export function loadText(text, name) {
+  const { changed, error } = importText(text, name);
+  if (changed) {
+    syncSize();
+    mapChanged();
+    showChoice();
+  }
+  if (error) status(error, true);
+}
+
+export async function loadShippedMap(name) {
+  const text = await fetchShippedMap(name);
+  if (text !== null) loadText(text, name.replace(/\.[a-z]+$/, ''));
+}
+
+/** Makes the trained policy `value` the team's when it can play the drawn map; returns why not, or ''. */
+function makeTeam(value) {
+  const why = unfit(value, 'cooperative');
+  if (!why) {
+    state.choice.cooperative = value;
+    choiceChanged();
+  }
+  return why;
+}
+
+export async function loadPolicyFiles(files) {
+  const value = await importPolicy(files);
+  if (!value) return;
+  fillPolicies();
+  const { name } = learned.get(value);
+  const why = makeTeam(value);
+  status(why ? `loaded ${name}, which cannot play this map: ${why}` : `loaded ${name}: it is now the team policy`, Boolean(why));
+}
+
+/** Gives the drawn map's start digits the roles a trained policy learned with, then picks it. */
+export function adoptRoles(value, trained) {
+  setRoles(state.editor, state.rules, trained);
+  mapChanged();
+  if (makeTeam(value)) return;
+  const adversaries = trained.map((r, i) => (r === 'adversary' ? i + 1 : null)).filter((d) => d);
+  status(`roles changed for ${learned.get(value).name}: ${adversaries.length ? `start ${adversaries.join(', ')} is the adversary` : 'every start is a searcher'}`);
+}
+
+/** Loads the map and roles a trained policy learned on (paper settings) and makes it the team. */
+export function loadTrainingMap(value) {
+  const { editor, rules, choice } = state;
+  const entry = learned.get(value);
+  const scenario = JSON.parse(entry.manifest).scenario;
+  editor.grid = gridFromText(rules, scenario.map_inline);
+  setRoles(editor, rules, scenario.roles);
+  editor.env = null;
+  editor.name = scenario.name || 'training map';
+  syncSize();
+  mapChanged();
+  if (unfit(value, 'cooperative')) return;
+  choice.cooperative = value;
+  // Its adversary plays too when it has one; otherwise the shadowing planner.
+  const hasAdversary = scenario.roles.includes('adversary');
+  choice.adversary = hasAdversary && !unfit(value, 'adversary') && entry.info.adversary.length ? value : (hasAdversary ? 'shadow' : 'none');
+  choiceChanged();
+  status(`loaded ${editor.name}, the map ${entry.name} was trained on: it plays the team`);
+}
+
+/** The worker sent a policy: offered at once; the finished run becomes the team policy. */
+export function trainedPolicyArrived(last, globalStep) {
+  fillPolicies();
+  const { choice } = state;
+  if (last) {
+    choice.cooperative = 'trained';
+    choiceChanged();
+    status(`trained policy ready after ${globalStep} steps: it is now the team policy`);
+  } else if ([choice.cooperative, choice.adversary, choice.compare].includes('trained')) {
+    stopSession();
+    draw();
+  }
+}
+
+/** Restores what a shared link carries; what it names but is not here is said in `state.linkNote`. */
+export function applyLink(link) {
+  const { editor, rules, choice } = state;
+  editor.grid = gridFromText(rules, link.map);
+  setRoles(editor, rules, link.roles || []);
+  editor.env = link.env || null;
+  // The selects judge the policies against the shared map before any is chosen.
+  state.problems = validateMap(mapText(editor));
+  fillPolicies();
+  const missing = [];
+  for (const [key, value] of [['cooperative', link.coop], ['adversary', link.adversary]]) {
+    if (!value) continue;
+    if (offered(key, value)) choice[key] = value;
+    else missing.push(`${value} (playing ${choice[key]} instead)`);
+  }
+  choice.comparing = Boolean(link.compare);
+  if (link.compare) {
+    if (offered('compare', link.compare)) choice.compare = link.compare;
+    else missing.push(`${link.compare} (comparing with ${choice.compare} instead)`);
+  }
+  choice.seed = (link.seed ?? 7) >>> 0;
+  showChoice();
+  if (missing.length) state.linkNote = `the shared link names ${missing.join(', ')}: not here, or it cannot play this map`;
+}

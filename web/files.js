@@ -1,0 +1,91 @@
+// Import and export: map and scenario text into the editor, shipped maps, policies from disk, downloads.
+//
+// What changes the editor returns, and the caller (controls.js) re-validates and redraws.
+
+import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
+import { addLearned, nextUpload } from './catalogue.js';
+import { defaultRoles, emptyGrid, gridFromText, setRoles } from './editor.js';
+import { state } from './state.js';
+import { status } from './view.js';
+
+/** Saves `data` (text or bytes) as a file named `name`. */
+export function download(name, data, type) {
+  const url = URL.createObjectURL(new Blob([data], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+/**
+ * A map or a scenario (JSON or TOML) into the editor (a scenario also sets the cap and the seed):
+ * `{ changed, error }`, where a broken scenario's inline map still changes the editor, to show its bad cells.
+ */
+export function importText(text, name = 'page') {
+  const { editor, rules } = state;
+  const trimmed = text.trim();
+  if (trimmed.startsWith('{') || /^\s*(roles|name|seed|map_inline|\[env\])/m.test(trimmed)) return importScenario(text);
+  editor.grid = gridFromText(rules, text);
+  if (!editor.grid.length) editor.grid = emptyGrid(rules, 20, 20);
+  editor.env = null;
+  editor.name = name;
+  defaultRoles(editor, rules);
+  return { changed: true, error: null };
+}
+
+function importScenario(text) {
+  const { editor, rules, choice } = state;
+  let sim;
+  try {
+    sim = Sim.fromScenario(text);
+  } catch (e) {
+    // The scenario's inline map is broken: show it with its bad cells.
+    const inline = e.cells && text.trim().startsWith('{') ? JSON.parse(text).map_inline : null;
+    if (inline) editor.grid = gridFromText(rules, inline);
+    return { changed: Boolean(inline), error: `cannot import the scenario: ${e.message}` };
+  }
+  const file = JSON.parse(sim.scenarioJson());
+  const frame = sim.frame();
+  sim.free();
+  editor.grid = gridFromText(rules, file.map_inline);
+  setRoles(editor, rules, frame.roles);
+  editor.env = file.env;
+  editor.name = file.name || 'scenario';
+  // The scenario's own episode length is its cap, and its seed the seed.
+  Object.assign(choice, { cap: file.env.episode_length, capSet: true, seed: frame.seed });
+  return { changed: true, error: null };
+}
+
+/** The text of a map shipped in `maps/`, or null (said in the status line). */
+export async function fetchShippedMap(name) {
+  const response = await fetch(`maps/${encodeURIComponent(name)}`);
+  if (!response.ok) {
+    status(`cannot load ${name}`, true);
+    return null;
+  }
+  return response.text();
+}
+
+/** A policy a person chose from disk (its `policy.safetensors` and `manifest.json`): its select value, or null. */
+export async function importPolicy(files) {
+  const weights = files.find((f) => f.name.endsWith('.safetensors'));
+  const manifest = files.find((f) => f.name.endsWith('.json'));
+  if (!weights || !manifest) {
+    status('choose both files of a policy at once: policy.safetensors and manifest.json', true);
+    return null;
+  }
+  const text = await manifest.text();
+  const bytes = new Uint8Array(await weights.arrayBuffer());
+  try {
+    new PolicyFile('uploaded', text, bytes).free();
+  } catch (e) {
+    status(`cannot load the policy: ${e.message}`, true);
+    return null;
+  }
+  const [value, name] = nextUpload();
+  addLearned(value, name, text, bytes);
+  return value;
+}

@@ -1,0 +1,61 @@
+// Pointer editing on board A: click or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell.
+
+import { applyTool, cellAt, colCount, isAgent, isTarget, moveEntity, rowCount } from './editor.js';
+import { state } from './state.js';
+import { $, boardCell, status } from './view.js';
+
+/** The press in progress: `{ tool, last }` while drawing, `{ move: [r, c] }` while moving. */
+let drag = null;
+
+/** Edits the map from the pointer on `canvas`; `changed()` runs after every change to the map. */
+export function attachPointer(canvas, changed) {
+  const cellOf = (event) => {
+    const rect = canvas.getBoundingClientRect();
+    const s = boardCell() * (rect.width / canvas.width);
+    return [Math.floor((event.clientY - rect.top) / s), Math.floor((event.clientX - rect.left) / s)];
+  };
+  const apply = (tool, r, c) => {
+    const { changed: did, refused } = applyTool(state.editor, state.rules, tool, r, c);
+    if (refused) status(refused, true);
+    if (did) changed();
+  };
+  canvas.addEventListener('mousedown', (event) => {
+    event.preventDefault();
+    const [r, c] = cellOf(event);
+    const { tool } = state.choice;
+    if (tool === 'move') {
+      const ch = cellAt(state.editor, r, c);
+      if (ch && (isAgent(state.rules, ch) || isTarget(state.rules, ch))) drag = { move: [r, c] };
+      return;
+    }
+    drag = { tool, last: `${r},${c}` };
+    apply(tool, r, c);
+  });
+  canvas.addEventListener('mousemove', (event) => {
+    const [r, c] = cellOf(event);
+    showHover(r, c);
+    if (!drag || drag.move) return;
+    const key = `${r},${c}`;
+    if (key === drag.last) return;
+    drag.last = key;
+    // Dragging paints walls or erases; placing tools place once per click.
+    if (drag.tool === 'wall' || drag.tool === 'erase') apply(drag.tool, r, c);
+  });
+  canvas.addEventListener('mouseleave', () => { $('hover').textContent = ''; });
+  window.addEventListener('mouseup', (event) => {
+    if (drag && drag.move && moveEntity(state.editor, state.rules, drag.move, cellOf(event))) changed();
+    drag = null;
+  });
+  canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+}
+
+/** The cell under the pointer: its place, the agent there and its role, and the problems there. */
+function showHover(r, c) {
+  const { editor, rules, problems } = state;
+  const here = problems.filter((p) => p.row === r && p.col === c).map((p) => p.reason);
+  const ch = cellAt(editor, r, c);
+  const agent = ch && isAgent(rules, ch) ? `: agent ${ch} (${editor.roles[ch] || 'cooperative'})` : '';
+  $('hover').textContent = r >= 0 && r < rowCount(editor) && c >= 0 && c < colCount(editor)
+    ? `row ${r}, column ${c}${agent}${here.length ? ` - ${here.join('; ')}` : ''}`
+    : '';
+}

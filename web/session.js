@@ -1,0 +1,157 @@
+// The session: the boards that play the drawn scenario (one per team policy, two in compare mode), stepped in lockstep.
+
+import { buildSim } from './build-sim.js';
+import { player, prepare } from './catalogue.js';
+import { freeCells, mapText, roleList, targets } from './editor.js';
+import { saveHash } from './share.js';
+import { SPEEDS, state, teamPolicies } from './state.js';
+import { describeRun, draw, showCap, showChoice, showPlaying, showStats, status } from './view.js';
+
+/** The drawn scenario as `buildSim` takes it, at the chosen seed. */
+export function scene() {
+  const { editor, rules, choice } = state;
+  return { name: editor.name, map: mapText(editor), roles: roleList(editor, rules), env: editor.env, seed: choice.seed };
+}
+
+/** The episode cap; until a person sets it, one the drawn map's size calls for. */
+export function episodeCap() {
+  const { choice } = state;
+  if (!choice.capSet) {
+    choice.cap = Math.max(500, 10 * freeCells(state.editor, state.rules));
+    showCap();
+  }
+  return choice.cap;
+}
+
+/** Ends the session: the boards' Sims are freed, the next Play builds new ones. */
+export function stopSession() {
+  pause();
+  for (const board of state.session.boards) board.sim.free();
+  state.session.boards = [];
+  showStats();
+}
+
+function board(policy) {
+  const sim = buildSim(scene(), { cooperative: player(policy), adversary: player(state.choice.adversary) }, episodeCap());
+  return { policy, sim, frame: sim.frame() };
+}
+
+/** Builds the boards from the editor if there are none; false when that is impossible. */
+export async function ensureBoards() {
+  const { session, problems, choice } = state;
+  if (session.boards.length) return true;
+  if (problems.length) {
+    const whole = problems.filter((p) => p.row === undefined || p.row === null).map((p) => p.reason);
+    status(whole.length ? `the map has problems: ${whole.join('; ')}` : 'the map has problems; fix the highlighted cells first', true);
+    return false;
+  }
+  if (!targets(state.editor, state.rules).length) {
+    status('the map has no target, so there is nothing to search for: place one with the target tool', true);
+    return false;
+  }
+  try {
+    const [a, b] = teamPolicies();
+    await prepare([a, choice.adversary, ...(b === undefined ? [] : [b])], (name) => status(`loading ${name} ...`));
+    if (session.boards.length) return true;
+    session.boards = [board(a)];
+    let noteB = '';
+    if (b !== undefined) {
+      // Board B's policy failing leaves board A playing alone, with the reason.
+      try {
+        session.boards.push(board(b));
+      } catch (e) {
+        noteB = `; board B cannot play: ${e.message}`;
+      }
+    }
+    status(describeRun() + noteB, Boolean(noteB));
+    return true;
+  } catch (e) {
+    stopSession();
+    status(e.message, true);
+    return false;
+  }
+}
+
+/** Restarts every board from `seed`. */
+export async function resetSession(seed) {
+  state.choice.seed = seed >>> 0;
+  showChoice();
+  if (!(await ensureBoards())) return;
+  for (const b of state.session.boards) {
+    b.sim.reset(state.choice.seed);
+    b.frame = b.sim.frame();
+  }
+  saveHash();
+  showStats();
+  draw();
+}
+
+const allOver = () => state.session.boards.every((b) => b.sim.over);
+
+export async function play() {
+  if (!(await ensureBoards())) return;
+  if (allOver()) await resetSession(state.choice.seed);
+  Object.assign(state.session, { playing: true, budget: 0, last: performance.now() });
+  showPlaying();
+}
+
+export function pause() {
+  state.session.playing = false;
+  showPlaying();
+}
+
+/** Takes `n` steps on every board (lockstep: each board stops at its own end), then copies the frames. */
+function advance(n) {
+  for (const b of state.session.boards) b.sim.run(n);
+}
+
+function refreshFrames() {
+  for (const b of state.session.boards) b.frame = b.sim.frame();
+}
+
+export async function stepOnce() {
+  if (!(await ensureBoards())) return;
+  pause();
+  advance(1);
+  refreshFrames();
+  afterSteps();
+}
+
+const outcome = (f) => (f.flowTime !== undefined ? `flow time ${f.flowTime} steps` : `ended at step ${f.step} with targets missing`);
+
+function afterSteps() {
+  showStats();
+  const [a, b] = state.session.boards;
+  if (allOver()) {
+    pause();
+    const f = a.frame;
+    if (b) status(`A: ${outcome(f)}; B: ${outcome(b.frame)}`);
+    else status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
+      : f.step >= a.sim.episodeLength
+        ? `the episode cap of ${a.sim.episodeLength} steps ended the episode with targets missing (raise Cap to let it run on)`
+        : `episode ended at step ${f.step} with targets missing`);
+  }
+  draw();
+}
+
+/** One animation frame of play: the steps the speed allows since the last frame. */
+export function tick(now) {
+  const { session, choice } = state;
+  if (session.playing && session.boards.length) {
+    const speed = SPEEDS[choice.speed];
+    const dt = Math.min(0.25, (now - session.last) / 1000);
+    if (speed === Infinity) {
+      // As fast as possible while leaving the frame budget for drawing.
+      const started = performance.now();
+      while (performance.now() - started < 10 && !allOver()) advance(50);
+    } else {
+      session.budget += dt * speed;
+      const n = Math.floor(session.budget);
+      session.budget -= n;
+      if (n > 0) advance(n);
+    }
+    refreshFrames();
+    afterSteps();
+  }
+  session.last = now;
+}
