@@ -94,8 +94,19 @@ async function openPage(url) {
     const u = response.url();
     if (u.startsWith(baseUrl)) encodings.set(new URL(u).pathname, response.headers()['content-encoding'] ?? '');
   });
-  await page.goto(url);
-  await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  // Each request's start and end, printed when the page is slow to open, to show what held it up.
+  const opened = Date.now();
+  const timeline = [];
+  const mark = (what) => (request) => timeline.push(`${Date.now() - opened} ms ${what} ${request.url().replace(baseUrl, '/')}`);
+  page.on('request', mark('asked'));
+  page.on('requestfinished', mark('done'));
+  page.on('requestfailed', mark('failed'));
+  try {
+    await page.goto(url);
+    await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  } finally {
+    if (Date.now() - opened > 5_000) console.log(`slow page open of ${url}:\n  ${timeline.join('\n  ')}`);
+  }
   return page;
 }
 
