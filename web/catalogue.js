@@ -66,12 +66,14 @@ export function optionLabel(value, side) {
 export async function loadPretrainedList() {
   const failed = [];
   const listed = await fetch('pretrained/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []);
-  // One at a time: Chromium with --disable-background-networking (the test machines' flags)
-  // left the fifth of five parallel fetches pending for 20 s.
-  for (const name of listed) {
-    const response = await fetch(`pretrained/${encodeURIComponent(name)}/manifest.json`);
-    if (!response.ok) continue;
-    const manifest = await response.text();
+  const manifests = await Promise.all(listed.map(async (name) => {
+    const response = await fetch(`pretrained/${encodeURIComponent(name)}/manifest.json`).catch((e) => e);
+    if (response instanceof Response && response.ok) return [name, await response.text()];
+    failed.push(`pretrained/${name}/manifest.json: ${response instanceof Response ? `HTTP ${response.status}` : response.message}`);
+    return [name, null];
+  }));
+  for (const [name, manifest] of manifests) {
+    if (manifest === null) continue;
     try {
       // The manifest is read in Rust (a PolicyFile without weights), which also sums up its results.
       const probe = new PolicyFile(name, manifest, new Uint8Array());
