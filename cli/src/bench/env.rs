@@ -73,7 +73,8 @@ pub fn run(args: &EnvArgs) -> Result<()> {
         }
     }
     if args.json {
-        let doc = serde_json::json!({ "bench": "env", "results": rows, "peer_measured": !peers.is_empty(), "peers": peers });
+        let doc =
+            serde_json::json!({ "bench": "env", "results": rows, "peer_measured": !peers.is_empty(), "peers": peers });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -89,10 +90,15 @@ pub fn run(args: &EnvArgs) -> Result<()> {
         );
     }
     if peers.is_empty() {
-        println!("no peer measured: pass --peer COMMAND (printing {{\"steps_per_s\": X}}) to time another environment in the same run");
+        println!(
+            "no peer measured: pass --peer COMMAND (printing {{\"steps_per_s\": X}}) to time another environment in the same run"
+        );
     }
     for p in &peers {
-        println!("reference mode vs `{}` in this run: {:.0} env-steps/s, ours {:.0}x", p.command, p.steps_per_s, p.ours_over_peer);
+        println!(
+            "reference mode vs `{}` in this run: {:.0} env-steps/s, ours {:.0}x",
+            p.command, p.steps_per_s, p.ours_over_peer
+        );
     }
     let sps = |name: &str| rows.iter().find(|r| r.observation == name).map_or(f64::NAN, |r| r.steps_per_s);
     // The memory observation's budget: at most 2x the cost of the local one, same run.

@@ -16,7 +16,6 @@ use anyhow::{Context, Result};
 use clap::Args;
 use serde::Serialize;
 
-
 /// Arguments of `adversar bench train`.
 #[derive(Debug, Args)]
 pub struct TrainBenchArgs {

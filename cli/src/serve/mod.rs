@@ -295,7 +295,9 @@ async fn answer(request: Request<Incoming>, site: Arc<Site>) -> Result<Response<
     // The page loads nothing from elsewhere; wasm compilation needs 'wasm-unsafe-eval'.
     headers.insert(
         header::CONTENT_SECURITY_POLICY,
-        HeaderValue::from_static("default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:"),
+        HeaderValue::from_static(
+            "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:",
+        ),
     );
     // A file's reply depends on the request's encoding, so caches must key on it.
     headers.insert(header::VARY, HeaderValue::from_static("Accept-Encoding"));
