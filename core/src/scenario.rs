@@ -90,6 +90,18 @@ pub struct EnvConfig {
     pub stay_action: bool,
     /// Whether the episode terminates once the cooperative agents have found every target.
     pub stop_when_found: bool,
+    /// How far (Chebyshev, cells) agents exchange what they know, with lines of wall between
+    /// them blocking (`env::comms`); `None`, the default, is unlimited: one shared team knowledge,
+    /// as in the paper.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comm_radius: Option<u16>,
+    /// Whether adversaries in range also claim the cells they stand on as visited by the team
+    /// (their spoofed targets are claimed whenever `spoofing` is on).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub falsify: bool,
+    /// Whether a message carries its sender's role, so a receiver can tell teammates from adversaries.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub roles_known: bool,
 }
 
 /// The `[env]` table as written: every field optional.
@@ -104,6 +116,9 @@ struct EnvFile {
     spoofing: Option<bool>,
     stay_action: Option<bool>,
     stop_when_found: Option<bool>,
+    comm_radius: Option<u16>,
+    falsify: Option<bool>,
+    roles_known: Option<bool>,
 }
 
 impl From<EnvFile> for EnvConfig {
@@ -118,6 +133,9 @@ impl From<EnvFile> for EnvConfig {
             spoofing: f.spoofing.unwrap_or(paper.spoofing),
             stay_action: f.stay_action.unwrap_or(paper.stay_action),
             stop_when_found: f.stop_when_found.unwrap_or(paper.stop_when_found),
+            comm_radius: f.comm_radius,
+            falsify: f.falsify.unwrap_or(paper.falsify),
+            roles_known: f.roles_known.unwrap_or(paper.roles_known),
         }
     }
 }
@@ -144,7 +162,16 @@ impl EnvConfig {
             spoofing: true,
             stay_action: false,
             stop_when_found: reward == RewardStructure::Baseline,
+            comm_radius: None,
+            falsify: false,
+            roles_known: false,
         }
+    }
+
+    /// Whether each agent keeps its own copy of the team's knowledge: with a finite radius, or
+    /// with adversaries that falsify visits. Otherwise the team shares one, as in the paper.
+    pub fn keeps_copies(&self) -> bool {
+        self.comm_radius.is_some() || self.falsify
     }
 
     /// Number of discrete actions: 4 moves, plus stay when enabled.
@@ -256,6 +283,9 @@ impl Scenario {
 /// spoofing = true
 /// stay_action = false
 /// stop_when_found = true
+/// comm_radius = 4              # absent: unlimited (the paper's shared knowledge)
+/// falsify = false              # adversaries also claim the cells they stand on as visited
+/// roles_known = false          # messages carry their sender's role
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -330,6 +360,9 @@ const EXPECTED: &[(&str, &str)] = &[
     ("env.spoofing", "true or false"),
     ("env.stay_action", "true or false"),
     ("env.stop_when_found", "true or false"),
+    ("env.comm_radius", "a whole number of cells, 0 or more (leave it out for unlimited)"),
+    ("env.falsify", "true or false"),
+    ("env.roles_known", "true or false"),
 ];
 
 /// The first field of `value` (the file read as plain data) that does not have the type its
@@ -363,7 +396,8 @@ fn field_error(value: &serde_json::Value) -> Option<Error> {
                         "observation" => fits::<ObsMode>(ev),
                         "episode_length" => fits::<u32>(ev),
                         "random_transition" => fits::<f32>(ev),
-                        "spoofing" | "stay_action" | "stop_when_found" => fits::<bool>(ev),
+                        "spoofing" | "stay_action" | "stop_when_found" | "falsify" | "roles_known" => fits::<bool>(ev),
+                        "comm_radius" => fits::<u16>(ev),
                         _ => {
                             let known: Vec<&str> =
                                 EXPECTED.iter().filter_map(|(f, _)| f.strip_prefix("env.")).collect();

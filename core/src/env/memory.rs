@@ -114,6 +114,16 @@ impl TeamMemory {
         true
     }
 
+    /// Whether this memory holds a visit of `p`.
+    pub fn is_visited(&self, p: Pos) -> bool {
+        self.visited[p.row as usize] >> p.col & 1 == 1
+    }
+
+    /// The visited cells, one word per row (bit `c` for column `c`).
+    pub fn visited_rows(&self) -> &[u64] {
+        &self.visited
+    }
+
     /// Reachable cells the team has not visited.
     pub fn unvisited(&self) -> usize {
         self.unvisited

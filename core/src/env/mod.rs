@@ -8,6 +8,7 @@
 //! rewards of the scenario's structure are computed; the episode terminates when every target is
 //! found (when `stop_when_found`) and is truncated at `episode_length`.
 
+pub mod comms;
 mod memory;
 mod motion;
 mod observe;
@@ -15,6 +16,7 @@ mod snapshot;
 mod trace;
 mod vec;
 
+pub use comms::{Copies, Knowledge};
 pub use memory::TeamMemory;
 pub use motion::{Action, DOWN, LEFT, RIGHT, STAY, UP, resolve_collisions, target_cell};
 pub use observe::{LOCAL_RADIUS, SIGHT, obs_dim, state_dim};
@@ -45,6 +47,15 @@ pub struct Info {
     pub newly_spoofed: u32,
     /// The step at which the last missing target was found: the flow time.
     pub all_found_at: Option<u32>,
+}
+
+/// The false entries of one agent's copy of the team's knowledge ([`Env::false_claims`]).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FalseClaims {
+    /// Targets reported found that no cooperative agent found.
+    pub targets: Vec<usize>,
+    /// Cells reported visited that no cooperative agent stood on.
+    pub cells: Vec<Pos>,
 }
 
 /// What `step` returns: views into the environment's buffers.
@@ -87,6 +98,10 @@ pub struct Env {
     summaries: Vec<f32>,
     /// Each agent's visits this episode, 1.0 or 0.0, on the padded grid (agent-major).
     memory: Vec<f32>,
+    /// Each agent's own copy of the team's knowledge, when the scenario keeps copies
+    /// (a finite communication radius, or falsifying adversaries); otherwise `board` and `team`
+    /// are everyone's.
+    copies: Option<Copies>,
     padded_walls: Vec<f32>,
     padded_len: usize,
     over: bool,
@@ -110,6 +125,8 @@ impl Env {
         let reachable: Vec<bool> = (0..map.len()).map(|i| reach.get(&map, map.pos(i)).is_some()).collect();
         let obs_dim = obs_dim(scenario.env.observation, n, m);
         let padded = observe::padded_walls(&map);
+        let team = TeamMemory::new(&map, &reachable);
+        let copies = scenario.env.keeps_copies().then(|| Copies::new(n, m, &team, padded.len()));
         let mut env = Self {
             wall_masks: observe::wall_masks(&map),
             target_candidates,
@@ -120,7 +137,8 @@ impl Env {
             found_at: vec![None; m],
             board: vec![false; m],
             team_visits: vec![0; map.len()],
-            team: TeamMemory::new(&map, &reachable),
+            team,
+            copies,
             summaries: vec![0.0; n * memory::SUMMARY_LEN],
             team_grid: vec![0.0; padded.len()],
             memory: vec![0.0; n * padded.len()],
@@ -153,11 +171,15 @@ impl Env {
         self.team.clear();
         self.team_grid.fill(0.0);
         self.memory.fill(0.0);
+        if let Some(copies) = &mut self.copies {
+            copies.clear();
+        }
         self.over = false;
         self.info = Info::default();
         for i in 0..self.positions.len() {
             self.visit(i);
         }
+        self.exchange();
         self.observe_all();
         &self.obs
     }
@@ -194,6 +216,9 @@ impl Env {
         let p = self.positions[i];
         let idx = self.map.index(p);
         self.memory[i * self.padded_len + observe::padded_index(&self.map, p)] = 1.0;
+        if let Some(copies) = &mut self.copies {
+            copies.record_visit(&self.map, i, self.roles[i], p, self.cfg.falsify);
+        }
         if self.roles[i] == Role::Cooperative {
             self.team_visits[idx] += 1;
             if self.team.visit(p) {
@@ -242,10 +267,20 @@ impl Env {
                 self.found_at[m] = Some(t);
                 self.board[m] = true;
                 newly_found += 1;
+                if let Some(copies) = &mut self.copies {
+                    copies.record_find(i, m);
+                }
             } else if self.cfg.spoofing && !self.board[m] {
                 // DECISIONS "Spoofing": the adversary reports the target found although it is missing.
                 self.board[m] = true;
                 newly_spoofed += 1;
+            }
+            if self.roles[i] == Role::Adversary
+                && self.cfg.spoofing
+                && let Some(copies) = &mut self.copies
+            {
+                // With copies, what the adversary claims reaches only the agents it is linked with.
+                copies.record_spoof(i, m);
             }
         }
         let all_found = self.found_at.iter().all(Option::is_some);
@@ -259,6 +294,7 @@ impl Env {
         self.info.newly_found = newly_found;
         self.info.newly_spoofed = newly_spoofed;
         self.over = terminated || truncated;
+        self.exchange();
         self.observe_all();
         Ok(Step { observations: &self.obs, rewards: &self.rewards, terminated, truncated, info: &self.info })
     }
@@ -294,9 +330,27 @@ impl Env {
         }
     }
 
+    /// The step's messages, when the scenario keeps copies.
+    fn exchange(&mut self) {
+        if let Some(copies) = &mut self.copies {
+            copies.exchange(&self.map, &self.positions, &self.roles, self.cfg.comm_radius, self.cfg.roles_known);
+        }
+    }
+
     fn observe_all(&mut self) {
         if self.cfg.observation == ObsMode::Memory {
-            self.team.summarize(&self.map, &self.positions, &mut self.summaries);
+            match &mut self.copies {
+                None => self.team.summarize(&self.map, &self.positions, &mut self.summaries),
+                Some(copies) => {
+                    for (i, &p) in self.positions.iter().enumerate() {
+                        let out = &mut self.summaries[i * memory::SUMMARY_LEN..(i + 1) * memory::SUMMARY_LEN];
+                        match self.roles[i] {
+                            Role::Cooperative => copies.told_mut(i).memory.summarize(&self.map, &[p], out),
+                            Role::Adversary => self.team.summarize(&self.map, &[p], out),
+                        }
+                    }
+                }
+            }
         }
         let d = self.obs_dim;
         let mut obs = std::mem::take(&mut self.obs);
@@ -310,6 +364,65 @@ impl Env {
     pub fn state(&self) -> Vec<f32> {
         let mut out = vec![0.0; self.state_dim()];
         self.write_state(&mut out);
+        out
+    }
+
+    /// The targets agent `i` believes found: its own copy when the scenario keeps copies and `i`
+    /// is cooperative, else the team board.
+    pub fn board_of(&self, i: usize) -> &[bool] {
+        match &self.copies {
+            Some(c) if self.roles[i] == Role::Cooperative => &c.told(i).board,
+            _ => &self.board,
+        }
+    }
+
+    /// The team's visits as agent `i`'s observation shows them (padded grid, 1.0 or 0.0).
+    pub(crate) fn team_grid_of(&self, i: usize) -> &[f32] {
+        match &self.copies {
+            Some(c) if self.roles[i] == Role::Cooperative => &c.told(i).grid,
+            _ => &self.team_grid,
+        }
+    }
+
+    /// Whether agent `i` believes the team has visited `p`: what it was told when the scenario
+    /// keeps copies, or only what it trusts when `trusting`; without copies, the team's visits.
+    pub fn believes_visited(&self, i: usize, p: Pos, trusting: bool) -> bool {
+        match &self.copies {
+            Some(c) if trusting => c.trusted(i).memory.is_visited(p),
+            Some(c) => c.told(i).memory.is_visited(p),
+            None => self.team_visits[self.map.index(p)] > 0,
+        }
+    }
+
+    /// Every agent's copies, when the scenario keeps them.
+    pub fn copies(&self) -> Option<&Copies> {
+        self.copies.as_ref()
+    }
+
+    /// The pairs `(a, b)`, `a < b`, that hear each other this step (every pair without a radius).
+    pub fn links(&self) -> Vec<(usize, usize)> {
+        match &self.copies {
+            Some(c) => c.links().to_vec(),
+            None => {
+                let n = self.positions.len();
+                (0..n).flat_map(|a| (a + 1..n).map(move |b| (a, b))).collect()
+            }
+        }
+    }
+
+    /// What cooperative agent `i`'s copy holds that is false: targets reported found that are
+    /// missing, and cells reported visited that no cooperative agent stood on. Empty without copies
+    /// and for adversaries.
+    pub fn false_claims(&self, i: usize) -> FalseClaims {
+        let mut out = FalseClaims::default();
+        let Some(c) = self.copies.as_ref().filter(|_| self.roles[i] == Role::Cooperative) else { return out };
+        let told = c.told(i);
+        out.targets = (0..self.targets.len()).filter(|&m| told.board[m] && self.found_at[m].is_none()).collect();
+        out.cells = self
+            .map
+            .free_cells()
+            .filter(|&p| told.memory.is_visited(p) && self.team_visits[self.map.index(p)] == 0)
+            .collect();
         out
     }
 
@@ -394,5 +507,7 @@ impl Env {
     }
 }
 
+#[cfg(test)]
+mod comms_tests;
 #[cfg(test)]
 mod tests;

@@ -101,19 +101,20 @@ impl Env {
                 2 * WINDOW
             }
             ObsMode::Memory => {
-                self.write_window(me, &self.team_grid, &mut out[..2 * WINDOW]);
+                self.write_window(me, self.team_grid_of(i), &mut out[..2 * WINDOW]);
                 let summary = &self.summaries[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN];
                 out[2 * WINDOW..2 * WINDOW + SUMMARY_LEN].copy_from_slice(summary);
                 2 * WINDOW + SUMMARY_LEN
             }
         };
+        let board = self.board_of(i);
         if self.cfg.observation == ObsMode::Memory {
             // Which targets are reported says nothing about where the others are: the share is enough.
-            let reported = self.board.iter().filter(|&&b| b).count();
-            out[k] = reported as f32 / self.board.len().max(1) as f32;
+            let reported = board.iter().filter(|&&b| b).count();
+            out[k] = reported as f32 / board.len().max(1) as f32;
             k += 1;
         } else {
-            for &b in &self.board {
+            for &b in board {
                 out[k] = f32::from(u8::from(b));
                 k += 1;
             }
@@ -162,7 +163,7 @@ impl Env {
                         *v = f32::from(mask >> bit & 1);
                     }
                     o[4..4 + PITS].fill(0.0);
-                    for (t, &b) in self.board.iter().enumerate() {
+                    for (t, &b) in self.board_of(i).iter().enumerate() {
                         o[4 + PITS + t] = f32::from(u8::from(b));
                     }
                 }

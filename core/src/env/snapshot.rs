@@ -48,6 +48,9 @@ pub struct EnvSnapshot {
     newly_found: u32,
     newly_spoofed: u32,
     all_found_at: Option<u32>,
+    /// Every agent's copy of the team's knowledge, when the scenario keeps copies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    copies: Option<Vec<super::comms::CopyParts>>,
 }
 
 fn pairs(ps: &[Pos]) -> Vec<(u16, u16)> {
@@ -72,6 +75,7 @@ impl Env {
             newly_found: self.info.newly_found,
             newly_spoofed: self.info.newly_spoofed,
             all_found_at: self.info.all_found_at,
+            copies: self.copies.as_ref().map(super::Copies::parts),
         }
     }
 
@@ -80,7 +84,8 @@ impl Env {
         let fits = s.positions.len() == self.positions.len()
             && s.targets.len() == self.targets.len()
             && s.team_visits.len() == self.team_visits.len()
-            && s.memory.len() == self.memory.len();
+            && s.memory.len() == self.memory.len()
+            && s.copies.is_some() == self.copies.is_some();
         if !fits {
             return Err(Error::Config { field: "snapshot", reason: "taken from another scenario".into() });
         }
@@ -112,6 +117,16 @@ impl Env {
             all_found_at: s.all_found_at,
         };
         self.rewards = self.positions.iter().map(|_| 0.0).collect();
+        if let (Some(copies), Some(parts)) = (&mut self.copies, &s.copies)
+            && !copies.restore(&self.map, parts)
+        {
+            return Err(Error::Config {
+                field: "snapshot",
+                reason: "its knowledge copies are from another scenario".into(),
+            });
+        }
+        // Recomputes who hears whom; the copies already hold this step's messages.
+        self.exchange();
         self.observe_all();
         Ok(())
     }
