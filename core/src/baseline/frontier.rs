@@ -17,6 +17,10 @@ use crate::rng::Rng;
 /// index and the cell first in row-major order. Agents plan around the agents beside them, and
 /// deadlocks are broken, as in
 /// [`NearestUnvisited`](super::NearestUnvisited); once the frontier is empty agents walk at random.
+///
+/// Where the scenario keeps copies of the team's knowledge, each agent's shared map is its own copy,
+/// and claims are only respected among agents that hear each other: each group of linked agents
+/// allocates its members over its frontier as above.
 #[derive(Debug, Clone, Default)]
 pub struct Frontier {
     stuck: StuckGuard,
@@ -27,6 +31,14 @@ impl Frontier {
     pub fn frontier(env: &Env) -> Vec<Pos> {
         let map = env.map();
         let seen = |p: Pos| env.team_visits()[map.index(p)] > 0;
+        map.free_cells().filter(|&p| !seen(p) && map.neighbours(p).any(seen)).collect()
+    }
+
+    /// Agent `i`'s frontier: as [`Frontier::frontier`], on the visits its own copy of the team's
+    /// knowledge reports (what teammates in range told it, and what adversaries claimed).
+    pub fn frontier_of(env: &Env, i: usize) -> Vec<Pos> {
+        let map = env.map();
+        let seen = |p: Pos| env.believes_visited(i, p, false);
         map.free_cells().filter(|&p| !seen(p) && map.neighbours(p).any(seen)).collect()
     }
 }
@@ -51,34 +63,45 @@ impl Policy for Frontier {
                 planners.push((i, PathTree::for_agent(env, i)));
             }
         }
-        let frontier = Self::frontier(env);
-        let mut claimed = vec![false; frontier.len()];
+        // Agents that hear each other share a frontier and split it; without copies all do.
+        let frontiers: Vec<Vec<Pos>> = if env.config().keeps_copies() {
+            planners.iter().map(|(i, _)| Self::frontier_of(env, *i)).collect()
+        } else {
+            vec![Self::frontier(env); planners.len()]
+        };
+        let links = env.links();
+        let hears = |a: usize, b: usize| a == b || links.contains(&(a.min(b), a.max(b)));
         let mut goal: Vec<Option<Pos>> = vec![None; planners.len()];
-        // Greedy allocation: repeatedly fix the globally nearest free (agent, cell) pair.
+        let mut claimed: Vec<Pos> = Vec::new();
+        let mut claimed_by: Vec<usize> = Vec::new();
+        // Greedy allocation: repeatedly fix the globally nearest (agent, cell) pair not claimed by
+        // an agent this one hears.
         for _ in 0..planners.len() {
-            let mut best: Option<(u32, usize, usize)> = None;
-            for (a, (_, tree)) in planners.iter().enumerate() {
+            let mut best: Option<(u32, usize, Pos)> = None;
+            for (a, (i, tree)) in planners.iter().enumerate() {
                 if goal[a].is_some() {
                     continue;
                 }
-                for (f, &cell) in frontier.iter().enumerate() {
-                    if claimed[f] {
+                for &cell in &frontiers[a] {
+                    let taken = claimed.iter().zip(&claimed_by).any(|(&c, &by)| c == cell && hears(by, *i));
+                    if taken {
                         continue;
                     }
                     if let Some(d) = tree.dist(map, cell)
                         && best.is_none_or(|(bd, _, _)| d < bd)
                     {
-                        best = Some((d, a, f));
+                        best = Some((d, a, cell));
                     }
                 }
             }
-            let Some((_, a, f)) = best else { break };
-            goal[a] = Some(frontier[f]);
-            claimed[f] = true;
+            let Some((_, a, cell)) = best else { break };
+            goal[a] = Some(cell);
+            claimed.push(cell);
+            claimed_by.push(planners[a].0);
         }
         for (a, (i, tree)) in planners.iter().enumerate() {
             let target = goal[a].or_else(|| {
-                frontier.iter().copied().filter(|&c| tree.dist(map, c).is_some()).min_by_key(|&c| tree.dist(map, c))
+                frontiers[a].iter().copied().filter(|&c| tree.dist(map, c).is_some()).min_by_key(|&c| tree.dist(map, c))
             });
             out[*i] = target.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
         }

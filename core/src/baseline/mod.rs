@@ -37,15 +37,18 @@ pub trait Policy {
 }
 
 /// The names [`by_name`] accepts.
-pub const NAMES: [&str; 5] = ["random", "nearest", "frontier", "shadow", "none"];
+pub const NAMES: [&str; 6] = ["random", "nearest", "nearest-trusting", "frontier", "shadow", "none"];
 
-/// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory),
+/// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory, or its
+/// copy of the team's knowledge where the scenario keeps copies), `nearest-trusting` (the same,
+/// believing only its own and its known teammates' reports),
 /// `frontier` (coordinated frontier planner), `shadow` (follow the nearest cooperative agent) or
 /// `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
     Some(match name {
         "random" => Box::new(Random),
         "nearest" => Box::new(NearestUnvisited::default()),
+        "nearest-trusting" => Box::new(NearestUnvisited::trusting()),
         "frontier" => Box::new(Frontier::default()),
         "shadow" => Box::new(Shadow),
         "none" => Box::new(Still),

@@ -1,4 +1,6 @@
-//! Each agent walks to the nearest cell it has not visited itself, with no communication.
+//! Each agent walks to the nearest cell it has not visited itself, with no communication; where
+//! the scenario keeps copies of the team's knowledge, to the nearest its copy does not report
+//! visited (all of it, or only what it trusts).
 
 use super::Policy;
 use super::plan::{PathTree, StuckGuard, random_action};
@@ -13,8 +15,14 @@ use crate::rng::Rng;
 /// agents meeting head-on in a corridor pick goals on their own sides); when still blocked for
 /// [`PATIENCE`](NearestUnvisited::PATIENCE) steps in a row they take one random move. Once an
 /// agent has visited everything it can reach it walks at random.
+///
+/// Where the scenario keeps copies ([`crate::EnvConfig::keeps_copies`]: a communication radius or
+/// falsifying adversaries), "unvisited" is what the agent's copy says: a cell a teammate in range
+/// reported is skipped, and so is one an adversary claimed. The trusting variant reads only what
+/// the agent trusts (its own visits, and its teammates' when roles are known).
 #[derive(Debug, Clone, Default)]
 pub struct NearestUnvisited {
+    trusting: bool,
     goals: Vec<Option<Pos>>,
     stuck: StuckGuard,
 }
@@ -22,11 +30,16 @@ pub struct NearestUnvisited {
 impl NearestUnvisited {
     /// Steps without moving before a random move breaks a deadlock.
     pub const PATIENCE: u32 = StuckGuard::PATIENCE;
+
+    /// The variant that believes only its own and its known teammates' reports.
+    pub fn trusting() -> Self {
+        Self { trusting: true, ..Self::default() }
+    }
 }
 
 impl Policy for NearestUnvisited {
     fn name(&self) -> &str {
-        "nearest"
+        if self.trusting { "nearest-trusting" } else { "nearest" }
     }
 
     fn reset(&mut self, env: &Env) {
@@ -36,6 +49,9 @@ impl Policy for NearestUnvisited {
 
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
         let map = env.map();
+        let copies = env.config().keeps_copies();
+        let visited =
+            |i: usize, q: Pos| if copies { env.believes_visited(i, q, self.trusting) } else { env.visited(i, q) };
         for &i in agents {
             let p = env.positions()[i];
             if self.stuck.is_stuck(i, p) {
@@ -43,11 +59,12 @@ impl Policy for NearestUnvisited {
                 continue;
             }
             let tree = PathTree::for_agent(env, i);
-            // A goal stays unvisited until this agent stands on it, so it needs replanning only then
-            // or while an agent beside this one cuts it off.
+            // Without copies a goal stays unvisited until this agent stands on it, so it needs
+            // replanning only then or while an agent beside this one cuts it off; with copies a
+            // message can mark it visited too, which the same check sees.
             let goal = self.goals[i]
-                .filter(|&g| !env.visited(i, g) && tree.dist(map, g).is_some())
-                .or_else(|| tree.nearest(|q| !env.visited(i, q)));
+                .filter(|&g| !visited(i, g) && tree.dist(map, g).is_some())
+                .or_else(|| tree.nearest(|q| !visited(i, q)));
             self.goals[i] = goal;
             out[i] = goal.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
         }

@@ -137,3 +137,28 @@ fn still_adversary_does_not_move() {
         assert_eq!(env.positions()[2], start);
     }
 }
+
+#[test]
+fn a_falsified_visit_misleads_nearest_but_not_the_trusting_variant() {
+    use crate::env::{DOWN, LEFT, RIGHT, UP};
+    // The adversary (2) steps left from (1,3) to (1,2) and claims both cells as visited; agent 1 at
+    // (1,4) hears it (radius 3). Left and right of agent 1 are equally near; the tie goes left.
+    let map = Map::parse("#########\n#  21   #\n#A#######\n#########\n").unwrap();
+    let first_move = |falsify: bool, policy: &mut dyn Policy| {
+        let mut cfg = EnvConfig::paper(RewardStructure::Coverage);
+        cfg.random_transition = 0.0;
+        cfg.comm_radius = Some(3);
+        cfg.falsify = falsify;
+        cfg.roles_known = true;
+        let s = Scenario::new("t", map.clone(), vec![C, A], cfg, 0).unwrap();
+        let mut env = crate::Env::new(&s, 0);
+        env.step(&[UP, LEFT]).unwrap();
+        policy.reset(&env);
+        let mut out = [DOWN; 2];
+        policy.act(&env, &[0], &mut <rng::Rng as rand::SeedableRng>::seed_from_u64(0), &mut out);
+        out[0]
+    };
+    assert_eq!(first_move(false, &mut NearestUnvisited::default()), LEFT, "nothing claimed: the tie goes left");
+    assert_eq!(first_move(true, &mut NearestUnvisited::default()), RIGHT, "told (1,3) is visited, it turns away");
+    assert_eq!(first_move(true, &mut NearestUnvisited::trusting()), LEFT, "an adversary's claim is not trusted");
+}
