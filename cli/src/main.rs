@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod alloc;
 mod bench;
 mod checkpoint;
+mod cmd_comms;
 mod cmd_eval;
 mod cmd_map;
 mod cmd_train;
@@ -30,6 +31,8 @@ enum Command {
     Map(cmd_map::MapCommand),
     /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
     Eval(cmd_eval::EvalArgs),
+    /// Flow time against the communication radius, with honest and falsifying adversaries.
+    Comms(cmd_comms::CommsArgs),
     /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
     Train(cmd_train::TrainArgs),
     /// Reproduce the paper's case studies: train, evaluate, write RESULTS.md, results.json, figures.
@@ -48,6 +51,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Comms(args) => cmd_comms::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(cmd),

@@ -205,3 +205,30 @@ fn bench_env_times_a_peer_in_the_same_run_and_says_when_there_is_none() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("without a positive number `steps_per_s`"), "{err}");
 }
+
+#[test]
+fn comms_writes_a_row_per_radius_adversary_and_team_and_names_a_bad_radius() {
+    let out = std::env::temp_dir().join(format!("adversar-cli-comms-{}", std::process::id()));
+    let run = adversar()
+        .args(["comms", "--maps", "1", "--seeds", "1", "--envs", "2", "--cap", "400", "--radii", "0,unlimited"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("comms.json")).unwrap()).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2 * 3 * 4, "2 radii x 3 adversaries x (trained team + 3 planners)");
+    for r in rows {
+        assert_eq!(r["played"], 2);
+        assert!(r["mean_per_seed"][0].as_f64().unwrap() >= r["oracle_per_seed"][0].as_f64().unwrap(), "{r}");
+    }
+    let table = std::fs::read_to_string(out.join("COMMS.md")).unwrap();
+    assert!(table.contains("| unlimited | falsifying | nearest-trusting |"), "{table}");
+    assert!(std::fs::read_to_string(out.join("comms.svg")).unwrap().contains("communication radius"));
+
+    let bad = adversar().args(["comms", "--radii", "2,far"]).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("`far` is neither"), "{err}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

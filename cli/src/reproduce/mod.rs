@@ -6,7 +6,7 @@ mod general;
 mod layout;
 mod names;
 mod piece;
-mod plan;
+pub(crate) mod plan;
 mod pretrained;
 mod results;
 mod run;

@@ -1,0 +1,279 @@
+//! `adversar comms`: flow time against the communication radius, for a trained team and the
+//! planners, with no adversary, a shadowing one and a falsifying one, on the held-out generated
+//! maps; a table (COMMS.md), the numbers (comms.json) and a figure (comms.svg).
+//!
+//! Every setting plays the same instantiations (each evaluation seed's 12 per map), so the rows
+//! compare policies on equal terms; the oracle's bound is for those instantiations.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use adversar::baseline::{self, Policy};
+use adversar::eval::{EvalConfig, evaluate};
+use adversar::{Role, Scenario};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use plotters::prelude::*;
+use serde::Serialize;
+
+use crate::policy_dir;
+use crate::reproduce::plan::general_tests;
+
+/// Options of `adversar comms`.
+#[derive(Debug, Args)]
+pub struct CommsArgs {
+    /// The trained team: a policy folder with the memory observation (default: the shipped
+    /// map-general one).
+    #[arg(long, default_value = "pretrained/general")]
+    policy: PathBuf,
+    /// Radii to play, comma-separated; `unlimited` is the paper's one shared knowledge.
+    #[arg(long, default_value = "0,2,4,8,unlimited")]
+    radii: String,
+    /// Evaluation seeds 0..N (each gives every map its own 12 instantiations).
+    #[arg(long, default_value_t = 3)]
+    seeds: u64,
+    /// Held-out generated maps to play (at most the 8 the map-general policy is tested on).
+    #[arg(long, default_value_t = 8)]
+    maps: usize,
+    /// Instantiations per map and seed.
+    #[arg(long, default_value_t = 12)]
+    envs: usize,
+    /// Step cap per instantiation.
+    #[arg(long, default_value_t = 3_000)]
+    cap: u32,
+    /// Whether messages carry their sender's role (what `nearest-trusting` needs to believe teammates).
+    #[arg(long)]
+    roles_known: bool,
+    /// Folder for COMMS.md, comms.json and comms.svg.
+    #[arg(long, default_value = "results/comms")]
+    out: PathBuf,
+}
+
+/// The adversaries played.
+const ADVERSARIES: [(&str, &str, bool); 3] =
+    [("none", "none", false), ("shadowing", "shadow", false), ("falsifying", "shadow", true)];
+/// The planners beside the trained team.
+const PLANNERS: [&str; 3] = ["nearest", "nearest-trusting", "frontier"];
+
+/// One (radius, adversary, team) cell of the table.
+#[derive(Debug, Serialize)]
+struct Row {
+    radius: Option<u16>,
+    adversary: &'static str,
+    team: String,
+    /// Per evaluation seed: the mean flow time over every instantiation, an unfinished one as the cap.
+    mean_per_seed: Vec<f64>,
+    finished: usize,
+    played: usize,
+    /// Per evaluation seed: the mean oracle bound of the same instantiations.
+    oracle_per_seed: Vec<f64>,
+}
+
+/// Runs the experiment.
+pub fn run(args: &CommsArgs) -> Result<()> {
+    let radii = parse_radii(&args.radii)?;
+    let maps: Vec<Scenario> = general_tests()?.into_iter().take(args.maps).collect();
+    if maps.is_empty() || args.seeds == 0 {
+        bail!("--maps and --seeds must be at least 1");
+    }
+    let spec = args.policy.to_string_lossy().into_owned();
+    let team_name = args.policy.file_name().and_then(|n| n.to_str()).unwrap_or("trained").to_owned();
+    let teams: Vec<String> = std::iter::once(team_name.clone()).chain(PLANNERS.map(String::from)).collect();
+    let mut rows = Vec::new();
+    for &radius in &radii {
+        for (adversary, adv_policy, falsify) in ADVERSARIES {
+            for team in &teams {
+                let mut row = Row {
+                    radius,
+                    adversary,
+                    team: team.clone(),
+                    mean_per_seed: Vec::new(),
+                    finished: 0,
+                    played: 0,
+                    oracle_per_seed: Vec::new(),
+                };
+                for seed in 0..args.seeds {
+                    let (mut total, mut oracle, mut bounds) = (0.0, 0.0, 0usize);
+                    for base in &maps {
+                        let mut scenario = base.clone();
+                        scenario.env.comm_radius = radius;
+                        scenario.env.falsify = falsify;
+                        scenario.env.roles_known = args.roles_known;
+                        let mut coop: Box<dyn Policy> = if *team == team_name {
+                            Box::new(policy_dir::load(&spec, &scenario, Role::Cooperative)?)
+                        } else {
+                            baseline::by_name(team).context("a planner name")?
+                        };
+                        let mut adv = baseline::by_name(adv_policy).context("an adversary name")?;
+                        let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed, record: None };
+                        let report = evaluate(&scenario, coop.as_mut(), adv.as_mut(), &cfg)?;
+                        total += report.mean_all * report.flow_times.len() as f64;
+                        row.finished += report.successes;
+                        row.played += report.flow_times.len();
+                        for b in report.oracle.iter().flatten() {
+                            oracle += f64::from(*b);
+                            bounds += 1;
+                        }
+                    }
+                    row.mean_per_seed.push(total / (maps.len() * args.envs) as f64);
+                    row.oracle_per_seed.push(oracle / bounds.max(1) as f64);
+                }
+                eprintln!("radius {}, {adversary}, {team}: {}", radius_name(radius), spread(&row.mean_per_seed));
+                rows.push(row);
+            }
+        }
+    }
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let json = serde_json::json!({
+        "policy": spec,
+        "maps": maps.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
+        "seeds": args.seeds,
+        "envs": args.envs,
+        "cap": args.cap,
+        "roles_known": args.roles_known,
+        "rows": rows,
+    });
+    std::fs::write(args.out.join("comms.json"), serde_json::to_string_pretty(&json)?)?;
+    std::fs::write(args.out.join("COMMS.md"), table(args, &maps, &rows))?;
+    figure(&args.out.join("comms.svg"), &radii, &teams, &rows)?;
+    println!("wrote {}/COMMS.md, comms.json and comms.svg", args.out.display());
+    Ok(())
+}
+
+/// `0,2,unlimited` as radii (`None` for unlimited), with an error that names the bad entry.
+fn parse_radii(text: &str) -> Result<Vec<Option<u16>>> {
+    let radii = text
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| match s {
+            "unlimited" => Ok(None),
+            n => n
+                .parse::<u16>()
+                .map(Some)
+                .with_context(|| format!("--radii: `{n}` is neither a whole number of cells nor `unlimited`")),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if radii.is_empty() {
+        bail!("--radii: give at least one radius, for example 0,2,4,8,unlimited");
+    }
+    Ok(radii)
+}
+
+fn radius_name(radius: Option<u16>) -> String {
+    radius.map_or_else(|| "unlimited".to_owned(), |r| r.to_string())
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len().max(1) as f64
+}
+
+/// `mean (min-max)` over the seeds.
+fn spread(values: &[f64]) -> String {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    format!("{:.0} ({lo:.0}-{hi:.0})", mean(values))
+}
+
+fn table(args: &CommsArgs, maps: &[Scenario], rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Flow time against the communication radius\n");
+    let _ = writeln!(
+        s,
+        "`adversar comms --policy {} --radii {} --seeds {} --maps {} --envs {} --cap {}{}`: {} held-out generated \
+         maps ({}), {} instantiations each per evaluation seed 0..{}, the same for every row. Each cell is the mean \
+         flow time over every instantiation (an unfinished one counted as the cap), as the mean over the seeds with \
+         the seeds' range, then finished / played. Messages carry their sender's role: {}.\n",
+        args.policy.display(),
+        args.radii,
+        args.seeds,
+        args.maps,
+        args.envs,
+        args.cap,
+        if args.roles_known { " --roles-known" } else { "" },
+        maps.len(),
+        maps.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "),
+        args.envs,
+        args.seeds,
+        if args.roles_known { "yes" } else { "no (so `nearest-trusting` believes only its own visits)" },
+    );
+    let _ = writeln!(s, "| radius | adversary | team | flow time | finished | oracle |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {}/{} | {:.0} |",
+            radius_name(r.radius),
+            r.adversary,
+            r.team,
+            spread(&r.mean_per_seed),
+            r.finished,
+            r.played,
+            mean(&r.oracle_per_seed)
+        );
+    }
+    s
+}
+
+/// One panel per adversary: mean flow time against the radius, a line per team.
+fn figure(path: &Path, radii: &[Option<u16>], teams: &[String], rows: &[Row]) -> Result<()> {
+    let root = SVGBackend::new(path, (1200, 420)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let top = rows.iter().flat_map(|r| r.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;
+    let panels = root.split_evenly((1, ADVERSARIES.len()));
+    for ((adversary, _, _), area) in ADVERSARIES.iter().zip(panels.iter()) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("adversary: {adversary}"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-0.5f64..radii.len() as f64 - 0.5, 0f64..top)?;
+        chart
+            .configure_mesh()
+            .x_labels(radii.len())
+            .x_label_formatter(&|x| {
+                let k = x.round();
+                if (x - k).abs() < 1e-6 && k >= 0.0 {
+                    radii.get(k as usize).map_or_else(String::new, |r| radius_name(*r))
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc("communication radius")
+            .y_desc("mean flow time (steps)")
+            .draw()?;
+        for (k, team) in teams.iter().enumerate() {
+            let colour = Palette99::pick(k).to_rgba();
+            let points: Vec<(f64, f64)> = radii
+                .iter()
+                .enumerate()
+                .filter_map(|(x, radius)| {
+                    rows.iter()
+                        .find(|r| r.radius == *radius && r.adversary == *adversary && r.team == *team)
+                        .map(|r| (x as f64, mean(&r.mean_per_seed)))
+                })
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+                .label(team.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour));
+            chart.draw_series(points.into_iter().map(|p| Circle::new(p, 3, colour.filled())))?;
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_radii;
+
+    #[test]
+    fn radii_parse_and_a_bad_one_is_named() {
+        assert_eq!(parse_radii("0, 4,unlimited").unwrap(), vec![Some(0), Some(4), None]);
+        let err = format!("{:#}", parse_radii("2,far").unwrap_err());
+        assert!(err.contains("`far` is neither"), "{err}");
+        assert!(parse_radii(" , ").is_err());
+    }
+}
