@@ -140,3 +140,28 @@ fn a_radius_that_covers_the_map_plays_exactly_as_no_radius() {
         assert!(a == b, "{mode:?}: the copies changed the trajectory or an observation");
     }
 }
+
+#[test]
+fn a_restored_environment_keeps_every_copy() {
+    let text = "##########\n#1   #  A#\n#  #    B#\n# 2 ## 3 #\n#        #\n##########\n";
+    let mut s = scenario(text, &[C, C, A], Some(2));
+    s.env.falsify = true;
+    s.env.observation = ObsMode::Memory;
+    let mut a = Env::new(&s, 3);
+    for k in 0..9u8 {
+        a.step(&[k % 4, (k + 1) % 4, (k + 2) % 4]).unwrap();
+    }
+    let snap = a.snapshot();
+    let mut b = Env::new(&s, 8);
+    b.restore(&snap).unwrap();
+    assert_eq!(a.links(), b.links());
+    for k in 0..30u8 {
+        let actions = [(k * 3) % 4, (k + 2) % 4, k % 4];
+        let (oa, ob) =
+            (a.step(&actions).unwrap().observations.to_vec(), b.step(&actions).unwrap().observations.to_vec());
+        assert_eq!(oa, ob, "step {k}");
+        assert_eq!(a.false_claims(0), b.false_claims(0));
+    }
+    let plain = Env::new(&scenario(text, &[C, C, A], None), 0);
+    assert!(plain.clone().restore(&snap).is_err(), "copies do not restore into an environment without them");
+}
