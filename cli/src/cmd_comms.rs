@@ -3,7 +3,10 @@
 //! maps; a table (COMMS.md), the numbers (comms.json) and a figure (comms.svg).
 //!
 //! Every setting plays the same instantiations (each evaluation seed's 12 per map), so the rows
-//! compare policies on equal terms; the oracle's bound is for those instantiations.
+//! compare policies on equal terms; the oracle's bound is for those instantiations. "Unlimited"
+//! plays a radius larger than any map, so every row keeps copies of the team's knowledge and the
+//! planners read their copy at every radius alike (on a map whose two halves a line of wall
+//! separates from end to end they would not hear each other across it).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -96,7 +99,7 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                     let (mut total, mut oracle, mut bounds) = (0.0, 0.0, 0usize);
                     for base in &maps {
                         let mut scenario = base.clone();
-                        scenario.env.comm_radius = radius;
+                        scenario.env.comm_radius = Some(radius.unwrap_or(u16::MAX));
                         scenario.env.falsify = falsify;
                         scenario.env.roles_known = args.roles_known;
                         let mut coop: Box<dyn Policy> = if *team == team_name {
@@ -183,7 +186,9 @@ fn table(args: &CommsArgs, maps: &[Scenario], rows: &[Row]) -> String {
         "`adversar comms --policy {} --radii {} --seeds {} --maps {} --envs {} --cap {}{}`: {} held-out generated \
          maps ({}), {} instantiations each per evaluation seed 0..{}, the same for every row. Each cell is the mean \
          flow time over every instantiation (an unfinished one counted as the cap), as the mean over the seeds with \
-         the seeds' range, then finished / played. Messages carry their sender's role: {}.\n",
+         the seeds' range, then finished / played. Unlimited is a radius larger than the map, so the planners read \
+         their own copy of the team's knowledge at every radius; `nearest-trusting` believes only what it trusts. \
+         Messages carry their sender's role: {}.\n",
         args.policy.display(),
         args.radii,
         args.seeds,
