@@ -1,8 +1,9 @@
 // The board renderer: draws a grid, and a frame or the editor's agents and targets, from what it is given.
 //
-// It reads nothing from the page: `view` = `{ editor, rules, frame, problems, cell, trails, heatmap }`
-// says what to draw (the frame of a playing Sim, or null for the map being edited; the problems to
-// highlight, or none) and `palette` the colours.
+// It reads nothing from the page: `view` = `{ editor, rules, frame, problems, cell, trails, heatmap,
+// knowledge }` says what to draw (the frame of a playing Sim, or null for the map being edited; the
+// problems to highlight, or none; whose copy of the team's knowledge to show, an agent's index or
+// null for the truth) and `palette` the colours.
 
 import { cellAt, colCount, isAgent, isTarget, isUnknown, rowCount } from './editor.js';
 import { heatColor } from './palette.js';
@@ -68,12 +69,21 @@ function drawEditorEntities(g, { editor, rules }, s, palette) {
   }));
 }
 
-function drawFrame(g, f, s, { rules, trails }, palette) {
+/** The copy of agent `knowledge` in frame `f`, when the frame carries one. */
+export const copyShown = (f, knowledge) => (knowledge === null || !f.copies ? null : f.copies[knowledge] ?? null);
+
+function drawFrame(g, f, s, { rules, trails, knowledge }, palette) {
   const found = (m) => f.foundAt[m] !== undefined && f.foundAt[m] !== null;
+  const copy = copyShown(f, knowledge);
+  if (copy) drawCopy(g, f, copy, s, palette);
   f.targets.forEach(([r, c], m) => {
-    const color = found(m) ? palette.found : f.spoofed[m] ? palette.spoofed : palette.target;
+    let color = found(m) ? palette.found : f.spoofed[m] ? palette.spoofed : palette.target;
+    // A copy shows what its agent believes: found only when it was told, false when an adversary told it.
+    if (copy) color = copy.falseTargets.includes(m) ? palette.false : copy.board[m] ? palette.found : palette.target;
     drawTarget(g, c, r, s, color, rules.targets[m], palette);
+    if (copy && copy.falseTargets.includes(m)) cross(g, c, r, s, palette.label);
   });
+  if (f.commRadius !== undefined && f.commRadius !== null) drawLinks(g, f, s, palette);
   if (trails) {
     f.trails.forEach((trail, i) => {
       if (trail.length < 2) return;
@@ -101,6 +111,44 @@ function drawFrame(g, f, s, { rules, trails }, palette) {
     g.strokeRect(c * s + pad, r * s + pad, s - 2 * pad, s - 2 * pad);
     g.lineWidth = 1;
   });
+}
+
+/** The cells a copy believes visited, tinted, and the false ones crossed out. */
+function drawCopy(g, f, copy, s, palette) {
+  g.fillStyle = palette.told;
+  copy.visited.forEach((v, k) => {
+    if (v) g.fillRect((k % f.cols) * s, Math.floor(k / f.cols) * s, s, s);
+  });
+  for (const [r, c] of copy.falseCells) cross(g, c, r, s, palette.false);
+}
+
+/** A dashed line between each pair of agents in range. */
+function drawLinks(g, f, s, palette) {
+  g.strokeStyle = palette.link;
+  g.lineWidth = Math.max(1, s / 10);
+  g.setLineDash([Math.max(2, s / 4), Math.max(2, s / 5)]);
+  for (const [a, b] of f.links) {
+    const [[ra, ca], [rb, cb]] = [f.positions[a], f.positions[b]];
+    g.beginPath();
+    g.moveTo((ca + 0.5) * s, (ra + 0.5) * s);
+    g.lineTo((cb + 0.5) * s, (rb + 0.5) * s);
+    g.stroke();
+  }
+  g.setLineDash([]);
+  g.lineWidth = 1;
+}
+
+function cross(g, c, r, s, color) {
+  const pad = Math.max(1, s * 0.2);
+  g.strokeStyle = color;
+  g.lineWidth = Math.max(1.5, s / 8);
+  g.beginPath();
+  g.moveTo(c * s + pad, r * s + pad);
+  g.lineTo((c + 1) * s - pad, (r + 1) * s - pad);
+  g.moveTo((c + 1) * s - pad, r * s + pad);
+  g.lineTo(c * s + pad, (r + 1) * s - pad);
+  g.stroke();
+  g.lineWidth = 1;
 }
 
 function drawTarget(g, c, r, s, color, text, palette) {

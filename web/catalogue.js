@@ -14,6 +14,8 @@ export const TRAINED = 'trained';
 /** How the lists name the baselines. */
 const LABELS = {
   random: 'random walk', nearest: 'nearest unvisited', frontier: 'frontier', shadow: 'shadow', none: 'none (stands still)',
+  'nearest-trusting': 'nearest unvisited, trusting only itself',
+  falsifying: 'falsifying (shadows and claims the cells it stands on as visited)',
 };
 /** How the lists name what a trained policy observes. */
 export const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory' };

@@ -34,6 +34,31 @@ export function choiceChanged() {
   draw();
 }
 
+/** `text` as a communication radius: `{ value }` (null when empty: unlimited), or `{ error }` in words. */
+export function readRadius(text) {
+  const t = String(text).trim();
+  if (t === '') return { value: null };
+  const n = Number(t);
+  const max = 1000;
+  if (!Number.isInteger(n) || n < 0 || n > max) {
+    return { error: `communication radius: "${t}" is not a whole number of cells from 0 to ${max}; leave it empty for unlimited` };
+  }
+  return { value: n };
+}
+
+/** The radius field changed: a good radius restarts the boards with it; a bad one is named and the last one stays. */
+export function chooseRadius(text) {
+  const { value, error } = readRadius(text);
+  if (error) {
+    status(error, true);
+    showChoice();
+    return;
+  }
+  state.choice.radius = value;
+  choiceChanged();
+  status(value === null ? 'communication unlimited: everyone hears everyone' : `communication radius ${value}: agents exchange what they know only in range`);
+}
+
 /** A select chose `value` for choice `key` (`cooperative`, `adversary`, `compare`). */
 export function choosePolicy(key, value) {
   state.choice[key] = value;
@@ -163,6 +188,9 @@ export function applyLink(link) {
     else missing.push(`${link.compare} (comparing with ${choice.compare} instead)`);
   }
   choice.seed = (link.seed ?? 7) >>> 0;
+  const radius = readRadius(link.radius ?? '');
+  if (radius.error) missing.push(`a communication radius of ${link.radius} (${radius.error}; playing unlimited instead)`);
+  choice.radius = radius.error ? null : radius.value;
   showChoice();
   if (missing.length) state.linkNote = `the shared link names ${missing.join(', ')}: not here, or it cannot play this map`;
 }

@@ -7,7 +7,7 @@
 import init, { mapRules, version } from './pkg/adversar_wasm.js';
 import { TRAINED, bestLearned, learned, loadPretrainedList, setOfferActions, showPolicyInfo } from './catalogue.js';
 import {
-  adoptRoles, applyLink, choiceChanged, choosePolicy, clearMap, loadPolicyFiles, loadShippedMap, loadText,
+  adoptRoles, applyLink, chooseRadius, choiceChanged, choosePolicy, clearMap, loadPolicyFiles, loadShippedMap, loadText,
   loadTrainingMap, mapChanged, resizeMap, syncSize, trainedPolicyArrived,
 } from './controls.js';
 import { emptyGrid, mapText } from './editor.js';
@@ -19,7 +19,7 @@ import { readLink, saveHash } from './share.js';
 import { state } from './state.js';
 import { initTraining, pauseOrResume, showCurves, startTraining, stopTraining } from './training.js';
 import { addTitles } from './titles.js';
-import { $, draw, initView, showChoice, status } from './view.js';
+import { $, draw, initView, showChoice, showStats, status } from './view.js';
 
 const newSeed = () => Math.floor(Math.random() * 2 ** 32);
 const togglePlay = () => (state.session.playing ? pause() : play());
@@ -99,6 +99,8 @@ function wire() {
   $('download-manifest').onclick = () => download('manifest.json', learned.get(TRAINED).manifest, 'application/json');
   $('trails').onchange = () => { choice.trails = $('trails').checked; draw(); };
   $('heatmap').onchange = () => { choice.heatmap = $('heatmap').checked; draw(); };
+  $('comm-radius').onchange = () => chooseRadius($('comm-radius').value);
+  $('knowledge-view').onchange = () => { choice.view = $('knowledge-view').value; showStats(); draw(); };
   $('help-open').onclick = () => $('help').showModal();
   $('help-close').onclick = () => $('help').close();
   $('eval-run').onclick = evaluate;

@@ -10,7 +10,9 @@ import { describeRun, draw, showCap, showChoice, showPlaying, showStats, status 
 /** The drawn scenario as `buildSim` takes it, at the chosen seed. */
 export function scene() {
   const { editor, rules, choice } = state;
-  return { name: editor.name, map: mapText(editor), roles: roleList(editor, rules), env: editor.env, seed: choice.seed };
+  return {
+    name: editor.name, map: mapText(editor), roles: roleList(editor, rules), env: editor.env, seed: choice.seed, radius: choice.radius,
+  };
 }
 
 /** The episode cap; until a person sets it, one the drawn map's size calls for. */

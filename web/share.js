@@ -9,6 +9,7 @@ export function saveHash() {
   const link = {
     v: 1, map: mapText(editor), roles: roleList(editor, rules), coop: choice.cooperative,
     adversary: choice.adversary, seed: choice.seed, env: editor.env, compare: choice.comparing ? choice.compare : null,
+    radius: choice.radius,
   };
   const bytes = new TextEncoder().encode(JSON.stringify(link));
   let bin = '';

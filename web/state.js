@@ -17,11 +17,13 @@ export const state = {
    * What the controls chose: the cooperative agents' policy, the adversaries' policy, compare
    * mode's second team policy (select values: a baseline's name, `pretrained:<folder>`,
    * `uploaded:<n>` or `trained`), the seed, the episode cap (`capSet` once a person set it),
-   * the speed slider's position, the drawing tool and what the board overlays.
+   * the speed slider's position, the drawing tool, what the board overlays, the communication
+   * radius (null: unlimited) and whose knowledge the board shows (`truth` or an agent's index).
    */
   choice: {
     cooperative: 'nearest', adversary: 'shadow', compare: 'frontier', comparing: false,
     seed: 7, cap: 500, capSet: false, speed: 3, tool: 'wall', trails: true, heatmap: false,
+    radius: null, view: 'truth',
   },
   /**
    * The session: one board per team policy played (a second in compare mode), each

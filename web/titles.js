@@ -23,6 +23,8 @@ export function addTitles(rules) {
     'train-stop': 'Stop and keep the policy so far', 'download-weights': "Download the trained policy's weights",
     'download-manifest': "Download the trained policy's manifest", 'eval-run': 'Evaluate the chosen policies over many seeds',
     'eval-n': 'Instantiations to evaluate',
+    'comm-radius': 'Empty: everyone hears everyone (the paper). A number: agents exchange what they know only within that many rows and columns',
+    'knowledge-view': "Whose knowledge the board shows: the truth, or one searcher's copy",
   };
   for (const [id, title] of Object.entries(titles)) {
     const el = document.getElementById(id);

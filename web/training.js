@@ -41,6 +41,8 @@ export function startTraining() {
   file.name = state.editor.name;
   // Training episodes have the paper's length, whatever the playing cap is.
   file.env.episode_length = 500;
+  // Against a falsifying adversary the learned adversary falsifies too: it learns where to claim visits.
+  if (state.choice.adversary === 'falsifying') file.env.falsify = true;
   const scenario = JSON.stringify(file);
   sim.free();
   resetCurves();

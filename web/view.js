@@ -1,7 +1,7 @@
 // What the page shows of the state: the status line, the map's problems, the episode's stats, the controls' values and the boards.
 
 import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
-import { cellSize, drawBoard } from './board.js';
+import { cellSize, copyShown, drawBoard } from './board.js';
 import { optionLabel } from './catalogue.js';
 import { agents, colCount, rowCount, targets } from './editor.js';
 import { readPalette } from './palette.js';
@@ -62,6 +62,7 @@ export function showChoice() {
   $('speed-label').textContent = v === Infinity ? 'max' : `${v} steps/s`;
   $('trails').checked = choice.trails;
   $('heatmap').checked = choice.heatmap;
+  $('comm-radius').value = choice.radius ?? '';
   for (const radio of document.querySelectorAll('input[name="tool"]')) radio.checked = radio.value === choice.tool;
   showPlaying();
 }
@@ -88,6 +89,10 @@ export function showStats() {
   $('stat-flow-b').textContent = flow(b);
   $('stat-step-b').textContent = b ? b.step : '-';
   $('stat-head-b').textContent = b ? b.head : '-';
+  showKnowledgeChoice(a);
+  const copy = a ? copyShown(a, knowledgeShown()) : null;
+  $('stat-links').textContent = a ? linksText(a) : '-';
+  $('stat-copy').textContent = copy ? copyText(copy) : a && a.copies ? 'the truth' : '-';
   $('targets').replaceChildren(...targets(state.editor, state.rules).map((letter, m) => {
     const tr = document.createElement('tr');
     let board = 'missing';
@@ -96,6 +101,8 @@ export function showStats() {
       if (a.foundAt[m] !== undefined && a.foundAt[m] !== null) { board = 'found'; foundAt = String(a.foundAt[m]); }
       else if (a.spoofed[m]) board = 'spoofed';
     }
+    // The copy shown says what its agent believes.
+    if (copy) board = copy.falseTargets.includes(m) ? 'false' : copy.board[m] ? 'found' : 'missing';
     for (const [text, cls] of [[letter, ''], [board, board], [foundAt, '']]) {
       const td = document.createElement('td');
       td.textContent = text;
@@ -107,6 +114,43 @@ export function showStats() {
   }));
 }
 
+/** Who hears whom in frame `f`, by start digit. */
+function linksText(f) {
+  if (f.commRadius === undefined || f.commRadius === null) return 'everyone (unlimited)';
+  const digit = (i) => state.rules.agents[i];
+  return f.links.length ? f.links.map(([a, b]) => `${digit(a)}-${digit(b)}`).join(', ') : 'nobody';
+}
+
+/** What a copy holds, and how much of it is false. */
+function copyText(copy) {
+  const visited = copy.visited.filter(Boolean).length;
+  const found = copy.board.filter(Boolean).length;
+  return `${visited} cells visited (${copy.falseCells.length} false), ${found} targets found (${copy.falseTargets.length} false)`;
+}
+
+/** Whose knowledge the boards show: an agent's index, or null for the truth. */
+export const knowledgeShown = () => (state.choice.view === 'truth' ? null : Number(state.choice.view));
+
+/**
+ * The Show select offers the truth and, when board A's frame carries copies (a finite radius or a
+ * falsifying adversary), each searcher's copy; it is rebuilt only when that list changes.
+ */
+function showKnowledgeChoice(f) {
+  const select = $('knowledge-view');
+  const searchers = f && f.copies ? f.copies.map((c, i) => (c ? i : null)).filter((i) => i !== null) : [];
+  const key = searchers.join(',');
+  if (select.dataset.key !== key) {
+    select.dataset.key = key;
+    select.replaceChildren(new Option('the truth', 'truth'),
+      ...searchers.map((i) => new Option(`searcher ${state.rules.agents[i]}'s copy`, String(i))));
+    select.disabled = !searchers.length;
+    select.title = searchers.length ? "Whose knowledge the board shows: the truth, or one searcher's copy"
+      : 'Each searcher keeps its own copy only with a communication radius or a falsifying adversary';
+  }
+  if (!searchers.map(String).includes(state.choice.view)) state.choice.view = 'truth';
+  select.value = state.choice.view;
+}
+
 /** The size of a board's cells now (smaller when two boards are shown). */
 export const boardCell = () => cellSize(state.choice.comparing ? COMPARE_PX : BOARD_PX, rowCount(state.editor), colCount(state.editor));
 
@@ -115,6 +159,7 @@ export function draw() {
   const { editor, rules, choice, session } = state;
   const view = (board, problems) => ({
     editor, rules, problems, frame: board?.frame ?? null, cell: boardCell(), trails: choice.trails, heatmap: choice.heatmap,
+    knowledge: knowledgeShown(),
   });
   drawBoard($('grid'), view(session.boards[0], state.problems), palette);
   $('board-b').hidden = !choice.comparing;

@@ -1,6 +1,8 @@
 //! `adversar comms`: flow time against the communication radius, for a trained team and the
 //! planners, with no adversary, a shadowing one and a falsifying one, on the held-out generated
-//! maps; a table (COMMS.md), the numbers (comms.json) and a figure (comms.svg).
+//! maps; a table (COMMS.md), the numbers (comms.json) and a figure (comms.svg). It first trains a
+//! team of its own at a finite radius against a falsifying adversary (`train`), and plays that
+//! team and its learned falsifier beside the others.
 //!
 //! Every setting plays the same instantiations (each evaluation seed's 12 per map), so the rows
 //! compare policies on equal terms; the oracle's bound is for those instantiations. "Unlimited"
@@ -20,7 +22,9 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::policy_dir;
-use crate::reproduce::plan::general_tests;
+use crate::reproduce::plan::{QUICK_GENERAL_STEPS, general_tests};
+
+mod train;
 
 /// Options of `adversar comms`.
 #[derive(Debug, Args)]
@@ -47,16 +51,60 @@ pub struct CommsArgs {
     /// Whether messages carry their sender's role (what `nearest-trusting` needs to believe teammates).
     #[arg(long)]
     roles_known: bool,
-    /// Folder for COMMS.md, comms.json and comms.svg.
+    /// Environment steps of the team trained here at `--train-radius` against a falsifying
+    /// adversary, per seed (one team per evaluation seed); 0 trains none.
+    #[arg(long, default_value_t = QUICK_GENERAL_STEPS)]
+    train_steps: u64,
+    /// The communication radius the team trained here learns with.
+    #[arg(long, default_value_t = 4)]
+    train_radius: u16,
+    /// Seeds trained at a time.
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+    /// Folder for COMMS.md, comms.json, comms.svg and the trained teams (`trained/seed-<k>`).
     #[arg(long, default_value = "results/comms")]
     out: PathBuf,
 }
 
-/// The adversaries played.
-const ADVERSARIES: [(&str, &str, bool); 3] =
-    [("none", "none", false), ("shadowing", "shadow", false), ("falsifying", "shadow", true)];
-/// The planners beside the trained team.
+/// Who plays an adversary's part.
+#[derive(Clone, Copy)]
+enum Opponent {
+    /// A classical policy by name.
+    Planner(&'static str),
+    /// The adversary trained beside the team of the evaluation seed's number.
+    Learned,
+}
+
+/// One adversary setting: its name in the table, who plays it, whether it falsifies visits.
+#[derive(Clone, Copy)]
+struct Adversary {
+    name: &'static str,
+    opponent: Opponent,
+    falsify: bool,
+}
+
+/// The adversaries played; the learned falsifier only when a team was trained.
+const ADVERSARIES: [Adversary; 4] = [
+    Adversary { name: "none", opponent: Opponent::Planner("none"), falsify: false },
+    Adversary { name: "shadowing", opponent: Opponent::Planner("shadow"), falsify: false },
+    Adversary { name: "falsifying", opponent: Opponent::Planner("shadow"), falsify: true },
+    Adversary { name: "learned falsifying", opponent: Opponent::Learned, falsify: true },
+];
+/// The planners beside the learned teams.
 const PLANNERS: [&str; 3] = ["nearest", "nearest-trusting", "frontier"];
+
+/// Who plays the cooperative part.
+enum Team {
+    /// One policy folder, the same for every evaluation seed.
+    Fixed(String),
+    /// The team trained here, seed `k` for evaluation seed `k`.
+    Trained,
+    /// A classical policy by name.
+    Planner(&'static str),
+}
 
 /// One (radius, adversary, team) cell of the table.
 #[derive(Debug, Serialize)]
@@ -79,17 +127,44 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     if maps.is_empty() || args.seeds == 0 {
         bail!("--maps and --seeds must be at least 1");
     }
+    let trained_dirs = if args.train_steps == 0 {
+        Vec::new()
+    } else {
+        let plan = train::TrainPlan {
+            out: &args.out.join("trained"),
+            radius: args.train_radius,
+            steps: args.train_steps,
+            seeds: args.seeds,
+            jobs: args.jobs,
+            quiet: args.quiet,
+        };
+        match train::train_teams(&plan)? {
+            Some(dirs) => dirs,
+            None => bail!("interrupted; run the same command again to continue training"),
+        }
+    };
     let spec = args.policy.to_string_lossy().into_owned();
-    let team_name = args.policy.file_name().and_then(|n| n.to_str()).unwrap_or("trained").to_owned();
-    let teams: Vec<String> = std::iter::once(team_name.clone()).chain(PLANNERS.map(String::from)).collect();
+    let mut teams = vec![(
+        args.policy.file_name().and_then(|n| n.to_str()).unwrap_or("trained").to_owned(),
+        Team::Fixed(spec.clone()),
+    )];
+    if !trained_dirs.is_empty() {
+        teams.push((trained_name(args), Team::Trained));
+    }
+    teams.extend(PLANNERS.map(|p| (p.to_owned(), Team::Planner(p))));
+    let adversaries: Vec<Adversary> = ADVERSARIES
+        .into_iter()
+        .filter(|a| matches!(a.opponent, Opponent::Planner(_)) || !trained_dirs.is_empty())
+        .collect();
+    let dir_of = |seed: u64| trained_dirs[seed as usize].to_string_lossy().into_owned();
     let mut rows = Vec::new();
     for &radius in &radii {
-        for (adversary, adv_policy, falsify) in ADVERSARIES {
-            for team in &teams {
+        for adversary in &adversaries {
+            for (team_name, team) in &teams {
                 let mut row = Row {
                     radius,
-                    adversary,
-                    team: team.clone(),
+                    adversary: adversary.name,
+                    team: team_name.clone(),
                     mean_per_seed: Vec::new(),
                     finished: 0,
                     played: 0,
@@ -100,14 +175,17 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                     for base in &maps {
                         let mut scenario = base.clone();
                         scenario.env.comm_radius = Some(radius.unwrap_or(u16::MAX));
-                        scenario.env.falsify = falsify;
+                        scenario.env.falsify = adversary.falsify;
                         scenario.env.roles_known = args.roles_known;
-                        let mut coop: Box<dyn Policy> = if *team == team_name {
-                            Box::new(policy_dir::load(&spec, &scenario, Role::Cooperative)?)
-                        } else {
-                            baseline::by_name(team).context("a planner name")?
+                        let mut coop: Box<dyn Policy> = match team {
+                            Team::Fixed(spec) => Box::new(policy_dir::load(spec, &scenario, Role::Cooperative)?),
+                            Team::Trained => Box::new(policy_dir::load(&dir_of(seed), &scenario, Role::Cooperative)?),
+                            Team::Planner(name) => baseline::by_name(name).context("a planner name")?,
                         };
-                        let mut adv = baseline::by_name(adv_policy).context("an adversary name")?;
+                        let mut adv: Box<dyn Policy> = match adversary.opponent {
+                            Opponent::Planner(name) => baseline::by_name(name).context("an adversary name")?,
+                            Opponent::Learned => Box::new(policy_dir::load(&dir_of(seed), &scenario, Role::Adversary)?),
+                        };
                         let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed, record: None };
                         let report = evaluate(&scenario, coop.as_mut(), adv.as_mut(), &cfg)?;
                         total += report.mean_all * report.flow_times.len() as f64;
@@ -121,7 +199,12 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                     row.mean_per_seed.push(total / (maps.len() * args.envs) as f64);
                     row.oracle_per_seed.push(oracle / bounds.max(1) as f64);
                 }
-                eprintln!("radius {}, {adversary}, {team}: {}", radius_name(radius), spread(&row.mean_per_seed));
+                eprintln!(
+                    "radius {}, {}, {team_name}: {}",
+                    radius_name(radius),
+                    adversary.name,
+                    spread(&row.mean_per_seed)
+                );
                 rows.push(row);
             }
         }
@@ -129,6 +212,12 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     let json = serde_json::json!({
         "policy": spec,
+        "trained": (!trained_dirs.is_empty()).then(|| serde_json::json!({
+            "radius": args.train_radius,
+            "steps": args.train_steps,
+            "falsify": true,
+            "folders": trained_dirs.iter().map(|d| d.strip_prefix(&args.out).unwrap_or(d)).collect::<Vec<_>>(),
+        })),
         "maps": maps.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
         "seeds": args.seeds,
         "envs": args.envs,
@@ -137,10 +226,16 @@ pub fn run(args: &CommsArgs) -> Result<()> {
         "rows": rows,
     });
     std::fs::write(args.out.join("comms.json"), serde_json::to_string_pretty(&json)?)?;
-    std::fs::write(args.out.join("COMMS.md"), table(args, &maps, &rows))?;
-    figure(&args.out.join("comms.svg"), &radii, &teams, &rows)?;
+    std::fs::write(args.out.join("COMMS.md"), table(args, &maps, !trained_dirs.is_empty(), &rows))?;
+    let team_names: Vec<String> = teams.iter().map(|(n, _)| n.clone()).collect();
+    figure(&args.out.join("comms.svg"), &radii, &adversaries, &team_names, &rows)?;
     println!("wrote {}/COMMS.md, comms.json and comms.svg", args.out.display());
     Ok(())
+}
+
+/// The trained team's name in the table.
+fn trained_name(args: &CommsArgs) -> String {
+    format!("trained r{} falsified", args.train_radius)
 }
 
 /// `0,2,unlimited` as radii (`None` for unlimited), with an error that names the bad entry.
@@ -178,7 +273,7 @@ fn spread(values: &[f64]) -> String {
     format!("{:.0} ({lo:.0}-{hi:.0})", mean(values))
 }
 
-fn table(args: &CommsArgs, maps: &[Scenario], rows: &[Row]) -> String {
+fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Flow time against the communication radius\n");
     let _ = writeln!(
@@ -202,6 +297,18 @@ fn table(args: &CommsArgs, maps: &[Scenario], rows: &[Row]) -> String {
         args.seeds,
         if args.roles_known { "yes" } else { "no (so `nearest-trusting` believes only its own visits)" },
     );
+    if trained {
+        let _ = writeln!(
+            s,
+            "`{}` is a team trained here, one per seed (`--train-steps {}`, seed k plays evaluation seed k): the \
+             map-general setup (memory observation, coverage reward, random targets on the 16 generated training \
+             maps, alternating training) at radius {} against an adversary that falsifies, claiming every cell it \
+             stands on as visited. `learned falsifying` is that seed's adversary, trained beside it.\n",
+            trained_name(args),
+            args.train_steps,
+            args.train_radius,
+        );
+    }
     let _ = writeln!(s, "| radius | adversary | team | flow time | finished | oracle |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for r in rows {
@@ -221,12 +328,12 @@ fn table(args: &CommsArgs, maps: &[Scenario], rows: &[Row]) -> String {
 }
 
 /// One panel per adversary: mean flow time against the radius, a line per team.
-fn figure(path: &Path, radii: &[Option<u16>], teams: &[String], rows: &[Row]) -> Result<()> {
-    let root = SVGBackend::new(path, (1200, 420)).into_drawing_area();
+fn figure(path: &Path, radii: &[Option<u16>], adversaries: &[Adversary], teams: &[String], rows: &[Row]) -> Result<()> {
+    let root = SVGBackend::new(path, (400 * adversaries.len() as u32, 420)).into_drawing_area();
     root.fill(&WHITE)?;
     let top = rows.iter().flat_map(|r| r.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;
-    let panels = root.split_evenly((1, ADVERSARIES.len()));
-    for ((adversary, _, _), area) in ADVERSARIES.iter().zip(panels.iter()) {
+    let panels = root.split_evenly((1, adversaries.len()));
+    for (adversary, area) in adversaries.iter().map(|a| a.name).zip(panels.iter()) {
         let mut chart = ChartBuilder::on(area)
             .caption(format!("adversary: {adversary}"), ("sans-serif", 16))
             .margin(10)
@@ -254,7 +361,7 @@ fn figure(path: &Path, radii: &[Option<u16>], teams: &[String], rows: &[Row]) ->
                 .enumerate()
                 .filter_map(|(x, radius)| {
                     rows.iter()
-                        .find(|r| r.radius == *radius && r.adversary == *adversary && r.team == *team)
+                        .find(|r| r.radius == *radius && r.adversary == adversary && r.team == *team)
                         .map(|r| (x as f64, mean(&r.mean_per_seed)))
                 })
                 .collect();

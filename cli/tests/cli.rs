@@ -207,10 +207,11 @@ fn bench_env_times_a_peer_in_the_same_run_and_says_when_there_is_none() {
 }
 
 #[test]
-fn comms_writes_a_row_per_radius_adversary_and_team_and_names_a_bad_radius() {
+fn comms_trains_a_team_and_writes_a_row_per_radius_adversary_and_team_and_names_a_bad_radius() {
     let out = std::env::temp_dir().join(format!("adversar-cli-comms-{}", std::process::id()));
     let run = adversar()
         .args(["comms", "--maps", "1", "--seeds", "1", "--envs", "2", "--cap", "400", "--radii", "0,unlimited"])
+        .args(["--train-steps", "400", "--train-radius", "2", "--quiet"])
         .arg("--out")
         .arg(&out)
         .output()
@@ -218,13 +219,17 @@ fn comms_writes_a_row_per_radius_adversary_and_team_and_names_a_bad_radius() {
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("comms.json")).unwrap()).unwrap();
     let rows = doc["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 2 * 3 * 4, "2 radii x 3 adversaries x (trained team + 3 planners)");
+    assert_eq!(rows.len(), 2 * 4 * 5, "2 radii x 4 adversaries x (shipped team + team trained here + 3 planners)");
+    assert_eq!(doc["trained"]["radius"], 2);
+    let trained = out.join("trained/seed-0");
+    assert!(trained.join("policy.safetensors").is_file() && trained.join("manifest.json").is_file());
     for r in rows {
         assert_eq!(r["played"], 2);
         assert!(r["mean_per_seed"][0].as_f64().unwrap() >= r["oracle_per_seed"][0].as_f64().unwrap(), "{r}");
     }
     let table = std::fs::read_to_string(out.join("COMMS.md")).unwrap();
     assert!(table.contains("| unlimited | falsifying | nearest-trusting |"), "{table}");
+    assert!(table.contains("| 0 | learned falsifying | trained r2 falsified |"), "{table}");
     assert!(std::fs::read_to_string(out.join("comms.svg")).unwrap().contains("communication radius"));
 
     let bad = adversar().args(["comms", "--radii", "2,far"]).output().unwrap();

@@ -371,8 +371,8 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);
     assert.ok(withAdversary.includes('pretrained:case_iv'), withAdversary.join(', '));
     assert.deepEqual(adversaries, withAdversary);
-    assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 3)),
-      ['shadow', 'random', 'none']);
+    assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 4)),
+      ['shadow', 'falsifying', 'random', 'none']);
   });
 
   await t.test('where only the roles differ, a policy brings its roles', async () => {
@@ -500,6 +500,68 @@ test('every pretrained policy plays a map it can play; the searchers find every 
       }
     });
   }
+  await page.close();
+});
+
+test('communication within a radius: links, each searcher\'s copy, false entries, a bad radius named', async (t) => {
+  const page = await openPage(baseUrl);
+  await page.selectOption('#coop-policy', 'nearest');
+  await page.selectOption('#adv-policy', 'falsifying');
+  const stepTo = async (n) => page.evaluate(async (n) => {
+    while (Number(document.querySelector('#stat-step').textContent) < n && !/flow time|missing/.test(document.querySelector('#status').textContent)) {
+      document.querySelector('#step').click();
+      await new Promise((r) => setTimeout(r, 0));
+    }
+  }, n);
+
+  await t.test('a radius restarts the boards; agents in range are listed and each searcher\'s copy can be shown', async () => {
+    await page.fill('#comm-radius', '3');
+    await page.dispatchEvent('#comm-radius', 'change');
+    assert.match(await page.locator('#status').textContent(), /^communication radius 3/);
+    await stepTo(60);
+    const links = await page.locator('#stat-links').textContent();
+    assert.match(links, /^(nobody|\d-\d(, \d-\d)*)$/, links);
+    const options = await page.locator('#knowledge-view option').evaluateAll((os) => os.map((o) => o.value));
+    assert.equal(options[0], 'truth');
+    assert.ok(options.length >= 2, `the Show select offers each searcher's copy: ${options}`);
+    assert.equal(await page.locator('#knowledge-view').isDisabled(), false);
+    assert.equal(await page.locator('#stat-copy').textContent(), 'the truth');
+    // Some searcher's copy holds cells the falsifying shadow claimed; each copy's line says how many.
+    let planted = 0;
+    for (const value of options.slice(1)) {
+      await page.selectOption('#knowledge-view', value);
+      const line = await page.locator('#stat-copy').textContent();
+      const m = line.match(/^(\d+) cells visited \((\d+) false\), (\d+) targets found \((\d+) false\)$/);
+      assert.ok(m, line);
+      assert.ok(Number(m[1]) > 0 && Number(m[2]) <= Number(m[1]), line);
+      planted += Number(m[2]);
+    }
+    assert.ok(planted > 0, 'after 60 steps of a falsifying shadow some copy holds false cells');
+    await page.screenshot({ path: join(SHOTS, '20-copy.png') });
+  });
+
+  await t.test('a bad radius is named in the status and the last one stays', async () => {
+    await page.fill('#comm-radius', '-2');
+    await page.dispatchEvent('#comm-radius', 'change');
+    assert.match(await page.locator('#status').textContent(), /^communication radius: "-2" is not a whole number of cells/);
+    assert.equal(await page.locator('#status').getAttribute('class'), 'status error');
+    assert.equal(await page.locator('#comm-radius').inputValue(), '3');
+  });
+
+  await t.test('the share link carries the radius', async () => {
+    await page.click('#share');
+    const again = await openPage(page.url());
+    assert.equal(await again.locator('#comm-radius').inputValue(), '3');
+    assert.equal(await again.locator('#adv-policy').inputValue(), 'falsifying');
+    await again.close();
+  });
+
+  await t.test('an empty radius is unlimited again', async () => {
+    await page.fill('#comm-radius', '');
+    await page.dispatchEvent('#comm-radius', 'change');
+    await stepTo(2);
+    assert.equal(await page.locator('#stat-links').textContent(), 'everyone (unlimited)');
+  });
   await page.close();
 });
 

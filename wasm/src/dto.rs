@@ -111,6 +111,29 @@ pub struct Frame {
     pub head: String,
     /// The seed of this episode.
     pub seed: u32,
+    /// The communication radius in cells, or `null` for unlimited (everyone hears everyone).
+    pub comm_radius: Option<u16>,
+    /// Whether adversaries claim the cells they stand on as visited.
+    pub falsify: bool,
+    /// Pairs of agents that heard each other at this step (every pair without a radius).
+    pub links: Vec<[usize; 2]>,
+    /// Each agent's copy of the team's knowledge when the scenario keeps copies (a finite radius
+    /// or falsifying adversaries), `null` for an adversary; `null` as a whole otherwise.
+    pub copies: Option<Vec<Option<AgentCopy>>>,
+}
+
+/// One cooperative agent's copy of the team's knowledge, and which of its entries are false.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct AgentCopy {
+    /// Per cell, row-major: whether the copy says a teammate stood there.
+    pub visited: Vec<bool>,
+    /// Per target: whether the copy says it is found.
+    pub board: Vec<bool>,
+    /// Targets the copy says are found that no cooperative agent found.
+    pub false_targets: Vec<usize>,
+    /// Cells the copy says are visited that no cooperative agent stood on.
+    pub false_cells: Vec<[u16; 2]>,
 }
 
 /// The JS name of a role.

@@ -49,7 +49,10 @@ pub fn policy_names() -> Result<JsValue, JsValue> {
         adversary: Vec<&'static str>,
     }
     // Every baseline can drive either side; these are the orders the page offers them in.
-    to_js(&Names { cooperative: vec!["nearest", "frontier", "random"], adversary: vec!["shadow", "random", "none"] })
+    to_js(&Names {
+        cooperative: vec!["nearest", "nearest-trusting", "frontier", "random"],
+        adversary: vec!["shadow", sim::FALSIFYING, "random", "none"],
+    })
 }
 
 /// The facade's version, for the page's footer and for checking a stale bundle.

@@ -20,6 +20,11 @@ use crate::policy::PolicyFile;
 const TRAIL: usize = 32;
 /// The longest episode cap `setEpisodeLength` takes.
 pub const MAX_EPISODE_LENGTH: u32 = 1_000_000;
+/// The largest communication radius `setCommRadius` takes (more than any map's side).
+pub const MAX_COMM_RADIUS: u16 = 1_000;
+/// The adversary choice that shadows a searcher and falsifies visits: it claims every cell it
+/// stands on as visited.
+pub const FALSIFYING: &str = "falsifying";
 /// Stream indices of the two policies' generators (the environment uses the seed itself).
 const COOP_STREAM: u64 = 1;
 const ADV_STREAM: u64 = 2;
@@ -71,6 +76,20 @@ impl Sim {
         self.state.scenario.env.episode_length = steps;
         self.state.reset(self.state.seed);
         Ok(())
+    }
+
+    /// Sets the communication radius (`undefined` or `null`: unlimited, the paper's one shared
+    /// knowledge) and restarts the episode with the same seed; a whole number of cells from 0 to
+    /// `MAX_COMM_RADIUS`.
+    #[wasm_bindgen(js_name = setCommRadius)]
+    pub fn set_comm_radius(&mut self, radius: Option<f64>) -> Result<(), JsValue> {
+        self.state.set_comm_radius(radius).map_err(into_js_error)
+    }
+
+    /// The communication radius in cells, `undefined` for unlimited.
+    #[wasm_bindgen(getter, js_name = commRadius)]
+    pub fn comm_radius(&self) -> Option<u16> {
+        self.state.scenario.env.comm_radius
     }
 
     /// The episode cap in steps.
@@ -192,10 +211,29 @@ impl SimState {
     fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
         // Both names are checked before either side changes, so a bad one leaves the Sim as it was.
         let coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
-        let adv = baseline::by_name(adversary).ok_or_else(|| unknown_policy(adversary))?;
+        let falsify = adversary == FALSIFYING;
+        let adv_name = if falsify { "shadow" } else { adversary };
+        let adv = baseline::by_name(adv_name).ok_or_else(|| unknown_policy(adversary))?;
         (self.coop, self.adversary) = (coop, adv);
+        self.scenario.env.falsify = falsify;
         self.learned_obs = [None, None];
         self.head = cooperative.to_owned();
+        self.reset(self.seed);
+        Ok(())
+    }
+
+    fn set_comm_radius(&mut self, radius: Option<f64>) -> Result<(), Failure> {
+        let radius = match radius {
+            None => None,
+            Some(r) if r.fract() == 0.0 && (0.0..=f64::from(MAX_COMM_RADIUS)).contains(&r) => Some(r as u16),
+            Some(r) => {
+                return Err(Failure::Input(format!(
+                    "communication radius: {r} cells; give a whole number of cells from 0 to {MAX_COMM_RADIUS}, \
+                     or none for unlimited"
+                )));
+            }
+        };
+        self.scenario.env.comm_radius = radius;
         self.reset(self.seed);
         Ok(())
     }
@@ -288,7 +326,31 @@ impl SimState {
             adversary: self.adversary.name().to_owned(),
             head: self.head.clone(),
             seed: self.seed,
+            comm_radius: self.scenario.env.comm_radius,
+            falsify: self.scenario.env.falsify,
+            links: env.links().into_iter().map(|(a, b)| [a, b]).collect(),
+            copies: env.copies().map(|_| (0..env.roles().len()).map(|i| self.copy_of(i)).collect()),
         }
+    }
+
+    /// Cooperative agent `i`'s copy of the team's knowledge; `None` for an adversary.
+    fn copy_of(&self, i: usize) -> Option<dto::AgentCopy> {
+        let env = &self.env;
+        if env.roles()[i] != Role::Cooperative {
+            return None;
+        }
+        let map = env.map();
+        let visited = (0..map.rows())
+            .flat_map(|row| (0..map.cols()).map(move |col| Pos::new(row, col)))
+            .map(|p| map.is_free(p) && env.believes_visited(i, p, false))
+            .collect();
+        let wrong = env.false_claims(i);
+        Some(dto::AgentCopy {
+            visited,
+            board: env.board_of(i).to_vec(),
+            false_targets: wrong.targets,
+            false_cells: wrong.cells.iter().map(|p| [p.row, p.col]).collect(),
+        })
     }
 
     fn scenario_json(&self) -> String {

@@ -123,8 +123,8 @@ fn policy_names_cover_both_sides() {
         adversary: Vec<String>,
     }
     let names: Names = serde_wasm_bindgen::from_value(policy_names().unwrap()).unwrap();
-    assert_eq!(names.cooperative, ["nearest", "frontier", "random"]);
-    assert_eq!(names.adversary, ["shadow", "random", "none"]);
+    assert_eq!(names.cooperative, ["nearest", "nearest-trusting", "frontier", "random"]);
+    assert_eq!(names.adversary, ["shadow", "falsifying", "random", "none"]);
 }
 
 #[wasm_bindgen_test]
@@ -149,6 +149,76 @@ fn trajectory_hash_matches_native() {
     sim.reset(7);
     assert_eq!(sim.run(1000).unwrap(), 500);
     assert_eq!(sim.trace_hash(), MAP_A_SEED_7);
+}
+
+/// Map A's seed-7 scenario of `trajectory_hash_matches_native` as a Sim.
+fn map_a_seed_7() -> Sim {
+    let map = Map::parse(MAP_A).unwrap();
+    let mut cfg = EnvConfig::paper(RewardStructure::Baseline);
+    cfg.stop_when_found = false;
+    let roles = vec![Role::Cooperative, Role::Cooperative, Role::Adversary];
+    let file = Scenario::new("map_a", map, roles, cfg, 7).unwrap().to_file();
+    Sim::from_scenario(&serde_json::to_string(&file).unwrap()).unwrap()
+}
+
+#[wasm_bindgen_test]
+fn an_unlimited_radius_replays_the_native_hash_and_one_covering_the_map_changes_nothing() {
+    let mut sim = map_a_seed_7();
+    sim.set_policies("nearest", "shadow").unwrap();
+    sim.set_comm_radius(Some(3.0)).unwrap();
+    sim.set_comm_radius(None).unwrap();
+    assert_eq!(sim.comm_radius(), None);
+    sim.reset(7);
+    assert_eq!(sim.run(1000).unwrap(), 500);
+    assert_eq!(sim.trace_hash(), MAP_A_SEED_7, "unlimited is the paper's shared knowledge, as before");
+    assert!(frame(&sim).copies.is_none());
+
+    // A radius past the map's side links everyone every step: with a policy that does not read
+    // the copies (nearest-unvisited reads its copy by design), the episode is the same.
+    let hash_of = |radius: Option<f64>| {
+        let mut sim = map_a_seed_7();
+        sim.set_policies("random", "shadow").unwrap();
+        sim.set_comm_radius(radius).unwrap();
+        sim.reset(7);
+        sim.run(1000).unwrap();
+        (sim.trace_hash(), frame(&sim))
+    };
+    let ((unlimited, _), (covering, f)) = (hash_of(None), hash_of(Some(64.0)));
+    assert_eq!(covering, unlimited);
+    let copies = f.copies.expect("a radius keeps one copy per agent");
+    assert!(copies[2].is_none(), "the adversary keeps no copy");
+    assert_eq!(copies[0].as_ref().unwrap().visited, copies[1].as_ref().unwrap().visited, "linked teammates share");
+    assert_eq!(f.links, vec![[0, 1], [0, 2], [1, 2]]);
+}
+
+#[wasm_bindgen_test]
+fn a_falsifying_adversary_plants_false_cells_in_the_copies_and_a_bad_radius_is_named() {
+    let mut sim = Sim::new(MAP_A, roles(&["cooperative", "cooperative", "adversary"])).unwrap();
+    sim.set_policies("nearest", "falsifying").unwrap();
+    sim.set_comm_radius(Some(3.0)).unwrap();
+    sim.reset(3);
+    sim.run(200).unwrap();
+    let f = frame(&sim);
+    assert!(f.falsify && f.comm_radius == Some(3));
+    assert!(f.links.iter().all(|&[a, b]| a < b && b < 3));
+    let copies = f.copies.unwrap();
+    let planted: usize = copies.iter().flatten().map(|c| c.false_cells.len()).sum();
+    assert!(planted > 0, "200 steps of a falsifying shadow leave false cells in some copy");
+    for c in copies.iter().flatten() {
+        for &[r, col] in &c.false_cells {
+            assert!(c.visited[usize::from(r) * f.cols + usize::from(col)], "a false cell is one the copy holds");
+            assert_eq!(f.visits[usize::from(r) * f.cols + usize::from(col)], 0, "no searcher stood there");
+        }
+    }
+    for bad in [-1.0, 2.5, 1001.0] {
+        let (text, _) = message(sim.set_comm_radius(Some(bad)).unwrap_err());
+        assert!(text.contains("communication radius") && text.contains("whole number"), "{text}");
+    }
+    assert_eq!(sim.comm_radius(), Some(3), "a bad radius leaves the last one");
+    sim.set_policies("nearest", "shadow").unwrap();
+    sim.set_comm_radius(None).unwrap();
+    let f = frame(&sim);
+    assert!(!f.falsify && f.copies.is_none() && f.comm_radius.is_none());
 }
 
 const CASE_IV: (&str, &[u8]) = (

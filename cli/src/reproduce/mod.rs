@@ -9,7 +9,7 @@ mod piece;
 pub(crate) mod plan;
 mod pretrained;
 mod results;
-mod run;
+pub(crate) mod run;
 mod slurm;
 
 use std::path::PathBuf;

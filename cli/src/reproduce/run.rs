@@ -96,7 +96,7 @@ fn evaluate_piece(plan: &Plan, piece: Piece) -> Result<()> {
 }
 
 /// Runs `f` on every item, `jobs` items at a time; false once any call returns false.
-fn parallel<T: Sync>(jobs: usize, items: &[T], f: impl Fn(&T) -> Result<bool> + Sync) -> Result<bool> {
+pub(crate) fn parallel<T: Sync>(jobs: usize, items: &[T], f: impl Fn(&T) -> Result<bool> + Sync) -> Result<bool> {
     let next = AtomicUsize::new(0);
     std::thread::scope(|s| {
         let workers: Vec<_> = (0..jobs.clamp(1, items.len().max(1)))
@@ -155,7 +155,7 @@ fn bar(multi: &MultiProgress, quiet: bool, len: u64) -> ProgressBar {
 
 /// Trains in `dir` unless its policy is there: resumes a checkpoint, else starts `fresh()`.
 /// Returns false when interrupted.
-fn train(
+pub(crate) fn train(
     dir: &Path,
     bar: &ProgressBar,
     stop: &AtomicBool,
