@@ -58,13 +58,17 @@ pub struct CommsArgs {
     /// The communication radius the team trained here learns with.
     #[arg(long, default_value_t = 4)]
     train_radius: u16,
+    /// Folder of the trained teams (`seed-<k>` in it; default `<out>/trained`): a folder whose
+    /// policy is there is played as it is, so another run can reuse the teams of this one.
+    #[arg(long)]
+    train_dir: Option<PathBuf>,
     /// Seeds trained at a time.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
-    /// Folder for COMMS.md, comms.json, comms.svg and the trained teams (`trained/seed-<k>`).
+    /// Folder for COMMS.md, comms.json and comms.svg (and the trained teams unless `--train-dir`).
     #[arg(long, default_value = "results/comms")]
     out: PathBuf,
 }
@@ -131,7 +135,7 @@ pub fn run(args: &CommsArgs) -> Result<()> {
         Vec::new()
     } else {
         let plan = train::TrainPlan {
-            out: &args.out.join("trained"),
+            out: &args.train_dir.clone().unwrap_or_else(|| args.out.join("trained")),
             radius: args.train_radius,
             steps: args.train_steps,
             seeds: args.seeds,
