@@ -13,10 +13,23 @@
 //! paper preset's updates ran 2.8x slower once about 15% of the critic encoder's weights were
 //! subnormal. Flushing here, an explicit op, gives the same numbers natively and in wasm, where
 //! the processor's flush-to-zero mode would not (and setting it is undefined behaviour in Rust).
+//!
+//! The step and the soft update are each one pass over every variable's values, written out
+//! element by element. They round exactly as the candle ops they replace (`t * x` is
+//! `t * (x as f32) + 0.0`, `t / x` multiplies by `(1 / x) as f32`, `t + x` is `t * 1.0 + x`), so
+//! every result is bit for bit what the op-by-op version gave; the tests keep that version to
+//! compare against. Op by op, a step made about a dozen tensors per variable and the flush three
+//! more passes.
 
-use candle_core::{Tensor, Var};
+use candle_core::{Device, Shape, Tensor, Var};
 
+use std::sync::Mutex;
+
+use super::kernels::{cpu_f32, for_each_task, lock};
 use crate::Result;
+
+/// Elements per task of the fused passes: large enough that a task outweighs its scheduling.
+const CHUNK: usize = 1 << 14;
 
 /// Adam state for a fixed list of variables.
 #[derive(Debug, Clone)]
@@ -45,24 +58,48 @@ impl Adam {
         self.t += 1;
         let bc1 = 1.0 - self.beta1.powi(self.t);
         let bc2 = 1.0 - self.beta2.powi(self.t);
-        let step_size = self.lr / bc1;
+        // Each constant cast as candle's scalar ops cast it (see the module's note).
+        let (with_decay, decay) = (self.weight_decay != 0.0, self.weight_decay as f32);
+        let (b1, one_b1) = (self.beta1 as f32, (1.0 - self.beta1) as f32);
+        let (b2, one_b2) = (self.beta2 as f32, (1.0 - self.beta2) as f32);
+        let (inv_sqrt_bc2, eps, step_size) = ((1.0 / bc2.sqrt()) as f32, self.eps as f32, (self.lr / bc1) as f32);
         for (i, (var, g)) in vars.iter().zip(grads).enumerate() {
             // Empty weights (a lone agent has no others' actions) have nothing to step, and candle
             // sees every empty storage as the same one.
             if var.elem_count() == 0 {
                 continue;
             }
-            let p = var.as_tensor();
-            let g = if self.weight_decay != 0.0 { (g + (p * self.weight_decay)?)? } else { g.clone() };
-            // Detached: gradients carry candle's op graph, and moments built from them would keep
-            // every past step's graph alive (memory grew without bound before this).
-            let g = g.detach();
-            self.m[i] = flush_subnormal(&((&self.m[i] * self.beta1)? + (&g * (1.0 - self.beta1))?)?)?.detach();
-            self.v[i] = ((&self.v[i] * self.beta2)? + (g.sqr()? * (1.0 - self.beta2))?)?.detach();
-            // torch: denom = sqrt(v) / sqrt(bc2) + eps; p -= lr / bc1 * m / denom.
-            let denom = ((self.v[i].sqrt()? / bc2.sqrt())? + self.eps)?;
-            let new_p = (p - ((&self.m[i] / denom)? * step_size)?)?;
-            var.set(&flush_subnormal(&new_p)?)?;
+            let n = var.elem_count();
+            let (mut m, mut v, mut new_p) = (vec![0.0f32; n], vec![0.0f32; n], vec![0.0f32; n]);
+            {
+                let ((ps, pl), (gs, gl)) = (var.as_tensor().storage_and_layout(), g.storage_and_layout());
+                let ((ms, ml), (vs, vl)) = (self.m[i].storage_and_layout(), self.v[i].storage_and_layout());
+                let (p, g, m0, v0) = (cpu_f32(&ps, pl)?, cpu_f32(&gs, gl)?, cpu_f32(&ms, ml)?, cpu_f32(&vs, vl)?);
+                // Branch-free, one element at a time over zipped slices, so the compiler vectorises
+                // it; in chunks on candle's worker pool, each chunk writing only its own outputs.
+                let outs: Vec<Mutex<_>> =
+                    m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK)).zip(new_p.chunks_mut(CHUNK)).map(Mutex::new).collect();
+                for_each_task(outs.len(), |c| {
+                    let mut out = lock(&outs[c]);
+                    let ((m, v), new_p) = &mut *out;
+                    let r = c * CHUNK..(c * CHUNK + CHUNK).min(n);
+                    let out = m.iter_mut().zip(v.iter_mut()).zip(new_p.iter_mut());
+                    let inp = p[r.clone()].iter().zip(&g[r.clone()]).zip(m0[r.clone()].iter().zip(&v0[r]));
+                    for (((m, v), new_p), ((&p, &g), (&m0, &v0))) in out.zip(inp) {
+                        // torch: g += wd * p; m = b1 m + (1 - b1) g; v = b2 v + (1 - b2) g^2;
+                        // p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps).
+                        let g = if with_decay { g + (p * decay + 0.0) } else { g };
+                        *m = flush((m0 * b1 + 0.0) + (g * one_b1 + 0.0));
+                        *v = (v0 * b2 + 0.0) + ((g * g) * one_b2 + 0.0);
+                        let denom = (v.sqrt() * inv_sqrt_bc2 + 0.0) * 1.0 + eps;
+                        *new_p = flush(p - ((*m / denom) * step_size + 0.0));
+                    }
+                });
+            }
+            let shape = var.shape().clone();
+            self.m[i] = tensor(m, &shape)?;
+            self.v[i] = tensor(v, &shape)?;
+            var.set(&tensor(new_p, &shape)?)?;
         }
         Ok(())
     }
@@ -107,12 +144,26 @@ pub fn clip_grad_norm(grads: &mut [Tensor], max_norm: f64) -> Result<f64> {
 
 /// Soft target update `dest = (1 - tau) * dest + tau * src` for matching variable lists.
 pub fn track(dest: &[&Var], src: &[&Var], tau: f64) -> Result<()> {
+    let (keep, take) = ((1.0 - tau) as f32, tau as f32);
     for (d, s) in dest.iter().zip(src) {
         if d.elem_count() == 0 {
             continue;
         }
-        let new = ((d.as_tensor() * (1.0 - tau))? + (s.as_tensor() * tau)?)?;
-        d.set(&flush_subnormal(&new)?)?;
+        let n = d.elem_count();
+        let mut new = vec![0.0f32; n];
+        {
+            let ((ds, dl), (ss, sl)) = (d.as_tensor().storage_and_layout(), s.as_tensor().storage_and_layout());
+            let (dv, sv) = (cpu_f32(&ds, dl)?, cpu_f32(&ss, sl)?);
+            let outs: Vec<Mutex<&mut [f32]>> = new.chunks_mut(CHUNK).map(Mutex::new).collect();
+            for_each_task(outs.len(), |c| {
+                let mut out = lock(&outs[c]);
+                let r = c * CHUNK..(c * CHUNK + CHUNK).min(n);
+                for (new, (&d, &s)) in out.iter_mut().zip(dv[r.clone()].iter().zip(&sv[r])) {
+                    *new = flush((d * keep + 0.0) + (s * take + 0.0));
+                }
+            });
+        }
+        d.set(&tensor(new, d.shape())?)?;
     }
     Ok(())
 }
@@ -138,6 +189,15 @@ pub fn clip_grad_norm_grouped(grads: &mut [Tensor], groups: usize, max_norm: f64
         }
     }
     Ok(norms)
+}
+
+fn tensor(values: Vec<f32>, shape: &Shape) -> Result<Tensor> {
+    Ok(Tensor::from_vec(values, shape, &Device::Cpu)?)
+}
+
+/// `x`, or zero when it is subnormal or zero (as [`flush_subnormal`] on one value).
+fn flush(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE { 0.0 } else { x }
 }
 
 /// `t` with its subnormal values (nonzero, below `f32::MIN_POSITIVE` in magnitude) replaced by

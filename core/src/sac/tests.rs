@@ -484,3 +484,98 @@ fn adam_and_the_target_update_leave_no_subnormal_value() {
         }
     }
 }
+
+/// Adam's step and the soft update as candle ops, one op per term: what the fused passes replaced.
+mod op_by_op {
+    use candle_core::{Tensor, Var};
+
+    use super::super::adam::flush_subnormal;
+
+    pub struct Adam {
+        pub t: i32,
+        pub m: Vec<Tensor>,
+        pub v: Vec<Tensor>,
+    }
+
+    pub fn step(s: &mut Adam, vars: &[&Var], grads: &[Tensor], lr: f64, eps: f64, wd: f64) {
+        let (beta1, beta2) = (0.9f64, 0.999f64);
+        s.t += 1;
+        let bc1 = 1.0 - beta1.powi(s.t);
+        let bc2 = 1.0 - beta2.powi(s.t);
+        for (i, (var, g)) in vars.iter().zip(grads).enumerate() {
+            let p = var.as_tensor();
+            let g = if wd != 0.0 { (g + (p * wd).unwrap()).unwrap() } else { g.clone() };
+            s.m[i] = flush_subnormal(&((&s.m[i] * beta1).unwrap() + (&g * (1.0 - beta1)).unwrap()).unwrap()).unwrap();
+            s.v[i] = ((&s.v[i] * beta2).unwrap() + (g.sqr().unwrap() * (1.0 - beta2)).unwrap()).unwrap();
+            let denom = ((s.v[i].sqrt().unwrap() / bc2.sqrt()).unwrap() + eps).unwrap();
+            let new_p = (p - ((&s.m[i] / denom).unwrap() * (lr / bc1)).unwrap()).unwrap();
+            var.set(&flush_subnormal(&new_p).unwrap()).unwrap();
+        }
+    }
+
+    pub fn track(dest: &[&Var], src: &[&Var], tau: f64) {
+        for (d, s) in dest.iter().zip(src) {
+            let new = ((d.as_tensor() * (1.0 - tau)).unwrap() + (s.as_tensor() * tau).unwrap()).unwrap();
+            d.set(&flush_subnormal(&new).unwrap()).unwrap();
+        }
+    }
+}
+
+#[test]
+fn the_fused_adam_step_and_soft_update_equal_the_op_by_op_ones_bit_for_bit() {
+    use rand::Rng as _;
+
+    use super::adam::{Adam, track};
+    let dev = candle_core::Device::Cpu;
+    let mut rng = Rng::seed_from_u64(3);
+    let tiny = f32::MIN_POSITIVE / 8.0;
+    // Ordinary values, exact and signed zeros, subnormals, values near the flush threshold.
+    let mut draw = |n: usize, scale: f32| -> Vec<f32> {
+        (0..n)
+            .map(|k| match k % 9 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => tiny,
+                3 => -tiny * 3.0,
+                4 => f32::MIN_POSITIVE * 1.5,
+                _ => (rng.random::<f32>() - 0.5) * scale,
+            })
+            .collect()
+    };
+    let bits =
+        |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for wd in [0.0, 1e-3] {
+        let shapes = [vec![7usize, 5], vec![1, 13], vec![4, 3, 2]];
+        let make = |vals: Vec<Vec<f32>>| -> Vec<candle_core::Var> {
+            shapes
+                .iter()
+                .zip(vals)
+                .map(|(s, v)| candle_core::Var::from_tensor(&Tensor::from_vec(v, s.as_slice(), &dev).unwrap()).unwrap())
+                .collect()
+        };
+        let init: Vec<Vec<f32>> = shapes.iter().map(|s| draw(s.iter().product(), 1.0)).collect();
+        let (fused, reference) = (make(init.clone()), make(init));
+        let (fused_refs, reference_refs): (Vec<_>, Vec<_>) = (fused.iter().collect(), reference.iter().collect());
+        let mut adam = Adam::new(&fused_refs, 1e-3, 1e-8, wd).unwrap();
+        let zeros: Vec<Tensor> = reference.iter().map(|v| v.as_tensor().zeros_like().unwrap()).collect();
+        let mut old = op_by_op::Adam { t: 0, m: zeros.clone(), v: zeros };
+        let target_init: Vec<Vec<f32>> = shapes.iter().map(|s| draw(s.iter().product(), 1.0)).collect();
+        let (t_fused, t_reference) = (make(target_init.clone()), make(target_init));
+        for _ in 0..30 {
+            let grads: Vec<Tensor> = shapes
+                .iter()
+                .map(|s| Tensor::from_vec(draw(s.iter().product(), 0.1), s.as_slice(), &dev).unwrap())
+                .collect();
+            adam.step(&fused_refs, &grads).unwrap();
+            op_by_op::step(&mut old, &reference_refs, &grads, 1e-3, 1e-8, wd);
+            track(&t_fused.iter().collect::<Vec<_>>(), &fused_refs, 0.005).unwrap();
+            op_by_op::track(&t_reference.iter().collect::<Vec<_>>(), &reference_refs, 0.005);
+            for k in 0..shapes.len() {
+                assert_eq!(bits(fused[k].as_tensor()), bits(reference[k].as_tensor()), "weights, decay {wd}");
+                assert_eq!(bits(&adam.m[k]), bits(&old.m[k]), "first moments, decay {wd}");
+                assert_eq!(bits(&adam.v[k]), bits(&old.v[k]), "second moments, decay {wd}");
+                assert_eq!(bits(t_fused[k].as_tensor()), bits(t_reference[k].as_tensor()), "targets, decay {wd}");
+            }
+        }
+    }
+}

@@ -14,3 +14,4 @@ mod tasks;
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
 pub(crate) use relu::relu;
+pub(crate) use tasks::{cpu_f32, for_each_task, lock};
