@@ -39,7 +39,7 @@ export function readRadius(text) {
   const t = String(text).trim();
   if (t === '') return { value: null };
   const n = Number(t);
-  const max = 1000;
+  const max = state.rules.maxCommRadius;
   if (!Number.isInteger(n) || n < 0 || n > max) {
     return { error: `communication radius: "${t}" is not a whole number of cells from 0 to ${max}; leave it empty for unlimited` };
   }

@@ -124,6 +124,7 @@ async function main() {
   $('version').textContent = `adversar ${version()}`;
   for (const id of ['rows', 'cols']) $(id).max = state.rules.maxSide;
   $('cap').max = state.rules.maxEpisodeLength;
+  $('comm-radius').max = state.rules.maxCommRadius;
   const [maps, failed] = await Promise.all([
     fetch('maps/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),
     loadPretrainedList(),

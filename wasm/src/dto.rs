@@ -52,11 +52,13 @@ pub struct MapRules {
     pub max_targets: usize,
     /// The longest episode cap `Sim.setEpisodeLength` takes.
     pub max_episode_length: u32,
+    /// The largest communication radius `Sim.setCommRadius` takes.
+    pub max_comm_radius: u16,
 }
 
 impl MapRules {
     /// The rules of core's `map` module.
-    pub fn of_core(max_episode_length: u32) -> Self {
+    pub fn of_core(max_episode_length: u32, max_comm_radius: u16) -> Self {
         Self {
             wall: map::WALL,
             floor: map::FLOOR,
@@ -67,6 +69,7 @@ impl MapRules {
             max_agents: MAX_AGENTS,
             max_targets: MAX_TARGETS,
             max_episode_length,
+            max_comm_radius,
         }
     }
 }

@@ -37,7 +37,7 @@ pub fn validate_map(text: &str) -> Result<JsValue, JsValue> {
 /// editor places and counts characters by these, and `validateMap` judges the result.
 #[wasm_bindgen(js_name = mapRules)]
 pub fn map_rules() -> Result<JsValue, JsValue> {
-    to_js(&MapRules::of_core(sim::MAX_EPISODE_LENGTH))
+    to_js(&MapRules::of_core(sim::MAX_EPISODE_LENGTH, sim::MAX_COMM_RADIUS))
 }
 
 /// The policy names the page may offer: `{ cooperative: [...], adversary: [...] }`.

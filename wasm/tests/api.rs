@@ -113,6 +113,8 @@ fn map_rules_are_the_parsers() {
     let mut sim = Sim::new(MAP_A, roles(&["cooperative"; 3])).unwrap();
     assert!(sim.set_episode_length(rules.max_episode_length).is_ok());
     assert!(sim.set_episode_length(rules.max_episode_length + 1).is_err());
+    assert!(sim.set_comm_radius(Some(f64::from(rules.max_comm_radius))).is_ok());
+    assert!(sim.set_comm_radius(Some(f64::from(rules.max_comm_radius) + 1.0)).is_err());
 }
 
 #[wasm_bindgen_test]

@@ -23,6 +23,7 @@
 
 use candle_core::{Device, Shape, Tensor, Var};
 
+use std::ops::Range;
 use std::sync::Mutex;
 
 use super::kernels::{cpu_f32, for_each_task, lock};
@@ -77,12 +78,8 @@ impl Adam {
                 let (p, g, m0, v0) = (cpu_f32(&ps, pl)?, cpu_f32(&gs, gl)?, cpu_f32(&ms, ml)?, cpu_f32(&vs, vl)?);
                 // Branch-free, one element at a time over zipped slices, so the compiler vectorises
                 // it; in chunks on candle's worker pool, each chunk writing only its own outputs.
-                let outs: Vec<Mutex<_>> =
-                    m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK)).zip(new_p.chunks_mut(CHUNK)).map(Mutex::new).collect();
-                for_each_task(outs.len(), |c| {
-                    let mut out = lock(&outs[c]);
-                    let ((m, v), new_p) = &mut *out;
-                    let r = c * CHUNK..(c * CHUNK + CHUNK).min(n);
+                let outs = m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK)).zip(new_p.chunks_mut(CHUNK)).collect();
+                in_chunks(n, outs, |r, ((m, v), new_p)| {
                     let out = m.iter_mut().zip(v.iter_mut()).zip(new_p.iter_mut());
                     let inp = p[r.clone()].iter().zip(&g[r.clone()]).zip(m0[r.clone()].iter().zip(&v0[r]));
                     for (((m, v), new_p), ((&p, &g), (&m0, &v0))) in out.zip(inp) {
@@ -154,10 +151,7 @@ pub fn track(dest: &[&Var], src: &[&Var], tau: f64) -> Result<()> {
         {
             let ((ds, dl), (ss, sl)) = (d.as_tensor().storage_and_layout(), s.as_tensor().storage_and_layout());
             let (dv, sv) = (cpu_f32(&ds, dl)?, cpu_f32(&ss, sl)?);
-            let outs: Vec<Mutex<&mut [f32]>> = new.chunks_mut(CHUNK).map(Mutex::new).collect();
-            for_each_task(outs.len(), |c| {
-                let mut out = lock(&outs[c]);
-                let r = c * CHUNK..(c * CHUNK + CHUNK).min(n);
+            in_chunks(n, new.chunks_mut(CHUNK).collect(), |r, out| {
                 for (new, (&d, &s)) in out.iter_mut().zip(dv[r.clone()].iter().zip(&sv[r])) {
                     *new = flush((d * keep + 0.0) + (s * take + 0.0));
                 }
@@ -189,6 +183,13 @@ pub fn clip_grad_norm_grouped(grads: &mut [Tensor], groups: usize, max_norm: f64
         }
     }
     Ok(norms)
+}
+
+/// Runs `f(range, out)` for each [`CHUNK`]-long range of `0..n` on candle's worker pool, `out`
+/// being that chunk's own outputs (`outs`, one per chunk), so no two tasks write one value.
+fn in_chunks<T: Send>(n: usize, outs: Vec<T>, f: impl Fn(Range<usize>, &mut T) + Sync) {
+    let outs: Vec<Mutex<T>> = outs.into_iter().map(Mutex::new).collect();
+    for_each_task(outs.len(), |c| f(c * CHUNK..(c * CHUNK + CHUNK).min(n), &mut lock(&outs[c])));
 }
 
 fn tensor(values: Vec<f32>, shape: &Shape) -> Result<Tensor> {
