@@ -60,10 +60,17 @@ impl Adam {
         let bc1 = 1.0 - self.beta1.powi(self.t);
         let bc2 = 1.0 - self.beta2.powi(self.t);
         // Each constant cast as candle's scalar ops cast it (see the module's note).
-        let (with_decay, decay) = (self.weight_decay != 0.0, self.weight_decay as f32);
-        let (b1, one_b1) = (self.beta1 as f32, (1.0 - self.beta1) as f32);
-        let (b2, one_b2) = (self.beta2 as f32, (1.0 - self.beta2) as f32);
-        let (inv_sqrt_bc2, eps, step_size) = ((1.0 / bc2.sqrt()) as f32, self.eps as f32, (self.lr / bc1) as f32);
+        let with_decay = self.weight_decay != 0.0;
+        let k = Constants {
+            b1: self.beta1 as f32,
+            one_b1: (1.0 - self.beta1) as f32,
+            b2: self.beta2 as f32,
+            one_b2: (1.0 - self.beta2) as f32,
+            inv_sqrt_bc2: (1.0 / bc2.sqrt()) as f32,
+            eps: self.eps as f32,
+            step_size: (self.lr / bc1) as f32,
+            decay: self.weight_decay as f32,
+        };
         for (i, (var, g)) in vars.iter().zip(grads).enumerate() {
             // Empty weights (a lone agent has no others' actions) have nothing to step, and candle
             // sees every empty storage as the same one.
@@ -76,20 +83,14 @@ impl Adam {
                 let ((ps, pl), (gs, gl)) = (var.as_tensor().storage_and_layout(), g.storage_and_layout());
                 let ((ms, ml), (vs, vl)) = (self.m[i].storage_and_layout(), self.v[i].storage_and_layout());
                 let (p, g, m0, v0) = (cpu_f32(&ps, pl)?, cpu_f32(&gs, gl)?, cpu_f32(&ms, ml)?, cpu_f32(&vs, vl)?);
-                // Branch-free, one element at a time over zipped slices, so the compiler vectorises
-                // it; in chunks on candle's worker pool, each chunk writing only its own outputs.
+                // In chunks on candle's worker pool, each chunk writing only its own outputs.
                 let outs = m.chunks_mut(CHUNK).zip(v.chunks_mut(CHUNK)).zip(new_p.chunks_mut(CHUNK)).collect();
                 in_chunks(n, outs, |r, ((m, v), new_p)| {
-                    let out = m.iter_mut().zip(v.iter_mut()).zip(new_p.iter_mut());
-                    let inp = p[r.clone()].iter().zip(&g[r.clone()]).zip(m0[r.clone()].iter().zip(&v0[r]));
-                    for (((m, v), new_p), ((&p, &g), (&m0, &v0))) in out.zip(inp) {
-                        // torch: g += wd * p; m = b1 m + (1 - b1) g; v = b2 v + (1 - b2) g^2;
-                        // p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps).
-                        let g = if with_decay { g + (p * decay + 0.0) } else { g };
-                        *m = flush((m0 * b1 + 0.0) + (g * one_b1 + 0.0));
-                        *v = (v0 * b2 + 0.0) + ((g * g) * one_b2 + 0.0);
-                        let denom = (v.sqrt() * inv_sqrt_bc2 + 0.0) * 1.0 + eps;
-                        *new_p = flush(p - ((*m / denom) * step_size + 0.0));
+                    let (p, g, m0, v0) = (&p[r.clone()], &g[r.clone()], &m0[r.clone()], &v0[r]);
+                    if with_decay {
+                        adam_chunk::<true>(&k, p, g, m0, v0, m, v, new_p);
+                    } else {
+                        adam_chunk::<false>(&k, p, g, m0, v0, m, v, new_p);
                     }
                 });
             }
@@ -104,6 +105,46 @@ impl Adam {
     /// A copy of the moments and step count (to restore after a failed update).
     pub fn snapshot(&self) -> Self {
         self.clone()
+    }
+}
+
+/// One step's constants, each cast as candle's scalar ops cast it.
+struct Constants {
+    b1: f32,
+    one_b1: f32,
+    b2: f32,
+    one_b2: f32,
+    inv_sqrt_bc2: f32,
+    eps: f32,
+    step_size: f32,
+    decay: f32,
+}
+
+/// Adam on one chunk, element by element over slices of one length, so that the compiler
+/// vectorises it; `DECAY` adds the coupled weight decay to the gradient.
+#[allow(clippy::too_many_arguments)]
+fn adam_chunk<const DECAY: bool>(
+    k: &Constants,
+    p: &[f32],
+    g: &[f32],
+    m0: &[f32],
+    v0: &[f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    new_p: &mut [f32],
+) {
+    let n = m.len();
+    let (p, g, m0, v0, v, new_p) = (&p[..n], &g[..n], &m0[..n], &v0[..n], &mut v[..n], &mut new_p[..n]);
+    for i in 0..n {
+        // torch: g += wd * p; m = b1 m + (1 - b1) g; v = b2 v + (1 - b2) g^2;
+        // p -= lr / bc1 * m / (sqrt(v) / sqrt(bc2) + eps).
+        let g = if DECAY { g[i] + (p[i] * k.decay + 0.0) } else { g[i] };
+        let mi = flush((m0[i] * k.b1 + 0.0) + (g * k.one_b1 + 0.0));
+        let vi = (v0[i] * k.b2 + 0.0) + ((g * g) * k.one_b2 + 0.0);
+        let denom = (vi.sqrt() * k.inv_sqrt_bc2 + 0.0) * 1.0 + k.eps;
+        m[i] = mi;
+        v[i] = vi;
+        new_p[i] = flush(p[i] - ((mi / denom) * k.step_size + 0.0));
     }
 }
 

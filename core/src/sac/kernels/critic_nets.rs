@@ -14,8 +14,8 @@ use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, matmul};
-use super::tasks::{cpu_f32, for_each_task as for_each_net, lock, read_f32};
+use super::gemm::{View, matmul, matmul_new};
+use super::tasks::{cpu_f32, for_each_task as for_each_net, into_inner, lock, read_f32};
 use crate::Result;
 
 /// For every net and sample, the rows of the net's `[D + 1, C]` weight `W1` that its input
@@ -48,8 +48,8 @@ struct CriticNets {
     rows: ActiveRows,
     d1: usize,
     a: usize,
-    /// The hidden layer `[n_nets, B, C]` of the forward pass, for the backward.
-    hidden: Mutex<Vec<f32>>,
+    /// The hidden layer of the forward pass, `[B, C]` per net, for the backward.
+    hidden: Mutex<Vec<Vec<f32>>>,
 }
 
 /// The sizes every pass needs, checked against the operands once.
@@ -128,13 +128,12 @@ impl CustomOp3 for CriticNets {
         let (enc, w_state, small) =
             (read_f32(s1, l1, self.name())?, read_f32(s2, l2, self.name())?, read_f32(s3, l3, self.name())?);
         let (b, c, a) = (d.b, d.c, d.a);
-        let mut hidden = vec![0.0f32; d.n * b * c];
         let mut q = vec![0.0f32; d.n * b * a];
-        let blocks: Vec<Mutex<_>> = hidden.chunks_mut(b * c).zip(q.chunks_mut(b * a)).map(Mutex::new).collect();
+        let blocks: Vec<Mutex<_>> = q.chunks_mut(b * a).map(|q| Mutex::new((Vec::new(), q))).collect();
         for_each_net(d.n, |net| {
             let mut block = lock(&blocks[net]);
             let (h, q) = &mut *block;
-            matmul(h, View::dense(0, b, c), &enc, View::dense(0, b, c), &w_state, d.w_state_block(net), false);
+            *h = matmul_new(&enc, View::dense(0, b, c), &w_state, d.w_state_block(net));
             for (bb, h) in h.chunks_exact_mut(c).enumerate() {
                 for &r in self.active(net, bb) {
                     let w = &small[d.w1_at(net) + r as usize * c..][..c];
@@ -149,8 +148,7 @@ impl CustomOp3 for CriticNets {
                 row.iter_mut().zip(bias).for_each(|(q, b)| *q += b);
             }
         });
-        drop(blocks);
-        *lock(&self.hidden) = hidden;
+        *lock(&self.hidden) = blocks.into_iter().map(|block| into_inner(block).0).collect();
         Ok((CpuStorage::F32(q), Shape::from((d.n, b, a))))
     }
 
@@ -165,7 +163,7 @@ impl CustomOp3 for CriticNets {
         let d = self.dims(enc.shape(), w_state.shape(), small.shape())?;
         let (n, b, c, a) = (d.n, d.b, d.c, d.a);
         let hidden = lock(&self.hidden);
-        if hidden.len() != n * b * c {
+        if hidden.len() != n || hidden.iter().any(|h| h.len() != b * c) {
             return Err(candle_core::Error::Msg("critic nets: backward without a forward pass".into()));
         }
         let (gs, gl) = grad_res.storage_and_layout();
@@ -175,20 +173,17 @@ impl CustomOp3 for CriticNets {
         let (g_q, e, ws, small) = (cpu_f32(&gs, gl)?, cpu_f32(&es, el)?, cpu_f32(&ws, wl)?, cpu_f32(&ss, sl)?);
         // Per net: the encoding's gradient `[B, C]` (summed over nets below), the state weight's
         // `[C, C]` (placed into `[C, n C]` below), and the net's own parts of the small weights.
-        let mut g_enc_nets = vec![0.0f32; n * b * c];
-        let mut g_ws_nets = vec![0.0f32; n * c * c];
         let mut g_small = vec![0.0f32; d.small_len()];
         let (g_w1, g_w2) = g_small.split_at_mut(n * d.d1 * c);
-        let parts: Vec<Mutex<_>> = g_enc_nets
-            .chunks_mut(b * c)
-            .zip(g_ws_nets.chunks_mut(c * c))
-            .zip(g_w1.chunks_mut(d.d1 * c).zip(g_w2.chunks_mut((c + 1) * a)))
-            .map(Mutex::new)
+        let parts: Vec<Mutex<_>> = g_w1
+            .chunks_mut(d.d1 * c)
+            .zip(g_w2.chunks_mut((c + 1) * a))
+            .map(|small| Mutex::new((Vec::new(), Vec::new(), small)))
             .collect();
         for_each_net(n, |net| {
             let mut part = lock(&parts[net]);
-            let ((g_enc, g_ws), (g_w1, g_w2)) = &mut *part;
-            let (h, g_q) = (&hidden[net * b * c..][..b * c], &g_q[net * b * a..][..b * a]);
+            let (g_enc, g_ws, (g_w1, g_w2)) = &mut *part;
+            let (h, g_q) = (&hidden[net][..], &g_q[net * b * a..][..b * a]);
             let (h_v, g_q_v) = (View::dense(0, b, c), View::dense(0, b, a));
             // Output layer: dW2 = h^T g_q, db2 = column sums of g_q.
             matmul(g_w2, View::dense(0, c, a), h, h_v.t(), g_q, g_q_v, false);
@@ -196,15 +191,11 @@ impl CustomOp3 for CriticNets {
                 g_w2[c * a..].iter_mut().zip(row).for_each(|(d, g)| *d += g);
             }
             // Back through the output layer and the ReLU: g_h = (g_q W2^T) where h > 0.
-            let mut gm = vec![0.0f32; b * c];
-            matmul(&mut gm, h_v, g_q, g_q_v, &small, d.w2_block(net).t(), false);
-            gm.iter_mut().zip(h).for_each(|(g, &h)| {
-                if h <= 0.0 {
-                    *g = 0.0;
-                }
-            });
-            matmul(g_enc, h_v, &gm, h_v, &ws, d.w_state_block(net).t(), false);
-            matmul(g_ws, View::dense(0, c, c), &e, h_v.t(), &gm, h_v, false);
+            let mut gm = matmul_new(g_q, g_q_v, &small, d.w2_block(net).t());
+            // A select, not a conditional store, so that it vectorises.
+            gm.iter_mut().zip(h).for_each(|(g, &h)| *g = if h <= 0.0 { 0.0 } else { *g });
+            *g_enc = matmul_new(&gm, h_v, &ws, d.w_state_block(net).t());
+            *g_ws = matmul_new(&e, h_v.t(), &gm, h_v);
             for (bb, g) in gm.chunks_exact(c).enumerate() {
                 for &r in self.active(net, bb) {
                     let dst = &mut g_w1[r as usize * c..][..c];
@@ -212,15 +203,24 @@ impl CustomOp3 for CriticNets {
                 }
             }
         });
-        drop(parts);
-        let mut g_enc = g_enc_nets[..b * c].to_vec();
-        for part in g_enc_nets.chunks_exact(b * c).skip(1) {
-            g_enc.iter_mut().zip(part).for_each(|(a, p)| *a += p);
+        let (g_enc_nets, g_ws_nets): (Vec<_>, Vec<_>) = parts
+            .into_iter()
+            .map(|part| {
+                let (g_enc, g_ws, _) = into_inner(part);
+                (g_enc, g_ws)
+            })
+            .unzip();
+        // Summed in net order from net 0's own buffer.
+        let mut nets = g_enc_nets.into_iter();
+        let mut g_enc = nets.next().unwrap_or_default();
+        for part in nets {
+            g_enc.iter_mut().zip(&part).for_each(|(a, p)| *a += p);
         }
-        let mut g_ws = vec![0.0f32; c * n * c];
-        for (net, block) in g_ws_nets.chunks_exact(c * c).enumerate() {
-            for (i, row) in block.chunks_exact(c).enumerate() {
-                g_ws[i * n * c + net * c..][..c].copy_from_slice(row);
+        // `[C, n C]`: row i is every net's row i side by side.
+        let mut g_ws = Vec::with_capacity(c * n * c);
+        for i in 0..c {
+            for block in &g_ws_nets {
+                g_ws.extend_from_slice(&block[i * c..][..c]);
             }
         }
         let dev = enc.device();

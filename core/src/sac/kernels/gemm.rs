@@ -87,6 +87,54 @@ pub fn matmul(dst: &mut [f32], d: View, lhs: &[f32], l: View, rhs: &[f32], r: Vi
     }
 }
 
+/// `lhs @ rhs` as a new dense row-major matrix. gemm writes every element of it without reading
+/// any (its `read_dst` off), so the output is never zero-filled first: at the critic's sizes that
+/// fill was a pass over several megabytes per product.
+///
+/// # Panics
+/// As [`matmul`].
+pub fn matmul_new(lhs: &[f32], l: View, rhs: &[f32], r: View) -> Vec<f32> {
+    assert!(l.cols == r.rows, "gemm shapes do not chain");
+    assert!(l.fits(lhs.len()) && r.fits(rhs.len()), "gemm view outside its slice");
+    let (rows, cols) = (l.rows, r.cols);
+    if rows == 0 || cols == 0 || l.cols == 0 {
+        // An empty inner dimension is a sum of nothing; gemm need not write it.
+        return vec![0.0; rows * cols];
+    }
+    let mut out = Vec::with_capacity(rows * cols);
+    let signed = |x: usize| x as isize;
+    #[allow(unsafe_code)]
+    // SAFETY: the asserts keep every input element gemm reads inside its slice; the output has
+    // capacity for `rows * cols` elements, which gemm writes densely (column step 1, row step
+    // `cols`), each exactly once and none read, as `read_dst` is false and the inner dimension
+    // is not empty; only then is the length set, so no uninitialised element is ever seen.
+    unsafe {
+        gemm::gemm(
+            rows,
+            cols,
+            l.cols,
+            out.as_mut_ptr(),
+            1,
+            signed(cols),
+            false,
+            lhs.as_ptr().add(l.offset),
+            signed(l.cs),
+            signed(l.rs),
+            rhs.as_ptr().add(r.offset),
+            signed(r.cs),
+            signed(r.rs),
+            0.0,
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+        out.set_len(rows * cols);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -127,6 +175,19 @@ mod tests {
                 assert!((dst[i * 8 + j] - 2.0 * expected[i * 5 + j - 2]).abs() < 1e-4);
             }
         }
+    }
+
+    #[test]
+    fn a_new_product_is_the_in_place_one_bit_for_bit() {
+        let a: Vec<f32> = (0..24).map(|x| x as f32 * 0.5 - 3.0).collect();
+        let b: Vec<f32> = (0..30).map(|x| (x as f32).sin()).collect();
+        let (lv, rv) = (View { offset: 1, rows: 3, cols: 4, rs: 6, cs: 1 }, View::dense(2, 5, 4).t());
+        let mut dst = vec![f32::NAN; 15];
+        matmul(&mut dst, View::dense(0, 3, 5), &a, lv, &b, rv, false);
+        let new = matmul_new(&a, lv, &b, rv);
+        assert_eq!(new.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), dst.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        // An empty inner dimension gives zeros.
+        assert_eq!(matmul_new(&a, View::dense(0, 2, 0), &b, View::dense(0, 0, 3)), vec![0.0; 6]);
     }
 
     #[test]

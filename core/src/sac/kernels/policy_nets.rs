@@ -11,8 +11,8 @@ use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, matmul};
-use super::tasks::{cpu_f32, for_each_task, lock, read_f32};
+use super::gemm::{View, matmul, matmul_new};
+use super::tasks::{cpu_f32, for_each_task, into_inner, lock, read_f32};
 use crate::Result;
 
 /// The policy's sizes: `T` agents, `H` heads, observation `O`, trunk width `W`, head width `P`,
@@ -116,24 +116,16 @@ impl CustomOp3 for PolicyNets {
         let (d, b) = (self.dims, self.b);
         let hp = d.h * d.p;
         let mut logits = vec![0.0f32; d.t * d.h * b * d.a];
-        let mut acts: Vec<(Vec<f32>, Vec<f32>)> = (0..d.t).map(|_| (vec![0.0; b * d.w], vec![0.0; b * hp])).collect();
-        let blocks: Vec<Mutex<_>> = logits.chunks_mut(d.h * b * d.a).zip(acts.iter_mut()).map(Mutex::new).collect();
+        let blocks: Vec<Mutex<_>> =
+            logits.chunks_mut(d.h * b * d.a).map(|logits| Mutex::new((logits, (Vec::new(), Vec::new())))).collect();
         for_each_task(d.t, |t| {
             let mut block = lock(&blocks[t]);
             let (logits, (x, y)) = &mut *block;
             let wt_at = t * (d.o + 1) * d.w;
-            matmul(
-                x,
-                View::dense(0, b, d.w),
-                &self.obs,
-                View::dense(t * b * d.o, b, d.o),
-                &wt,
-                View::dense(wt_at, d.o, d.w),
-                false,
-            );
+            *x = matmul_new(&self.obs, View::dense(t * b * d.o, b, d.o), &wt, View::dense(wt_at, d.o, d.w));
             add_bias(x, d.w, &wt[wt_at + d.o * d.w..][..d.w], true);
             let wh_at = t * (d.w + 1) * hp;
-            matmul(y, View::dense(0, b, hp), x, View::dense(0, b, d.w), &wh, View::dense(wh_at, d.w, hp), false);
+            *y = matmul_new(x, View::dense(0, b, d.w), &wh, View::dense(wh_at, d.w, hp));
             add_bias(y, hp, &wh[wh_at + d.w * hp..][..hp], true);
             for k in 0..d.h {
                 let wo_at = (t * d.h + k) * (d.p + 1) * d.a;
@@ -143,8 +135,7 @@ impl CustomOp3 for PolicyNets {
                 add_bias(&mut logits[k * b * d.a..][..b * d.a], d.a, &wo[wo_at + d.p * d.a..][..d.a], false);
             }
         });
-        drop(blocks);
-        *lock(&self.acts) = acts;
+        *lock(&self.acts) = blocks.into_iter().map(|block| into_inner(block).1).collect();
         Ok((CpuStorage::F32(logits), Shape::from((d.t, d.h, b, d.a))))
     }
 
@@ -191,17 +182,12 @@ impl CustomOp3 for PolicyNets {
                 let wo_k = View::dense((t * d.h + k) * (d.p + 1) * d.a, d.p, d.a);
                 matmul(&mut g_y, y_k, g_k, g_v, &wo, wo_k.t(), false);
             }
-            g_y.iter_mut().zip(y).for_each(|(g, &y)| {
-                if y <= 0.0 {
-                    *g = 0.0;
-                }
-            });
+            g_y.iter_mut().zip(y).for_each(|(g, &y)| *g = if y <= 0.0 { 0.0 } else { *g });
             // Hidden layer: dW = x^T g_y, db = column sums; g_x = g_y W^T, scaled, through the ReLU.
             matmul(g_wh, View::dense(0, d.w, hp), x, View::dense(0, b, d.w).t(), &g_y, View::dense(0, b, hp), false);
             add_column_sums(&mut g_wh[d.w * hp..], &g_y, hp);
-            let mut g_x = vec![0.0f32; b * d.w];
             let wh_t = View::dense(t * (d.w + 1) * hp, d.w, hp).t();
-            matmul(&mut g_x, View::dense(0, b, d.w), &g_y, View::dense(0, b, hp), &wh, wh_t, false);
+            let mut g_x = matmul_new(&g_y, View::dense(0, b, hp), &wh, wh_t);
             g_x.iter_mut().zip(x).for_each(|(g, &x)| *g = if x > 0.0 { *g * d.trunk_grad_scale } else { 0.0 });
             // Trunk: dW = obs^T g_x, db = column sums.
             let obs_t = View::dense(t * b * d.o, b, d.o).t();
