@@ -57,33 +57,12 @@ pub fn matmul(dst: &mut [f32], d: View, lhs: &[f32], l: View, rhs: &[f32], r: Vi
     if d.rows == 0 || d.cols == 0 {
         return;
     }
-    let signed = |x: usize| x as isize;
     #[allow(unsafe_code)]
     // SAFETY: the asserts above keep every element gemm touches, `offset + i*rs + j*cs` for
     // `i < rows`, `j < cols` of each view, inside its slice; `dst` is a unique borrow, so it
     // aliases neither input, and its view is injective (gemm writes each element once).
     unsafe {
-        gemm::gemm(
-            d.rows,
-            d.cols,
-            l.cols,
-            dst.as_mut_ptr().add(d.offset),
-            signed(d.cs),
-            signed(d.rs),
-            accumulate,
-            lhs.as_ptr().add(l.offset),
-            signed(l.cs),
-            signed(l.rs),
-            rhs.as_ptr().add(r.offset),
-            signed(r.cs),
-            signed(r.rs),
-            if accumulate { 1.0 } else { 0.0 },
-            1.0,
-            false,
-            false,
-            false,
-            gemm::Parallelism::None,
-        );
+        gemm_at(dst.as_mut_ptr().add(d.offset), d, lhs, l, rhs, r, accumulate)
     }
 }
 
@@ -102,37 +81,52 @@ pub fn matmul_new(lhs: &[f32], l: View, rhs: &[f32], r: View) -> Vec<f32> {
         return vec![0.0; rows * cols];
     }
     let mut out = Vec::with_capacity(rows * cols);
-    let signed = |x: usize| x as isize;
     #[allow(unsafe_code)]
     // SAFETY: the asserts keep every input element gemm reads inside its slice; the output has
     // capacity for `rows * cols` elements, which gemm writes densely (column step 1, row step
     // `cols`), each exactly once and none read, as `read_dst` is false and the inner dimension
     // is not empty; only then is the length set, so no uninitialised element is ever seen.
     unsafe {
+        gemm_at(out.as_mut_ptr(), View::dense(0, rows, cols), lhs, l, rhs, r, false);
+        out.set_len(rows * cols);
+    }
+    out
+}
+
+/// gemm on one thread: `*dst = lhs @ rhs`, or `+=` with `read_dst`, `dst` pointing at the
+/// destination view's first element.
+///
+/// # Safety
+/// Every element of the three views (the destination's from `dst`) must lie inside its
+/// allocation, the destination view must be injective and alias neither input, and without
+/// `read_dst` its elements need not be initialised.
+#[allow(unsafe_code)]
+unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: View, read_dst: bool) {
+    let signed = |x: usize| x as isize;
+    // SAFETY: the caller's contract above is gemm's own.
+    unsafe {
         gemm::gemm(
-            rows,
-            cols,
+            d.rows,
+            d.cols,
             l.cols,
-            out.as_mut_ptr(),
-            1,
-            signed(cols),
-            false,
+            dst,
+            signed(d.cs),
+            signed(d.rs),
+            read_dst,
             lhs.as_ptr().add(l.offset),
             signed(l.cs),
             signed(l.rs),
             rhs.as_ptr().add(r.offset),
             signed(r.cs),
             signed(r.rs),
-            0.0,
+            if read_dst { 1.0 } else { 0.0 },
             1.0,
             false,
             false,
             false,
             gemm::Parallelism::None,
         );
-        out.set_len(rows * cols);
     }
-    out
 }
 
 #[cfg(test)]
@@ -185,7 +179,10 @@ mod tests {
         let mut dst = vec![f32::NAN; 15];
         matmul(&mut dst, View::dense(0, 3, 5), &a, lv, &b, rv, false);
         let new = matmul_new(&a, lv, &b, rv);
-        assert_eq!(new.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), dst.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            new.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            dst.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
         // An empty inner dimension gives zeros.
         assert_eq!(matmul_new(&a, View::dense(0, 2, 0), &b, View::dense(0, 0, 3)), vec![0.0; 6]);
     }
