@@ -4,8 +4,8 @@
 use candle_core::{Tensor, Var};
 
 use super::config::{SacConfig, TeamShape};
-use super::init::{StackedLinear, copy_var, scale_grad, torch_uniform};
-use super::kernels::{ActiveRows, critic_nets, relu};
+use super::init::{StackedLinear, copy_var, torch_uniform};
+use super::kernels::{ActiveRows, critic_nets, encoder};
 use super::layout::JointActions;
 use crate::Result;
 use crate::rng::Rng;
@@ -54,13 +54,11 @@ impl Critic {
     /// Q-values `[n_nets, B, A]` from the state `[B, S]` and every agent's action: net `(kind,
     /// head, agent)` reads the other agents' actions of its head.
     ///
-    /// The encoder's bias rides in its matmul (a ones column times a bias row): candle's backward
-    /// of a broadcast add reduces over the middle dimension, which was the slowest op of the update.
+    /// The encoder is one custom op ([`encoder`]) whose gradient reaches only its weights.
     pub fn forward(&self, state: &Tensor, actions: JointActions<'_>) -> Result<Tensor> {
         let b = state.dim(0)?;
-        let state1 = Tensor::cat(&[state, &Tensor::ones((b, 1), state.dtype(), state.device())?], 1)?;
-        let enc_w = Tensor::cat(&[self.encoder_w.as_tensor(), self.encoder_b.as_tensor()], 0)?;
-        let enc = scale_grad(&relu(&state1.matmul(&enc_w)?)?, self.encoder_grad_scale)?;
+        let (w, bias) = (self.encoder_w.as_tensor(), self.encoder_b.as_tensor());
+        let enc = encoder(state, w, bias, self.encoder_grad_scale)?;
         let w1 = Tensor::cat(&[self.fc1_others.as_tensor(), self.fc1_b.as_tensor()], 1)?;
         let w2 = Tensor::cat(&[self.fc2.weight.as_tensor(), self.fc2.bias.as_tensor()], 1)?;
         critic_nets(&enc, self.fc1_state.as_tensor(), &w1, &w2, others_rows(&self.shape, actions, b))

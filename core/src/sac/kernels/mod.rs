@@ -1,17 +1,17 @@
-//! The hand-written candle custom ops under the networks: every critic net after the shared
-//! encoder as one op, every agent's policy as another, ReLU with a one-pass backward, the checked
-//! gemm wrapper they call and the task pool they share.
+//! The hand-written candle custom ops under the networks: the critic's shared encoder as one op,
+//! every critic net after it as another, every agent's policy as a third, the checked gemm
+//! wrapper they call and the task pool they share.
 //!
 //! Crate-private: the networks ([`super::critic`], [`super::policy`]) build these ops' input
 //! formats themselves, so nothing above them knows how a kernel lays out its operands.
 
 mod critic_nets;
+mod encoder;
 mod gemm;
 mod policy_nets;
-mod relu;
 mod tasks;
 
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
+pub(crate) use encoder::encoder;
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
-pub(crate) use relu::relu;
 pub(crate) use tasks::{cpu_f32, for_each_task, lock};
