@@ -83,6 +83,64 @@ impl UpdateWorkload {
     }
 }
 
+/// The matrix products of one full update (both teams, [`UpdateWorkload`]) alone: their shapes
+/// recorded from the update's own gemm calls, then run on fixed operands, every product an
+/// independent task on the worker pool, largest first. Nothing orders them and nothing else
+/// runs, so no update on this gemm and this pool can be faster than [`UpdateProducts::run`]: the
+/// update's floor, which `adversar bench sac` prints beside it.
+#[cfg(feature = "bench")]
+#[derive(Debug)]
+pub struct UpdateProducts {
+    /// `(m, k, n)` of each product, the most arithmetic first.
+    shapes: Vec<(usize, usize, usize)>,
+    lhs: Vec<f32>,
+    rhs: Vec<f32>,
+}
+
+#[cfg(feature = "bench")]
+impl UpdateProducts {
+    /// The products of one full update at `cfg`'s sizes (recorded after one update to warm up).
+    pub fn new(cfg: &SacConfig) -> Result<Self> {
+        let mut update = UpdateWorkload::new(cfg, 0)?;
+        update.update()?;
+        let (done, mut shapes) = crate::sac::kernels::recording::shapes_of(|| update.update());
+        done?;
+        shapes.sort_by_key(|&(m, k, n)| std::cmp::Reverse(m * k * n));
+        let mut rng = stream(4, 0);
+        let mut uniform = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+        let lhs = uniform(shapes.iter().map(|&(m, k, _)| m * k).max().unwrap_or(0));
+        let rhs = uniform(shapes.iter().map(|&(_, k, n)| k * n).max().unwrap_or(0));
+        Ok(Self { shapes, lhs, rhs })
+    }
+
+    /// Number of products.
+    pub fn len(&self) -> usize {
+        self.shapes.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.shapes.is_empty()
+    }
+
+    /// Floating-point operations of all of them (a multiply and an add per term).
+    pub fn flops(&self) -> f64 {
+        self.shapes.iter().map(|&(m, k, n)| 2.0 * (m * k * n) as f64).sum()
+    }
+
+    /// Runs every product once; returns a checksum so the work cannot be skipped.
+    pub fn run(&self) -> f32 {
+        use crate::sac::kernels::{View, for_each_task, lock, matmul_new};
+        let sums: Vec<std::sync::Mutex<f32>> = self.shapes.iter().map(|_| std::sync::Mutex::new(0.0)).collect();
+        for_each_task(self.shapes.len(), |i| {
+            let (m, k, n) = self.shapes[i];
+            let out = matmul_new(&self.lhs, View::dense(0, m, k), &self.rhs, View::dense(0, k, n));
+            *lock(&sums[i]) = out.first().copied().unwrap_or(0.0);
+        });
+        sums.iter().map(|s| *lock(s)).sum()
+    }
+}
+
 /// The reference setting's two teams: 2 cooperative agents with 3 heads and intrinsic critics,
 /// 1 adversary with one head; obs 17, state 153, 4 actions.
 pub fn reference_shapes() -> (TeamShape, TeamShape) {
@@ -149,5 +207,23 @@ mod tests {
         let mut w = UpdateWorkload::new(&cfg, 0).unwrap();
         w.update().unwrap();
         assert_eq!((w.coop.n_updates, w.adv.n_updates), (1, 1));
+    }
+
+    /// The recording sees the critic's per-net products: per update, three forward passes and
+    /// the encoding's gradient multiply `[B, C] @ [C, C]` once per net (12 cooperative, 1
+    /// adversary). Other tests of this process may add products of their own, never remove any.
+    #[cfg(feature = "bench")]
+    #[test]
+    fn an_updates_products_are_recorded_and_run() {
+        let mut cfg = SacConfig::quick();
+        cfg.batch_size = 16;
+        let products = UpdateProducts::new(&cfg).unwrap();
+        let (b, c) = (cfg.batch_size, cfg.critic_hidden);
+        let per_net = products.shapes.iter().filter(|&&s| s == (b, c, c)).count();
+        assert!(per_net >= 4 * 13, "{per_net} products of [B, C] @ [C, C]");
+        let sum: f64 = products.shapes.iter().map(|&(m, k, n)| 2.0 * (m * k * n) as f64).sum();
+        assert_eq!(products.flops(), sum);
+        assert!(products.shapes.windows(2).all(|w| w[0].0 * w[0].1 * w[0].2 >= w[1].0 * w[1].1 * w[1].2));
+        assert!(products.run().is_finite());
     }
 }

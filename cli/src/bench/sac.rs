@@ -1,6 +1,6 @@
 //! `adversar bench sac`: times one SAC update at the reference sizes, fused and unbatched, at one
-//! thread and at all threads, and, with `--peer`, a peer implementation round by round in the same
-//! run, as ratios.
+//! thread and at all threads, beside its matrix products alone (the floor on this gemm), and, with
+//! `--peer`, a peer implementation round by round in the same run, as ratios.
 //!
 //! candle's CPU matmul reads `RAYON_NUM_THREADS` on every call and that variable is process-wide,
 //! so the one-thread figures come from a child process: the current executable re-run with the
@@ -53,6 +53,16 @@ struct Timings {
     /// The fused full update at the memory observation's sizes (`workload::memory_shapes`).
     #[serde(default)]
     memory_full_ms: f64,
+    /// The full update's matrix products alone, all independent (`workload::UpdateProducts`):
+    /// the floor of the update on this gemm and this many threads.
+    #[serde(default)]
+    products_ms: f64,
+    /// Their arithmetic, GFLOP (a multiply and an add per term).
+    #[serde(default)]
+    products_gflop: f64,
+    /// How many products one full update runs.
+    #[serde(default)]
+    products: usize,
 }
 
 // The clock rule in clippy.toml is for the core; front ends own time.
@@ -116,9 +126,17 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
         Ok(())
     })?;
     let memory_full_ms = memory_full_ms(&cfg)?;
+    let products = workload::UpdateProducts::new(&cfg)?;
+    let products_ms = median_ms(|| {
+        std::hint::black_box(products.run());
+        Ok(())
+    })?;
     Ok(Timings {
         threads,
         memory_full_ms,
+        products_ms,
+        products_gflop: products.flops() / 1e9,
+        products: products.len(),
         fused_coop_ms,
         fused_full_ms,
         fused_coop_cpu_ms,
@@ -230,6 +248,10 @@ fn json_report(mine: &[[Timings; 2]], peers: &[PeerRuns]) -> serde_json::Value {
                 "speedup_full_vs_unbatched": t.unbatched_full_ms / t.fused_full_ms,
                 "memory_full_ms": t.memory_full_ms,
                 "memory_vs_reference_full": t.memory_full_ms / t.fused_full_ms,
+                "products": t.products,
+                "products_gflop": t.products_gflop,
+                "products_alone_ms": t.products_ms,
+                "full_over_products_alone": t.fused_full_ms / t.products_ms,
                 "peers": peer_rows,
             })
         })
@@ -267,6 +289,17 @@ fn print_table(mine: &[[Timings; 2]], peers: &[PeerRuns]) {
             t.memory_full_ms,
             t.threads,
             t.memory_full_ms / t.fused_full_ms
+        );
+    }
+    for t in last {
+        println!(
+            "floor: the full update's {} matrix products alone ({:.2} GFLOP), all independent tasks, take {:.1} ms at {} thread(s) ({:.0} GFLOP/s); the update takes {:.2}x that",
+            t.products,
+            t.products_gflop,
+            t.products_ms,
+            t.threads,
+            t.products_gflop / t.products_ms * 1e3,
+            t.fused_full_ms / t.products_ms
         );
     }
     if peers.is_empty() {

@@ -29,7 +29,7 @@ pub mod buffer;
 pub mod config;
 pub mod critic;
 pub mod init;
-mod kernels;
+pub(crate) mod kernels;
 mod layout;
 mod packed;
 pub mod policy;

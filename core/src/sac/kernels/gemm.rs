@@ -103,6 +103,8 @@ pub fn matmul_new(lhs: &[f32], l: View, rhs: &[f32], r: View) -> Vec<f32> {
 #[allow(unsafe_code)]
 unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: View, read_dst: bool) {
     let signed = |x: usize| x as isize;
+    #[cfg(feature = "bench")]
+    recording::note(d.rows, l.cols, d.cols);
     // SAFETY: the caller's contract above is gemm's own.
     unsafe {
         gemm::gemm(
@@ -126,6 +128,33 @@ unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: 
             false,
             gemm::Parallelism::None,
         );
+    }
+}
+
+/// The shape `(m, k, n)` of every product gemm runs while a recording is on (`bench` feature
+/// only): [`crate::workload::UpdateProducts`] records one update's products to time them alone.
+/// Process-wide, so a recording sees the products of every thread, including other work's.
+#[cfg(feature = "bench")]
+pub(crate) mod recording {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    static ON: AtomicBool = AtomicBool::new(false);
+    static SHAPES: Mutex<Vec<(usize, usize, usize)>> = Mutex::new(Vec::new());
+
+    /// Runs `f` and returns its result with the shapes of the products run meanwhile.
+    pub(crate) fn shapes_of<R>(f: impl FnOnce() -> R) -> (R, Vec<(usize, usize, usize)>) {
+        super::super::tasks::lock(&SHAPES).clear();
+        ON.store(true, Ordering::SeqCst);
+        let out = f();
+        ON.store(false, Ordering::SeqCst);
+        (out, std::mem::take(&mut *super::super::tasks::lock(&SHAPES)))
+    }
+
+    pub(super) fn note(m: usize, k: usize, n: usize) {
+        if ON.load(Ordering::Relaxed) {
+            super::super::tasks::lock(&SHAPES).push((m, k, n));
+        }
     }
 }
 

@@ -13,5 +13,7 @@ mod tasks;
 
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
 pub(crate) use encoder::encoder;
+#[cfg(feature = "bench")]
+pub(crate) use gemm::{View, matmul_new, recording};
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
 pub(crate) use tasks::{cpu_f32, for_each_task, lock};
