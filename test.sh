@@ -45,7 +45,7 @@ scripts/test-python.sh
 step "browser tests in headless Chromium (the page, clicked)"
 scripts/test-browser.sh
 
-step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time limit)"
+step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time-limit warning)"
 scripts/test-slurm.sh
 
 echo

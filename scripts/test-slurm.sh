@@ -101,6 +101,8 @@ if [ "${1:-}" = "--shell" ]; then
   exit 0
 fi
 
-cargo build --release -p adversar-cli --locked
+# The workspace's test build, as test.sh and test-browser.sh build it, so nothing compiles again: a
+# release build of the CLI alone resolves other features and recompiled candle, four minutes on
+# two cores for tests that time nothing.
 ADVERSAR_SLURM_TEST_DIR="$PWD/target/slurm-test" \
-  cargo test --release -p adversar-cli --locked --test slurm -- --ignored --test-threads 1 --nocapture
+  cargo test --workspace --locked --test slurm -- --ignored --test-threads 1 --nocapture

@@ -1,7 +1,7 @@
 //! `adversar reproduce --slurm` on a real Slurm cluster (`scripts/test-slurm.sh` starts a one-node
 //! one and runs these): the tiny pipeline gives the local run's results, and so do small plans
-//! whose case IV task is cancelled while it trains and resubmitted, or hits its time limit,
-//! checkpoints and requeues itself. Ignored by `cargo test` alone, which has no cluster.
+//! whose case IV task is cancelled while it trains and resubmitted, or is warned of its time
+//! limit, checkpoints and requeues itself. Ignored by `cargo test` alone, which has no cluster.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -177,17 +177,29 @@ fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
 
 #[test]
 #[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
-fn a_task_at_its_time_limit_checkpoints_requeues_and_finishes_the_same() {
-    // Case IV alone, long enough (about 100 s on one idle thread) that a two-minute limit, warned 30 s
-    // before it (so 60-90 s in: Slurm looks every 30 s), cuts its training.
+fn a_task_warned_of_its_time_limit_checkpoints_requeues_and_finishes_the_same() {
+    // Slurm sends the warning itself (`--signal=B:USR1@lead`, which the script's unit tests
+    // check) at a moment its 30 s polling decides; waiting for it made the task run out its limit
+    // again and again on a slow machine, each cut costing minutes. Here the test sends that same
+    // signal to the batch shell once training runs, so the cut comes exactly once.
     let plan =
-        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "45000", "--cap", "500", "--quiet"];
+        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "20000", "--cap", "500", "--quiet"];
     let out = fresh("time-limit");
-    submit(&[&plan[..], &["--slurm", "--time", "2"]].concat(), &out);
+    let printed = submit(&[&plan[..], &["--slurm", "--time", "30"]].concat(), &out);
+    let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap().to_owned();
+    // Task 1 is case IV's piece: warn it once its training has started.
+    let task = format!("{job}_1");
+    let metrics = out.join("runs/case_iv_seed_0/metrics.jsonl");
+    let start = Instant::now();
+    while !(queue().contains(&format!("{task} RUNNING")) && metrics.is_file()) {
+        assert!(start.elapsed() < Duration::from_secs(300), "{task} never trained: {:?}", queue());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let warn = Command::new("scancel").args(["--batch", "--signal=USR1", &task]).status().unwrap();
+    assert!(warn.success());
     let here = fresh("time-limit-local");
-    let local = adversar(&plan, &here);
-    assert!(local.status.success());
-    wait_for_queue(&out, Duration::from_secs(900));
+    assert!(adversar(&plan, &here).status.success());
+    wait_for_queue(&out, Duration::from_secs(600));
     let logs: String = std::fs::read_dir(out.join("slurm/logs"))
         .unwrap()
         .map(|l| std::fs::read_to_string(l.unwrap().path()).unwrap_or_default())
