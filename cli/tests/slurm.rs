@@ -101,6 +101,19 @@ fn wait_for_queue(out: &Path, limit: Duration) {
 }
 
 /// The submission's status and every log, for a failure's message.
+/// Case IV's piece (task 1 of the pieces job `printed` names) once it runs and has begun to train.
+fn case_iv_training(printed: &str, out: &Path) -> String {
+    let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap();
+    let task = format!("{job}_1");
+    let metrics = out.join("runs/case_iv_seed_0/metrics.jsonl");
+    let start = Instant::now();
+    while !(queue().contains(&format!("{task} RUNNING")) && metrics.is_file()) {
+        assert!(start.elapsed() < Duration::from_secs(300), "{task} never trained: {:?}", queue());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    task
+}
+
 fn dump(out: &Path) {
     adversar(&["reproduce", "--status"], out);
     for log in std::fs::read_dir(out.join("slurm/logs")).unwrap() {
@@ -150,21 +163,13 @@ fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
     assert!(adversar(&plan, &here).status.success());
     let out = fresh("cancelled");
     let printed = submit(&[&plan[..], &["--slurm"]].concat(), &out);
-    let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap().to_owned();
-    // Task 1 is case IV's piece: cancel it once its training has started.
-    let task = format!("{job}_1");
-    let metrics = out.join("runs/case_iv_seed_0/metrics.jsonl");
-    let start = Instant::now();
-    while !(queue().contains(&format!("{task} RUNNING")) && metrics.is_file()) {
-        assert!(start.elapsed() < Duration::from_secs(300), "{task} never trained: {:?}", queue());
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let task = case_iv_training(&printed, &out);
     assert!(Command::new("scancel").arg(&task).status().unwrap().success());
     wait_for_queue(&out, Duration::from_secs(600));
     assert!(!out.join("runs/case_iv_seed_0/eval.json").is_file(), "case IV finished before it was cancelled");
     let status = text(&adversar(&["reproduce", "--status"], &out).stdout);
     let line = status.lines().find(|l| l.starts_with("case_iv_seed_0 ")).unwrap();
-    assert!(line.contains("failed") && line.contains(&format!("pieces_{job}_1.log")), "{status}");
+    assert!(line.contains("failed") && line.contains(&format!("pieces_{task}.log")), "{status}");
     assert!(line.contains("Slurm: CANCELLED"), "how it ended, from scontrol: {status}");
     assert!(status.contains("resubmit what is missing"), "{status}");
 
@@ -186,15 +191,7 @@ fn a_task_warned_of_its_time_limit_checkpoints_requeues_and_finishes_the_same() 
         ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "20000", "--cap", "500", "--quiet"];
     let out = fresh("time-limit");
     let printed = submit(&[&plan[..], &["--slurm", "--time", "30"]].concat(), &out);
-    let job = printed.split("submitted pieces as job ").nth(1).unwrap().split(':').next().unwrap().to_owned();
-    // Task 1 is case IV's piece: warn it once its training has started.
-    let task = format!("{job}_1");
-    let metrics = out.join("runs/case_iv_seed_0/metrics.jsonl");
-    let start = Instant::now();
-    while !(queue().contains(&format!("{task} RUNNING")) && metrics.is_file()) {
-        assert!(start.elapsed() < Duration::from_secs(300), "{task} never trained: {:?}", queue());
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let task = case_iv_training(&printed, &out);
     let warn = Command::new("scancel").args(["--batch", "--signal=USR1", &task]).status().unwrap();
     assert!(warn.success());
     let here = fresh("time-limit-local");

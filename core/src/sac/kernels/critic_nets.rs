@@ -234,15 +234,10 @@ impl CustomOp3 for CriticNets {
 
 #[cfg(test)]
 mod tests {
-    use candle_core::{Device, Var};
+    use candle_core::Device;
 
+    use super::super::test_var as var;
     use super::*;
-
-    fn var(shape: &[usize], seed: f32) -> Var {
-        let n: usize = shape.iter().product();
-        let v: Vec<f32> = (0..n).map(|i| ((i as f32 + seed) * 0.37).sin()).collect();
-        Var::from_tensor(&Tensor::from_vec(v, shape, &Device::Cpu).unwrap()).unwrap()
-    }
 
     /// The same nets from candle's own ops: broadcast, one-hot matmul, add, ReLU, batched output.
     fn reference(enc: &Tensor, ws: &Tensor, w1: &Tensor, w2: &Tensor, rows: &ActiveRows) -> Tensor {

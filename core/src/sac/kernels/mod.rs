@@ -17,3 +17,12 @@ pub(crate) use encoder::encoder;
 pub(crate) use gemm::{View, matmul_new, recording};
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
 pub(crate) use tasks::{cpu_f32, for_each_task, lock};
+
+/// A variable of `shape` holding a fixed smooth pattern (`sin` of the index, shifted by `seed`),
+/// for the kernels' tests.
+#[cfg(test)]
+fn test_var(shape: &[usize], seed: f32) -> candle_core::Var {
+    let n: usize = shape.iter().product();
+    let v: Vec<f32> = (0..n).map(|i| ((i as f32 + seed) * 0.37).sin()).collect();
+    candle_core::Var::from_tensor(&candle_core::Tensor::from_vec(v, shape, &candle_core::Device::Cpu).unwrap()).unwrap()
+}
