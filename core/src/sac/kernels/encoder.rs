@@ -12,8 +12,8 @@ use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, matmul_new};
-use super::tasks::{cpu_f32, for_each_task, into_inner, lock, read_f32};
+use super::gemm::{View, matmul, matmul_new};
+use super::tasks::{cpu_f32, for_each_task, lock, read_f32};
 use crate::Result;
 
 /// Rows of the batch per task of the forward product.
@@ -71,17 +71,17 @@ impl CustomOp3 for Encoder {
         let mut weight = Vec::with_capacity(s1 * c);
         weight.extend_from_slice(&w);
         weight.extend_from_slice(&bias);
-        let blocks: Vec<Mutex<Vec<f32>>> = (0..rows.div_ceil(ROWS)).map(|_| Mutex::new(Vec::new())).collect();
+        // Each task writes its own rows of the output in place.
+        let mut out = vec![0.0f32; rows * c];
+        let blocks: Vec<Mutex<&mut [f32]>> = out.chunks_mut(ROWS * c).map(Mutex::new).collect();
         for_each_task(blocks.len(), |i| {
-            let (start, n) = (i * ROWS, ROWS.min(rows - i * ROWS));
-            let mut out = matmul_new(&inputs, View::dense(start * s1, n, s1), &weight, View::dense(0, s1, c));
-            out.iter_mut().for_each(|x| *x = x.max(0.0));
-            *lock(&blocks[i]) = out;
+            let mut dst = lock(&blocks[i]);
+            let n = dst.len() / c;
+            let lhs = View::dense(i * ROWS * s1, n, s1);
+            matmul(&mut dst, View::dense(0, n, c), &inputs, lhs, &weight, View::dense(0, s1, c), false);
+            dst.iter_mut().for_each(|x| *x = x.max(0.0));
         });
-        let mut out = Vec::with_capacity(rows * c);
-        for block in blocks {
-            out.extend_from_slice(&into_inner(block));
-        }
+        drop(blocks);
         *lock(&self.inputs) = inputs;
         Ok((CpuStorage::F32(out), Shape::from((rows, c))))
     }

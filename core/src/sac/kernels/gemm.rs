@@ -139,21 +139,23 @@ pub(crate) mod recording {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicBool, Ordering};
 
+    use super::super::tasks::lock;
+
     static ON: AtomicBool = AtomicBool::new(false);
     static SHAPES: Mutex<Vec<(usize, usize, usize)>> = Mutex::new(Vec::new());
 
     /// Runs `f` and returns its result with the shapes of the products run meanwhile.
     pub(crate) fn shapes_of<R>(f: impl FnOnce() -> R) -> (R, Vec<(usize, usize, usize)>) {
-        super::super::tasks::lock(&SHAPES).clear();
+        lock(&SHAPES).clear();
         ON.store(true, Ordering::SeqCst);
         let out = f();
         ON.store(false, Ordering::SeqCst);
-        (out, std::mem::take(&mut *super::super::tasks::lock(&SHAPES)))
+        (out, std::mem::take(&mut *lock(&SHAPES)))
     }
 
     pub(super) fn note(m: usize, k: usize, n: usize) {
         if ON.load(Ordering::Relaxed) {
-            super::super::tasks::lock(&SHAPES).push((m, k, n));
+            lock(&SHAPES).push((m, k, n));
         }
     }
 }
