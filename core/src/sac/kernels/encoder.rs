@@ -1,5 +1,6 @@
 //! The critic's shared state encoder `relu(state @ W + b)` as one candle custom op whose
-//! backward computes only the weights' gradient, its products in row blocks on the task pool.
+//! backward computes only the weights' gradient: the forward in blocks of samples, the gradient
+//! in blocks of units, as tasks on the pool.
 //!
 //! Through candle's graph the encoder was a matmul, a ReLU and a gradient scale: the matmul's
 //! backward also multiplies out the state's gradient (`grad @ W^T`, a product as large as the
@@ -12,12 +13,14 @@ use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, matmul, matmul_new};
-use super::tasks::{cpu_f32, for_each_task, lock, read_f32};
+use super::gemm::{View, fresh_blocks, matmul_new};
+use super::tasks::{block_lens, block_rows, blocks_per_item, cpu_f32, for_each_task, into_inner, lock, read_f32};
 use crate::Result;
 
-/// Rows of the batch per task of the forward product.
-const ROWS: usize = 128;
+/// Rows of the batch per task: the batch cut as one item ([`blocks_per_item`]).
+fn block_of(rows: usize) -> usize {
+    rows.div_ceil(blocks_per_item(1, rows)).max(1)
+}
 
 /// `relu([state, 1] @ [w; b])` for `state [B, S]`, `w [S, C]`, `b [1, C]`; the gradient reaching
 /// `w` and `b` is scaled by `grad_scale` (the reference divides the shared encoder's gradient
@@ -63,25 +66,19 @@ impl CustomOp3 for Encoder {
         let (state, w, bias) =
             (read_f32(s1, l1, self.name())?, read_f32(s2, l2, self.name())?, read_f32(s3, l3, self.name())?);
         let s1 = s + 1;
-        let mut inputs = Vec::with_capacity(rows * s1);
-        for row in state.chunks_exact(s) {
-            inputs.extend_from_slice(row);
-            inputs.push(1.0);
-        }
         let mut weight = Vec::with_capacity(s1 * c);
         weight.extend_from_slice(&w);
         weight.extend_from_slice(&bias);
-        // Each task writes its own rows of the output in place.
-        let mut out = vec![0.0f32; rows * c];
-        let blocks: Vec<Mutex<&mut [f32]>> = out.chunks_mut(ROWS * c).map(Mutex::new).collect();
-        for_each_task(blocks.len(), |i| {
-            let mut dst = lock(&blocks[i]);
-            let n = dst.len() / c;
-            let lhs = View::dense(i * ROWS * s1, n, s1);
-            matmul(&mut dst, View::dense(0, n, c), &inputs, lhs, &weight, View::dense(0, s1, c), false);
-            dst.iter_mut().for_each(|x| *x = x.max(0.0));
+        let per = block_of(rows);
+        let inputs = fresh_blocks(&block_lens(rows, per, s1), |i, block| {
+            let rows = state[i * per * s..].chunks_exact(s).take(per);
+            block.collect(rows.flat_map(|row| row.iter().copied().chain([1.0])));
         });
-        drop(blocks);
+        let out = fresh_blocks(&block_lens(rows, per, c), |i, block| {
+            let lhs = View::dense(i * per * s1, block_rows(rows, per, i), s1);
+            let out = block.product(&inputs, lhs, &weight, View::dense(0, s1, c));
+            out.iter_mut().for_each(|x| *x = x.max(0.0));
+        });
         *lock(&self.inputs) = inputs;
         Ok((CpuStorage::F32(out), Shape::from((rows, c))))
     }
@@ -104,12 +101,30 @@ impl CustomOp3 for Encoder {
         let (g, y) = (cpu_f32(&gs, gl)?, cpu_f32(&ys, yl)?);
         // As the graph computed it: the gradient scaled (`g * s + 0`), then ReLU's mask.
         let scale = self.grad_scale as f32;
-        let g_pre: Vec<f32> = if self.grad_scale == 1.0 {
-            g.iter().zip(y.iter()).map(|(&g, &y)| if y > 0.0 { g } else { 0.0 }).collect()
-        } else {
-            g.iter().zip(y.iter()).map(|(&g, &y)| if y > 0.0 { g * scale + 0.0 } else { 0.0 }).collect()
-        };
-        let mut g_w = matmul_new(&inputs, View::dense(0, rows, s + 1).t(), &g_pre, View::dense(0, rows, c));
+        let per = block_of(rows);
+        let g_pre = fresh_blocks(&block_lens(rows, per, c), |i, block| {
+            let (g, y) = (&g[i * per * c..][..block_rows(rows, per, i) * c], &y[i * per * c..]);
+            if self.grad_scale == 1.0 {
+                block.collect(g.iter().zip(y).map(|(&g, &y)| if y > 0.0 { g } else { 0.0 }));
+            } else {
+                block.collect(g.iter().zip(y).map(|(&g, &y)| if y > 0.0 { g * scale + 0.0 } else { 0.0 }));
+            }
+        });
+        // `[S + 1, C]` in blocks of its columns: the inner dimension, the batch, stays whole.
+        let (units, s1) = (c.div_ceil(blocks_per_item(1, rows)).max(1), s + 1);
+        let parts: Vec<Mutex<Vec<f32>>> = (0..c.div_ceil(units)).map(|_| Mutex::new(Vec::new())).collect();
+        for_each_task(parts.len(), |j| {
+            let these = View { offset: j * units, rows, cols: block_rows(c, units, j), rs: c, cs: 1 };
+            *lock(&parts[j]) = matmul_new(&inputs, View::dense(0, rows, s1).t(), &g_pre, these);
+        });
+        let parts: Vec<Vec<f32>> = parts.into_iter().map(into_inner).collect();
+        let mut g_w = Vec::with_capacity(s1 * c);
+        for row in 0..s1 {
+            for (j, part) in parts.iter().enumerate() {
+                let uw = block_rows(c, units, j);
+                g_w.extend_from_slice(&part[row * uw..][..uw]);
+            }
+        }
         let g_b = g_w.split_off(s * c);
         let dev = state.device();
         Ok((None, Some(Tensor::from_vec(g_w, (s, c), dev)?), Some(Tensor::from_vec(g_b, (1, c), dev)?)))

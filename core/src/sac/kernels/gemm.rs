@@ -4,6 +4,18 @@
 //! an existing one or write into a strided block of a larger matrix; the critic's hand-written
 //! backward ([`super::critic_nets`]) needs all three. `gemm` is the kernel candle itself calls on
 //! the CPU (and in wasm), so the arithmetic is the same; only this thin checked wrapper is ours.
+//!
+//! [`fresh_blocks`] builds a new buffer from blocks written by separate tasks, none zero-filled
+//! first. The kernels cut a product along its rows or columns, never along its inner dimension,
+//! and only by the shapes, never by the thread count: so a run is the same on any number of
+//! threads. At the paper's sizes a cut product is also the whole one bit for bit; for small
+//! blocks gemm may take a dot-product kernel whose rounding differs in the last bit.
+
+use std::mem::MaybeUninit;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::tasks::{for_each_task, lock};
 
 /// A row-major-or-strided view of an `rows x cols` matrix inside a slice: element `(i, j)` is at
 /// `offset + i * rs + j * cs`.
@@ -89,6 +101,103 @@ pub fn matmul_new(lhs: &[f32], l: View, rhs: &[f32], r: View) -> Vec<f32> {
     unsafe {
         gemm_at(out.as_mut_ptr(), View::dense(0, rows, cols), lhs, l, rhs, r, false);
         out.set_len(rows * cols);
+    }
+    out
+}
+
+/// One task's block of a buffer that [`fresh_blocks`] builds, not yet written: its only ways
+/// out are [`Fresh::product`], which writes every element with gemm, and [`Fresh::zeroed`].
+pub struct Fresh<'a> {
+    block: &'a mut [MaybeUninit<f32>],
+    written: &'a AtomicBool,
+}
+
+impl<'a> Fresh<'a> {
+    /// `lhs @ rhs` written densely over the whole block, which must hold exactly its
+    /// `l.rows x r.cols` elements; the written block is returned.
+    ///
+    /// # Panics
+    /// As [`matmul`], and when the product's size is not the block's.
+    pub fn product(self, lhs: &[f32], l: View, rhs: &[f32], r: View) -> &'a mut [f32] {
+        assert!(l.cols == r.rows, "gemm shapes do not chain");
+        assert!(l.fits(lhs.len()) && r.fits(rhs.len()), "gemm view outside its slice");
+        assert_eq!(l.rows * r.cols, self.block.len(), "a fresh block is not the product's size");
+        if l.cols == 0 {
+            return self.zeroed();
+        }
+        let d = View::dense(0, l.rows, r.cols);
+        #[allow(unsafe_code)]
+        // SAFETY: the asserts keep every input element gemm reads inside its slice; the block
+        // holds exactly `rows * cols` elements, which gemm writes densely, each once and none
+        // read (`read_dst` off, the inner dimension not empty); so afterwards every element of
+        // the block is initialised and may be seen as `f32`.
+        unsafe {
+            gemm_at(self.block.as_mut_ptr().cast(), d, lhs, l, rhs, r, false);
+            self.written.store(true, Ordering::Relaxed);
+            &mut *(std::ptr::from_mut(self.block) as *mut [f32])
+        }
+    }
+
+    /// The block holding `values`, which must be exactly as many as its elements.
+    ///
+    /// # Panics
+    /// When `values` has fewer or more elements than the block.
+    pub fn collect(self, values: impl IntoIterator<Item = f32>) -> &'a mut [f32] {
+        let mut values = values.into_iter();
+        for slot in self.block.iter_mut() {
+            slot.write(values.next().expect("fewer values than a fresh block's elements"));
+        }
+        assert!(values.next().is_none(), "more values than a fresh block's elements");
+        self.written.store(true, Ordering::Relaxed);
+        #[allow(unsafe_code)]
+        // SAFETY: every element was just written.
+        unsafe {
+            &mut *(std::ptr::from_mut(self.block) as *mut [f32])
+        }
+    }
+
+    /// The block filled with zeros.
+    pub fn zeroed(self) -> &'a mut [f32] {
+        self.written.store(true, Ordering::Relaxed);
+        self.block.fill(MaybeUninit::new(0.0));
+        #[allow(unsafe_code)]
+        // SAFETY: every element was just written.
+        unsafe {
+            &mut *(std::ptr::from_mut(self.block) as *mut [f32])
+        }
+    }
+}
+
+/// A new buffer of consecutive blocks of `lens` elements, block `i` written by the task
+/// `fill(i, block)` on the pool. No element is zero-filled first: each block starts as a
+/// [`Fresh`], which only a product or an explicit fill turns into numbers.
+///
+/// # Panics
+/// When a task returns without writing its block (a bug in the caller).
+pub fn fresh_blocks(lens: &[usize], fill: impl Fn(usize, Fresh<'_>) + Sync) -> Vec<f32> {
+    let total: usize = lens.iter().sum();
+    let mut out: Vec<f32> = Vec::with_capacity(total);
+    let written: Vec<AtomicBool> = lens.iter().map(|_| AtomicBool::new(false)).collect();
+    {
+        let mut rest = &mut out.spare_capacity_mut()[..total];
+        let mut blocks = Vec::with_capacity(lens.len());
+        for (&len, written) in lens.iter().zip(&written) {
+            let (block, tail) = rest.split_at_mut(len);
+            blocks.push(Mutex::new(Some(Fresh { block, written })));
+            rest = tail;
+        }
+        for_each_task(blocks.len(), |i| {
+            if let Some(block) = lock(&blocks[i]).take() {
+                fill(i, block);
+            }
+        });
+    }
+    assert!(written.iter().all(|w| w.load(Ordering::Relaxed)), "a task left its fresh block unwritten");
+    #[allow(unsafe_code)]
+    // SAFETY: the blocks tile the first `total` elements of the capacity, and every block was
+    // written (each `Fresh` sets its flag only once its whole block is initialised).
+    unsafe {
+        out.set_len(total);
     }
     out
 }
@@ -216,6 +325,37 @@ mod tests {
         );
         // An empty inner dimension gives zeros.
         assert_eq!(matmul_new(&a, View::dense(0, 2, 0), &b, View::dense(0, 0, 3)), vec![0.0; 6]);
+    }
+
+    #[test]
+    fn a_product_written_in_row_blocks_is_the_whole_product_bit_for_bit() {
+        use super::super::tasks::{block_lens, block_rows};
+        let a: Vec<f32> = (0..37 * 11).map(|x| (x as f32 * 0.37).sin()).collect();
+        let b: Vec<f32> = (0..11 * 9).map(|x| (x as f32 * 0.11).cos()).collect();
+        let whole = matmul_new(&a, View::dense(0, 37, 11), &b, View::dense(0, 11, 9));
+        let cut = fresh_blocks(&block_lens(37, 5, 9), |i, block| {
+            block.product(&a, View::dense(i * 5 * 11, block_rows(37, 5, i), 11), &b, View::dense(0, 11, 9));
+        });
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&cut), bits(&whole));
+        let filled = fresh_blocks(&[2, 3], |i, block| {
+            if i == 0 {
+                block.zeroed();
+            } else {
+                block.collect([1.0, 2.0, 3.0]);
+            }
+        });
+        assert_eq!(filled, [0.0, 0.0, 1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "unwritten")]
+    fn a_fresh_block_left_unwritten_is_refused() {
+        fresh_blocks(&[2, 3], |i, block| {
+            if i == 0 {
+                block.zeroed();
+            }
+        });
     }
 
     #[test]

@@ -1,18 +1,20 @@
 //! Every agent's policy (trunk, then one hidden layer and one output layer per head) as one candle
-//! custom op with a hand-written backward, one task per agent on candle's CPU worker pool.
+//! custom op with a hand-written backward, its work as tasks on candle's CPU worker pool.
 //!
 //! From candle's own ops the policy was a dozen graph nodes per call (matmuls, broadcast bias
 //! adds, ReLUs, the trunk's gradient scaling, a transposed copy of the heads' activations), each
-//! with its zero-filled gradient buffer and add in the backward. Here the layers are gemm calls
-//! per agent, the activations are kept from the forward pass, and each task writes only its own
-//! agent's outputs, so the result does not depend on the thread count.
+//! with its zero-filled gradient buffer and add in the backward. Here the layers are gemm calls,
+//! the activations are kept from the forward pass, and an agent is cut into blocks of samples
+//! (its weight gradients into blocks of trunk units) when there are few agents, as a lone
+//! adversary is. Each task writes only its own block and no product is cut along its inner
+//! dimension, so the result does not depend on the thread count or on the cut.
 
 use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, matmul, matmul_new};
-use super::tasks::{cpu_f32, for_each_task, into_inner, lock, read_f32};
+use super::gemm::{View, fresh_blocks, matmul, matmul_new};
+use super::tasks::{block_lens, block_rows, blocks_per_item, cpu_f32, for_each_task, into_inner, lock, read_f32};
 use crate::Result;
 
 /// The policy's sizes: `T` agents, `H` heads, observation `O`, trunk width `W`, head width `P`,
@@ -48,7 +50,7 @@ pub fn policy_nets(obs: &Tensor, trunk: &Tensor, hidden: &Tensor, out: &Tensor, 
         });
     }
     let obs = obs.flatten_all()?.to_vec1::<f32>()?;
-    let op = PolicyNets { dims, b, obs, acts: Mutex::new(Vec::new()) };
+    let op = PolicyNets { dims, b, obs, acts: Mutex::new(None) };
     Ok(trunk.apply_op3(hidden, out, op)?)
 }
 
@@ -56,11 +58,62 @@ struct PolicyNets {
     dims: PolicyDims,
     b: usize,
     obs: Vec<f32>,
-    /// Per agent, the trunk `[B, W]` and hidden `[B, H P]` activations of the forward pass.
-    acts: Mutex<Vec<(Vec<f32>, Vec<f32>)>>,
+    /// The trunk `[T, B, W]` and hidden `[T, B, H P]` activations of the forward pass.
+    acts: Mutex<Option<(Vec<f32>, Vec<f32>)>>,
+}
+
+/// How a pass cuts its work: an agent is one task when there are enough agents, else blocks
+/// of `rows` samples (and of `units` trunk units for the weights' gradients).
+#[derive(Clone, Copy)]
+struct Cut {
+    t: usize,
+    b: usize,
+    rows: usize,
+    units: usize,
+}
+
+impl Cut {
+    fn per_agent(self) -> usize {
+        self.b.div_ceil(self.rows)
+    }
+
+    fn tasks(self) -> usize {
+        self.t * self.per_agent()
+    }
+
+    /// Task `i`'s agent, first sample and number of samples.
+    fn block(self, i: usize) -> (usize, usize, usize) {
+        let (t, rb) = (i / self.per_agent(), i % self.per_agent());
+        (t, rb * self.rows, block_rows(self.b, self.rows, rb))
+    }
+
+    /// The element counts of a `[T, B, cols]` buffer in the tasks' blocks.
+    fn lens(self, cols: usize) -> Vec<usize> {
+        (0..self.t).flat_map(|_| block_lens(self.b, self.rows, cols)).collect()
+    }
+}
+
+/// One task's share of the weights' gradients: one agent's block of `uw` trunk units.
+#[derive(Default)]
+struct WeightGrads {
+    /// `[O, uw]`: the trunk weight's columns of these units.
+    wt: Vec<f32>,
+    /// `[uw]`: the trunk bias of these units.
+    bt: Vec<f32>,
+    /// `[uw, H P]`: the hidden weight's rows of these units.
+    wh: Vec<f32>,
+    /// `[H P]`: the hidden bias (the agent's first block only).
+    bh: Vec<f32>,
+    /// `[H, P + 1, A]`: every head's output layer (the agent's first block only).
+    wo: Vec<f32>,
 }
 
 impl PolicyNets {
+    fn cut(&self) -> Cut {
+        let per = blocks_per_item(self.dims.t, self.b);
+        Cut { t: self.dims.t, b: self.b, rows: self.b.div_ceil(per).max(1), units: self.dims.w.div_ceil(per).max(1) }
+    }
+
     fn check(&self, trunk: &Shape, hidden: &Shape, out: &Shape) -> candle_core::Result<()> {
         let d = self.dims;
         let want: [(&Shape, [usize; 3], &str); 3] = [
@@ -113,29 +166,42 @@ impl CustomOp3 for PolicyNets {
         self.check(l1.shape(), l2.shape(), l3.shape())?;
         let (wt, wh, wo) =
             (read_f32(s1, l1, self.name())?, read_f32(s2, l2, self.name())?, read_f32(s3, l3, self.name())?);
-        let (d, b) = (self.dims, self.b);
+        let (d, b, cut) = (self.dims, self.b, self.cut());
         let hp = d.h * d.p;
-        let mut logits = vec![0.0f32; d.t * d.h * b * d.a];
-        let blocks: Vec<Mutex<_>> =
-            logits.chunks_mut(d.h * b * d.a).map(|logits| Mutex::new((logits, (Vec::new(), Vec::new())))).collect();
-        for_each_task(d.t, |t| {
-            let mut block = lock(&blocks[t]);
-            let (logits, (x, y)) = &mut *block;
+        // Trunk: x = relu(obs W_t + b), `[T, B, W]`, per (agent, block of rows).
+        let x = fresh_blocks(&cut.lens(d.w), |i, block| {
+            let (t, first, n) = cut.block(i);
             let wt_at = t * (d.o + 1) * d.w;
-            *x = matmul_new(&self.obs, View::dense(t * b * d.o, b, d.o), &wt, View::dense(wt_at, d.o, d.w));
+            let obs = View::dense((t * b + first) * d.o, n, d.o);
+            let x = block.product(&self.obs, obs, &wt, View::dense(wt_at, d.o, d.w));
             add_bias(x, d.w, &wt[wt_at + d.o * d.w..][..d.w], true);
+        });
+        // Heads: y = relu(x W_h + b), `[T, B, H P]`, and from it each head's logits, which go
+        // into place once every block is done.
+        let parts: Vec<Mutex<Vec<f32>>> = (0..cut.tasks()).map(|_| Mutex::new(Vec::new())).collect();
+        let y = fresh_blocks(&cut.lens(hp), |i, block| {
+            let (t, first, n) = cut.block(i);
             let wh_at = t * (d.w + 1) * hp;
-            *y = matmul_new(x, View::dense(0, b, d.w), &wh, View::dense(wh_at, d.w, hp));
+            let y = block.product(&x, View::dense((t * b + first) * d.w, n, d.w), &wh, View::dense(wh_at, d.w, hp));
             add_bias(y, hp, &wh[wh_at + d.w * hp..][..hp], true);
+            let mut logits = vec![0.0f32; d.h * n * d.a];
             for k in 0..d.h {
                 let wo_at = (t * d.h + k) * (d.p + 1) * d.a;
-                let y_k = View { offset: k * d.p, rows: b, cols: d.p, rs: hp, cs: 1 };
-                let dst = View::dense(k * b * d.a, b, d.a);
-                matmul(logits, dst, y, y_k, &wo, View::dense(wo_at, d.p, d.a), false);
-                add_bias(&mut logits[k * b * d.a..][..b * d.a], d.a, &wo[wo_at + d.p * d.a..][..d.a], false);
+                let y_k = View { offset: k * d.p, rows: n, cols: d.p, rs: hp, cs: 1 };
+                let dst = View::dense(k * n * d.a, n, d.a);
+                matmul(&mut logits, dst, y, y_k, &wo, View::dense(wo_at, d.p, d.a), false);
+                add_bias(&mut logits[k * n * d.a..][..n * d.a], d.a, &wo[wo_at + d.p * d.a..][..d.a], false);
             }
+            *lock(&parts[i]) = logits;
         });
-        *lock(&self.acts) = blocks.into_iter().map(|block| into_inner(block).1).collect();
+        let mut logits = vec![0.0f32; d.t * d.h * b * d.a];
+        for (i, part) in parts.into_iter().enumerate() {
+            let ((t, first, n), part) = (cut.block(i), into_inner(part));
+            for k in 0..d.h {
+                logits[((t * d.h + k) * b + first) * d.a..][..n * d.a].copy_from_slice(&part[k * n * d.a..][..n * d.a]);
+            }
+        }
+        *lock(&self.acts) = Some((x, y));
         Ok((CpuStorage::F32(logits), Shape::from((d.t, d.h, b, d.a))))
     }
 
@@ -149,52 +215,86 @@ impl CustomOp3 for PolicyNets {
     ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         self.check(trunk.shape(), hidden.shape(), out.shape())?;
         let acts = lock(&self.acts);
-        if acts.len() != self.dims.t {
+        let Some((x, y)) = acts.as_ref() else {
             return Err(candle_core::Error::Msg("policy nets: backward without a forward pass".into()));
-        }
-        let (d, b) = (self.dims, self.b);
+        };
+        let (d, b, cut) = (self.dims, self.b, self.cut());
         let hp = d.h * d.p;
         let (gs, gl) = grad_res.storage_and_layout();
         let (hs, hl) = hidden.storage_and_layout();
         let (os, ol) = out.storage_and_layout();
         let (g, wh, wo) = (cpu_f32(&gs, gl)?, cpu_f32(&hs, hl)?, cpu_f32(&os, ol)?);
-        let mut g_wt = vec![0.0f32; d.t * (d.o + 1) * d.w];
-        let mut g_wh = vec![0.0f32; d.t * (d.w + 1) * hp];
-        let mut g_wo = vec![0.0f32; d.t * d.h * (d.p + 1) * d.a];
-        let parts: Vec<Mutex<_>> = g_wt
-            .chunks_mut((d.o + 1) * d.w)
-            .zip(g_wh.chunks_mut((d.w + 1) * hp))
-            .zip(g_wo.chunks_mut(d.h * (d.p + 1) * d.a))
-            .map(Mutex::new)
-            .collect();
-        for_each_task(d.t, |t| {
-            let mut part = lock(&parts[t]);
-            let ((g_wt, g_wh), g_wo) = &mut *part;
-            let (x, y) = &acts[t];
-            // Output layers, per head: dW = y_k^T g_k, db = column sums; g_y_k = g_k W^T.
-            let mut g_y = vec![0.0f32; b * hp];
+        // Back through the output layers and the heads' ReLU: g_y `[T, B, H P]`, each head's
+        // columns g_k W^T, per (agent, block of rows).
+        let g_y = fresh_blocks(&cut.lens(hp), |i, block| {
+            let (t, first, n) = cut.block(i);
+            let g_y = block.zeroed();
+            for k in 0..d.h {
+                let g_k = View::dense(((t * d.h + k) * b + first) * d.a, n, d.a);
+                let y_k = View { offset: k * d.p, rows: n, cols: d.p, rs: hp, cs: 1 };
+                let wo_k = View::dense((t * d.h + k) * (d.p + 1) * d.a, d.p, d.a);
+                matmul(g_y, y_k, &g, g_k, &wo, wo_k.t(), false);
+            }
+            g_y.iter_mut().zip(&y[(t * b + first) * hp..]).for_each(|(g, &y)| *g = if y <= 0.0 { 0.0 } else { *g });
+        });
+        // Back through the hidden layer, scaled, and the trunk's ReLU: g_x = g_y W^T, `[T, B, W]`.
+        let g_x = fresh_blocks(&cut.lens(d.w), |i, block| {
+            let (t, first, n) = cut.block(i);
+            let wh_t = View::dense(t * (d.w + 1) * hp, d.w, hp).t();
+            let g_x = block.product(&g_y, View::dense((t * b + first) * hp, n, hp), &wh, wh_t);
+            let x = &x[(t * b + first) * d.w..];
+            g_x.iter_mut().zip(x).for_each(|(g, &x)| *g = if x > 0.0 { *g * d.trunk_grad_scale } else { 0.0 });
+        });
+        // The weights' gradients per (agent, block of trunk units), each a sum over the batch.
+        let (units, nj) = (cut.units, d.w.div_ceil(cut.units));
+        let parts: Vec<Mutex<WeightGrads>> = (0..d.t * nj).map(|_| Mutex::new(WeightGrads::default())).collect();
+        for_each_task(d.t * nj, |i| {
+            let (t, j) = (i / nj, i % nj);
+            let mut part = lock(&parts[i]);
+            // These units' columns of `x` and of `g_x`, both `[T, B, W]`.
+            let these =
+                View { offset: t * b * d.w + j * units, rows: b, cols: block_rows(d.w, units, j), rs: d.w, cs: 1 };
+            // Hidden layer: dW = x^T g_y, these units' rows. Trunk: dW = obs^T g_x, these
+            // units' columns, and db their column sums.
+            part.wh = matmul_new(x, these.t(), &g_y, View::dense(t * b * hp, b, hp));
+            part.wt = matmul_new(&self.obs, View::dense(t * b * d.o, b, d.o).t(), &g_x, these);
+            part.bt = vec![0.0f32; these.cols];
+            for row in g_x[these.offset..].chunks(d.w).take(b) {
+                part.bt.iter_mut().zip(row).for_each(|(d, g)| *d += g);
+            }
+            if j > 0 {
+                return;
+            }
+            // Once per agent: the hidden layer's bias, and every head's output layer
+            // (dW = y_k^T g_k, db = column sums).
+            part.bh = vec![0.0f32; hp];
+            add_column_sums(&mut part.bh, &g_y[t * b * hp..][..b * hp], hp);
+            part.wo = vec![0.0f32; d.h * (d.p + 1) * d.a];
             for k in 0..d.h {
                 let g_k = &g[(t * d.h + k) * b * d.a..][..b * d.a];
-                let (g_v, y_k) = (View::dense(0, b, d.a), View { offset: k * d.p, rows: b, cols: d.p, rs: hp, cs: 1 });
+                let y_k = View { offset: t * b * hp + k * d.p, rows: b, cols: d.p, rs: hp, cs: 1 };
                 let at = k * (d.p + 1) * d.a;
-                matmul(g_wo, View::dense(at, d.p, d.a), y, y_k.t(), g_k, g_v, false);
-                add_column_sums(&mut g_wo[at + d.p * d.a..][..d.a], g_k, d.a);
-                let wo_k = View::dense((t * d.h + k) * (d.p + 1) * d.a, d.p, d.a);
-                matmul(&mut g_y, y_k, g_k, g_v, &wo, wo_k.t(), false);
+                matmul(&mut part.wo, View::dense(at, d.p, d.a), y, y_k.t(), g_k, View::dense(0, b, d.a), false);
+                add_column_sums(&mut part.wo[at + d.p * d.a..][..d.a], g_k, d.a);
             }
-            g_y.iter_mut().zip(y).for_each(|(g, &y)| *g = if y <= 0.0 { 0.0 } else { *g });
-            // Hidden layer: dW = x^T g_y, db = column sums; g_x = g_y W^T, scaled, through the ReLU.
-            matmul(g_wh, View::dense(0, d.w, hp), x, View::dense(0, b, d.w).t(), &g_y, View::dense(0, b, hp), false);
-            add_column_sums(&mut g_wh[d.w * hp..], &g_y, hp);
-            let wh_t = View::dense(t * (d.w + 1) * hp, d.w, hp).t();
-            let mut g_x = matmul_new(&g_y, View::dense(0, b, hp), &wh, wh_t);
-            g_x.iter_mut().zip(x).for_each(|(g, &x)| *g = if x > 0.0 { *g * d.trunk_grad_scale } else { 0.0 });
-            // Trunk: dW = obs^T g_x, db = column sums.
-            let obs_t = View::dense(t * b * d.o, b, d.o).t();
-            matmul(g_wt, View::dense(0, d.o, d.w), &self.obs, obs_t, &g_x, View::dense(0, b, d.w), false);
-            add_column_sums(&mut g_wt[d.o * d.w..], &g_x, d.w);
         });
-        drop(parts);
+        let parts: Vec<WeightGrads> = parts.into_iter().map(into_inner).collect();
+        let part = |t: usize, j: usize| &parts[t * nj + j];
+        let (mut g_wt, mut g_wh, mut g_wo) = (Vec::new(), Vec::new(), Vec::new());
+        for t in 0..d.t {
+            for row in 0..d.o {
+                for j in 0..nj {
+                    let uw = block_rows(d.w, units, j);
+                    g_wt.extend_from_slice(&part(t, j).wt[row * uw..][..uw]);
+                }
+            }
+            (0..nj).for_each(|j| g_wt.extend_from_slice(&part(t, j).bt));
+            (0..nj).for_each(|j| g_wh.extend_from_slice(&part(t, j).wh));
+            if let Some(first) = parts.get(t * nj) {
+                g_wh.extend_from_slice(&first.bh);
+                g_wo.extend_from_slice(&first.wo);
+            }
+        }
         let dev = trunk.device();
         Ok((
             Some(Tensor::from_vec(g_wt, (d.t, d.o + 1, d.w), dev)?),
@@ -258,6 +358,47 @@ mod tests {
         for (v, what) in [(&wt, "trunk"), (&wh, "hidden"), (&wo, "out")] {
             let g = |s: &candle_core::backprop::GradStore| flat(s.get(v.as_tensor()).unwrap());
             close(&g(&g_ours), &g(&g_want), what);
+        }
+    }
+
+    #[test]
+    fn a_lone_agent_cut_into_blocks_matches_the_same_agent_among_others() {
+        // Three agents run together are cut into 3 blocks each; one agent alone into 8. Neither
+        // the batch nor the trunk width is a multiple of a block.
+        let d = PolicyDims { t: 3, h: 2, o: 5, w: 20, p: 6, a: 3, trunk_grad_scale: 0.5 };
+        let b = 37;
+        let obs = var(&[d.t, b, d.o], 0.5);
+        let wt = var(&[d.t, d.o + 1, d.w], 1.0);
+        let wh = var(&[d.t, d.w + 1, d.h * d.p], 2.0);
+        let wo = var(&[d.t * d.h, d.p + 1, d.a], 3.0);
+        let weights = var(&[d.t, d.h, b, d.a], 4.0);
+        // Equal up to rounding: at small sizes gemm may take a dot-product kernel for a block.
+        let same = |x: &Tensor, y: &Tensor, what: &str| {
+            let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            let (x, y) = (flat(x), flat(y));
+            assert_eq!(x.len(), y.len(), "{what}");
+            for (i, (x, y)) in x.iter().zip(&y).enumerate() {
+                assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{what}[{i}]: {x} vs {y}");
+            }
+        };
+        let logits = policy_nets(obs.as_tensor(), wt.as_tensor(), wh.as_tensor(), wo.as_tensor(), d).unwrap();
+        let grads = (&logits * weights.as_tensor()).unwrap().sum_all().unwrap().backward().unwrap();
+        let g = |v: &Var| grads.get(v.as_tensor()).unwrap().clone();
+        let one = PolicyDims { t: 1, ..d };
+        for t in 0..d.t {
+            let agent = |v: &Var, at: usize, len: usize| {
+                Var::from_tensor(&v.as_tensor().narrow(0, at, len).unwrap().contiguous().unwrap()).unwrap()
+            };
+            let (wt_t, wh_t, wo_t) = (agent(&wt, t, 1), agent(&wh, t, 1), agent(&wo, t * d.h, d.h));
+            let obs_t = obs.as_tensor().narrow(0, t, 1).unwrap();
+            let logits_t = policy_nets(&obs_t, wt_t.as_tensor(), wh_t.as_tensor(), wo_t.as_tensor(), one).unwrap();
+            same(&logits_t, &logits.narrow(0, t, 1).unwrap(), &format!("agent {t}: logits"));
+            let weights_t = weights.as_tensor().narrow(0, t, 1).unwrap();
+            let grads_t = (&logits_t * weights_t).unwrap().sum_all().unwrap().backward().unwrap();
+            let g_t = |v: &Var| grads_t.get(v.as_tensor()).unwrap().clone();
+            same(&g_t(&wt_t), &g(&wt).narrow(0, t, 1).unwrap(), &format!("agent {t}: trunk"));
+            same(&g_t(&wh_t), &g(&wh).narrow(0, t, 1).unwrap(), &format!("agent {t}: hidden"));
+            same(&g_t(&wo_t), &g(&wo).narrow(0, t * d.h, d.h).unwrap(), &format!("agent {t}: out"));
         }
     }
 

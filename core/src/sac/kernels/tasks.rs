@@ -14,6 +14,33 @@ pub(crate) fn for_each_task(n: usize, f: impl Fn(usize) + Sync) {
     candle_core::utils::barrier_pool().execute_chunked(n, |tasks| tasks.for_each(&f));
 }
 
+/// The fewest tasks a kernel's pass aims for, whatever the thread count: a pass over fewer
+/// independent items (nets, agents) cuts each into blocks of samples. 8 keeps 8 threads busy;
+/// a larger cut of many items only adds per-product overhead.
+const MIN_TASKS: usize = 8;
+
+/// The fewest samples in a block: smaller blocks cost more in per-product overhead than a
+/// second thread gains (a quick-preset batch of 256 is cut in two at most).
+const MIN_ROWS: usize = 128;
+
+/// Into how many blocks to cut each of `items` independent items over a batch of `batch`
+/// samples: enough for [`MIN_TASKS`] tasks, none smaller than [`MIN_ROWS`] samples. It depends on
+/// the shapes alone, never on the thread count, so a run is the same on any number of threads.
+pub(crate) fn blocks_per_item(items: usize, batch: usize) -> usize {
+    MIN_TASKS.div_ceil(items.max(1)).min(batch / MIN_ROWS).max(1)
+}
+
+/// The element counts of `rows` rows of `cols` elements cut into blocks of `block` rows (the
+/// last block shorter), for [`super::gemm::fresh_blocks`].
+pub(crate) fn block_lens(rows: usize, block: usize, cols: usize) -> Vec<usize> {
+    (0..rows.div_ceil(block)).map(|i| block_rows(rows, block, i) * cols).collect()
+}
+
+/// The rows in block `i` of `rows` rows cut into blocks of `block`.
+pub(crate) fn block_rows(rows: usize, block: usize, i: usize) -> usize {
+    (rows - i * block).min(block)
+}
+
 /// Locks a task's own output block (never contended: each block belongs to one task).
 pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
