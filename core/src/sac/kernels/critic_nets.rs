@@ -234,16 +234,17 @@ impl CustomOp3 for CriticNets {
         for_each_task(n * nj, |i| {
             let (net, j) = (i / nj, i % nj);
             let (c0, cw) = (j * d.units, block_rows(c, d.units, j));
-            let units = View { offset: net * b * c + c0, rows: b, cols: cw, rs: c, cs: 1 };
+            // These units' columns of `g_h` and of `h`, both `[n, B, C]`.
+            let these = View { offset: net * b * c + c0, rows: b, cols: cw, rs: c, cs: 1 };
             let g_q_v = View::dense(net * b * a, b, a);
             let mut part = lock(&parts[i]);
             // dWs = enc^T g_h and dW2 = h^T g_q, these units' columns and rows.
-            part.w_state = matmul_new(&e, View::dense(0, b, c).t(), &g_h, units);
-            part.w2 = matmul_new(&hidden, units.t(), &g_q, g_q_v);
+            part.w_state = matmul_new(&e, View::dense(0, b, c).t(), &g_h, these);
+            part.w2 = matmul_new(&hidden, these.t(), &g_q, g_q_v);
             // The one-hot rows: each sample's g_h added to the rows its input switches on.
             part.w1 = vec![0.0f32; d.d1 * cw];
             for bb in 0..b {
-                let g = &g_h[units.offset + bb * c..][..cw];
+                let g = &g_h[these.offset + bb * c..][..cw];
                 for &r in self.active(net, bb) {
                     part.w1[r as usize * cw..][..cw].iter_mut().zip(g).for_each(|(d, g)| *d += g);
                 }
@@ -297,7 +298,7 @@ impl CustomOp3 for CriticNets {
 mod tests {
     use candle_core::{Device, Var};
 
-    use super::super::test_var as var;
+    use super::super::{assert_close, test_var as var};
     use super::*;
 
     /// The same nets from candle's own ops: broadcast, one-hot matmul, add, ReLU, batched output.
@@ -365,14 +366,6 @@ mod tests {
             (0..n * b * per).map(|i| if i % per == per - 1 { 6 } else { (i * 5 % 6) as u32 }).collect();
         let all = ActiveRows { n_nets: n, batch: b, per, rows: rows.clone() };
         // Equal up to rounding: at small sizes gemm may take a dot-product kernel for a block.
-        let same = |x: &Tensor, y: &Tensor, what: &str| {
-            let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
-            let (x, y) = (flat(x), flat(y));
-            assert_eq!(x.len(), y.len(), "{what}");
-            for (i, (x, y)) in x.iter().zip(&y).enumerate() {
-                assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{what}[{i}]: {x} vs {y}");
-            }
-        };
         let q = critic_nets(enc.as_tensor(), ws.as_tensor(), w1.as_tensor(), w2.as_tensor(), all).unwrap();
         let grads = (&q * weights.as_tensor()).unwrap().sum_all().unwrap().backward().unwrap();
         let g = |v: &Var| grads.get(v.as_tensor()).unwrap().clone();
@@ -384,13 +377,13 @@ mod tests {
             let one = ActiveRows { n_nets: 1, batch: b, per, rows: rows[net * b * per..][..b * per].to_vec() };
             let q_net =
                 critic_nets(enc.as_tensor(), ws_net.as_tensor(), w1_net.as_tensor(), w2_net.as_tensor(), one).unwrap();
-            same(&q_net, &q.get(net).unwrap(), &format!("net {net}: Q-values"));
+            assert_close(&q_net, &q.get(net).unwrap(), &format!("net {net}: Q-values"));
             let weights_net = weights.as_tensor().narrow(0, net, 1).unwrap();
             let grads_net = (&q_net * weights_net).unwrap().sum_all().unwrap().backward().unwrap();
             let g_net = |v: &Var| grads_net.get(v.as_tensor()).unwrap().clone();
-            same(&g_net(&ws_net), &g(&ws).narrow(1, net * c, c).unwrap(), &format!("net {net}: state weight"));
-            same(&g_net(&w1_net), &g(&w1).narrow(0, net, 1).unwrap(), &format!("net {net}: one-hot weight"));
-            same(&g_net(&w2_net), &g(&w2).narrow(0, net, 1).unwrap(), &format!("net {net}: output weight"));
+            assert_close(&g_net(&ws_net), &g(&ws).narrow(1, net * c, c).unwrap(), &format!("net {net}: state weight"));
+            assert_close(&g_net(&w1_net), &g(&w1).narrow(0, net, 1).unwrap(), &format!("net {net}: one-hot weight"));
+            assert_close(&g_net(&w2_net), &g(&w2).narrow(0, net, 1).unwrap(), &format!("net {net}: output weight"));
         }
     }
 

@@ -26,3 +26,15 @@ fn test_var(shape: &[usize], seed: f32) -> candle_core::Var {
     let v: Vec<f32> = (0..n).map(|i| ((i as f32 + seed) * 0.37).sin()).collect();
     candle_core::Var::from_tensor(&candle_core::Tensor::from_vec(v, shape, &candle_core::Device::Cpu).unwrap()).unwrap()
 }
+
+/// Asserts that two tensors hold the same values up to f32 rounding, naming the first that
+/// differs.
+#[cfg(test)]
+fn assert_close(x: &candle_core::Tensor, y: &candle_core::Tensor, what: &str) {
+    let flat = |t: &candle_core::Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    let (x, y) = (flat(x), flat(y));
+    assert_eq!(x.len(), y.len(), "{what}");
+    for (i, (x, y)) in x.iter().zip(&y).enumerate() {
+        assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{what}[{i}]: {x} vs {y}");
+    }
+}

@@ -308,6 +308,7 @@ impl CustomOp3 for PolicyNets {
 mod tests {
     use candle_core::{Device, Var};
 
+    use super::super::assert_close;
     use super::*;
 
     fn var(shape: &[usize], seed: f32) -> Var {
@@ -373,14 +374,6 @@ mod tests {
         let wo = var(&[d.t * d.h, d.p + 1, d.a], 3.0);
         let weights = var(&[d.t, d.h, b, d.a], 4.0);
         // Equal up to rounding: at small sizes gemm may take a dot-product kernel for a block.
-        let same = |x: &Tensor, y: &Tensor, what: &str| {
-            let flat = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
-            let (x, y) = (flat(x), flat(y));
-            assert_eq!(x.len(), y.len(), "{what}");
-            for (i, (x, y)) in x.iter().zip(&y).enumerate() {
-                assert!((x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{what}[{i}]: {x} vs {y}");
-            }
-        };
         let logits = policy_nets(obs.as_tensor(), wt.as_tensor(), wh.as_tensor(), wo.as_tensor(), d).unwrap();
         let grads = (&logits * weights.as_tensor()).unwrap().sum_all().unwrap().backward().unwrap();
         let g = |v: &Var| grads.get(v.as_tensor()).unwrap().clone();
@@ -392,13 +385,13 @@ mod tests {
             let (wt_t, wh_t, wo_t) = (agent(&wt, t, 1), agent(&wh, t, 1), agent(&wo, t * d.h, d.h));
             let obs_t = obs.as_tensor().narrow(0, t, 1).unwrap();
             let logits_t = policy_nets(&obs_t, wt_t.as_tensor(), wh_t.as_tensor(), wo_t.as_tensor(), one).unwrap();
-            same(&logits_t, &logits.narrow(0, t, 1).unwrap(), &format!("agent {t}: logits"));
+            assert_close(&logits_t, &logits.narrow(0, t, 1).unwrap(), &format!("agent {t}: logits"));
             let weights_t = weights.as_tensor().narrow(0, t, 1).unwrap();
             let grads_t = (&logits_t * weights_t).unwrap().sum_all().unwrap().backward().unwrap();
             let g_t = |v: &Var| grads_t.get(v.as_tensor()).unwrap().clone();
-            same(&g_t(&wt_t), &g(&wt).narrow(0, t, 1).unwrap(), &format!("agent {t}: trunk"));
-            same(&g_t(&wh_t), &g(&wh).narrow(0, t, 1).unwrap(), &format!("agent {t}: hidden"));
-            same(&g_t(&wo_t), &g(&wo).narrow(0, t * d.h, d.h).unwrap(), &format!("agent {t}: out"));
+            assert_close(&g_t(&wt_t), &g(&wt).narrow(0, t, 1).unwrap(), &format!("agent {t}: trunk"));
+            assert_close(&g_t(&wh_t), &g(&wh).narrow(0, t, 1).unwrap(), &format!("agent {t}: hidden"));
+            assert_close(&g_t(&wo_t), &g(&wo).narrow(0, t * d.h, d.h).unwrap(), &format!("agent {t}: out"));
         }
     }
 
