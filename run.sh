@@ -1,11 +1,28 @@
 #!/usr/bin/env bash
-# Sets up and runs the main job on a fresh machine (README's first command): builds the CLI, then
-# `adversar serve` builds the wasm bundle if it is missing or stale and serves the page, with the
-# policies in pretrained/, on http://127.0.0.1:8000/ (pass --port N for another port).
+# Sets up and runs the main job on a fresh machine (README's first command): builds the CLI and the
+# page's wasm bundle side by side, then `adversar serve` writes the bundle's JS glue (or rebuilds it
+# if it is stale) and serves the page, with the policies in pretrained/, on http://127.0.0.1:8000/
+# (pass --port N for another port).
+#
+# The CLI is the dev profile's build (candle's kernels optimised, our crates at opt-level 1, as
+# test.sh builds it): serving needs no more, and it compiles in half the time of a release build.
+# For training and evaluation from the command line, README's `cargo run --release` builds the
+# release CLI.
 set -euo pipefail
 cd "$(dirname "$0")"
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
-cargo build --release --locked -p adversar-cli
+# The bundle's build ends in a long single-threaded link (whole-program LTO), so it runs beside the
+# CLI's instead of after it; cargo's build locks are per profile, so the two do not wait on each
+# other. The command is the one `adversar serve` runs, so serve finds it fresh.
+bundle_log="$(mktemp /tmp/adversar-bundle.XXXXXX)"
+cargo build --target wasm32-unknown-unknown --profile wasm-bundle -p adversar-wasm --locked >"$bundle_log" 2>&1 &
+bundle_pid=$!
+trap 'kill "$bundle_pid" 2>/dev/null || true; rm -f "$bundle_log"' EXIT
+cargo build --locked -p adversar-cli
+if ! wait "$bundle_pid"; then
+  cat "$bundle_log"
+  echo "the wasm bundle's build failed (above); adversar serve tries it again" >&2
+fi
 # The page's plotting library (uPlot, from npm; web/package-lock.json). Without npm the page still
 # works and draws its training curves on a plain canvas.
 if [ ! -d web/node_modules/uplot ]; then
@@ -18,4 +35,6 @@ if [ ! -d web/node_modules/uplot ]; then
     echo "npm not found: the page's training curves fall back to a plain canvas (install Node.js and npm, then rerun)"
   fi
 fi
-exec ./target/release/adversar serve "$@"
+trap - EXIT
+rm -f "$bundle_log"
+exec ./target/debug/adversar serve "$@"

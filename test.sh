@@ -1,22 +1,108 @@
 #!/usr/bin/env bash
-# Sets up and runs every test of the workspace on a fresh machine (README's second command).
+# Sets up and runs every test of the workspace on a fresh machine (README's second command), and
+# prints each step's wall time at the end, also when a step fails.
+#
+# Time goes into compiling, so every step builds on one build of each kind: one native dev-profile
+# build of the whole workspace (linted by clippy as it compiles, tested, and the CLI that the
+# browser and Slurm tests drive), one wasm32 build in the page's bundle profile (the wasm tests and
+# the bundle), and the Python extension on the native build's dependencies. The system packages
+# install in the background while the workspace compiles; the Slurm tests, which mostly wait on
+# one core, run beside the wasm, Python and browser steps.
 set -euo pipefail
 cd "$(dirname "$0")"
 
-step() { printf '\n==> %s\n' "$*"; }
+step_names=()
+step_secs=()
+step_name=""
+step_start=0
+end_step() {
+  if [ -n "$step_name" ]; then
+    step_names+=("$step_name")
+    step_secs+=($((SECONDS - step_start)))
+  fi
+  step_name=""
+}
+step() {
+  end_step
+  step_name="$1"
+  step_start=$SECONDS
+  printf '\n==> %s\n' "$1"
+}
 
-step "toolchain: wasm32 target"
+# Background jobs: each in a session of its own (so that it can be stopped whole), its output in a
+# log with its start and end times beside it; the folder goes when the script ends.
+logs="$(mktemp -d /tmp/adversar-test.XXXXXX)"
+bg_logs=()
+in_background() {
+  local log="$1"
+  shift
+  (
+    date +%s >"$log.start"
+    status=0
+    setsid bash -c 'echo $$ >"$0.session"; exec "$@"' "$log" "$@" >"$log" 2>&1 || status=$?
+    date +%s >"$log.end"
+    exit "$status"
+  ) &
+  bg_logs+=("$log")
+  last_pid=$!
+}
+# Waits for the background job NAME (pid PID, log LOG), prints its log and its time; fails if it failed.
+wait_for() {
+  local name="$1" pid="$2" log="$3"
+  local status=0
+  wait "$pid" || status=$?
+  printf '\n==> %s (ran in the background)\n' "$name"
+  cat "$log"
+  step_names+=("$name (background)")
+  step_secs+=($(($(cat "$log.end") - $(cat "$log.start"))))
+  if [ "$status" -ne 0 ]; then
+    echo "$name failed (exit $status)" >&2
+    exit "$status"
+  fi
+}
+finish() {
+  local status=$?
+  trap - EXIT INT TERM
+  for log in "${bg_logs[@]}"; do
+    [ -f "$log.session" ] && [ ! -f "$log.end" ] && kill -TERM -- "-$(cat "$log.session")" 2>/dev/null || true
+  done
+  rm -rf "$logs"
+  end_step
+  printf '\nstep times (wall clock; background steps overlap the ones beside them):\n'
+  for i in "${!step_names[@]}"; do
+    printf '  %3dm%02ds  %s\n' $((step_secs[i] / 60)) $((step_secs[i] % 60)) "${step_names[i]}"
+  done
+  printf '  %3dm%02ds  total\n' $((SECONDS / 60)) $((SECONDS % 60))
+  exit "$status"
+}
+trap finish EXIT
+trap 'exit 130' INT TERM
+
+step "toolchain: wasm32 target, rustfmt, clippy"
 rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || rustup target add wasm32-unknown-unknown
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
+
+# What the later steps need from the system (Node, Chromium, Slurm and munge, the Python venv, the
+# npm packages), installed while the workspace compiles: downloads, not compute.
+in_background "$logs/install" bash -c \
+  'scripts/test-wasm.sh --install && scripts/test-browser.sh --install && scripts/test-slurm.sh --install && scripts/test-python.sh --install'
+install_pid=$last_pid
 
 step "format"
 cargo fmt --all -- --check
 
-step "lint (native)"
-cargo clippy --workspace --all-targets --locked -- -D warnings
+# Clippy lints while the workspace compiles, instead of in a check build of its own that compiles
+# every dependency a second time: `cargo clippy` is this same driver set as cargo's
+# RUSTC_WORKSPACE_WRAPPER (which wraps workspace members only) with its arguments in CLIPPY_ARGS.
+# Every step below exports the same two variables, so they all share one build.
+step "lint gate: clippy's driver denies a warning through the wrapper"
+export RUSTC_WORKSPACE_WRAPPER
+RUSTC_WORKSPACE_WRAPPER="$(rustup which clippy-driver 2>/dev/null || command -v clippy-driver)"
+export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+scripts/lint-gate.sh
 
-step "lint (wasm32: core and the facade build for the browser)"
-cargo clippy -p adversar -p adversar-wasm --target wasm32-unknown-unknown --locked -- -D warnings
+step "lint and build (native: every target of every workspace member, clippy -D warnings)"
+cargo build --workspace --all-targets --locked
 
 step "native tests"
 # The authors' reference maps have no licence, so they are not in this repository: the tests that
@@ -36,7 +122,14 @@ if [ ! -d "$maps_dir" ]; then
 fi
 cargo test --workspace --locked "${skip[@]}"
 
-step "wasm tests in headless Node (the facade; trajectory hash equals native)"
+step "system packages (installed in the background during the build)"
+wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
+
+# The Slurm tests train on one core per task and mostly wait; they run beside the next three steps.
+in_background "$logs/slurm" scripts/test-slurm.sh
+slurm_pid=$last_pid
+
+step "wasm tests in headless Node (the facade, linted for wasm32; trajectory hash equals native)"
 scripts/test-wasm.sh
 
 step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
@@ -46,7 +139,8 @@ step "browser tests in headless Chromium (the page, clicked)"
 scripts/test-browser.sh
 
 step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time-limit warning)"
-scripts/test-slurm.sh
+wait_for "Slurm tests" "$slurm_pid" "$logs/slurm"
+end_step
 
 echo
 echo "all checks passed"

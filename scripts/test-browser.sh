@@ -3,9 +3,11 @@
 # Idempotent: takes the browser from $CHROMIUM or PATH (installs Debian's chromium when there is
 # none) and the npm dependencies when missing, builds the CLI, and runs
 # tests/browser with node's test runner. `adversar serve` builds the wasm bundle if it is stale.
-# The CLI comes from the native test build (`cargo test --workspace --no-run`, as test.sh runs
-# it): `cargo build -p adversar-cli` alone resolves other features and recompiles candle.
+# The CLI comes from the workspace's one native build (`cargo build --workspace --all-targets`, as
+# test.sh runs it): `cargo build -p adversar-cli` alone resolves other features and recompiles candle.
 # Screenshots go to $SCREENSHOT_DIR (default out/browser-screenshots); the test prints the folder.
+# `scripts/test-browser.sh --install` installs what is missing and stops (test.sh runs it early,
+# while the workspace compiles).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -32,10 +34,11 @@ if [ ! -d tests/browser/node_modules/playwright-core ]; then
   echo "==> npm ci (playwright-core, no browser download)"
   (cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
 fi
+[ "${1:-}" = "--install" ] && exit 0
 
 target_dir="$(realpath -m "${CARGO_TARGET_DIR:-target}")"
-echo "==> the CLI, from the workspace's test build"
-cargo test --workspace --locked --no-run
+echo "==> the CLI, from the workspace's build"
+cargo build --workspace --all-targets --locked
 export ADVERSAR_BIN="$target_dir/debug/adversar"
 export ADVERSAR_ROOT="$PWD"
 export SCREENSHOT_DIR="$(realpath -m "${SCREENSHOT_DIR:-out/browser-screenshots}")"

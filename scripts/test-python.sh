@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the Python binding (python/) into a git-ignored virtual environment and runs its tests:
 # PettingZoo's own API and seed tests, the native trajectory hash, the paper's rewards, a learner loop.
-# The first run installs maturin, pettingzoo, gymnasium, numpy and pytest from PyPI into the venv.
+# The first run installs maturin, pettingzoo, gymnasium, numpy and pytest from PyPI into the venv;
+# `scripts/test-python.sh --install` does only that and stops.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,7 +20,11 @@ fi
 if ! "$venv/bin/python" -c "import maturin, pettingzoo, gymnasium, numpy, pytest" 2>/dev/null; then
   "$venv/bin/python" -m pip install --quiet maturin pettingzoo gymnasium numpy pytest
 fi
+[ "${1:-}" = "--install" ] && exit 0
 
-# Builds the extension in release mode and installs the package into the venv (editable).
-(cd python && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --release --quiet)
+# Builds the extension in the dev profile and installs the package into the venv (editable). The
+# dev profile is the workspace build's (test.sh's first build): its dependencies, candle's kernels
+# optimised among them, are reused as they are (python/Cargo.toml's unified block makes them resolve
+# the same), so this compiles only the extension, the core under it and PyO3.
+(cd python && VIRTUAL_ENV="$venv" PATH="$venv/bin:$PATH" maturin develop --profile dev --quiet)
 "$venv/bin/python" -m pytest -q python/tests "$@"

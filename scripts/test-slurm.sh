@@ -3,7 +3,8 @@
 # starts a one-node cluster on localhost (controller, node daemon, munge), runs the tests of
 # `cli/tests/slurm.rs` on it, and on exit stops exactly the daemons it started, by their PIDs.
 #
-# `scripts/test-slurm.sh --shell` starts the cluster and opens a shell with SLURM_CONF set instead.
+# `scripts/test-slurm.sh --shell` starts the cluster and opens a shell with SLURM_CONF set instead;
+# `scripts/test-slurm.sh --install` installs what is missing and stops.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,6 +23,7 @@ if [ ${#need_install[@]} -gt 0 ]; then
   $sudo apt-get install -y -q slurmctld slurmd slurm-client munge >/dev/null ||
     { $sudo apt-get update -q >/dev/null && $sudo apt-get install -y -q slurmctld slurmd slurm-client munge >/dev/null; }
 fi
+[ "${1:-}" = "--install" ] && exit 0
 if [ "$(id -u)" -ne 0 ]; then
   echo "test-slurm: the one-node cluster runs its daemons as root (SlurmUser=root); run as root" >&2
   exit 1

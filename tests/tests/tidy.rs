@@ -201,3 +201,46 @@ fn no_comment_names_an_issue() {
     }
     assert!(hits.is_empty(), "comments that name an issue number:\n{}", hits.join("\n"));
 }
+
+/// Every crate's features as `cargo tree` resolves them for `args`: `name version` to features.
+fn resolved_features(args: &[&str]) -> std::collections::BTreeMap<String, String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = std::process::Command::new(cargo)
+        .current_dir(workspace_root())
+        .args(["tree", "--locked", "--offline", "--prefix", "none", "--format", "{p}|{f}"])
+        .args(args)
+        .output()
+        .expect("cargo tree runs");
+    assert!(out.status.success(), "cargo tree {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).expect("cargo tree prints UTF-8");
+    text.lines()
+        .filter(|l| !l.contains("(/")) // workspace members: their features are ours to choose
+        .filter_map(|l| {
+            let (package, features) = l.trim_end_matches(" (*)").split_once('|')?;
+            Some((package.trim_end_matches(" (proc-macro)").to_string(), features.trim().to_string()))
+        })
+        .collect()
+}
+
+/// `maturin develop` builds the Python extension alone; it reuses the workspace build's
+/// dependencies only when each shared dependency resolves to the same features both ways
+/// (`python/Cargo.toml` names the crates whose features the rest of the workspace turns on).
+#[test]
+fn the_python_extension_resolves_its_dependencies_as_the_workspace_build_does() {
+    let workspace = resolved_features(&["--workspace"]);
+    let python = resolved_features(&["-p", "adversar-python", "--edges", "normal,build"]);
+    let differ: Vec<String> = python
+        .iter()
+        .filter_map(|(package, features)| {
+            let all = workspace.get(package)?;
+            (all != features).then(|| format!("{package}: workspace [{all}], python alone [{features}]"))
+        })
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "these dependencies of the Python extension resolve to other features when it is built alone, so \
+         `scripts/test-python.sh` would compile them (and everything above them) again; add each with the \
+         workspace's features to the unified block of python/Cargo.toml:\n{}",
+        differ.join("\n")
+    );
+}
