@@ -6,8 +6,8 @@
 # build of the whole workspace (linted by clippy as it compiles, tested, and the CLI that the
 # browser and Slurm tests drive), one wasm32 build in the page's bundle profile (the wasm tests and
 # the bundle), and the Python extension on the native build's dependencies. The system packages
-# install in the background while the workspace compiles; the Slurm tests, which mostly wait on
-# one core, run beside the wasm, Python and browser steps.
+# install in the background while the workspace compiles; the Slurm tests, which spend much of
+# their time waiting on Slurm, run beside the wasm, browser and Python steps.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -104,6 +104,14 @@ scripts/lint-gate.sh
 step "lint and build (native: every target of every workspace member, clippy -D warnings)"
 cargo build --workspace --all-targets --locked
 
+step "system packages (installed in the background during the build)"
+wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
+
+# The Slurm tests spend much of their time waiting on Slurm (submissions, polling, a requeue); they
+# need only the native build, and run beside every later step.
+in_background "$logs/slurm" scripts/test-slurm.sh
+slurm_pid=$last_pid
+
 step "native tests"
 # The authors' reference maps have no licence, so they are not in this repository: the tests that
 # read them live in `reference_maps` modules and are skipped, with one line, when the folder is absent.
@@ -122,21 +130,16 @@ if [ ! -d "$maps_dir" ]; then
 fi
 cargo test --workspace --locked "${skip[@]}"
 
-step "system packages (installed in the background during the build)"
-wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
-
-# The Slurm tests train on one core per task and mostly wait; they run beside the next three steps.
-in_background "$logs/slurm" scripts/test-slurm.sh
-slurm_pid=$last_pid
-
 step "wasm tests in headless Node (the facade, linted for wasm32; trajectory hash equals native)"
 scripts/test-wasm.sh
 
-step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
-scripts/test-python.sh
-
 step "browser tests in headless Chromium (the page, clicked)"
 scripts/test-browser.sh
+
+# After the browser step: maturin's own PyO3 configuration rebuilds PyO3 and the extension, which a
+# later workspace build would then rebuild back.
+step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
+scripts/test-python.sh
 
 step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time-limit warning)"
 wait_for "Slurm tests" "$slurm_pid" "$logs/slurm"

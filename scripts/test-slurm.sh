@@ -67,6 +67,10 @@ MpiDefault=none
 ReturnToService=2
 MinJobAge=3600
 KillWait=30
+# A requeued task waits out the job credential's lifetime before it starts again (slurm.conf(5),
+# cred_expire: 120 s by default); 30 s is ample to launch a task on one node and saves the time-limit
+# test a minute and a half.
+AuthInfo=cred_expire=30
 NodeName=$H CPUs=$(nproc) RealMemory=16000 State=UNKNOWN
 PartitionName=main Nodes=$H Default=YES MaxTime=INFINITE State=UP
 CONF

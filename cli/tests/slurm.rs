@@ -188,7 +188,7 @@ fn a_task_warned_of_its_time_limit_checkpoints_requeues_and_finishes_the_same() 
     // again and again on a slow machine, each cut costing minutes. Here the test sends that same
     // signal to the batch shell once training runs, so the cut comes exactly once.
     let plan =
-        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "20000", "--cap", "500", "--quiet"];
+        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "8000", "--cap", "500", "--quiet"];
     let out = fresh("time-limit");
     let printed = submit(&[&plan[..], &["--slurm", "--time", "30"]].concat(), &out);
     let task = case_iv_training(&printed, &out);
