@@ -7,7 +7,7 @@
 # browser and Slurm tests drive), one wasm32 build in the page's bundle profile (the wasm tests and
 # the bundle), and the Python extension on the native build's dependencies. The system packages
 # install in the background while the workspace compiles; the Slurm tests, which spend much of
-# their time waiting on Slurm, run beside the wasm, browser and Python steps.
+# their time waiting on Slurm, run on one thread beside the wasm, browser and Python steps.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -107,11 +107,6 @@ cargo build --workspace --all-targets --locked
 step "system packages (installed in the background during the build)"
 wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
 
-# The Slurm tests spend much of their time waiting on Slurm (submissions, polling, a requeue); they
-# need only the native build, and run beside every later step.
-in_background "$logs/slurm" scripts/test-slurm.sh
-slurm_pid=$last_pid
-
 step "native tests"
 # The authors' reference maps have no licence, so they are not in this repository: the tests that
 # read them live in `reference_maps` modules and are skipped, with one line, when the folder is absent.
@@ -129,6 +124,15 @@ if [ ! -d "$maps_dir" ]; then
   skip=(-- --skip reference_maps::)
 fi
 cargo test --workspace --locked "${skip[@]}"
+
+# The Slurm tests spend much of their time waiting on Slurm (submissions, polling, a requeue), so
+# they run beside the wasm, browser and Python steps, on one thread per run: candle's worker pool
+# spins while its threads wait for each other, and two such pools on two cores slowed both many
+# times over (the native tests ran 17x slower beside them, measured). Results do
+# not depend on the thread count (cli/tests/threads.rs), so the local runs they compare against
+# give the same tables; under Slurm each task has one CPU anyway.
+in_background "$logs/slurm" env RAYON_NUM_THREADS=1 scripts/test-slurm.sh
+slurm_pid=$last_pid
 
 step "wasm tests in headless Node (the facade, linted for wasm32; trajectory hash equals native)"
 scripts/test-wasm.sh

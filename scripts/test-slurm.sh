@@ -107,7 +107,7 @@ if [ "${1:-}" = "--shell" ]; then
   exit 0
 fi
 
-# The workspace's test build, as test.sh and test-browser.sh build it, so nothing compiles again: a
+# The workspace's one native build, as test.sh and test-browser.sh build it, so nothing compiles again: a
 # release build of the CLI alone resolves other features and recompiled candle, four minutes on
 # two cores for tests that time nothing.
 ADVERSAR_SLURM_TEST_DIR="$PWD/target/slurm-test" \
