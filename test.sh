@@ -128,9 +128,9 @@ cargo test --workspace --locked "${skip[@]}"
 # The Slurm tests spend much of their time waiting on Slurm (submissions, polling, a requeue), so
 # they run beside the wasm, browser and Python steps, on one thread per run: candle's worker pool
 # spins while its threads wait for each other, and two such pools on two cores slowed both many
-# times over (the native tests ran 17x slower beside them, measured). Results do
-# not depend on the thread count (cli/tests/threads.rs), so the local runs they compare against
-# give the same tables; under Slurm each task has one CPU anyway.
+# times over (the native tests' pipeline test, 30 s alone, had spun 9 minutes of CPU beside them and
+# was still running). Results do not depend on the thread count (cli/tests/threads.rs), so the
+# local runs they compare against give the same tables; under Slurm each task has one CPU anyway.
 in_background "$logs/slurm" env RAYON_NUM_THREADS=1 scripts/test-slurm.sh
 slurm_pid=$last_pid
 
