@@ -104,7 +104,7 @@ scripts/lint-gate.sh
 step "lint and build (native: every target of every workspace member, clippy -D warnings)"
 cargo build --workspace --all-targets --locked
 
-step "system packages (installed in the background during the build)"
+step "wait for the system packages (installing in the background since the start)"
 wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
 
 step "native tests"
@@ -145,7 +145,7 @@ scripts/test-browser.sh
 step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
 scripts/test-python.sh
 
-step "reproduce --slurm on a one-node Slurm cluster (local results, a cancelled task, a time-limit warning)"
+step "wait for the Slurm tests: reproduce --slurm on a one-node cluster (local results, a cancelled task, a time-limit warning)"
 wait_for "Slurm tests" "$slurm_pid" "$logs/slurm"
 end_step
 
