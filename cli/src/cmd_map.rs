@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use adversar::map::{GenerateConfig, generate};
+use adversar::map::{Family, GenerateConfig, generate};
 use adversar::{Map, Pos};
 use anyhow::Result;
 use clap::Subcommand;
@@ -22,7 +22,7 @@ pub enum MapCommand {
         /// A map file.
         file: PathBuf,
     },
-    /// Generate random solvable maps (walled room, random wall bars, every free cell reachable).
+    /// Generate random solvable maps (every free cell reachable) of one family.
     Generate {
         /// Seed: map k of seed s is always the same map.
         #[arg(long, default_value_t = 0)]
@@ -39,7 +39,10 @@ pub enum MapCommand {
         /// Targets.
         #[arg(long, default_value_t = 2)]
         targets: usize,
-        /// Folder to write `gen_<seed>_<k>.txt` into; without it the maps are printed.
+        /// The family: bars (a walled room with wall bars), rooms (rooms joined by doors), maze, caves.
+        #[arg(long, default_value = "bars", value_parser = ["bars", "rooms", "maze", "caves"])]
+        family: String,
+        /// Folder to write `gen_<seed>_<k>.txt` (`<family>_<seed>_<k>.txt` for the other families) into; without it the maps are printed.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -69,12 +72,13 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
             println!("{} of {} maps valid", files.len() - bad, files.len());
             Ok(if bad == 0 { ExitCode::SUCCESS } else { ExitCode::FAILURE })
         }
-        MapCommand::Generate { seed, count, size, agents, targets, out } => {
+        MapCommand::Generate { seed, count, size, agents, targets, family, out } => {
             let (rows, cols) = size
                 .split_once('x')
                 .and_then(|(r, c)| Some((r.trim().parse().ok()?, c.trim().parse().ok()?)))
                 .ok_or_else(|| anyhow::anyhow!("--size: `{size}` is not ROWSxCOLS, e.g. 20x20"))?;
-            let cfg = GenerateConfig { rows, cols, agents, targets, ..GenerateConfig::paper() };
+            let family = Family::parse(&family)?;
+            let cfg = GenerateConfig { rows, cols, agents, targets, family, ..GenerateConfig::paper() };
             if let Some(dir) = &out {
                 std::fs::create_dir_all(dir)?;
             }
@@ -82,7 +86,9 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                 let map = generate(&cfg, &mut adversar::rng::stream(seed, k as u64))?;
                 match &out {
                     Some(dir) => {
-                        let path = dir.join(format!("gen_{seed}_{k}.txt"));
+                        // The bars family keeps the name the map-general policy's sets were written with.
+                        let prefix = if family == Family::Bars { "gen" } else { family.name() };
+                        let path = dir.join(format!("{prefix}_{seed}_{k}.txt"));
                         std::fs::write(&path, map.to_text())?;
                         println!("{}", path.display());
                     }

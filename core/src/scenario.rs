@@ -56,15 +56,21 @@ pub enum ObsMode {
     /// towards the nearest reachable cell the team has not visited, the share of such cells in each
     /// direction, plus the board and neighbour offsets.
     Memory,
+    /// The same length for any team: windows of walls, of the team's visits as told, of the visits
+    /// the agent trusts and of the other agents, the memory summary of what it was told and of what
+    /// it trusts, the shares of targets told and trusted found, and the position. Nothing indexed by
+    /// agent, so one network plays every searcher of any team.
+    Channels,
 }
 
 impl ObsMode {
-    /// The name scenario files, manifests and messages use: `reference`, `local`, `memory`.
+    /// The name scenario files, manifests and messages use: `reference`, `local`, `memory`, `channels`.
     pub fn name(self) -> &'static str {
         match self {
             ObsMode::Reference => "reference",
             ObsMode::Local => "local",
             ObsMode::Memory => "memory",
+            ObsMode::Channels => "channels",
         }
     }
 }
@@ -277,7 +283,7 @@ impl Scenario {
 /// [env]
 /// targets = { mode = "fixed" } # or { mode = "random" } or { mode = "box", radius = 3 }
 /// reward = "baseline"          # or "coverage"
-/// observation = "reference"    # or "local" or "memory"
+/// observation = "reference"    # or "local", "memory" or "channels"
 /// episode_length = 500
 /// random_transition = 0.1
 /// spoofing = true

@@ -120,6 +120,9 @@ pub enum ObservationArg {
     /// The team's memory: a window of walls and the team's visits, the moves towards the nearest
     /// unvisited cell and the share of unvisited cells per direction, board, nearby agents.
     Memory,
+    /// The same length for any team: windows of walls, of told and trusted visits and of the other
+    /// agents, the two memory summaries, the board shares.
+    Channels,
 }
 
 impl From<ObservationArg> for ObsMode {
@@ -128,6 +131,7 @@ impl From<ObservationArg> for ObsMode {
             ObservationArg::Reference => ObsMode::Reference,
             ObservationArg::Local => ObsMode::Local,
             ObservationArg::Memory => ObsMode::Memory,
+            ObservationArg::Channels => ObsMode::Channels,
         }
     }
 }

@@ -184,6 +184,11 @@ impl Copies {
         &mut self.told[i]
     }
 
+    /// Mutable access to what agent `i` trusts, for the observation's distance queries.
+    pub fn trusted_mut(&mut self, i: usize) -> &mut Knowledge {
+        &mut self.trusted[i]
+    }
+
     /// The pairs that heard each other at the last exchange.
     pub fn links(&self) -> &[(usize, usize)] {
         &self.links

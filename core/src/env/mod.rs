@@ -19,7 +19,7 @@ mod vec;
 pub use comms::{Copies, Knowledge};
 pub use memory::TeamMemory;
 pub use motion::{Action, DOWN, LEFT, RIGHT, STAY, UP, resolve_collisions, target_cell};
-pub use observe::{LOCAL_RADIUS, SIGHT, obs_dim, state_dim};
+pub use observe::{CHANNELS_DIM, LOCAL_RADIUS, SIGHT, obs_dim, state_dim};
 pub use snapshot::{EnvSnapshot, RngState};
 pub use trace::TraceHash;
 pub use vec::VecEnv;
@@ -96,6 +96,8 @@ pub struct Env {
     team_grid: Vec<f32>,
     /// Each agent's summary of the team memory (memory observation), agent-major.
     summaries: Vec<f32>,
+    /// Each agent's summary of what it trusts (channels observation), agent-major.
+    trusted_summaries: Vec<f32>,
     /// Each agent's visits this episode, 1.0 or 0.0, on the padded grid (agent-major).
     memory: Vec<f32>,
     /// Each agent's own copy of the team's knowledge, when the scenario keeps copies
@@ -140,6 +142,7 @@ impl Env {
             team,
             copies,
             summaries: vec![0.0; n * memory::SUMMARY_LEN],
+            trusted_summaries: vec![0.0; n * memory::SUMMARY_LEN],
             team_grid: vec![0.0; padded.len()],
             memory: vec![0.0; n * padded.len()],
             padded_len: padded.len(),
@@ -338,15 +341,32 @@ impl Env {
     }
 
     fn observe_all(&mut self) {
-        if self.cfg.observation == ObsMode::Memory {
+        let mode = self.cfg.observation;
+        if matches!(mode, ObsMode::Memory | ObsMode::Channels) {
+            let len = memory::SUMMARY_LEN;
             match &mut self.copies {
-                None => self.team.summarize(&self.map, &self.positions, &mut self.summaries),
+                None => {
+                    self.team.summarize(&self.map, &self.positions, &mut self.summaries);
+                    if mode == ObsMode::Channels {
+                        // Without copies everyone's knowledge is the team's: what is told is trusted.
+                        self.trusted_summaries.copy_from_slice(&self.summaries);
+                    }
+                }
                 Some(copies) => {
                     for (i, &p) in self.positions.iter().enumerate() {
-                        let out = &mut self.summaries[i * memory::SUMMARY_LEN..(i + 1) * memory::SUMMARY_LEN];
+                        let out = &mut self.summaries[i * len..(i + 1) * len];
+                        let trusted_out = &mut self.trusted_summaries[i * len..(i + 1) * len];
                         match self.roles[i] {
-                            Role::Cooperative => copies.told_mut(i).memory.summarize(&self.map, &[p], out),
-                            Role::Adversary => self.team.summarize(&self.map, &[p], out),
+                            Role::Cooperative => {
+                                copies.told_mut(i).memory.summarize(&self.map, &[p], out);
+                                if mode == ObsMode::Channels {
+                                    copies.trusted_mut(i).memory.summarize(&self.map, &[p], trusted_out);
+                                }
+                            }
+                            Role::Adversary => {
+                                self.team.summarize(&self.map, &[p], out);
+                                trusted_out.copy_from_slice(out);
+                            }
                         }
                     }
                 }
@@ -381,6 +401,24 @@ impl Env {
         match &self.copies {
             Some(c) if self.roles[i] == Role::Cooperative => &c.told(i).grid,
             _ => &self.team_grid,
+        }
+    }
+
+    /// What agent `i` trusts of the team's visits (padded grid, 1.0 or 0.0): its trusted copy when
+    /// the scenario keeps copies and `i` is cooperative, else the team's visits.
+    pub(crate) fn trusted_grid_of(&self, i: usize) -> &[f32] {
+        match &self.copies {
+            Some(c) if self.roles[i] == Role::Cooperative => &c.trusted(i).grid,
+            _ => &self.team_grid,
+        }
+    }
+
+    /// The targets agent `i` trusts are found: its trusted copy's board when the scenario keeps
+    /// copies and `i` is cooperative, else the team board.
+    pub fn trusted_board_of(&self, i: usize) -> &[bool] {
+        match &self.copies {
+            Some(c) if self.roles[i] == Role::Cooperative => &c.trusted(i).board,
+            _ => &self.board,
         }
     }
 

@@ -18,6 +18,13 @@
 //! share of targets the board reports found (one value, so one policy fits any target count), the
 //! position and the neighbour offsets: 114 values for 3 agents. Its state is every agent's
 //! observation, concatenated.
+//!
+//! Channels mode (ours, for one network that plays any team): four windows (walls; the team's
+//! visits as the agent was told them; the visits it trusts; the other agents, roles unknown), the
+//! memory summary of what it was told and of what it trusts, the shares of targets told and
+//! trusted found, and the position: 218 values for any team, map and target count. A lie shows as
+//! a difference between the told and the trusted channels. Its state is every agent's
+//! observation, concatenated.
 
 use super::Env;
 use super::memory::SUMMARY_LEN;
@@ -32,6 +39,9 @@ const PITS: usize = 5;
 /// Neighbours further than this (Chebyshev) are not seen (SPEC 1.7).
 pub const SIGHT: i32 = 3;
 
+/// Length of a channels observation: four windows, two summaries, two board shares, the position.
+pub const CHANNELS_DIM: usize = 4 * WINDOW + 2 * SUMMARY_LEN + 2 + 2;
+
 /// Length of one agent's observation.
 pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
     let common = n_targets + 2 + 2 * (n_agents - 1);
@@ -40,6 +50,7 @@ pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
         ObsMode::Local => 2 * WINDOW + common,
         // One board value instead of one per target, so a policy plays maps with any target count.
         ObsMode::Memory => 2 * WINDOW + SUMMARY_LEN + common - n_targets + 1,
+        ObsMode::Channels => CHANNELS_DIM,
     }
 }
 
@@ -47,7 +58,7 @@ pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
 pub fn state_dim(mode: ObsMode, n_agents: usize, n_targets: usize, rows: usize, cols: usize) -> usize {
     match mode {
         ObsMode::Reference => (4 + PITS + n_targets + rows + cols) * n_agents,
-        ObsMode::Local | ObsMode::Memory => obs_dim(mode, n_agents, n_targets) * n_agents,
+        ObsMode::Local | ObsMode::Memory | ObsMode::Channels => obs_dim(mode, n_agents, n_targets) * n_agents,
     }
 }
 
@@ -87,6 +98,7 @@ impl Env {
     pub(super) fn write_observation(&self, i: usize, out: &mut [f32]) {
         let me = self.positions[i];
         let mut k = match self.cfg.observation {
+            ObsMode::Channels => return self.write_channels(i, out),
             ObsMode::Reference => {
                 let mask = self.wall_masks[self.map.index(me)];
                 for (bit, o) in out[..4].iter_mut().enumerate() {
@@ -136,16 +148,50 @@ impl Env {
         debug_assert_eq!(k, out.len());
     }
 
+    /// Agent `i`'s channels observation (see the module).
+    fn write_channels(&self, i: usize, out: &mut [f32]) {
+        let me = self.positions[i];
+        let (windows, rest) = out.split_at_mut(4 * WINDOW);
+        let (told, trusted_and_others) = windows.split_at_mut(2 * WINDOW);
+        self.write_window(me, self.team_grid_of(i), told);
+        let (trusted, others) = trusted_and_others.split_at_mut(WINDOW);
+        self.write_grid_window(me, self.trusted_grid_of(i), trusted);
+        others.fill(0.0);
+        let side = 2 * LOCAL_RADIUS + 1;
+        for (j, &other) in self.positions.iter().enumerate() {
+            let dr = i32::from(other.row) - i32::from(me.row);
+            let dc = i32::from(other.col) - i32::from(me.col);
+            if j != i && dr.abs() <= LOCAL_RADIUS && dc.abs() <= LOCAL_RADIUS {
+                others[((dr + LOCAL_RADIUS) * side + dc + LOCAL_RADIUS) as usize] = 1.0;
+            }
+        }
+        let summary = |s: &[f32]| s[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN].to_vec();
+        rest[..SUMMARY_LEN].copy_from_slice(&summary(&self.summaries));
+        rest[SUMMARY_LEN..2 * SUMMARY_LEN].copy_from_slice(&summary(&self.trusted_summaries));
+        let share = |board: &[bool]| board.iter().filter(|&&b| b).count() as f32 / board.len().max(1) as f32;
+        let k = 2 * SUMMARY_LEN;
+        rest[k] = share(self.board_of(i));
+        rest[k + 1] = share(self.trusted_board_of(i));
+        rest[k + 2] = f32::from(me.row) / self.map.rows() as f32;
+        rest[k + 3] = f32::from(me.col) / self.map.cols() as f32;
+        debug_assert_eq!(k + 4, rest.len());
+    }
+
     /// The windows of walls and of `memory` (a padded visit grid) around `me`.
     fn write_window(&self, me: Pos, memory: &[f32], out: &mut [f32]) {
-        // Both grids are padded by the radius, so each window row is one contiguous copy.
         let (walls, visits) = out.split_at_mut(WINDOW);
+        self.write_grid_window(me, &self.padded_walls, walls);
+        self.write_grid_window(me, memory, visits);
+    }
+
+    /// The window of a grid padded by [`LOCAL_RADIUS`] around `me`: being padded, each window row
+    /// is one contiguous copy.
+    fn write_grid_window(&self, me: Pos, grid: &[f32], out: &mut [f32]) {
         let side = (2 * LOCAL_RADIUS + 1) as usize;
         let stride = self.map.cols() + 2 * LOCAL_RADIUS as usize;
         for r in 0..side {
             let start = (me.row as usize + r) * stride + me.col as usize;
-            walls[r * side..(r + 1) * side].copy_from_slice(&self.padded_walls[start..start + side]);
-            visits[r * side..(r + 1) * side].copy_from_slice(&memory[start..start + side]);
+            out[r * side..(r + 1) * side].copy_from_slice(&grid[start..start + side]);
         }
     }
 
@@ -176,7 +222,7 @@ impl Env {
                     tail[base + rows + p.col as usize] = 1.0;
                 }
             }
-            ObsMode::Local | ObsMode::Memory => {
+            ObsMode::Local | ObsMode::Memory | ObsMode::Channels => {
                 let d = self.obs_dim;
                 out[..n * d].copy_from_slice(&self.obs[..n * d]);
             }

@@ -160,3 +160,55 @@ fn random_targets_stay_in_their_box() {
         assert!(b.row.abs_diff(4) < 2 && b.col.abs_diff(8) < 2);
     }
 }
+
+#[test]
+fn channels_observation_has_one_length_for_every_team_and_shows_the_others() {
+    let text = "#######\n#1  A #\n#     #\n#2   3#\n#  4  #\n#######\n";
+    let mut lengths = Vec::new();
+    for roles in [&[C, C, C, C][..], &[C, A, A, C], &[C, C, A, A]] {
+        let mut s = scenario(text, roles, RewardStructure::Coverage);
+        s.env.observation = ObsMode::Channels;
+        let env = Env::new(&s, 0);
+        lengths.push(env.obs_dim());
+        let o = &env.observations()[..env.obs_dim()];
+        let window = |k: usize| &o[k * 49..(k + 1) * 49];
+        // Agent 1 at (1,1); the window's centre is index 24, row r col c at (r + 3) * 7 + c + 3.
+        let at = |dr: i32, dc: i32| ((dr + 3) * 7 + dc + 3) as usize;
+        assert_eq!(window(0)[at(0, -1)], 1.0, "wall to the west");
+        assert_eq!(window(1)[at(0, 0)], 1.0, "its own cell told visited");
+        assert_eq!(window(2)[at(0, 0)], 1.0, "and trusted");
+        let others: Vec<usize> = (0..49).filter(|&k| window(3)[k] == 1.0).collect();
+        // Agents 2 (3,1), 3 (3,5) and 4 (4,3) are within three rows and columns.
+        assert_eq!(others, vec![at(2, 0), at(3, 2)], "agent 3 at column offset 4 is outside");
+        let rest = &o[196..];
+        assert_eq!(rest.len(), 2 * 9 + 4);
+        assert_eq!(&rest[..9], &rest[9..18], "without copies, told and trusted summaries agree");
+        assert_eq!(&rest[18..20], &[0.0, 0.0], "no target reported found");
+        assert_eq!(&rest[20..], &[1.0 / 6.0, 1.0 / 7.0]);
+    }
+    let small = scenario("#####\n#1 A#\n#####\n", &[C], RewardStructure::Coverage);
+    let mut small = small;
+    small.env.observation = ObsMode::Channels;
+    lengths.push(Env::new(&small, 0).obs_dim());
+    assert!(lengths.iter().all(|&d| d == CHANNELS_DIM), "{lengths:?}");
+}
+
+#[test]
+fn channels_observation_tells_a_lie_apart_from_what_is_trusted() {
+    // A falsifying adversary claims the cells it stands on; with roles unknown the searcher trusts
+    // only its own visits, so the claimed cells differ between its told and trusted channels.
+    let text = "#######\n#1 2 A#\n#######\n";
+    let mut s = scenario(text, &[C, A], RewardStructure::Coverage);
+    s.env.observation = ObsMode::Channels;
+    s.env.falsify = true;
+    s.env.roles_known = false;
+    let mut env = Env::new(&s, 0);
+    env.step(&[LEFT, RIGHT]).unwrap();
+    let o = &env.observations()[..env.obs_dim()];
+    let (told, trusted) = (&o[49..98], &o[98..147]);
+    let at = |dc: i32| (3 * 7 + dc + 3) as usize;
+    assert_eq!(told[at(2)], 1.0, "the adversary's start, claimed visited");
+    assert_eq!(trusted[at(2)], 0.0, "not trusted");
+    assert_eq!(trusted[at(0)], 1.0, "its own cell");
+    assert!(told.iter().zip(trusted).all(|(t, u)| t >= u), "everything trusted was told");
+}

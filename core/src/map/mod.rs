@@ -5,11 +5,12 @@
 //! Our own rule: the outermost ring must be walls, so a row never ends in floor that trailing
 //! whitespace stripping could lose, and reading what we write gives the same map back.
 
+mod families;
 mod generate;
 mod parse;
 mod path;
 
-pub use generate::{GenerateConfig, generate};
+pub use generate::{Family, GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
 pub use path::{Distances, bfs};
 

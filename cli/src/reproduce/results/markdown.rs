@@ -201,5 +201,8 @@ fn observation_name(mode: ObsMode) -> &'static str {
         ObsMode::Memory => {
             "memory (beyond the paper: a window of walls and the team's visits, and where the nearest unvisited cells lie)"
         }
+        ObsMode::Channels => {
+            "channels (beyond the paper: windows of walls, told and trusted visits and the other agents, for any team)"
+        }
     }
 }
