@@ -114,6 +114,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 /// three-agent map), then the manifest's roles when the counts match. Each change is a note.
 fn agents_of(spec: &str, mut scenario: Scenario, notes: &mut Vec<String>) -> Result<Scenario> {
     let m = policy_dir::manifest(Path::new(spec))?;
+    if m.shared.is_some() {
+        // One network plays every searcher (and one every adversary): the map's team plays as drawn.
+        return Ok(scenario);
+    }
     if m.n_agents < scenario.n_agents() {
         let starts = scenario.map.starts()[..m.n_agents].to_vec();
         let map = scenario.map.with_starts(starts).map_err(|e| anyhow!("{}", adversar::Error::Map(e)))?;

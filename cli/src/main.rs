@@ -9,6 +9,7 @@ mod checkpoint;
 mod cmd_comms;
 mod cmd_eval;
 mod cmd_map;
+mod cmd_shared;
 mod cmd_train;
 mod load;
 mod policy_dir;
@@ -35,6 +36,9 @@ enum Command {
     Comms(cmd_comms::CommsArgs),
     /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
     Train(cmd_train::TrainArgs),
+    /// One searcher network for any team: train it over maps and teams, evaluate it on held-out sets.
+    #[command(subcommand)]
+    Shared(cmd_shared::SharedCommand),
     /// Reproduce the paper's case studies: train, evaluate, write RESULTS.md, results.json, figures.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure speed against reference figures.
@@ -53,6 +57,7 @@ fn main() -> std::process::ExitCode {
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Comms(args) => cmd_comms::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Shared(cmd) => cmd_shared::run(&cmd).map(|()| std::process::ExitCode::SUCCESS),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),

@@ -10,6 +10,7 @@ pub mod diagnose;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod experiment;
 pub mod intrinsic;
 pub mod map;
 pub mod oracle;

@@ -93,8 +93,12 @@ impl PolicyFile {
         self.check_agents(role, &scenario)
     }
 
-    /// Every agent of `role` in the scenario must be one the file has a policy for.
+    /// Every agent of `role` in the scenario must be one the file has a policy for (a shared
+    /// policy has one network for all of them).
     fn check_agents(&self, role: Role, scenario: &adversar::Scenario) -> Result<(), Failure> {
+        if self.manifest.shared.is_some() {
+            return Ok(());
+        }
         let trained = match role {
             Role::Cooperative => &self.manifest.coop_agents,
             Role::Adversary => &self.manifest.adversary_agents,
@@ -120,6 +124,7 @@ impl PolicyFile {
         let policy = LearnedPolicy::load(&self.manifest, &self.weights, role, scenario, &self.name)?;
         self.check_agents(role, scenario)?;
         let head = match role {
+            Role::Cooperative if self.manifest.shared.is_some() => "shared",
             Role::Cooperative => self.manifest.heads.get(policy.head()).map_or("?", |k| k.name()),
             Role::Adversary => "adversary",
         };

@@ -49,7 +49,8 @@ fn divide(cells: &mut [Cell], cols: usize, area: (usize, usize, usize, usize), r
     if !can_row && !can_col {
         return;
     }
-    let horizontal = if can_row && can_col { rng.random_bool(height as f64 / (height + width) as f64) } else { can_row };
+    let horizontal =
+        if can_row && can_col { rng.random_bool(height as f64 / (height + width) as f64) } else { can_row };
     // A dividing line leaves at least `ROOM_SIDE` cells on each side; a door's neighbours on the
     // line stay wall, and a line never blocks an earlier door (it never lands on an open cell of
     // the border it meets, checked below by walling only floor cells between two walls).

@@ -78,14 +78,26 @@ pub fn generate(cfg: &GenerateConfig, rng: &mut Rng) -> Result<Map> {
     if rows < 7 || cols < cfg.agents + 4 || rows > super::MAX_SIDE || cols > super::MAX_SIDE {
         return Err(Error::Config { field: "size", reason: format!("{rows}x{cols} cannot hold the agents") });
     }
-    let cells = match cfg.family {
-        Family::Bars => return bars(cfg, rng),
-        Family::Rooms => families::rooms(rows, cols, rng),
-        Family::Maze => families::maze(rows, cols, rng),
-        Family::Caves => families::caves(rows, cols, rng),
-    };
-    families::finish(rows, cols, cells, cfg.agents, cfg.targets, rng)
+    // A draw whose connected region cannot hold the agents and targets (a small cave can close up)
+    // is drawn again from the stream's next numbers.
+    let mut last = None;
+    for _ in 0..ATTEMPTS {
+        let cells = match cfg.family {
+            Family::Bars => return bars(cfg, rng),
+            Family::Rooms => families::rooms(rows, cols, rng),
+            Family::Maze => families::maze(rows, cols, rng),
+            Family::Caves => families::caves(rows, cols, rng),
+        };
+        match families::finish(rows, cols, cells, cfg.agents, cfg.targets, rng) {
+            Ok(map) => return Ok(map),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or(Error::Config { field: "size", reason: "no map drawn".into() }))
 }
+
+/// Draws of one family's map before [`generate`] gives up.
+const ATTEMPTS: usize = 32;
 
 /// The bars family: bars that would cut the free space in two are taken back, so every free cell
 /// stays reachable.
@@ -161,10 +173,11 @@ mod tests {
     #[test]
     fn every_family_gives_valid_connected_maps_of_every_size() {
         for family in Family::ALL {
-            for (side, agents, targets) in [(12, 1, 1), (16, 2, 2), (20, 4, 3), (32, 6, 4), (13, 3, 1)] {
+            for (side, agents, targets) in [(12, 1, 1), (12, 6, 4), (16, 2, 2), (20, 4, 3), (32, 6, 4), (13, 3, 1)] {
                 let mut walls = 0;
-                for seed in 0..8 {
-                    let cfg = GenerateConfig { rows: side, cols: side, agents, targets, family, ..GenerateConfig::paper() };
+                for seed in 0..40 {
+                    let cfg =
+                        GenerateConfig { rows: side, cols: side, agents, targets, family, ..GenerateConfig::paper() };
                     let map = generate(&cfg, &mut Rng::seed_from_u64(seed)).unwrap();
                     let shape = (map.rows(), map.cols(), map.starts().len(), map.targets().len());
                     assert_eq!(shape, (side, side, agents, targets), "{family:?} {side}");
@@ -173,14 +186,15 @@ mod tests {
                     walls += map.cells().iter().filter(|c| **c == Cell::Wall).count();
                 }
                 // Every family puts walls inside the border, not only around it.
-                assert!(walls > 8 * (4 * side - 4), "{family:?} {side}: no inner walls");
+                assert!(walls > 40 * (4 * side - 4), "{family:?} {side}: no inner walls");
             }
         }
     }
 
     #[test]
     fn families_differ_and_are_seeded() {
-        let cfg = |family| GenerateConfig { rows: 20, cols: 20, agents: 3, targets: 2, family, ..GenerateConfig::paper() };
+        let cfg =
+            |family| GenerateConfig { rows: 20, cols: 20, agents: 3, targets: 2, family, ..GenerateConfig::paper() };
         let maps: Vec<Map> =
             Family::ALL.iter().map(|&f| generate(&cfg(f), &mut Rng::seed_from_u64(5)).unwrap()).collect();
         for (i, a) in maps.iter().enumerate() {

@@ -76,6 +76,46 @@ impl Team {
         Ok(probs.flatten_all()?.to_vec1()?)
     }
 
+    /// Action probabilities `[R, A]` of head `head` for `R` observation rows `[R, O]` of a team of one
+    /// shared network (parameter sharing: every agent it plays reads the same weights).
+    pub fn probs_shared(&self, obs: &[f32], head: usize) -> Result<Vec<f32>> {
+        let (o, h) = (self.shape.obs_dim, self.shape.n_heads);
+        if self.shape.n_team() != 1 || !obs.len().is_multiple_of(o) || obs.is_empty() || head >= h {
+            return Err(Error::Config {
+                field: "act",
+                reason: format!(
+                    "a shared network needs rows of {o} observations and head < {h}, got {} and {head}",
+                    obs.len()
+                ),
+            });
+        }
+        let x = Tensor::from_slice(obs, (1, obs.len() / o, o), &Device::Cpu)?;
+        let logits = self.policy.forward(&x)?.narrow(1, head, 1)?; // [1, 1, R, A]
+        let probs = candle_nn::ops::softmax(&logits, D::Minus1)?;
+        Ok(probs.flatten_all()?.to_vec1()?)
+    }
+
+    /// As [`Team::act_adjusted`] for a shared network: one action per observation row.
+    pub fn act_shared(
+        &self,
+        obs: &[f32],
+        head: usize,
+        greedy: bool,
+        rng: &mut Rng,
+        mut adjust: impl FnMut(usize, &mut [f32]),
+    ) -> Result<Vec<u32>> {
+        let a = self.shape.n_actions;
+        let mut probs = self.probs_shared(obs, head)?;
+        Ok(probs
+            .chunks_mut(a)
+            .enumerate()
+            .map(|(k, p)| {
+                adjust(k, p);
+                if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
+            })
+            .collect())
+    }
+
     /// One action per team agent from head `head`: sampled from the softmax with `rng`, or the
     /// argmax when `greedy`.
     pub fn act(&self, obs: &[f32], head: usize, greedy: bool, rng: &mut Rng) -> Result<Vec<u32>> {

@@ -64,9 +64,23 @@ pub struct PolicyManifest {
     /// target inside. Set for the memory observation's policies.
     #[serde(default)]
     pub mask_agents: bool,
+    /// Set for a shared policy (one network for every searcher, one for every adversary): what it
+    /// was trained over. `n_agents`, `coop_agents` and `adversary_agents` then describe one
+    /// network's single agent, and the policy plays any team of at least one agent of its side.
+    #[serde(default)]
+    pub shared: Option<SharedSpec>,
     /// Evaluation figures added after training (free-form JSON).
     #[serde(default)]
     pub evaluation: Option<serde_json::Value>,
+}
+
+/// What a shared policy was trained over.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SharedSpec {
+    /// The distribution of maps, teams, targets, radii and falsification of its episodes.
+    pub distribution: super::Distribution,
+    /// Episodes trained.
+    pub episodes: u64,
 }
 
 impl Trainer {
@@ -97,6 +111,7 @@ impl Trainer {
             head_probs: self.selector.probs(),
             mask_walls: self.scenario.env.observation == ObsMode::Memory,
             mask_agents: self.scenario.env.observation == ObsMode::Memory,
+            shared: None,
             evaluation: None,
         };
         Ok((bytes, manifest))
@@ -125,6 +140,17 @@ impl PolicyManifest {
                 scenario.name
             )))
         };
+        if self.shared.is_some() {
+            // One network per side reads the channels observation: only the mode and the actions
+            // can differ, never the team.
+            if scenario.env.observation != ObsMode::Channels {
+                return mismatch("observation mode", "Channels".into(), format!("{:?}", scenario.env.observation));
+            }
+            if self.n_actions != scenario.env.n_actions() {
+                return mismatch("action count", self.n_actions.to_string(), scenario.env.n_actions().to_string());
+            }
+            return Ok(());
+        }
         if self.observation != scenario.env.observation {
             return mismatch(
                 "observation mode",
@@ -173,6 +199,8 @@ pub struct LearnedPolicy {
     greedy: bool,
     mask_walls: bool,
     mask_agents: bool,
+    /// One network plays every agent it is asked for (a shared policy).
+    shared: bool,
     rows: Vec<f32>,
 }
 
@@ -186,8 +214,9 @@ impl LearnedPolicy {
         name: &str,
     ) -> Result<Self> {
         manifest.check_fits(scenario, role, name)?;
+        let shared = manifest.shared.is_some();
         let (agents, n_heads, prefix) = match role {
-            Role::Cooperative => (manifest.coop_agents.clone(), manifest.heads.len(), "coop"),
+            Role::Cooperative => (manifest.coop_agents.clone(), manifest.heads.len().max(1), "coop"),
             Role::Adversary => (manifest.adversary_agents.clone(), 1, "adversary"),
         };
         let shape = TeamShape {
@@ -224,6 +253,7 @@ impl LearnedPolicy {
             greedy: false,
             mask_walls: manifest.mask_walls,
             mask_agents: manifest.mask_agents,
+            shared,
             rows: Vec::new(),
         })
     }
@@ -256,23 +286,31 @@ impl Policy for LearnedPolicy {
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
         let d = env.obs_dim();
         let obs = env.observations();
+        // A shared network plays exactly the agents asked for; a per-agent team its own agents.
+        let played: Vec<usize> = if self.shared { agents.to_vec() } else { self.team.shape.team_agents.clone() };
         self.rows.clear();
-        for &i in &self.team.shape.team_agents {
+        for &i in &played {
             self.rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
         }
-        let team = &self.team.shape.team_agents;
         let (walls, agents_too) = (self.mask_walls, self.mask_agents);
-        let acted = self.team.act_adjusted(&self.rows, self.head, self.greedy, rng, |k, p| {
+        let adjust = |k: usize, p: &mut [f32]| {
             if walls {
-                mask_blocked_moves(env, team[k], agents_too, p);
+                mask_blocked_moves(env, played[k], agents_too, p);
             }
-        });
+        };
+        let acted = if played.is_empty() {
+            Ok(Vec::new())
+        } else if self.shared {
+            self.team.act_shared(&self.rows, self.head, self.greedy, rng, adjust)
+        } else {
+            self.team.act_adjusted(&self.rows, self.head, self.greedy, rng, adjust)
+        };
         match acted {
             Ok(actions) => {
                 for &i in agents {
                     // An agent this team was not trained for gets an invalid action, which the
                     // evaluation reports as an error instead of playing something made up.
-                    let k = self.team.shape.team_agents.iter().position(|&t| t == i);
+                    let k = played.iter().position(|&t| t == i);
                     out[i] = k.map_or(Action::MAX, |k| actions[k] as Action);
                 }
             }

@@ -1,20 +1,25 @@
 //! Training: the paper's Algorithm 1 (alternating cooperative and adversary updates) around the
 //! SAC learner, the presets, the case studies, intrinsic relabelling, checkpoints, exported
-//! policies and the short check a shipped policy records.
+//! policies and the short check a shipped policy records; and the shared searcher, one network
+//! for any team trained over a distribution of maps and teams.
 
 mod case;
 mod check;
 mod checkpoint;
 mod config;
+mod distribution;
 mod export;
 mod relabel;
+mod shared;
 mod trainer;
 
 pub use case::Case;
 pub use check::{CHECK_CAP, CHECK_ENVS, CHECK_SEEDS, Check, CheckAdversary, PolicyBytes};
 pub use config::{Preset, TrainConfig};
-pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest};
+pub use distribution::Distribution;
+pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SharedSpec};
 pub use relabel::Intrinsic;
+pub use shared::{SharedReport, SharedTrainer};
 pub use trainer::{Episode, StepReport, Trainer};
 
 #[cfg(test)]

@@ -163,3 +163,48 @@ fn the_paper_buffer_keeps_a_million_reference_transitions_under_500_mb() {
     assert_eq!(per_transition, crate::sac::ReplayBuffer::bytes_per_transition(3, 17, 153, 1));
     assert!(per_transition * 1_000_000 <= 500_000_000, "{per_transition} bytes a transition");
 }
+
+/// A small distribution: 12x12 to 14x14 maps, so a few hundred steps finish episodes.
+fn small_distribution() -> Distribution {
+    Distribution { sides: (12, 14), ..Distribution::any_team() }
+}
+
+fn shared_run(seed: u64) -> SharedTrainer {
+    // 200 steps per slot: past the longest episode of a 14x14 map, so every slot redraws.
+    let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+    let mut t = SharedTrainer::new(cfg, small_distribution(), seed).unwrap();
+    while !t.is_done() {
+        t.step().unwrap();
+    }
+    t
+}
+
+#[test]
+fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
+    let (a, b, c) = (shared_run(4), shared_run(4), shared_run(5));
+    let (bytes_a, manifest) = a.export("test").unwrap();
+    assert_eq!(bytes_a, b.export("test").unwrap().0, "one seed, one run");
+    assert_ne!(bytes_a, c.export("test").unwrap().0);
+    assert!(a.episodes() >= 4, "episodes ended and were redrawn: {}", a.episodes());
+    assert_eq!(manifest.shared.as_ref().unwrap().distribution, small_distribution());
+    // The same two networks play 1 to 4 searchers against 0 to 2 adversaries on a map of another size.
+    let map = Map::parse("##########\n#1       #\n#   ##   #\n#   #    #\n#      A #\n##########\n").unwrap();
+    for (searchers, adversaries, opposition) in [
+        (1, 0, crate::experiment::Opposition::None),
+        (3, 1, crate::experiment::Opposition::Learned),
+        (4, 2, crate::experiment::Opposition::Falsifying),
+    ] {
+        let s = crate::experiment::scenario("t", &map, searchers, adversaries, opposition).unwrap();
+        let policy = crate::experiment::SharedPolicy { manifest: &manifest, weights: &bytes_a };
+        let cfg = crate::eval::EvalConfig { envs: 2, cap: 300, seed: 1, record: None };
+        let report =
+            crate::experiment::play(&s, crate::experiment::Searcher::Learned, opposition, Some(policy), &cfg).unwrap();
+        assert_eq!(report.flow_times.len(), 2, "{searchers} searchers");
+    }
+    // A shared policy refuses only another observation, never another team.
+    let mut other = crate::experiment::scenario("t", &map, 2, 0, crate::experiment::Opposition::None).unwrap();
+    assert!(manifest.check_fits(&other, Role::Cooperative, "p").is_ok());
+    other.env.observation = ObsMode::Memory;
+    let e = manifest.check_fits(&other, Role::Cooperative, "p").unwrap_err().to_string();
+    assert!(e.contains("observation mode Channels"), "{e}");
+}

@@ -354,7 +354,7 @@ fn uniform_head(n: usize, rng: &mut Rng) -> usize {
     rng.random_range(0..n)
 }
 
-fn mean_losses(all: &[Losses]) -> Losses {
+pub(super) fn mean_losses(all: &[Losses]) -> Losses {
     let n = all.len().max(1) as f64;
     let sum = |f: fn(&Losses) -> f64| all.iter().map(f).sum::<f64>() / n;
     Losses {

@@ -1,0 +1,122 @@
+//! `adversar shared`: the shared searcher, one network for any team, trained over the distribution
+//! of maps, teams, radii and falsification (`shared train`), and its table on held-out sets beside
+//! the classical planners and the oracle (`shared evaluate`, in `cmd_shared/evaluate.rs`).
+
+mod evaluate;
+mod report;
+
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use adversar::train::{Distribution, SharedTrainer, TrainConfig};
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::checkpoint;
+
+/// The `shared` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum SharedCommand {
+    /// Train one searcher network and one adversary network over the any-team distribution.
+    Train(TrainArgs),
+    /// Evaluate shared policies on held-out sets beside nearest, nearest-trusting, frontier and the
+    /// oracle: results.json and RESULTS.md.
+    Evaluate(evaluate::EvaluateArgs),
+}
+
+/// `adversar shared train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Environment steps, summed over the slots.
+    #[arg(long, default_value_t = 200_000)]
+    steps: u64,
+    /// Environment slots stepped together.
+    #[arg(long, default_value_t = 16)]
+    envs: usize,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder: `metrics.jsonl`, then `policy.safetensors` and `manifest.json`.
+    #[arg(long)]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The training settings of the shared searcher: the quick preset's learner with `envs` slots.
+pub fn train_config(steps: u64, envs: usize) -> TrainConfig {
+    let mut cfg = TrainConfig::quick();
+    cfg.total_steps = steps;
+    cfg.n_envs = envs;
+    cfg
+}
+
+/// Runs a subcommand.
+pub fn run(cmd: &SharedCommand) -> Result<()> {
+    match cmd {
+        SharedCommand::Train(args) => train(args),
+        SharedCommand::Evaluate(args) => evaluate::run(args),
+    }
+}
+
+fn train(args: &TrainArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut trainer = SharedTrainer::new(train_config(args.steps, args.envs), Distribution::any_team(), args.seed)?;
+    let metrics_path = args.out.join("metrics.jsonl");
+    let file =
+        std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;
+    let mut metrics = std::io::BufWriter::new(file);
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.steps) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = Instant::now();
+    let mut recent: Vec<f64> = Vec::new();
+    while !trainer.is_done() {
+        let report = trainer.step()?;
+        for (episode, searchers, adversaries) in &report.episodes {
+            let line = serde_json::json!({
+                "global_step": report.global_step,
+                "searchers": searchers,
+                "adversaries": adversaries,
+                "length": episode.length,
+                "flow_time": episode.flow_time,
+                "coop_return": episode.coop_return,
+                "adv_return": episode.adv_return,
+            });
+            writeln!(metrics, "{line}")?;
+            recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
+        }
+        if let Some((coop, adv)) = report.losses {
+            let line = serde_json::json!({
+                "global_step": report.global_step,
+                "searcher": coop.metrics().iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
+                "adversary": adv.map(|a| a.metrics().iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>()),
+            });
+            writeln!(metrics, "{line}")?;
+        }
+        if recent.len() >= 50 {
+            bar.set_message(format!("episode length {:.0}", recent.iter().sum::<f64>() / recent.len() as f64));
+            recent.clear();
+        }
+        bar.set_position(report.global_step);
+    }
+    metrics.flush()?;
+    let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
+    let seconds = start.elapsed().as_secs_f64();
+    manifest.evaluation = Some(serde_json::json!({ "train_seconds": seconds }));
+    checkpoint::write_atomic(&args.out.join("policy.safetensors"), &weights)?;
+    checkpoint::write_atomic(&args.out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    bar.finish_and_clear();
+    eprintln!(
+        "trained {} steps ({} episodes) in {seconds:.1}s; policy {}",
+        trainer.global_step(),
+        trainer.episodes(),
+        args.out.join("policy.safetensors").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,189 @@
+//! `RESULTS.md` of `adversar shared evaluate`: every searcher's mean flow time with its spread over
+//! the training seeds, per set, per team size and per opposition, beside the oracle, and whether the
+//! shared searcher finished everything at or below frontier's mean.
+
+use std::fmt::Write as _;
+
+use adversar::experiment::Opposition;
+use adversar::summary::Spread;
+
+use super::evaluate::{Cell, Results};
+
+/// A row of a table: its name and which cells it covers.
+type Group = (String, Box<dyn Fn(&Cell) -> bool>);
+
+/// A [`Group`] of the cells `keep` selects.
+fn group(name: impl Into<String>, keep: impl Fn(&Cell) -> bool + 'static) -> Group {
+    (name.into(), Box::new(keep))
+}
+
+/// The searchers of the tables, in column order.
+const SEARCHERS: [&str; 4] = ["shared", "nearest", "nearest-trusting", "frontier"];
+
+/// One searcher's figures over a group of cells.
+struct Figures {
+    /// The mean flow time over the group for each training seed's networks (an unfinished
+    /// instantiation counted as the cap).
+    per_seed: Vec<f64>,
+    /// Instantiations finished, and played.
+    finished: (usize, usize),
+}
+
+/// `searcher`'s figures over the cells `keep` selects: for each policy index, its rows (or the
+/// classical rows that no policy played in).
+fn figures(results: &Results, searcher: &str, keep: &dyn Fn(&Cell) -> bool) -> Figures {
+    let n_policies = results.policies.len();
+    let mut per_seed = Vec::with_capacity(n_policies);
+    let mut finished = (0, 0);
+    for p in 0..n_policies {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for row in &results.rows {
+            let cell = &results.cells[row.cell];
+            if row.searcher != searcher || !keep(cell) || row.policy.is_some_and(|q| q != p) {
+                continue;
+            }
+            for t in &row.flow_times {
+                sum += f64::from(t.unwrap_or(results.cap));
+                n += 1;
+            }
+            // A row no policy played in counts once, not once per seed.
+            if row.policy == Some(p) || p == 0 {
+                finished.0 += row.flow_times.iter().flatten().count();
+                finished.1 += row.flow_times.len();
+            }
+        }
+        if n > 0 {
+            per_seed.push(sum / n as f64);
+        }
+    }
+    Figures { per_seed, finished }
+}
+
+/// The oracle's mean bound over the cells `keep` selects.
+fn oracle(results: &Results, keep: &dyn Fn(&Cell) -> bool) -> Option<f64> {
+    let mut seen = vec![false; results.cells.len()];
+    let (mut sum, mut n) = (0.0, 0usize);
+    for row in &results.rows {
+        if seen[row.cell] || !keep(&results.cells[row.cell]) {
+            continue;
+        }
+        seen[row.cell] = true;
+        for b in row.oracle.iter().flatten() {
+            sum += f64::from(*b);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| sum / n as f64)
+}
+
+fn spread_text(f: &Figures) -> String {
+    match Spread::of(&f.per_seed) {
+        Some(s) if f.per_seed.len() > 1 => format!("{:.1} ± {:.1}", s.mean, s.std),
+        Some(s) => format!("{:.1}", s.mean),
+        None => "-".into(),
+    }
+}
+
+fn mean(f: &Figures) -> f64 {
+    f.per_seed.iter().sum::<f64>() / f.per_seed.len().max(1) as f64
+}
+
+/// One table: a row per group, the searchers' figures, the oracle and the verdict.
+fn table(out: &mut String, results: &Results, title: &str, groups: &[Group]) {
+    let _ = writeln!(out, "\n### {title}\n");
+    let _ = writeln!(
+        out,
+        "| {title} | shared (mean ± std over seeds) | shared finished | nearest | nearest-trusting | frontier | oracle | shared <= frontier, all finished |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    for (name, keep) in groups {
+        let figs: Vec<Figures> = SEARCHERS.iter().map(|s| figures(results, s, keep.as_ref())).collect();
+        if figs[0].finished.1 == 0 {
+            continue;
+        }
+        let all_finished = figs[0].finished.0 == figs[0].finished.1;
+        let verdict = if all_finished && mean(&figs[0]) <= mean(&figs[3]) { "yes" } else { "**no**" };
+        let classical: Vec<String> = figs[1..]
+            .iter()
+            .map(|f| {
+                let unfinished = f.finished.1 - f.finished.0;
+                let note = if unfinished > 0 { format!(" ({unfinished} unfinished)") } else { String::new() };
+                format!("{}{note}", spread_text(f))
+            })
+            .collect();
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {}/{} | {} | {} | {} | {} | {verdict} |",
+            spread_text(&figs[0]),
+            figs[0].finished.0,
+            figs[0].finished.1,
+            classical[0],
+            classical[1],
+            classical[2],
+            oracle(results, keep.as_ref()).map_or("-".into(), |o| format!("{o:.1}")),
+        );
+    }
+}
+
+/// The whole `RESULTS.md`.
+pub fn markdown(results: &Results) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# The shared searcher on held-out sets\n");
+    let _ = writeln!(
+        out,
+        "Generated by `adversar shared evaluate`. Mean flow time (steps until every target is found) over every \
+         instantiation of the group, an unfinished one counted as the cap ({} steps); the shared searcher's mean is \
+         taken per training seed and given as mean ± standard deviation over the {} seeds. Classical searchers face \
+         each seed's learned adversary in the `learned` cells, so their figures have a spread there too. Every \
+         searcher plays the same instantiations (targets) in a cell; the oracle knows the targets.\n",
+        results.cap,
+        results.policies.len()
+    );
+    for (dir, seed, steps) in &results.policies {
+        let _ = writeln!(out, "- policy `{dir}`: training seed {seed}, {steps} steps");
+    }
+    for line in &results.skipped {
+        let _ = writeln!(out, "- {line}");
+    }
+    let mut sets: Vec<String> = Vec::new();
+    for c in &results.cells {
+        if !sets.contains(&c.set) {
+            sets.push(c.set.clone());
+        }
+    }
+    let by_set: Vec<Group> = sets
+        .iter()
+        .map(|s| {
+            let name = s.clone();
+            group(s.clone(), move |c: &Cell| c.set == name)
+        })
+        .collect();
+    table(&mut out, results, "set", &by_set);
+    let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
+    teams.sort_unstable();
+    teams.dedup();
+    let by_team: Vec<Group> =
+        teams.iter().map(|&k| group(format!("{k} searchers"), move |c: &Cell| c.searchers == k)).collect();
+    table(&mut out, results, "team", &by_team);
+    let mut by_opposition: Vec<Group> = Vec::new();
+    for adversaries in [0usize, 1, 2] {
+        for o in [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying] {
+            let keep = move |c: &Cell| c.adversaries == adversaries && c.opposition == o;
+            by_opposition.push(group(format!("{adversaries} x {}", o.name()), keep));
+        }
+    }
+    table(&mut out, results, "adversaries", &by_opposition);
+    for set in &sets {
+        let groups: Vec<Group> = Opposition::WITH_ADVERSARIES
+            .iter()
+            .copied()
+            .chain([Opposition::None])
+            .map(|o| {
+                let name = set.clone();
+                group(o.name(), move |c: &Cell| c.set == name && c.opposition == o)
+            })
+            .collect();
+        table(&mut out, results, &format!("{set} by opposition"), &groups);
+    }
+    out
+}

@@ -1,0 +1,203 @@
+//! Evaluation over teams: a map refitted to any team (its starts clustered at the map's first
+//! start), the adversaries a searcher is judged against, and one cell of an evaluation grid, a
+//! searcher and an opposition on one map and team, played on the same seeded instantiations
+//! whoever searches, so the rows of a table compare side by side.
+
+use serde::{Deserialize, Serialize};
+
+use crate::baseline::{self, Policy};
+use crate::env::CHANNELS_DIM;
+use crate::eval::{EvalConfig, EvalReport, evaluate};
+use crate::map::{Map, Pos, bfs};
+use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, TargetMode};
+use crate::train::{LearnedPolicy, PolicyManifest};
+use crate::{Error, Result};
+
+/// What the adversaries of a grid cell do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Opposition {
+    /// No adversary.
+    None,
+    /// Each adversary follows the nearest searcher (`shadow`) and spoofs the targets it stands on.
+    Shadow,
+    /// The learned adversary network shipped with the searcher.
+    Learned,
+    /// Shadowing adversaries that claim every cell they stand on as visited, heard within
+    /// [`FALSIFY_RADIUS`], roles unknown to the searchers.
+    Falsifying,
+}
+
+/// The communication radius of the falsifying opposition.
+pub const FALSIFY_RADIUS: u16 = 4;
+
+impl Opposition {
+    /// Every opposition with adversaries, in table order.
+    pub const WITH_ADVERSARIES: [Opposition; 3] = [Opposition::Shadow, Opposition::Learned, Opposition::Falsifying];
+
+    /// The name tables and files use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Opposition::None => "none",
+            Opposition::Shadow => "shadow",
+            Opposition::Learned => "learned",
+            Opposition::Falsifying => "falsifying r4",
+        }
+    }
+}
+
+/// Who searches in a grid cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Searcher {
+    /// The shared searcher network.
+    Learned,
+    /// A classical policy by [`baseline::by_name`] name.
+    Classical(&'static str),
+}
+
+impl Searcher {
+    /// The classical searchers a learned one is compared with.
+    pub const CLASSICAL: [Searcher; 3] =
+        [Searcher::Classical("nearest"), Searcher::Classical("nearest-trusting"), Searcher::Classical("frontier")];
+
+    /// The name tables use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Searcher::Learned => "shared",
+            Searcher::Classical(name) => name,
+        }
+    }
+}
+
+/// `map` with its starts replaced by `agents` cells clustered at its first start: the free cells
+/// nearest it by path length (ties by row, then column), never a target's cell.
+pub fn refit(map: &Map, agents: usize) -> Result<Map> {
+    let first = *map
+        .starts()
+        .first()
+        .ok_or_else(|| Error::Config { field: "map", reason: "a map to refit needs a start digit".into() })?;
+    let dist = bfs(map, [first]);
+    let mut cells: Vec<Pos> =
+        map.free_cells().filter(|p| dist.get(map, *p).is_some() && !map.targets().contains(p)).collect();
+    cells.sort_by_key(|&p| (dist.get(map, p), p.row, p.col));
+    if cells.len() < agents {
+        return Err(Error::Config {
+            field: "agents",
+            reason: format!("{agents} agents do not fit the {} free cells around the first start", cells.len()),
+        });
+    }
+    cells.truncate(agents);
+    Map::new(map.rows(), map.cols(), map.cells().to_vec(), cells, map.targets().to_vec()).map_err(Error::Map)
+}
+
+/// The scenario of one grid cell: `map` refitted to `searchers` then `adversaries` (nearest the
+/// first start first), the channels observation, targets drawn anew each instantiation, and the
+/// opposition's communication settings.
+pub fn scenario(
+    name: &str,
+    map: &Map,
+    searchers: usize,
+    adversaries: usize,
+    opposition: Opposition,
+) -> Result<Scenario> {
+    if (adversaries == 0) != (opposition == Opposition::None) {
+        return Err(Error::Config {
+            field: "opposition",
+            reason: format!("{adversaries} adversaries cannot play opposition `{}`", opposition.name()),
+        });
+    }
+    let map = refit(map, searchers + adversaries)?;
+    let mut roles = vec![Role::Cooperative; searchers];
+    roles.extend(std::iter::repeat_n(Role::Adversary, adversaries));
+    let mut env = EnvConfig::paper(RewardStructure::Coverage);
+    env.observation = ObsMode::Channels;
+    env.targets = TargetMode::Random;
+    if opposition == Opposition::Falsifying {
+        env.comm_radius = Some(FALSIFY_RADIUS);
+        env.falsify = true;
+        env.roles_known = false;
+    }
+    Scenario::new(name, map, roles, env, 0)
+}
+
+/// A shared policy's two networks, as a manifest and its safetensors bytes.
+#[derive(Debug, Clone, Copy)]
+pub struct SharedPolicy<'a> {
+    /// The manifest (its `shared` is set).
+    pub manifest: &'a PolicyManifest,
+    /// The weights.
+    pub weights: &'a [u8],
+}
+
+impl SharedPolicy<'_> {
+    fn load(&self, role: Role, scenario: &Scenario) -> Result<LearnedPolicy> {
+        if self.manifest.shared.is_none() || self.manifest.obs_dim != CHANNELS_DIM {
+            return Err(Error::Weights("not a shared policy (its manifest has no `shared` section)".into()));
+        }
+        LearnedPolicy::load(self.manifest, self.weights, role, scenario, "shared")
+    }
+}
+
+/// One grid cell: `searcher` against `opposition` on `scenario` over `cfg`'s instantiations, with
+/// `policy` for the learned searcher and the learned adversary. The instantiations depend on
+/// `cfg.seed` alone, so every searcher meets the same targets.
+pub fn play(
+    scenario: &Scenario,
+    searcher: Searcher,
+    opposition: Opposition,
+    policy: Option<SharedPolicy<'_>>,
+    cfg: &EvalConfig,
+) -> Result<EvalReport> {
+    let need =
+        || policy.ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() });
+    let mut coop: Box<dyn Policy> = match searcher {
+        Searcher::Learned => Box::new(need()?.load(Role::Cooperative, scenario)?),
+        Searcher::Classical(name) => classical(name)?,
+    };
+    let mut adversary: Box<dyn Policy> = match opposition {
+        Opposition::None => classical("none")?,
+        Opposition::Shadow | Opposition::Falsifying => classical("shadow")?,
+        Opposition::Learned => Box::new(need()?.load(Role::Adversary, scenario)?),
+    };
+    evaluate(scenario, coop.as_mut(), adversary.as_mut(), cfg)
+}
+
+fn classical(name: &str) -> Result<Box<dyn Policy>> {
+    baseline::by_name(name)
+        .ok_or_else(|| Error::Config { field: "policy", reason: format!("no classical policy `{name}`") })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROOM: &str = "########\n#1     #\n#  ##  #\n#  #A  #\n#      #\n########\n";
+
+    #[test]
+    fn a_refitted_map_keeps_walls_and_targets_and_clusters_the_starts() {
+        let map = Map::parse(ROOM).unwrap();
+        for agents in 1..=6 {
+            let fitted = refit(&map, agents).unwrap();
+            assert_eq!(fitted.cells(), map.cells());
+            assert_eq!(fitted.targets(), map.targets());
+            assert_eq!(fitted.starts().len(), agents);
+            assert_eq!(fitted.starts()[0], map.starts()[0]);
+        }
+        assert_eq!(refit(&map, 3).unwrap().starts(), &[Pos::new(1, 1), Pos::new(1, 2), Pos::new(2, 1)]);
+        assert!(refit(&map, 40).unwrap_err().to_string().contains("do not fit"));
+    }
+
+    #[test]
+    fn every_searcher_meets_the_same_instantiations() {
+        let map = Map::parse(ROOM).unwrap();
+        let s = scenario("room", &map, 2, 1, Opposition::Falsifying).unwrap();
+        assert_eq!((s.cooperative(), s.adversaries()), (vec![0, 1], vec![2]));
+        assert!(s.env.falsify && !s.env.roles_known && s.env.comm_radius == Some(FALSIFY_RADIUS));
+        let cfg = EvalConfig { envs: 4, cap: 500, seed: 3, record: None };
+        let nearest = play(&s, Searcher::Classical("nearest"), Opposition::Falsifying, None, &cfg).unwrap();
+        let frontier = play(&s, Searcher::Classical("frontier"), Opposition::Falsifying, None, &cfg).unwrap();
+        assert_eq!(nearest.oracle, frontier.oracle, "the same targets for both");
+        assert!(play(&s, Searcher::Learned, Opposition::Falsifying, None, &cfg).is_err(), "no policy given");
+        assert!(scenario("room", &map, 2, 0, Opposition::Shadow).is_err(), "an opposition without adversaries");
+    }
+}

@@ -1,0 +1,266 @@
+//! One searcher network for any team: parameter sharing over a distribution of episodes.
+//!
+//! Every searcher of every episode plays the same network and every adversary another; each agent's
+//! step is one transition of its side's learner, whose critic reads that agent's channels
+//! observation (the same length for any team, so neither network is indexed by agent). A searcher's
+//! transition carries its own share of Eq. 5, 1 when it entered a cell the team had not visited
+//! (the shares sum to the team's reward, and each learner sees what its own move earned); an
+//! adversary's carries the team's Eq. 6. Every slot
+//! plays a fresh scenario of the [`Distribution`] each episode. The two sides alternate as in
+//! Algorithm 1: every `steps_per_update` environment steps, `coop_updates` searcher updates, then
+//! `adv_updates` adversary updates. Each learner has one head and only the extrinsic critic: the
+//! coverage reward already pays for cells the team has not visited, and the intrinsic heads'
+//! novelty is defined per team agent.
+//!
+//! An episode ends for training when every target is found or at its length, both as a time limit
+//! (bootstrapped): the coverage reward would go on after the flow time, which is what is measured.
+
+use rand::SeedableRng;
+
+use super::config::TrainConfig;
+use super::distribution::Distribution;
+use super::export::{POLICY_FORMAT, PolicyManifest, SharedSpec};
+use super::trainer::Episode;
+use crate::env::{CHANNELS_DIM, Env};
+use crate::rng::{Rng, stream, stream_seed};
+use crate::sac::{Losses, ReplayBuffer, RewardOf, Team, TeamShape, Transition};
+use crate::scenario::{ObsMode, Role, Scenario};
+use crate::{Error, Result};
+
+/// One environment slot: the episode it plays and its running returns.
+#[derive(Debug)]
+struct Slot {
+    scenario: Scenario,
+    env: Env,
+    coop_return: f32,
+    adv_return: f32,
+}
+
+/// What one call of [`SharedTrainer::step`] did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SharedReport {
+    /// Environment steps so far, summed over slots.
+    pub global_step: u64,
+    /// Episodes that ended in this step, with their team sizes `(searchers, adversaries)`.
+    pub episodes: Vec<(Episode, usize, usize)>,
+    /// Mean losses of the update cycle, if one ran: searcher, then adversary.
+    pub losses: Option<(Losses, Option<Losses>)>,
+}
+
+/// The shared learners, their buffers, the slots and the streams.
+#[derive(Debug)]
+pub struct SharedTrainer {
+    cfg: TrainConfig,
+    dist: Distribution,
+    slots: Vec<Slot>,
+    searcher: Team,
+    adversary: Team,
+    searcher_buffer: ReplayBuffer,
+    adversary_buffer: ReplayBuffer,
+    /// Draws the episodes' scenarios and environment seeds.
+    draws: Rng,
+    /// Acting and updates.
+    rng: Rng,
+    seed: u64,
+    global_step: u64,
+    since_update: u64,
+    episodes: u64,
+}
+
+/// The shape of a shared network: one agent, its observation as the critic's state, one head.
+fn shared_shape(n_actions: usize) -> TeamShape {
+    TeamShape {
+        n_agents: 1,
+        obs_dim: CHANNELS_DIM,
+        state_dim: CHANNELS_DIM,
+        n_actions,
+        team_agents: vec![0],
+        n_heads: 1,
+        intrinsic: false,
+    }
+}
+
+impl SharedTrainer {
+    /// Fresh learners and `cfg.n_envs` slots of `dist`, everything seeded by `seed`.
+    pub fn new(cfg: TrainConfig, dist: Distribution, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        dist.validate()?;
+        let mut draws = Rng::seed_from_u64(stream_seed(seed, u64::MAX - 2));
+        let mut slots = Vec::with_capacity(cfg.n_envs);
+        for _ in 0..cfg.n_envs {
+            slots.push(Self::fresh_slot(&dist, &mut draws)?);
+        }
+        let n_actions = slots[0].scenario.env.n_actions();
+        let mut init = stream(seed, u64::MAX);
+        let searcher = Team::new(&cfg.sac, &shared_shape(n_actions), &mut init)?;
+        let adversary = Team::new(&cfg.sac, &shared_shape(n_actions), &mut init)?;
+        let buffer = || ReplayBuffer::new(cfg.sac.buffer_size, 1, CHANNELS_DIM, CHANNELS_DIM);
+        Ok(Self {
+            searcher_buffer: buffer()?,
+            adversary_buffer: buffer()?,
+            rng: Rng::seed_from_u64(stream_seed(seed, u64::MAX - 1)),
+            cfg,
+            dist,
+            slots,
+            searcher,
+            adversary,
+            draws,
+            seed,
+            global_step: 0,
+            since_update: 0,
+            episodes: 0,
+        })
+    }
+
+    fn fresh_slot(dist: &Distribution, draws: &mut Rng) -> Result<Slot> {
+        use rand::Rng as _;
+        let scenario = dist.draw(draws)?;
+        let env = Env::new(&scenario, draws.random::<u64>());
+        Ok(Slot { scenario, env, coop_return: 0.0, adv_return: 0.0 })
+    }
+
+    /// Environment steps so far, summed over slots.
+    pub fn global_step(&self) -> u64 {
+        self.global_step
+    }
+
+    /// Episodes finished so far.
+    pub fn episodes(&self) -> u64 {
+        self.episodes
+    }
+
+    /// True once `total_steps` environment steps were taken.
+    pub fn is_done(&self) -> bool {
+        self.global_step >= self.cfg.total_steps
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// One step of every slot, then an update cycle if one is due.
+    pub fn step(&mut self) -> Result<SharedReport> {
+        let mut report = SharedReport::default();
+        let d = CHANNELS_DIM;
+        for k in 0..self.slots.len() {
+            let slot = &mut self.slots[k];
+            let env = &mut slot.env;
+            let roles = env.roles().to_vec();
+            let obs = env.observations().to_vec();
+            let mut actions = vec![0u32; roles.len()];
+            for (role, team) in [(Role::Cooperative, &self.searcher), (Role::Adversary, &self.adversary)] {
+                let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
+                if ids.is_empty() {
+                    continue;
+                }
+                let rows: Vec<f32> = ids.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect();
+                for (&i, a) in ids.iter().zip(team.act_shared(&rows, 0, false, &mut self.rng, |_, _| {})?) {
+                    actions[i] = a;
+                }
+            }
+            let moves: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
+            let step = env.step(&moves)?;
+            let (truncated, info) = (step.truncated, step.info.clone());
+            let next_obs = env.observations();
+            for (i, &role) in roles.iter().enumerate() {
+                let (o, next) = (&obs[i * d..(i + 1) * d], &next_obs[i * d..(i + 1) * d]);
+                let p = env.positions()[i];
+                let own = crate::reward::coverage_cooperative([env.team_visits()[env.map().index(p)]]);
+                let transition = Transition {
+                    state: o,
+                    obs: o,
+                    actions: &actions[i..=i],
+                    coop_reward: own,
+                    adv_reward: info.adv_reward,
+                    next_state: next,
+                    next_obs: next,
+                    done: false,
+                    next_pos: &[[p.row, p.col]],
+                    env: k as u16,
+                };
+                match role {
+                    Role::Cooperative => self.searcher_buffer.push(&transition)?,
+                    Role::Adversary => self.adversary_buffer.push(&transition)?,
+                }
+            }
+            slot.coop_return += info.coop_reward;
+            slot.adv_return += info.adv_reward;
+            if info.all_found_at.is_some() || truncated {
+                let (searchers, adversaries) = (slot.scenario.cooperative().len(), slot.scenario.adversaries().len());
+                let episode = Episode {
+                    env: k,
+                    coop_return: slot.coop_return,
+                    adv_return: slot.adv_return,
+                    length: info.t,
+                    flow_time: info.all_found_at,
+                    head: 0,
+                };
+                report.episodes.push((episode, searchers, adversaries));
+                self.episodes += 1;
+                self.slots[k] = Self::fresh_slot(&self.dist, &mut self.draws)?;
+            }
+        }
+        let n = self.slots.len() as u64;
+        self.global_step += n;
+        self.since_update += n;
+        report.global_step = self.global_step;
+        let b = self.cfg.sac.batch_size;
+        if self.since_update >= self.cfg.steps_per_update && self.searcher_buffer.len() >= b {
+            self.since_update = 0;
+            report.losses = Some(self.update_cycle()?);
+        }
+        Ok(report)
+    }
+
+    /// `coop_updates` searcher updates, then `adv_updates` adversary updates once its buffer holds a
+    /// batch (Algorithm 1's alternation); the mean losses of each.
+    fn update_cycle(&mut self) -> Result<(Losses, Option<Losses>)> {
+        let b = self.cfg.sac.batch_size;
+        let mut coop = Vec::with_capacity(self.cfg.coop_updates);
+        for _ in 0..self.cfg.coop_updates {
+            let batch = self.searcher_buffer.sample(b, RewardOf::Coop, &mut self.rng)?;
+            coop.push(self.searcher.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+        }
+        let mut adv = Vec::new();
+        if self.adversary_buffer.len() >= b {
+            for _ in 0..self.cfg.adv_updates {
+                let batch = self.adversary_buffer.sample(b, RewardOf::Adversary, &mut self.rng)?;
+                adv.push(self.adversary.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+            }
+        }
+        Ok((super::trainer::mean_losses(&coop), (!adv.is_empty()).then(|| super::trainer::mean_losses(&adv))))
+    }
+
+    /// Both networks as safetensors bytes (`coop.*` the searcher, `adversary.*` the adversary) and
+    /// their manifest.
+    pub fn export(&self, code_version: &str) -> Result<(Vec<u8>, PolicyManifest)> {
+        let mut tensors = self.searcher.policy_tensors("coop");
+        tensors.extend(self.adversary.policy_tensors("adversary"));
+        let bytes = safetensors::serialize(tensors, None).map_err(|e| Error::Weights(e.to_string()))?;
+        let first = &self.slots[0].scenario;
+        let manifest = PolicyManifest {
+            format: POLICY_FORMAT.to_owned(),
+            code_version: code_version.to_owned(),
+            scenario: first.to_file(),
+            case: None,
+            train: self.cfg.clone(),
+            seed: self.seed,
+            steps: self.global_step,
+            observation: ObsMode::Channels,
+            n_agents: 1,
+            obs_dim: CHANNELS_DIM,
+            state_dim: CHANNELS_DIM,
+            n_actions: first.env.n_actions(),
+            heads: Vec::new(),
+            coop_agents: vec![0],
+            adversary_agents: vec![0],
+            head_probs: Vec::new(),
+            mask_walls: true,
+            mask_agents: true,
+            shared: Some(SharedSpec { distribution: self.dist.clone(), episodes: self.episodes }),
+            evaluation: None,
+        };
+        Ok((bytes, manifest))
+    }
+}
