@@ -127,6 +127,8 @@ pub struct SharedPolicy<'a> {
     pub manifest: &'a PolicyManifest,
     /// The weights.
     pub weights: &'a [u8],
+    /// Take each network's most probable action instead of sampling.
+    pub greedy: bool,
 }
 
 impl SharedPolicy<'_> {
@@ -134,7 +136,7 @@ impl SharedPolicy<'_> {
         if self.manifest.shared.is_none() || self.manifest.obs_dim != CHANNELS_DIM {
             return Err(Error::Weights("not a shared policy (its manifest has no `shared` section)".into()));
         }
-        LearnedPolicy::load(self.manifest, self.weights, role, scenario, "shared")
+        Ok(LearnedPolicy::load(self.manifest, self.weights, role, scenario, "shared")?.greedy(self.greedy))
     }
 }
 

@@ -56,6 +56,9 @@ pub struct EvaluateArgs {
     /// Evaluation seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// The learned networks take their most probable action instead of sampling one.
+    #[arg(long)]
+    greedy: bool,
     /// The reference maps folder (default: `ADVERSAR_REFERENCE_MAPS`, else `../shared/reference/maps`);
     /// without it the reference set is left out, with one line saying so.
     #[arg(long)]
@@ -167,7 +170,11 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
                             experiment::scenario(&name, map, cell.searchers, cell.adversaries, cell.opposition)?;
                         let cfg =
                             EvalConfig { envs: args.instantiations, cap: args.cap, seed: cell.seed, record: None };
-                        let shared = policy.map(|p| SharedPolicy { manifest: &loaded[p].1, weights: &loaded[p].2 });
+                        let shared = policy.map(|p| SharedPolicy {
+                            manifest: &loaded[p].1,
+                            weights: &loaded[p].2,
+                            greedy: args.greedy,
+                        });
                         let report = experiment::play(&scenario, searcher, cell.opposition, shared, &cfg)
                             .with_context(|| {
                                 format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())

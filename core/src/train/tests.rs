@@ -195,7 +195,7 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
         (4, 2, crate::experiment::Opposition::Falsifying),
     ] {
         let s = crate::experiment::scenario("t", &map, searchers, adversaries, opposition).unwrap();
-        let policy = crate::experiment::SharedPolicy { manifest: &manifest, weights: &bytes_a };
+        let policy = crate::experiment::SharedPolicy { manifest: &manifest, weights: &bytes_a, greedy: false };
         let cfg = crate::eval::EvalConfig { envs: 2, cap: 300, seed: 1, record: None };
         let report =
             crate::experiment::play(&s, crate::experiment::Searcher::Learned, opposition, Some(policy), &cfg).unwrap();
