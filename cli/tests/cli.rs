@@ -237,3 +237,61 @@ fn comms_trains_a_team_and_writes_a_row_per_radius_adversary_and_team_and_names_
     assert!(!bad.status.success() && err.contains("`far` is neither"), "{err}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
+    let dir = std::env::temp_dir().join(format!("adversar-cli-shared-{}", std::process::id()));
+    let policy = dir.join("policy");
+    let out = adversar()
+        .args(["shared", "train", "--steps", "400", "--envs", "2", "--seed", "3", "--quiet", "--out"])
+        .arg(&policy)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The map has three start digits; the shared policy plays the map's team as drawn, one
+    // adversary included, and its own adversary too.
+    let eval = adversar()
+        .args(["eval", "--scenario", "maps/map_a.txt", "--adversaries", "1", "--envs", "2", "--cap", "400", "--json"])
+        .args(["--adversary", "learned", "--policy"])
+        .arg(&policy)
+        .output()
+        .unwrap();
+    assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
+    let reports: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    assert_eq!(reports[0]["flow_times"].as_array().unwrap().len(), 2);
+    let table = dir.join("table");
+    let missing = dir.join("no-reference-maps-here");
+    let out = adversar()
+        .args(["shared", "evaluate", "--maps", "1", "--sizes", "12", "--searchers", "3", "--instantiations", "1"])
+        .args(["--cap", "300", "--policy"])
+        .arg(&policy)
+        .arg("--out")
+        .arg(&table)
+        .arg("--reference-maps")
+        .arg(&missing)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reference set left out"));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(table.join("results.json")).unwrap()).unwrap();
+    // Four families at one size, one map each, one team size, seven oppositions.
+    assert_eq!(results["cells"].as_array().unwrap().len(), 4 * 7);
+    let rows = results["rows"].as_array().unwrap();
+    for who in ["shared", "nearest", "nearest-trusting", "frontier"] {
+        assert!(rows.iter().filter(|r| r["searcher"] == who).count() >= 4 * 7, "{who}");
+    }
+    let md = std::fs::read_to_string(table.join("RESULTS.md")).unwrap();
+    for set in
+        ["| bars-12 |", "| rooms-12 |", "| maze-12 |", "| caves-12 |", "| 3 searchers |", "| 2 x falsifying r4 |"]
+    {
+        assert!(md.contains(set), "{set} missing from\n{md}");
+    }
+    let refused = adversar()
+        .args(["shared", "evaluate", "--policy", "pretrained/general", "--out"])
+        .arg(&table)
+        .output()
+        .unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("not a shared policy"));
+}
