@@ -13,6 +13,7 @@ mod memory;
 mod motion;
 mod observe;
 mod snapshot;
+mod territory;
 mod trace;
 mod vec;
 
@@ -98,6 +99,8 @@ pub struct Env {
     summaries: Vec<f32>,
     /// Each agent's summary of what it trusts (channels observation), agent-major.
     trusted_summaries: Vec<f32>,
+    /// Each agent's territory (channels observation), agent-major.
+    territories: Vec<f32>,
     /// Each agent's visits this episode, 1.0 or 0.0, on the padded grid (agent-major).
     memory: Vec<f32>,
     /// Each agent's own copy of the team's knowledge, when the scenario keeps copies
@@ -143,6 +146,7 @@ impl Env {
             copies,
             summaries: vec![0.0; n * memory::SUMMARY_LEN],
             trusted_summaries: vec![0.0; n * memory::SUMMARY_LEN],
+            territories: vec![0.0; n * territory::TERRITORY_LEN],
             team_grid: vec![0.0; padded.len()],
             memory: vec![0.0; n * padded.len()],
             padded_len: padded.len(),
@@ -372,12 +376,37 @@ impl Env {
                 }
             }
         }
+        if mode == ObsMode::Channels {
+            self.find_territories();
+        }
         let d = self.obs_dim;
         let mut obs = std::mem::take(&mut self.obs);
         for (i, out) in obs.chunks_exact_mut(d).enumerate() {
             self.write_observation(i, out);
         }
         self.obs = obs;
+    }
+
+    /// Every agent's territory among the agents it hears (its own side's when roles are known,
+    /// everyone's when not) over the cells it believes unvisited.
+    fn find_territories(&mut self) {
+        let len = territory::TERRITORY_LEN;
+        for i in 0..self.positions.len() {
+            let others: Vec<Pos> = (0..self.positions.len())
+                .filter(|&j| {
+                    j != i
+                        && (!self.cfg.roles_known || self.roles[j] == self.roles[i])
+                        && comms::linked(&self.map, self.positions[i], self.positions[j], self.cfg.comm_radius)
+                })
+                .map(|j| self.positions[j])
+                .collect();
+            let memory = match &self.copies {
+                Some(c) if self.roles[i] == Role::Cooperative => &c.told(i).memory,
+                _ => &self.team,
+            };
+            let out = &mut self.territories[i * len..(i + 1) * len];
+            territory::territory(&self.map, self.positions[i], &others, |p| !memory.is_visited(p), out);
+        }
     }
 
     /// The critic's global state (SPEC 1.8 in reference mode).

@@ -21,13 +21,16 @@
 //!
 //! Channels mode (ours, for one network that plays any team): four windows (walls; the team's
 //! visits as the agent was told them; the visits it trusts; the other agents, roles unknown), the
-//! memory summary of what it was told and of what it trusts, the shares of targets told and
-//! trusted found, and the position: 218 values for any team, map and target count. A lie shows as
+//! memory summary of what it was told and of what it trusts, its territory (`territory`: the
+//! unvisited cells it is nearest to among the agents it hears, and the way to the nearest), the
+//! shares of targets told and trusted found, and the position: 224 values for any team, map and
+//! target count. A lie shows as
 //! a difference between the told and the trusted channels. Its state is every agent's
 //! observation, concatenated.
 
 use super::Env;
 use super::memory::SUMMARY_LEN;
+use super::territory::TERRITORY_LEN;
 use crate::map::Pos;
 use crate::scenario::ObsMode;
 
@@ -39,8 +42,9 @@ const PITS: usize = 5;
 /// Neighbours further than this (Chebyshev) are not seen (SPEC 1.7).
 pub const SIGHT: i32 = 3;
 
-/// Length of a channels observation: four windows, two summaries, two board shares, the position.
-pub const CHANNELS_DIM: usize = 4 * WINDOW + 2 * SUMMARY_LEN + 2 + 2;
+/// Length of a channels observation: four windows, two summaries, the territory, two board shares,
+/// the position.
+pub const CHANNELS_DIM: usize = 4 * WINDOW + 2 * SUMMARY_LEN + TERRITORY_LEN + 2 + 2;
 
 /// Length of one agent's observation.
 pub fn obs_dim(mode: ObsMode, n_agents: usize, n_targets: usize) -> usize {
@@ -168,8 +172,10 @@ impl Env {
         let summary = |s: &[f32]| s[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN].to_vec();
         rest[..SUMMARY_LEN].copy_from_slice(&summary(&self.summaries));
         rest[SUMMARY_LEN..2 * SUMMARY_LEN].copy_from_slice(&summary(&self.trusted_summaries));
-        let share = |board: &[bool]| board.iter().filter(|&&b| b).count() as f32 / board.len().max(1) as f32;
         let k = 2 * SUMMARY_LEN;
+        rest[k..k + TERRITORY_LEN].copy_from_slice(&self.territories[i * TERRITORY_LEN..(i + 1) * TERRITORY_LEN]);
+        let share = |board: &[bool]| board.iter().filter(|&&b| b).count() as f32 / board.len().max(1) as f32;
+        let k = k + TERRITORY_LEN;
         rest[k] = share(self.board_of(i));
         rest[k + 1] = share(self.trusted_board_of(i));
         rest[k + 2] = f32::from(me.row) / self.map.rows() as f32;

@@ -181,10 +181,11 @@ fn channels_observation_has_one_length_for_every_team_and_shows_the_others() {
         // Agents 2 (3,1), 3 (3,5) and 4 (4,3) are within three rows and columns.
         assert_eq!(others, vec![at(2, 0), at(3, 2)], "agent 3 at column offset 4 is outside");
         let rest = &o[196..];
-        assert_eq!(rest.len(), 2 * 9 + 4);
+        assert_eq!(rest.len(), 2 * 9 + 6 + 4);
         assert_eq!(&rest[..9], &rest[9..18], "without copies, told and trusted summaries agree");
-        assert_eq!(&rest[18..20], &[0.0, 0.0], "no target reported found");
-        assert_eq!(&rest[20..], &[1.0 / 6.0, 1.0 / 7.0]);
+        assert!(rest[18 + 5] > 0.0 && rest[18 + 5] < 1.0, "agent 1 owns part of the unvisited cells");
+        assert_eq!(&rest[24..26], &[0.0, 0.0], "no target reported found");
+        assert_eq!(&rest[26..], &[1.0 / 6.0, 1.0 / 7.0]);
     }
     let small = scenario("#####\n#1 A#\n#####\n", &[C], RewardStructure::Coverage);
     let mut small = small;

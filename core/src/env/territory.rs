@@ -1,0 +1,77 @@
+//! An agent's territory, a feature of the channels observation: the unvisited cells it is nearer to
+//! (by path, ties its own) than every other agent it hears, and which moves lead towards the nearest
+//! of them. Frontier planners coordinate by giving each searcher its own frontier; this gives a
+//! learned searcher the same split, computed from what it knows (who it hears, what it was told).
+
+use super::motion::{Action, DOWN, LEFT, RIGHT, UP, target_cell};
+use crate::map::{Map, Pos, bfs};
+
+/// Values of one agent's territory: 4 towards-bits, the distance to the nearest owned unvisited
+/// cell over `rows + cols`, and the share of the unvisited cells it owns.
+pub const TERRITORY_LEN: usize = 6;
+
+/// Writes agent `me`'s territory into `out` ([`TERRITORY_LEN`] values): `others` are the cells of
+/// the agents it hears, `unvisited(p)` whether it believes `p` unvisited. All zero when it owns no
+/// unvisited cell it can reach.
+pub fn territory(map: &Map, me: Pos, others: &[Pos], unvisited: impl Fn(Pos) -> bool, out: &mut [f32]) {
+    out.fill(0.0);
+    let mine = bfs(map, [me]);
+    let theirs = bfs(map, others.iter().copied());
+    let (mut owned, mut total) = (0usize, 0usize);
+    let mut nearest: Option<(u32, Pos)> = None;
+    for p in map.free_cells() {
+        let Some(d) = mine.get(map, p) else { continue };
+        if !unvisited(p) {
+            continue;
+        }
+        total += 1;
+        if theirs.get(map, p).is_some_and(|t| t < d) {
+            continue;
+        }
+        owned += 1;
+        if nearest.is_none_or(|(best, _)| d < best) {
+            nearest = Some((d, p));
+        }
+    }
+    let Some((d, target)) = nearest else { return };
+    if d > 0 {
+        let back = bfs(map, [target]);
+        const MOVES: [Action; 4] = [UP, DOWN, LEFT, RIGHT];
+        for (o, a) in out.iter_mut().zip(MOVES) {
+            let q = target_cell(map, me, a);
+            *o = f32::from(u8::from(q != me && back.get(map, q).is_some_and(|dq| dq + 1 == d)));
+        }
+    }
+    out[4] = (d as f32 / (map.rows() + map.cols()) as f32).min(1.0);
+    out[5] = owned as f32 / total.max(1) as f32;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_agents_split_a_corridor_and_each_heads_for_its_own_half() {
+        // A corridor of 8 cells: agent A at column 3, agent B at column 6; everything unvisited but
+        // their own cells.
+        let map = Map::parse("##########\n#1  2    #\n##########\n").unwrap();
+        let (a, b) = (Pos::new(1, 3), Pos::new(1, 6));
+        let unvisited = |p: Pos| p != a && p != b;
+        let mut out = [0.0; TERRITORY_LEN];
+        territory(&map, a, &[b], unvisited, &mut out);
+        // A owns columns 1, 2 and 4, B columns 5, 7 and 8. A's nearest are columns 2 and 4, one step
+        // each; the first in row-major order wins, so only the move left leads towards it.
+        assert_eq!(&out[..4], &[0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(out[4], 1.0 / 13.0);
+        assert_eq!(out[5], 3.0 / 6.0);
+        territory(&map, b, &[a], unvisited, &mut out);
+        assert_eq!(&out[..4], &[0.0, 0.0, 1.0, 0.0], "column 5, to B's left");
+        assert_eq!(out[5], 3.0 / 6.0);
+        // Alone, A owns all six and still goes for the nearest.
+        territory(&map, a, &[], unvisited, &mut out);
+        assert_eq!(out[5], 1.0);
+        // Nothing left unvisited: all zero.
+        territory(&map, a, &[b], |_| false, &mut out);
+        assert_eq!(out, [0.0; TERRITORY_LEN]);
+    }
+}
