@@ -18,7 +18,7 @@ const LABELS = {
   falsifying: 'falsifying (shadows and claims the cells it stands on as visited)',
 };
 /** How the lists name what a trained policy observes. */
-export const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory' };
+export const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory', channels: 'channels (any team)' };
 /** The selects and the choice each shows, with the side it offers policies for. */
 const SELECTS = [['coop-policy', 'cooperative', 'cooperative'], ['adv-policy', 'adversary', 'adversary'], ['compare-policy', 'compare', 'cooperative']];
 
@@ -33,7 +33,9 @@ const $ = (id) => document.getElementById(id);
 /** The label of a trained policy: its case, the map it was trained on and what it observes. */
 export function learnedLabel(info) {
   const how = info.case ? `case ${info.case}` : `${info.steps} steps`;
-  return `${info.name} (${how}, map ${info.trainingMap}, ${OBSERVATIONS[info.observation] ?? info.observation})`;
+  // A shared policy drew a new map every episode and plays any team.
+  const where = info.shared ? 'any team, generated maps' : `map ${info.trainingMap}`;
+  return `${info.name} (${how}, ${where}, ${OBSERVATIONS[info.observation] ?? info.observation})`;
 }
 
 /** Why the trained policy `value` cannot play `side` on the drawn map, or ''. */
@@ -219,7 +221,8 @@ export function showPolicyInfo() {
     if (!e) continue;
     const adv = e.info.adversary.length ? `, adversary ${e.info.adversary.join(', ')}` : '';
     const quality = e.info.quality ? `\n  measured: ${e.info.quality}` : '';
-    lines.push(`${label}: ${learnedLabel(e.info)}; agents ${e.info.cooperative.join(', ')}${adv}${quality}`);
+    const agentsText = e.info.shared ? 'one network for every searcher, one for every adversary' : `agents ${e.info.cooperative.join(', ')}${adv}`;
+    lines.push(`${label}: ${learnedLabel(e.info)}; ${agentsText}${quality}`);
   }
   $('policy-info').textContent = lines.join('\n');
 }

@@ -186,6 +186,8 @@ pub struct PolicyInfo {
     pub quality: Option<String>,
     /// The mean flow time that line quotes (lower is better), for choosing the best policy.
     pub quality_mean: Option<f64>,
+    /// One network for every searcher and one for every adversary: it plays any team.
+    pub shared: bool,
 }
 
 impl PolicyInfo {
@@ -206,15 +208,30 @@ impl PolicyInfo {
             observation: m.observation.name().to_owned(),
             quality: quality(m).map(|(line, _)| line),
             quality_mean: quality(m).map(|(_, mean)| mean),
+            shared: m.shared.is_some(),
         }
     }
 }
 
-/// The manifest's measured result as one line and the mean it quotes: for a map-general policy,
-/// the held-out generated maps against the shadowing adversary beside nearest-unvisited; for a
-/// case policy, its mean on the training map over the seeds.
+/// The manifest's measured result as one line and the mean it quotes: for a shared policy, every
+/// held-out set, team and opposition beside frontier and nearest-unvisited; for a map-general
+/// policy, the held-out generated maps against the shadowing adversary beside nearest-unvisited;
+/// for a case policy, its mean on the training map over the seeds.
 fn quality(m: &adversar::train::PolicyManifest) -> Option<(String, f64)> {
     let results = m.evaluation.as_ref()?.get("results")?;
+    if let Some(s) = results.get("shared_summary") {
+        // A shared policy: every held-out set, team and opposition of `adversar shared evaluate`.
+        let mean = s["mean"].as_f64()?;
+        let line = format!(
+            "any team, held-out sets: {}/{} finished, mean {:.0} steps (frontier {:.0}, nearest-unvisited {:.0})",
+            s["finished"].as_u64()?,
+            s["instantiations"].as_u64()?,
+            mean,
+            s["frontier"].as_f64()?,
+            s["nearest"].as_f64()?
+        );
+        return Some((line, mean));
+    }
     if let Some(summary) = results.get("summary").and_then(|s| s.as_array()) {
         let find = |who: &str| {
             summary.iter().find(|r| r["set"] == "generated" && r["adversary"] == "shadow" && r["who"] == who)

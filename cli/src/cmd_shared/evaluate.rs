@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use adversar::eval::EvalConfig;
 use adversar::experiment::{self, Opposition, Searcher, SharedPolicy};
 use adversar::map::{Family, GenerateConfig, generate};
-use adversar::train::PolicyManifest;
+use adversar::train::{Case, Check, CheckAdversary, PolicyBytes, PolicyManifest};
 use adversar::{Map, rng};
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -56,6 +56,10 @@ pub struct EvaluateArgs {
     /// Evaluation seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Also ship the first policy into this folder (as `pretrained/shared`): its weights and its
+    /// manifest with the table's overall figures and a short check that the tests replay.
+    #[arg(long)]
+    ship: Option<PathBuf>,
     /// The learned networks take their most probable action instead of sampling one.
     #[arg(long)]
     greedy: bool,
@@ -214,7 +218,47 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let md = args.out.join("RESULTS.md");
     std::fs::write(&md, report::markdown(&results)).with_context(|| format!("cannot write {}", md.display()))?;
     println!("{}\n{}", json.display(), md.display());
+    if let Some(dir) = &args.ship {
+        let (name, manifest, weights) = &loaded[0];
+        ship(dir, &results, manifest, weights, name)?;
+        println!("shipped {name} into {}", dir.display());
+    }
     Ok(())
+}
+
+/// Writes policy 0 into `dir` with the table's overall figures for it (`results.shared_summary`,
+/// the line the page shows) and the short check `tests/tests/pretrained.rs` replays.
+fn ship(dir: &Path, results: &Results, manifest: &PolicyManifest, weights: &[u8], name: &str) -> Result<()> {
+    let overall = |searcher: &str| {
+        let (mut sum, mut n, mut finished) = (0.0, 0usize, 0usize);
+        for row in results.rows.iter().filter(|r| r.searcher == searcher && r.policy.is_none_or(|p| p == 0)) {
+            for t in &row.flow_times {
+                sum += f64::from(t.unwrap_or(results.cap));
+                n += 1;
+                finished += usize::from(t.is_some());
+            }
+        }
+        (sum / n.max(1) as f64, finished, n)
+    };
+    let (mean, finished, instantiations) = overall("shared");
+    let summary = serde_json::json!({
+        "mean": mean,
+        "finished": finished,
+        "instantiations": instantiations,
+        "frontier": overall("frontier").0,
+        "nearest": overall("nearest").0,
+        "cap": results.cap,
+    });
+    let policy = PolicyBytes { manifest, weights, name };
+    let check = Check::measure(Case::Iv, CheckAdversary::Own, policy, None)?;
+    let mut shipped = manifest.clone();
+    let mut evaluation = shipped.evaluation.take().unwrap_or_else(|| serde_json::json!({}));
+    evaluation["check"] = serde_json::to_value(&check)?;
+    evaluation["results"] = serde_json::json!({ "shared_summary": summary });
+    shipped.evaluation = Some(evaluation);
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::checkpoint::write_atomic(&dir.join("policy.safetensors"), weights)?;
+    crate::checkpoint::write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(&shipped)?.as_bytes())
 }
 
 /// The held-out sets: every family at every size, and the reference maps when found; the sets

@@ -180,15 +180,30 @@ impl PolicyManifest {
 
     /// `case`'s inference scenario on the map the policy trained on (the first, for map-general
     /// policies), with the policy's observation mode: where a short check of a shipped policy runs.
+    ///
+    /// A shared policy draws a new map every episode, so its check runs on one fixed generated map
+    /// instead ([`shared_check_map`]).
     pub fn own_inference(&self, case: super::Case) -> Result<Scenario> {
-        let text = self.scenario.map_inline.as_deref().unwrap_or_default();
-        let map = crate::map::Map::parse(text).map_err(Error::Map)?;
+        let map = if self.shared.is_some() {
+            shared_check_map()?
+        } else {
+            crate::map::Map::parse(self.scenario.map_inline.as_deref().unwrap_or_default()).map_err(Error::Map)?
+        };
         let mut base =
             Scenario::paper(self.scenario.name.as_deref().unwrap_or("own"), map, 0, crate::RewardStructure::Baseline)?;
         base.env.observation = self.observation;
         case.inference(&base)
     }
 }
+
+/// The map a shared policy's short check plays: the paper's 20x20 room with wall bars and three
+/// start digits, map 0 of stream [`SHARED_CHECK_SEED`], which no training draws from.
+pub fn shared_check_map() -> Result<crate::map::Map> {
+    crate::map::generate(&crate::map::GenerateConfig::paper(), &mut crate::rng::stream(SHARED_CHECK_SEED, 0))
+}
+
+/// The stream of [`shared_check_map`].
+pub const SHARED_CHECK_SEED: u64 = 0xC4EC_5EED;
 
 /// A trained team playing as a [`Policy`]: the selector is frozen at its most probable head.
 #[derive(Debug)]

@@ -17,7 +17,7 @@ pub use case::Case;
 pub use check::{CHECK_CAP, CHECK_ENVS, CHECK_SEEDS, Check, CheckAdversary, PolicyBytes};
 pub use config::{Preset, TrainConfig};
 pub use distribution::Distribution;
-pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SharedSpec};
+pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SHARED_CHECK_SEED, SharedSpec, shared_check_map};
 pub use relabel::Intrinsic;
 pub use shared::{SharedReport, SharedTrainer};
 pub use trainer::{Episode, StepReport, Trainer};
