@@ -1,8 +1,9 @@
 //! A coordinated frontier planner with a shared map: the team pools what it has seen and each agent
 //! claims a different frontier cell.
 
-use super::Policy;
 use super::plan::{PathTree, StuckGuard, random_action};
+use super::{Policy, PolicyMemory};
+use crate::Result;
 use crate::env::{Action, Env};
 use crate::map::Pos;
 use crate::rng::Rng;
@@ -105,5 +106,17 @@ impl Policy for Frontier {
             });
             out[*i] = target.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
         }
+    }
+
+    fn memory(&self) -> PolicyMemory {
+        let (last, still) = self.stuck.parts();
+        PolicyMemory { goals: Vec::new(), last, still }
+    }
+
+    fn restore_memory(&mut self, memory: &PolicyMemory) -> Result<()> {
+        self.stuck = StuckGuard::from_parts(&memory.last, &memory.still)
+            .filter(|_| memory.goals.is_empty())
+            .ok_or_else(|| PolicyMemory::mismatch(self.name()))?;
+        Ok(())
     }
 }

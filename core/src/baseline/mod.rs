@@ -17,8 +17,11 @@ pub use nearest::NearestUnvisited;
 pub use random::{Random, Still};
 pub use shadow::Shadow;
 
+use serde::{Deserialize, Serialize};
+
 use crate::env::{Action, Env};
 use crate::rng::Rng;
+use crate::{Error, Result};
 
 /// Something that chooses actions for a set of agents of one environment, one step at a time.
 ///
@@ -34,6 +37,39 @@ pub trait Policy {
     /// Writes an action for each agent index in `agents` into `out[i]`; `out.len()` is the number
     /// of agents and the other entries are left alone. `rng` is the policy's own stream.
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]);
+
+    /// What the policy remembers of the episode between steps; empty for one that remembers nothing.
+    fn memory(&self) -> PolicyMemory {
+        PolicyMemory::default()
+    }
+
+    /// Takes up a memory saved by [`Policy::memory`] of a policy of the same name, so it acts on
+    /// exactly as the saved one would have.
+    fn restore_memory(&mut self, memory: &PolicyMemory) -> Result<()> {
+        if *memory == PolicyMemory::default() { Ok(()) } else { Err(PolicyMemory::mismatch(self.name())) }
+    }
+}
+
+/// What a classical policy remembers of an episode, saved beside the environment's
+/// [`EnvSnapshot`](crate::env::EnvSnapshot) and its stream's [`RngState`](crate::env::RngState) so
+/// that a copy acts exactly as the original: by agent index, each agent's goal cell (nearest
+/// unvisited), the cell it stood on at its last step and the steps it has stood still since (the
+/// deadlock guard). Policies that remember nothing have it empty.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PolicyMemory {
+    /// Each agent's goal as `(row, col)`.
+    pub goals: Vec<Option<(u16, u16)>>,
+    /// Each agent's cell `(row, col)` at its last step.
+    pub last: Vec<Option<(u16, u16)>>,
+    /// Steps each agent has stood still since it last moved.
+    pub still: Vec<u32>,
+}
+
+impl PolicyMemory {
+    /// The error for a memory that policy `name` cannot have saved.
+    pub(crate) fn mismatch(name: &str) -> Error {
+        Error::Config { field: "policy memory", reason: format!("not one that policy `{name}` saves") }
+    }
 }
 
 /// The names [`by_name`] accepts.

@@ -2,8 +2,9 @@
 //! the scenario keeps copies of the team's knowledge, to the nearest its copy does not report
 //! visited (all of it, or only what it trusts).
 
-use super::Policy;
 use super::plan::{PathTree, StuckGuard, random_action};
+use super::{Policy, PolicyMemory};
+use crate::Result;
 use crate::env::{Action, Env};
 use crate::map::Pos;
 use crate::rng::Rng;
@@ -68,5 +69,19 @@ impl Policy for NearestUnvisited {
             self.goals[i] = goal;
             out[i] = goal.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
         }
+    }
+
+    fn memory(&self) -> PolicyMemory {
+        let (last, still) = self.stuck.parts();
+        PolicyMemory { goals: self.goals.iter().map(|g| g.map(|g| (g.row, g.col))).collect(), last, still }
+    }
+
+    fn restore_memory(&mut self, memory: &PolicyMemory) -> Result<()> {
+        let stuck = StuckGuard::from_parts(&memory.last, &memory.still)
+            .filter(|_| memory.goals.len() == memory.last.len())
+            .ok_or_else(|| PolicyMemory::mismatch(self.name()))?;
+        self.goals = memory.goals.iter().map(|g| g.map(|(r, c)| Pos::new(r.into(), c.into()))).collect();
+        self.stuck = stuck;
+        Ok(())
     }
 }

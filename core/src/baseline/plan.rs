@@ -124,6 +124,19 @@ impl StuckGuard {
         self.still = vec![0; n];
     }
 
+    /// Each agent's last cell as `(row, col)` and its steps stood still, for a [`super::PolicyMemory`].
+    pub(crate) fn parts(&self) -> (Vec<Option<(u16, u16)>>, Vec<u32>) {
+        (self.last.iter().map(|p| p.map(|p| (p.row, p.col))).collect(), self.still.clone())
+    }
+
+    /// The guard [`StuckGuard::parts`] saved; `None` when the two lengths differ.
+    pub(crate) fn from_parts(last: &[Option<(u16, u16)>], still: &[u32]) -> Option<Self> {
+        (last.len() == still.len()).then(|| Self {
+            last: last.iter().map(|p| p.map(|(r, c)| Pos::new(r.into(), c.into()))).collect(),
+            still: still.to_vec(),
+        })
+    }
+
     /// Records agent `i` at `p`; true when it has stood still `PATIENCE` steps in a row.
     pub(crate) fn is_stuck(&mut self, i: usize, p: Pos) -> bool {
         if self.last[i] == Some(p) {

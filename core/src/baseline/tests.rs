@@ -162,3 +162,65 @@ fn a_falsified_visit_misleads_nearest_but_not_the_trusting_variant() {
     assert_eq!(first_move(true, &mut NearestUnvisited::default()), RIGHT, "told (1,3) is visited, it turns away");
     assert_eq!(first_move(true, &mut NearestUnvisited::trusting()), LEFT, "an adversary's claim is not trusted");
 }
+
+/// The actions policy `name` takes in steps `saved_at..saved_at + 30` of an episode on `s`; with
+/// `round_trip`, the environment, the policy and its stream are saved at `saved_at` and new ones
+/// restored from what was saved play on.
+fn actions_after(s: &Scenario, name: &str, saved_at: usize, round_trip: bool) -> Vec<Vec<Action>> {
+    use crate::env::RngState;
+    let agents = s.cooperative();
+    let (mut env, mut policy, mut r) = (Env::new(s, 4), by_name(name).unwrap(), rng::stream(4, 1));
+    policy.reset(&env);
+    let mut actions = vec![0; s.n_agents()];
+    let mut taken = Vec::new();
+    for t in 0..saved_at + 30 {
+        if round_trip && t == saved_at {
+            let (snapshot, memory, stream) = (env.snapshot(), policy.memory(), RngState::of(&r));
+            env = Env::new(s, 99);
+            env.restore(&snapshot).unwrap();
+            policy = by_name(name).unwrap();
+            policy.reset(&env);
+            policy.restore_memory(&memory).unwrap();
+            r = stream.restore();
+        }
+        policy.act(&env, &agents, &mut r, &mut actions);
+        if t >= saved_at {
+            taken.push(actions.clone());
+        }
+        if env.step(&actions).unwrap().terminated {
+            env.reset(None);
+            policy.reset(&env);
+        }
+    }
+    taken
+}
+
+#[test]
+fn a_policy_restored_from_its_memory_acts_on_as_the_original() {
+    // Random transitions throw agents off their paths and against walls, so goals kept from before
+    // differ from fresh ones and the deadlock guard has a history; every step is a saving point.
+    let s = scenario(ROOMS, &[C, C, C], 0.3);
+    for name in NAMES {
+        for saved_at in 0..120 {
+            assert_eq!(
+                actions_after(&s, name, saved_at, true),
+                actions_after(&s, name, saved_at, false),
+                "{name}, {saved_at}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_memory_another_policy_saved_is_refused() {
+    let env = Env::new(&scenario(ROOMS, &[C, C, A], 0.0), 0);
+    let mut nearest = NearestUnvisited::default();
+    nearest.reset(&env);
+    let saved = nearest.memory();
+    assert_eq!(saved.goals.len(), 3);
+    assert!(Frontier::default().restore_memory(&saved).is_err(), "frontier keeps no goals");
+    assert!(Shadow.restore_memory(&saved).is_err(), "shadow remembers nothing");
+    assert!(Shadow.restore_memory(&PolicyMemory::default()).is_ok());
+    let uneven = PolicyMemory { still: vec![0; 2], ..saved };
+    assert!(NearestUnvisited::default().restore_memory(&uneven).is_err());
+}

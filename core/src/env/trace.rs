@@ -32,6 +32,11 @@ impl TraceHash {
     pub fn value(self) -> u64 {
         self.0
     }
+
+    /// A hash that goes on from a saved [`TraceHash::value`], as the saved one would have.
+    pub fn from_value(value: u64) -> Self {
+        Self(value)
+    }
 }
 
 impl Default for TraceHash {
@@ -65,5 +70,15 @@ mod tests {
         let mut h = TraceHash::new();
         h.record(&[Pos::new(1, 2)]);
         assert_eq!(h.value(), expected);
+    }
+
+    #[test]
+    fn a_hash_restored_from_its_value_goes_on_as_the_original() {
+        let mut original = TraceHash::new();
+        original.record(&[Pos::new(1, 2)]);
+        let mut restored = TraceHash::from_value(original.value());
+        original.record(&[Pos::new(3, 4)]);
+        restored.record(&[Pos::new(3, 4)]);
+        assert_eq!(restored, original);
     }
 }
