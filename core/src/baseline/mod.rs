@@ -81,6 +81,12 @@ pub const NAMES: [&str; 6] = ["random", "nearest", "nearest-trusting", "frontier
 /// `frontier` (coordinated frontier planner), `shadow` (follow the nearest cooperative agent) or
 /// `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
+    thread_safe_by_name(name).map(|p| -> Box<dyn Policy> { p })
+}
+
+/// [`by_name`], typed as what every classical policy is, plain data: it can move to and be shared
+/// with other threads (as a Python handle is when a queue pickles it on its feeder thread).
+pub fn thread_safe_by_name(name: &str) -> Option<Box<dyn Policy + Send + Sync>> {
     Some(match name {
         "random" => Box::new(Random),
         "nearest" => Box::new(NearestUnvisited::default()),
