@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the Python binding (python/) into a git-ignored virtual environment and runs its tests:
-# PettingZoo's own API and seed tests, the native trajectory hash, the paper's rewards, a learner loop.
-# The first run installs maturin, pettingzoo, gymnasium, numpy and pytest from PyPI into the venv;
+# PettingZoo's own API, seed and render tests, the native trajectory hash, the paper's rewards,
+# pickling, a learner loop. The first run installs maturin, pettingzoo, gymnasium, numpy, pytest and
+# cloudpickle from PyPI into the venv;
 # `scripts/test-python.sh --install` does only that and stops.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,8 +18,8 @@ if [ ! -x "$venv/bin/python" ]; then
   echo "creating the virtual environment $venv"
   "$python" -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c "import maturin, pettingzoo, gymnasium, numpy, pytest" 2>/dev/null; then
-  "$venv/bin/python" -m pip install --quiet maturin pettingzoo gymnasium numpy pytest
+if ! "$venv/bin/python" -c "import maturin, pettingzoo, gymnasium, numpy, pytest, cloudpickle" 2>/dev/null; then
+  "$venv/bin/python" -m pip install --quiet maturin pettingzoo gymnasium numpy pytest cloudpickle
 fi
 [ "${1:-}" = "--install" ] && exit 0
 

@@ -48,7 +48,12 @@ def parallel_env(
     `observation` is `reference`, `local` or `memory`; `seed` is the master seed of the
     environment's random stream. Other keywords are the scenario file's `[env]` settings
     (`reward="coverage"`, `targets={"mode": "random"}`, `episode_length=200`, ...), over the
-    paper's defaults or the file's. `render_mode` is None, `"ansi"` or `"rgb_array"`.
+    paper's defaults or the file's. `render_mode` is None, `"human"` (the board printed to the
+    terminal after every reset and step), `"ansi"` or `"rgb_array"`.
+
+    The environment pickles (and `copy.deepcopy`s) into an independent copy in the same state,
+    mid-episode included, so SuperSuit, Gymnasium's async vector environments and process pools
+    can copy it.
     """
     return AdversarEnv(scenario, map, adversaries, observation, seed, render_mode, **settings)
 
@@ -56,11 +61,11 @@ def parallel_env(
 class AdversarEnv(ParallelEnv):
     """AdverSAR's gridworld with PettingZoo's parallel API; build it with `parallel_env`."""
 
-    metadata = {"name": "adversar_v0", "render_modes": ["ansi", "rgb_array"], "is_parallelizable": True}
+    metadata = {"name": "adversar_v0", "render_modes": ["human", "ansi", "rgb_array"], "is_parallelizable": True}
 
     def __init__(self, scenario, map, adversaries, observation, seed, render_mode, **settings):
-        if render_mode not in (None, "ansi", "rgb_array"):
-            raise ValueError(f"render_mode {render_mode!r}: expected None, 'ansi' or 'rgb_array'")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r}: expected None, 'human', 'ansi' or 'rgb_array'")
         self.render_mode = render_mode
         self._env = _adversar.Env(*_source.resolve(scenario, map, adversaries, observation, seed, settings))
         roles = self._env.roles()
@@ -86,6 +91,8 @@ class AdversarEnv(ParallelEnv):
         """Starts an episode; a seed reseeds the environment's stream, None continues it."""
         obs = self._env.reset(seed)
         self.agents = self.possible_agents[:]
+        if self.render_mode == "human":
+            self.render()
         return self._per_agent(obs), self._infos()
 
     def step(self, actions: dict[str, int]):
@@ -106,6 +113,8 @@ class AdversarEnv(ParallelEnv):
         )
         if terminated or truncated:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()
         return out
 
     def state(self) -> np.ndarray:
@@ -113,10 +122,15 @@ class AdversarEnv(ParallelEnv):
         return self._env.state()
 
     def render(self):
-        """The board as text (`ansi`) or as an RGB array of `8 x 8` pixels per cell (`rgb_array`)."""
+        """The board as text (`ansi`), as an RGB array of `8 x 8` pixels per cell (`rgb_array`), or
+        printed to standard output with the step count (`human`, returning None, as Gymnasium's
+        human mode does; `reset` and `step` call it themselves)."""
         if self.render_mode is None:
             return None
         text = self._env.render_text()
+        if self.render_mode == "human":
+            print(f"t={self._env.info()[0]}\n{text}", flush=True)
+            return None
         if self.render_mode == "ansi":
             return text
         rows = text.splitlines()

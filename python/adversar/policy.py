@@ -10,7 +10,9 @@ from .parallel import AdversarEnv
 class BaselinePolicy:
     """A classical policy by name driving `agents` of `env`, drawing from stream `stream` of `seed`.
 
-    Call `reset(env)` after every `env.reset` and `act(env)` before every step.
+    Call `reset(env)` after every `env.reset` and `act(env)` before every step. It pickles (and
+    `copy.deepcopy`s) with its stream's position and what it remembers of the episode, so a copy
+    pickled beside a copy of `env` takes the same actions as the original.
     """
 
     def __init__(self, name: str, env: AdversarEnv, agents: list[str], seed: int, stream: int):

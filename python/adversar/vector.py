@@ -32,7 +32,8 @@ class VecEnv:
     """`num_envs` environments of one scenario; environment `e` draws from `stream_seed(seed, e)`.
 
     The arguments are those of `parallel_env` (scenario or map, adversaries, observation, seed,
-    `[env]` settings). Agents are in the order of `roles`, cooperative ones first.
+    `[env]` settings). Agents are in the order of `roles`, cooperative ones first. It pickles into
+    an independent copy of every environment in its current state.
     """
 
     def __init__(

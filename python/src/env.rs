@@ -2,15 +2,18 @@
 //!
 //! It owns the environment and the trajectory hash of the episode; each call copies out what
 //! Python needs (observations, rewards, flags, the flow-time bookkeeping) as NumPy arrays and
-//! plain values. The per-agent dictionaries are built in Python from these.
+//! plain values. The per-agent dictionaries are built in Python from these. It pickles as its
+//! construction arguments and the core's snapshot of the episode (`state`).
 
 use adversar::Scenario;
 use adversar::env::TraceHash;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyType};
 
 use crate::error::{Failure, Result};
-use crate::scenario::Source;
+use crate::scenario::{Args, Source};
+use crate::state::{self, EnvState};
 
 /// `(t, coop_reward, adv_reward, newly_found, newly_spoofed, flow_time)` of the last step.
 type InfoTuple = (u32, f32, f32, u32, u32, Option<u32>);
@@ -20,6 +23,7 @@ type StepTuple<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f32>>, boo
 /// One environment of a scenario with its own random stream.
 #[pyclass(module = "adversar._adversar")]
 pub struct Env {
+    source: Source,
     scenario: Scenario,
     env: adversar::Env,
     trace: TraceHash,
@@ -33,16 +37,40 @@ impl Env {
     #[new]
     #[pyo3(signature = (scenario, map, adversaries, settings, seed))]
     fn new(
-        scenario: Option<&str>,
-        map: Option<&str>,
+        scenario: Option<String>,
+        map: Option<String>,
         adversaries: usize,
-        settings: &str,
+        settings: String,
         seed: Option<u64>,
     ) -> Result<Self> {
-        let scenario = Source { scenario, map, adversaries, settings, seed }.build()?;
+        let source = Source::new((scenario, map, adversaries, settings, seed));
+        let scenario = source.build()?;
         let env = adversar::Env::new(&scenario, scenario.seed);
         let actions = vec![0; scenario.n_agents()];
-        Ok(Self { scenario, env, trace: TraceHash::new(), actions })
+        Ok(Self { source, scenario, env, trace: TraceHash::new(), actions })
+    }
+
+    /// Pickle's recipe: the class, the construction arguments, and the episode as state bytes.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyType>, Args, Bound<'py, PyBytes>)> {
+        let this = slf.borrow();
+        let state = state::encode(EnvState { snapshot: this.env.snapshot(), trace: this.trace.value() })?;
+        Ok((slf.get_type(), this.source.args(), PyBytes::new(slf.py(), &state)))
+    }
+
+    /// Takes up the episode `__reduce__` saved (of an environment of the same scenario).
+    fn __setstate__(&mut self, state: &[u8]) -> Result<()> {
+        let EnvState { snapshot, trace } = state::decode(state)?;
+        // Restored into a copy, so a refused state leaves this environment as it was.
+        let mut env = self.env.clone();
+        env.restore(&snapshot)?;
+        self.env = env;
+        self.trace = TraceHash::from_value(trace);
+        Ok(())
+    }
+
+    /// Equal settings (the same construction arguments) and the same episode state.
+    fn __eq__(&self, other: &Self) -> bool {
+        self.source == other.source && self.trace == other.trace && self.env.snapshot() == other.env.snapshot()
     }
 
     /// Starts an episode (reseeding the stream first when `seed` is given); the observations.

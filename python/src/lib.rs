@@ -1,14 +1,16 @@
 //! The Python facade over the adversar core: the extension module `adversar._adversar`.
 //!
-//! A few handles (`Env`, `VecEnv`, `Baseline`), the project's maps and the map generator, and one
-//! error conversion (`error`). This crate is the only one that touches PyO3 or NumPy; it holds no
-//! logic the core lacks. The PettingZoo environment is the Python package `adversar` around it.
+//! A few handles (`Env`, `VecEnv`, `Baseline`), each picklable (`state`), the project's maps and
+//! the map generator, and one error conversion (`error`). This crate is the only one that touches
+//! PyO3 or NumPy; it holds no logic the core lacks. The PettingZoo environment is the Python
+//! package `adversar` around it.
 
 mod env;
 mod error;
 mod policy;
 mod render;
 mod scenario;
+mod state;
 mod vec;
 
 use adversar::map::GenerateConfig;

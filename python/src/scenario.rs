@@ -18,29 +18,44 @@ pub(crate) const MAPS: [(&str, &str); 3] = [
     ("map_b", include_str!("../../maps/map_b.txt")),
 ];
 
-/// What a scenario is built from; the Python layer has read any files already.
-pub(crate) struct Source<'a> {
+/// `Source`'s fields in order, as the handles' constructors take them and their pickles carry them.
+pub(crate) type Args = (Option<String>, Option<String>, usize, String, Option<u64>);
+
+/// What a scenario is built from; the Python layer has read any files already. A handle keeps it:
+/// its pickle rebuilds the handle from it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct Source {
     /// A scenario file's text (TOML or JSON), or `None` for a plain map.
-    pub scenario: Option<&'a str>,
+    pub scenario: Option<String>,
     /// The map's text: a plain map, or the map a scenario file names by path.
-    pub map: Option<&'a str>,
+    pub map: Option<String>,
     /// With a plain map: the last `adversaries` start digits are adversaries.
     pub adversaries: usize,
     /// A JSON object of `[env]` settings that override the paper's or the file's.
-    pub settings: &'a str,
+    pub settings: String,
     /// The master seed, overriding the file's.
     pub seed: Option<u64>,
 }
 
-impl Source<'_> {
+impl Source {
+    /// The source of a constructor's arguments.
+    pub fn new((scenario, map, adversaries, settings, seed): Args) -> Self {
+        Self { scenario, map, adversaries, settings, seed }
+    }
+
+    /// The constructor's arguments again.
+    pub fn args(&self) -> Args {
+        (self.scenario.clone(), self.map.clone(), self.adversaries, self.settings.clone(), self.seed)
+    }
+
     /// The validated scenario.
     pub fn build(&self) -> Result<Scenario> {
-        let settings: JsonMap<String, Value> = serde_json::from_str(self.settings)
+        let settings: JsonMap<String, Value> = serde_json::from_str(&self.settings)
             .map_err(|e| Failure::Input(format!("settings: {e}; expected a JSON object")))?;
-        let mut scenario = match self.scenario {
+        let mut scenario = match self.scenario.as_deref() {
             Some(text) => {
                 let file = ScenarioFile::parse(text)?;
-                let map_text = match (&file.map_inline, self.map) {
+                let map_text = match (&file.map_inline, self.map.as_deref()) {
                     (Some(inline), _) => inline.clone(),
                     (None, Some(text)) => text.to_owned(),
                     (None, None) => {
@@ -59,7 +74,7 @@ impl Source<'_> {
                 file.build("scenario", Map::parse(&map_text)?)?
             }
             None => {
-                let text = self.map.ok_or_else(|| Failure::Input("give a map or a scenario".into()))?;
+                let text = self.map.as_deref().ok_or_else(|| Failure::Input("give a map or a scenario".into()))?;
                 let map = Map::parse(text)?;
                 // The core's paper scenario decides the roles (and refuses too many adversaries).
                 let roles = Scenario::paper("map", map.clone(), self.adversaries, RewardStructure::Baseline)?.roles;

@@ -3,7 +3,8 @@
 //!
 //! Python allocates the output arrays once and passes them to every `step`; the handle writes
 //! into them in place. An environment whose episode ends is reset inside the same call: its row
-//! of `obs` is then the new episode's first observation, and `final_obs` holds the last one.
+//! of `obs` is then the new episode's first observation, and `final_obs` holds the last one. It
+//! pickles as its construction arguments and the core's snapshots (`state`).
 
 use adversar::{Action, Role, Scenario};
 use numpy::{
@@ -11,13 +12,19 @@ use numpy::{
     PyReadwriteArray3, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyType};
 
 use crate::error::{Failure, Result};
-use crate::scenario::Source;
+use crate::scenario::{Args, Source};
+use crate::state::{self, VecEnvState};
+
+/// `VecEnv`'s construction arguments: the number of environments, then `Source`'s.
+type VecArgs = (usize, Option<String>, Option<String>, usize, String, Option<u64>);
 
 /// `n` environments of one scenario; environment `e` draws from stream `e` of the master seed.
 #[pyclass(module = "adversar._adversar")]
 pub struct VecEnv {
+    source: Source,
     scenario: Scenario,
     envs: adversar::VecEnv,
     actions: Vec<Action>,
@@ -41,18 +48,45 @@ impl VecEnv {
     #[pyo3(signature = (n, scenario, map, adversaries, settings, seed))]
     fn new(
         n: usize,
-        scenario: Option<&str>,
-        map: Option<&str>,
+        scenario: Option<String>,
+        map: Option<String>,
         adversaries: usize,
-        settings: &str,
+        settings: String,
         seed: Option<u64>,
     ) -> Result<Self> {
         if n == 0 {
             return Err(Failure::Input("num_envs: give at least 1 environment".into()));
         }
-        let scenario = Source { scenario, map, adversaries, settings, seed }.build()?;
+        let source = Source::new((scenario, map, adversaries, settings, seed));
+        let scenario = source.build()?;
         let envs = adversar::VecEnv::new(&scenario, n);
-        Ok(Self { actions: vec![0; scenario.n_agents()], scenario, envs })
+        Ok(Self { actions: vec![0; scenario.n_agents()], source, scenario, envs })
+    }
+
+    /// Pickle's recipe: the class, the construction arguments, and every episode as state bytes.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> Result<(Bound<'py, PyType>, VecArgs, Bound<'py, PyBytes>)> {
+        let this = slf.borrow();
+        let state = state::encode(this.state_parts())?;
+        let (scenario, map, adversaries, settings, seed): Args = this.source.args();
+        let args = (this.envs.len(), scenario, map, adversaries, settings, seed);
+        Ok((slf.get_type(), args, PyBytes::new(slf.py(), &state)))
+    }
+
+    /// Takes up the episodes `__reduce__` saved (of as many environments of the same scenario).
+    fn __setstate__(&mut self, state: &[u8]) -> Result<()> {
+        let VecEnvState { seed, envs, counts } = state::decode(state)?;
+        // Restored into a copy, so a refused state leaves these environments as they were.
+        let mut restored = self.envs.clone();
+        restored.restore(&envs, counts)?;
+        self.envs = restored;
+        self.scenario.seed = seed;
+        Ok(())
+    }
+
+    /// Equal settings (the same construction arguments) and the same state of every environment.
+    fn __eq__(&self, other: &Self) -> bool {
+        let (a, b) = (self.state_parts(), other.state_parts());
+        self.source == other.source && (a.seed, a.envs, a.counts) == (b.seed, b.envs, b.counts)
     }
 
     /// Starts every episode; with `seed`, environment `e` is reseeded to stream `e` of `seed`
@@ -163,6 +197,15 @@ impl VecEnv {
 }
 
 impl VecEnv {
+    /// What `__reduce__` saves: the master seed, every environment's snapshot, the pooled counts.
+    fn state_parts(&self) -> VecEnvState {
+        VecEnvState {
+            seed: self.scenario.seed,
+            envs: self.envs.envs().iter().map(adversar::Env::snapshot).collect(),
+            counts: self.envs.all_counts().to_vec(),
+        }
+    }
+
     fn step_all(&mut self, actions: &[i64], out: &mut Outputs<'_>) -> Result<()> {
         let agents = self.scenario.n_agents();
         let n_actions = self.scenario.env.n_actions();

@@ -1,11 +1,13 @@
-"""PettingZoo's own checks (`parallel_api_test`, `parallel_seed_test`) on every map and observation."""
+"""PettingZoo's own checks (`parallel_api_test`, `parallel_seed_test`, `render_test`) on every map and
+observation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from conftest import MAPS, OBSERVATIONS
-from pettingzoo.test import parallel_api_test, parallel_seed_test
+from pettingzoo.test import parallel_api_test, parallel_seed_test, render_test
+from pettingzoo.utils.conversions import parallel_to_aec
 
 import adversar
 
@@ -55,3 +57,13 @@ def test_a_seed_replays_the_episode_and_another_seed_does_not():
 
     assert episode(11) == episode(11)
     assert episode(11) != episode(12)
+
+
+@pytest.mark.parametrize("map_name", ["map_b", "generated"])
+def test_render(map_name, capsys):
+    # PettingZoo's render test plays an AEC environment in every mode of the metadata, "human" first.
+    render_test(lambda render_mode=None: parallel_to_aec(adversar.parallel_env(map=MAPS.get(map_name, map_name), seed=3, render_mode=render_mode)))
+    board = adversar.parallel_env(map=MAPS.get(map_name, map_name), seed=3, render_mode="ansi")
+    board.reset()
+    printed = capsys.readouterr().out
+    assert f"t=0\n{board.render()}" in printed, "human mode printed the board after the reset"

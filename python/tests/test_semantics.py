@@ -163,7 +163,7 @@ def test_a_scenario_file_is_read_with_its_map(tmp_path):
     assert all(truncations.values())
 
 
-def test_render_modes_show_the_board():
+def test_render_modes_show_the_board(capsys):
     env = adversar.parallel_env(map="map_a", render_mode="ansi")
     env.reset()
     lines = env.render().splitlines()
@@ -177,3 +177,11 @@ def test_render_modes_show_the_board():
     assert image.shape == (160, 160, 3) and image.dtype == np.uint8
     r, c = frame.positions()[2]
     assert tuple(image[r * 8 + 4, c * 8 + 4]) == (220, 60, 50), "the adversary's colour"
+    human = adversar.parallel_env(map="map_a", render_mode="human")
+    human.reset()
+    first = human._env.render_text()
+    human.step(dict.fromkeys(human.agents, 0))
+    assert human.render() is None
+    # Printed after the reset, after the step, and once more by `render`.
+    after = human._env.render_text()
+    assert capsys.readouterr().out == f"t=0\n{first}\n" + 2 * f"t=1\n{after}\n"
