@@ -142,7 +142,7 @@ scripts/test-browser.sh
 
 # After the browser step: maturin's own PyO3 configuration rebuilds PyO3 and the extension, which a
 # later workspace build would then rebuild back.
-step "Python binding: PettingZoo's API and seed tests, the trajectory hash, a learner loop"
+step "Python binding, as the installed wheel: PettingZoo's API, seed and render tests, pickling, SuperSuit's vectors, the trajectory hash, learner loops"
 scripts/test-python.sh
 
 step "wait for the Slurm tests: reproduce --slurm on a one-node cluster (local results, a cancelled task, a time-limit warning)"

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Builds the Python binding (python/) into a wheel, installs it into a git-ignored virtual environment
 # as a user would, and runs its tests against it: PettingZoo's own API, seed and render tests, the
-# native trajectory hash, the paper's rewards, pickling, a learner loop. The first run installs
-# maturin, pettingzoo, gymnasium, numpy, pytest and cloudpickle from PyPI into the venv;
-# `scripts/test-python.sh --install` does only that and stops. Arguments go to pytest, which runs
-# from a temporary folder (so give test paths as absolute paths).
+# native trajectory hash, the paper's rewards, pickling, SuperSuit's vector path, learner loops. The
+# first run installs maturin, pettingzoo, gymnasium, numpy, pytest, cloudpickle and supersuit from
+# PyPI into the venv; `scripts/test-python.sh --install` does only that and stops. Arguments go to
+# pytest, which runs from a temporary folder (so give test paths as absolute paths).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -19,8 +19,8 @@ if [ ! -x "$venv/bin/python" ]; then
   echo "creating the virtual environment $venv"
   "$python" -m venv "$venv"
 fi
-if ! "$venv/bin/python" -c "import maturin, pettingzoo, gymnasium, numpy, pytest, cloudpickle" 2>/dev/null; then
-  "$venv/bin/python" -m pip install --quiet maturin pettingzoo gymnasium numpy pytest cloudpickle
+if ! "$venv/bin/python" -c "import maturin, pettingzoo, gymnasium, numpy, pytest, cloudpickle, supersuit" 2>/dev/null; then
+  "$venv/bin/python" -m pip install --quiet maturin pettingzoo gymnasium numpy pytest cloudpickle supersuit
 fi
 [ "${1:-}" = "--install" ] && exit 0
 
