@@ -52,8 +52,7 @@ def parallel_env(
     terminal after every reset and step), `"ansi"` or `"rgb_array"`.
 
     The environment pickles (and `copy.deepcopy`s) into an independent copy in the same state,
-    mid-episode included, so SuperSuit, Gymnasium's async vector environments and process pools
-    can copy it.
+    mid-episode included, so SuperSuit's vectors, multiprocessing and process pools can copy it.
     """
     return AdversarEnv(scenario, map, adversaries, observation, seed, render_mode, **settings)
 
