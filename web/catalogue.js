@@ -179,8 +179,15 @@ export function fillPolicies() {
     const here = trained ? option(TRAINED, trained[1]) : new Option(optionLabel(TRAINED, side), TRAINED);
     if (!trained) here.disabled = true;
     select.append(here);
-    if (offered(key, state.choice[key])) select.value = state.choice[key];
-    else state.choice[key] = select.value;
+    if (offered(key, state.choice[key])) {
+      select.value = state.choice[key];
+    } else {
+      // A learned team that cannot play the new map gives way to the best learned team that can
+      // (the shared searcher plays any team), else to the first option.
+      const best = side === 'cooperative' && isLearned(state.choice[key]) ? bestLearned() : null;
+      if (best && offered(key, best)) select.value = best;
+      state.choice[key] = select.value;
+    }
   }
   showOffers();
 }
