@@ -1,7 +1,8 @@
 // The controls' actions: each changes the state, then shows what changed (the map re-validated in Rust, the policies re-judged, the link saved, the boards redrawn).
 
 import { validateMap } from './pkg/adversar_wasm.js';
-import { OBSERVATIONS, fillPolicies, learned, offered, showPolicyInfo, unfit } from './catalogue.js';
+import { OBSERVATIONS, bestLearned, fillPolicies, learned, offered, showPolicyInfo, unfit } from './catalogue.js';
+import { isLearned } from './build-sim.js';
 import { colCount, emptyGrid, gridFromText, mapText, resize, rowCount, setRoles } from './editor.js';
 import { fetchShippedMap, importPolicy, importText } from './files.js';
 import { stopSession } from './session.js';
@@ -179,8 +180,14 @@ export function applyLink(link) {
   const missing = [];
   for (const [key, value] of [['cooperative', link.coop], ['adversary', link.adversary]]) {
     if (!value) continue;
-    if (offered(key, value)) choice[key] = value;
-    else missing.push(`${value} (playing ${choice[key]} instead)`);
+    if (offered(key, value)) {
+      choice[key] = value;
+    } else {
+      // A learned team that cannot play the shared map gives way to the best learned team that can.
+      const best = key === 'cooperative' && isLearned(value) ? bestLearned() : null;
+      if (best && offered(key, best)) choice[key] = best;
+      missing.push(`${value} (playing ${choice[key]} instead)`);
+    }
   }
   choice.comparing = Boolean(link.compare);
   if (link.compare) {

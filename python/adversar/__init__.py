@@ -11,7 +11,7 @@ from . import _adversar
 from ._adversar import AdversarError, generate_map, stream_seed
 from ._source import MAPS
 from .parallel import AdversarEnv, parallel_env
-from .policy import BaselinePolicy
+from .policy import BaselinePolicy, LearnedPolicy
 from .vector import VecEnv, VecStep
 
 __version__ = _adversar.__version__
@@ -20,6 +20,7 @@ __all__ = [
     "AdversarEnv",
     "AdversarError",
     "BaselinePolicy",
+    "LearnedPolicy",
     "VecEnv",
     "VecStep",
     "generate_map",

@@ -45,7 +45,7 @@ def parallel_env(
     `scenario` is a scenario file (path or TOML/JSON text); otherwise `map` is a map name
     (`training_room`, `map_a`, `map_b`), a path, map text, or `generate_map(seed)`'s output, and
     its last `adversaries` start digits are adversaries (default: `map_a` with one adversary).
-    `observation` is `reference`, `local` or `memory`; `seed` is the master seed of the
+    `observation` is `reference`, `local`, `memory` or `channels`; `seed` is the master seed of the
     environment's random stream. Other keywords are the scenario file's `[env]` settings
     (`reward="coverage"`, `targets={"mode": "random"}`, `episode_length=200`, ...), over the
     paper's defaults or the file's. `render_mode` is None, `"human"` (the board printed to the

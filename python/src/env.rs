@@ -181,4 +181,9 @@ impl Env {
     pub(crate) fn core(&self) -> &adversar::Env {
         &self.env
     }
+
+    /// The scenario it plays (for fitting a trained policy to it).
+    pub(crate) fn scenario(&self) -> &adversar::Scenario {
+        &self.scenario
+    }
 }

@@ -1,12 +1,13 @@
 //! The Python facade over the adversar core: the extension module `adversar._adversar`.
 //!
-//! A few handles (`Env`, `VecEnv`, `Baseline`), each picklable (`state`), the project's maps and
+//! A few handles (`Env`, `VecEnv`, `Baseline`, `Learned`), each picklable (`state`), the project's maps and
 //! the map generator, and one error conversion (`error`). This crate is the only one that touches
 //! PyO3 or NumPy; it holds no logic the core lacks. The PettingZoo environment is the Python
 //! package `adversar` around it.
 
 mod env;
 mod error;
+mod learned;
 mod policy;
 mod render;
 mod scenario;
@@ -50,6 +51,7 @@ fn _adversar(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::Env>()?;
     m.add_class::<vec::VecEnv>()?;
     m.add_class::<policy::Baseline>()?;
+    m.add_class::<learned::Learned>()?;
     m.add_function(wrap_pyfunction!(maps, m)?)?;
     m.add_function(wrap_pyfunction!(generate_map, m)?)?;
     m.add_function(wrap_pyfunction!(stream_seed, m)?)?;

@@ -350,11 +350,13 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     // from its manifest; one that cannot play the open map says so.
     const manifests = Object.fromEntries(
       folders.map((f) => [f, JSON.parse(readFileSync(join(dir, f, 'manifest.json'), 'utf8'))]));
-    const observations = { reference: "paper's observation", local: 'local window', memory: 'team memory' };
+    const observations = { reference: "paper's observation", local: 'local window', memory: 'team memory', channels: 'channels (any team)' };
     for (const [value, label] of offered) {
       const m = manifests[value.slice('pretrained:'.length)];
       const how = m.case ? `case ${m.case}` : `${m.steps} steps`;
-      const want = `${value.slice('pretrained:'.length)} (${how}, map ${m.scenario.name}, ${observations[m.observation]})`;
+      // A shared policy drew its maps per episode and plays any team.
+      const where = m.shared ? 'any team, generated maps' : `map ${m.scenario.name}`;
+      const want = `${value.slice('pretrained:'.length)} (${how}, ${where}, ${observations[m.observation]})`;
       assert.ok(label === want || label.startsWith(`${want}: `) || label === `${want} (cannot play this map)`, `${label} / ${want}`);
     }
     // Map A has three agents: case I's two-agent team is disabled before anyone presses Play, with
@@ -419,7 +421,8 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
       v: 1, map: '#####\n#1 A#\n#####\n', roles: ['cooperative'], coop: 'pretrained:nowhere', adversary: 'none', seed: 3,
     })).toString('base64url'));
     const strange = await openPage(missing);
-    assert.match(await strange.locator('#status').textContent(), /names pretrained:nowhere \(playing nearest instead\)/);
+    // The page plays the best learned team that can play the one-searcher map instead: the shared one.
+    assert.match(await strange.locator('#status').textContent(), /names pretrained:nowhere \(playing pretrained:shared instead\)/);
     await strange.close();
     const corrupt = await openPage(page.url().replace(/#s=.*/, '#s=@@broken'));
     assert.match(await corrupt.locator('#status').textContent(), /cannot read the shared link/);
@@ -501,6 +504,44 @@ test('every pretrained policy plays a map it can play; the searchers find every 
     });
   }
   await page.close();
+});
+
+test('the shared searcher plays any team a person draws: 1, 3 and 4 searchers against 0-2 adversaries', async (t) => {
+  // A 14x14 room with a wall bar and two targets; the start digits are laid out left to right.
+  const room = (starts) => {
+    const rows = Array.from({ length: 14 }, (_, r) => Array.from({ length: 14 }, (_, c) => (r === 0 || c === 0 || r === 13 || c === 13 ? '#' : ' ')));
+    for (let c = 3; c < 10; c += 1) rows[6][c] = '#';
+    rows[2][11] = 'A';
+    rows[10][4] = 'B';
+    starts.forEach((_, i) => { rows[12][1 + i] = String(i + 1); });
+    return rows.map((r) => r.join('')).join('\n') + '\n';
+  };
+  const teams = [
+    ['1 searcher, no adversary', ['cooperative'], 'none'],
+    ['3 searchers, its own learned adversary', ['cooperative', 'cooperative', 'adversary', 'cooperative'], 'pretrained:shared'],
+    ['4 searchers, 2 shadowing adversaries', ['cooperative', 'cooperative', 'cooperative', 'adversary', 'cooperative', 'adversary'], 'shadow'],
+  ];
+  for (const [name, roles, adversary] of teams) {
+    await t.test(name, async () => {
+      // The link names the map-general team, which plays only its own three agents: the page
+      // offers the best learned team that can play the drawn one instead, the shared searcher.
+      const link = baseUrl.replace(/#.*$/, '') + '#s=' + Buffer.from(JSON.stringify({
+        v: 1, map: room(roles), roles, coop: 'pretrained:general', adversary, seed: 3,
+      })).toString('base64url');
+      const page = await openPage(link);
+      await page.waitForFunction(() => document.querySelector('#coop-policy').value === 'pretrained:shared', null, { timeout: 30_000 });
+      assert.equal(await page.locator('#coop-policy option[value="pretrained:shared"]').isDisabled(), false);
+      assert.equal(await page.locator('#coop-policy option[value="pretrained:general"]').isDisabled(), true);
+      if (adversary !== 'none') await page.selectOption('#adv-policy', adversary);
+      assert.match(await page.locator('#policy-info').textContent(), /one network for every searcher/);
+      await page.fill('#speed', '7');
+      await page.dispatchEvent('#speed', 'input');
+      await page.click('#play');
+      await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 240_000 });
+      assert.match(await page.locator('#status').textContent(), /^every target found: flow time \d+ steps$/, name);
+      await page.close();
+    });
+  }
 });
 
 test('communication within a radius: links, each searcher\'s copy, false entries, a bad radius named', async (t) => {
