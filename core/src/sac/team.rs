@@ -102,18 +102,10 @@ impl Team {
         head: usize,
         greedy: bool,
         rng: &mut Rng,
-        mut adjust: impl FnMut(usize, &mut [f32]),
+        adjust: impl FnMut(usize, &mut [f32]),
     ) -> Result<Vec<u32>> {
-        let a = self.shape.n_actions;
-        let mut probs = self.probs_shared(obs, head)?;
-        Ok(probs
-            .chunks_mut(a)
-            .enumerate()
-            .map(|(k, p)| {
-                adjust(k, p);
-                if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
-            })
-            .collect())
+        let probs = self.probs_shared(obs, head)?;
+        Ok(self.draw(probs, greedy, rng, adjust))
     }
 
     /// One action per team agent from head `head`: sampled from the softmax with `rng`, or the
@@ -130,18 +122,29 @@ impl Team {
         head: usize,
         greedy: bool,
         rng: &mut Rng,
-        mut adjust: impl FnMut(usize, &mut [f32]),
+        adjust: impl FnMut(usize, &mut [f32]),
     ) -> Result<Vec<u32>> {
-        let a = self.shape.n_actions;
-        let mut probs = self.probs(obs, head)?;
-        Ok(probs
-            .chunks_mut(a)
+        let probs = self.probs(obs, head)?;
+        Ok(self.draw(probs, greedy, rng, adjust))
+    }
+
+    /// One action per row of `probs` `[R, A]`: `adjust(k, row)` first, then the argmax when
+    /// `greedy`, else a draw from `rng`.
+    fn draw(
+        &self,
+        mut probs: Vec<f32>,
+        greedy: bool,
+        rng: &mut Rng,
+        mut adjust: impl FnMut(usize, &mut [f32]),
+    ) -> Vec<u32> {
+        probs
+            .chunks_mut(self.shape.n_actions)
             .enumerate()
             .map(|(k, p)| {
                 adjust(k, p);
                 if greedy { argmax(p) } else { sample_categorical(p, rng.random::<f32>()) }
             })
-            .collect())
+            .collect()
     }
 
     /// Every variable with its stable safetensors name, e.g. `policy.trunk.weight`, `qf_target.fc2.bias`.
