@@ -41,6 +41,10 @@ rm -rf "$wheels"
 # From an empty folder outside the checkout, so `import adversar` finds the installed wheel and
 # never the source folder python/adversar (test_install.py checks which one it got).
 run_dir="$(mktemp -d)"
+# test_evaluate.py compares `adversar.evaluate` with the CLI's `eval --json`: the workspace build's.
+if [ -z "${ADVERSAR_BIN:-}" ] && [ -x "$CARGO_TARGET_DIR/debug/adversar" ]; then
+  export ADVERSAR_BIN="$CARGO_TARGET_DIR/debug/adversar"
+fi
 trap 'rm -rf "$run_dir"' EXIT
 repo="$PWD"
 (cd "$run_dir" && "$venv/bin/python" -m pytest -q -p no:cacheprovider --rootdir "$repo/python" "$repo/python/tests" "$@")

@@ -13,8 +13,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use adversar::baseline::{self, Policy};
-use adversar::eval::{EvalConfig, evaluate};
+use adversar::baseline::Policy;
+use adversar::experiment::general::{QUICK_GENERAL_STEPS, general_tests};
+use adversar::experiment::{Player, Players, SeedRow, over_seeds};
+use adversar::summary::Spread;
 use adversar::{Role, Scenario};
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -22,7 +24,6 @@ use plotters::prelude::*;
 use serde::Serialize;
 
 use crate::policy_dir;
-use crate::reproduce::plan::{QUICK_GENERAL_STEPS, general_tests};
 
 mod train;
 
@@ -116,12 +117,9 @@ struct Row {
     radius: Option<u16>,
     adversary: &'static str,
     team: String,
-    /// Per evaluation seed: the mean flow time over every instantiation, an unfinished one as the cap.
-    mean_per_seed: Vec<f64>,
-    finished: usize,
-    played: usize,
-    /// Per evaluation seed: the mean oracle bound of the same instantiations.
-    oracle_per_seed: Vec<f64>,
+    /// Per evaluation seed over every map: mean flow time, finished and played, oracle bound.
+    #[serde(flatten)]
+    result: SeedRow,
 }
 
 /// Runs the experiment.
@@ -161,53 +159,50 @@ pub fn run(args: &CommsArgs) -> Result<()> {
         .filter(|a| matches!(a.opponent, Opponent::Planner(_)) || !trained_dirs.is_empty())
         .collect();
     let dir_of = |seed: u64| trained_dirs[seed as usize].to_string_lossy().into_owned();
+    // Every policy folder is read once, before anything plays.
+    let mut folders = std::collections::HashMap::new();
+    for dir in std::iter::once(spec.clone()).chain((0..trained_dirs.len() as u64).map(dir_of)) {
+        let read = policy_dir::read(&dir)?;
+        folders.insert(dir, read);
+    }
     let mut rows = Vec::new();
     for &radius in &radii {
         for adversary in &adversaries {
             for (team_name, team) in &teams {
-                let mut row = Row {
-                    radius,
-                    adversary: adversary.name,
-                    team: team_name.clone(),
-                    mean_per_seed: Vec::new(),
-                    finished: 0,
-                    played: 0,
-                    oracle_per_seed: Vec::new(),
-                };
-                for seed in 0..args.seeds {
-                    let (mut total, mut oracle, mut bounds) = (0.0, 0.0, 0usize);
-                    for base in &maps {
+                let scenarios: Vec<Scenario> = maps
+                    .iter()
+                    .map(|base| {
                         let mut scenario = base.clone();
                         scenario.env.comm_radius = Some(radius.unwrap_or(u16::MAX));
                         scenario.env.falsify = adversary.falsify;
                         scenario.env.roles_known = args.roles_known;
-                        let mut coop: Box<dyn Policy> = match team {
-                            Team::Fixed(spec) => Box::new(policy_dir::load(spec, &scenario, Role::Cooperative)?),
-                            Team::Trained => Box::new(policy_dir::load(&dir_of(seed), &scenario, Role::Cooperative)?),
-                            Team::Planner(name) => baseline::by_name(name).context("a planner name")?,
-                        };
-                        let mut adv: Box<dyn Policy> = match adversary.opponent {
-                            Opponent::Planner(name) => baseline::by_name(name).context("an adversary name")?,
-                            Opponent::Learned => Box::new(policy_dir::load(&dir_of(seed), &scenario, Role::Adversary)?),
-                        };
-                        let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed, record: None };
-                        let report = evaluate(&scenario, coop.as_mut(), adv.as_mut(), &cfg)?;
-                        total += report.mean_all * report.flow_times.len() as f64;
-                        row.finished += report.successes;
-                        row.played += report.flow_times.len();
-                        for b in report.oracle.iter().flatten() {
-                            oracle += f64::from(*b);
-                            bounds += 1;
-                        }
-                    }
-                    row.mean_per_seed.push(total / (maps.len() * args.envs) as f64);
-                    row.oracle_per_seed.push(oracle / bounds.max(1) as f64);
-                }
+                        scenario
+                    })
+                    .collect();
+                let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
+                    let learned = |dir: &str, role| -> adversar::Result<Box<dyn Policy>> {
+                        let (manifest, weights) = folders.get(dir).expect("every folder was read first");
+                        Ok(Box::new(adversar::train::LearnedPolicy::load(manifest, weights, role, scenario, dir)?))
+                    };
+                    let coop = match team {
+                        Team::Fixed(spec) => learned(spec, Role::Cooperative)?,
+                        Team::Trained => learned(&dir_of(seed), Role::Cooperative)?,
+                        Team::Planner(name) => Player::Classical(name).policy(scenario, Role::Cooperative)?,
+                    };
+                    let adv = match adversary.opponent {
+                        Opponent::Planner(name) => Player::Classical(name).policy(scenario, Role::Adversary)?,
+                        Opponent::Learned => learned(&dir_of(seed), Role::Adversary)?,
+                    };
+                    Ok((coop, adv))
+                };
+                let result = over_seeds(&scenarios, 0..args.seeds, args.envs, args.cap, players)
+                    .with_context(|| format!("radius {}, {}, {team_name}", radius_name(radius), adversary.name))?;
+                let row = Row { radius, adversary: adversary.name, team: team_name.clone(), result };
                 eprintln!(
                     "radius {}, {}, {team_name}: {}",
                     radius_name(radius),
                     adversary.name,
-                    spread(&row.mean_per_seed)
+                    spread(&row.result.mean_per_seed)
                 );
                 rows.push(row);
             }
@@ -267,14 +262,12 @@ fn radius_name(radius: Option<u16>) -> String {
 }
 
 fn mean(values: &[f64]) -> f64 {
-    values.iter().sum::<f64>() / values.len().max(1) as f64
+    Spread::of(values).map_or(0.0, |s| s.mean)
 }
 
 /// `mean (min-max)` over the seeds.
 fn spread(values: &[f64]) -> String {
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    format!("{:.0} ({lo:.0}-{hi:.0})", mean(values))
+    Spread::of(values).map_or_else(|| "-".to_owned(), |s| format!("{:.0} ({:.0}-{:.0})", s.mean, s.min, s.max))
 }
 
 fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> String {
@@ -322,10 +315,10 @@ fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> St
             radius_name(r.radius),
             r.adversary,
             r.team,
-            spread(&r.mean_per_seed),
-            r.finished,
-            r.played,
-            mean(&r.oracle_per_seed)
+            spread(&r.result.mean_per_seed),
+            r.result.finished,
+            r.result.played,
+            mean(&r.result.oracle_per_seed)
         );
     }
     s
@@ -335,7 +328,7 @@ fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> St
 fn figure(path: &Path, radii: &[Option<u16>], adversaries: &[Adversary], teams: &[String], rows: &[Row]) -> Result<()> {
     let root = SVGBackend::new(path, (400 * adversaries.len() as u32, 420)).into_drawing_area();
     root.fill(&WHITE)?;
-    let top = rows.iter().flat_map(|r| r.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;
+    let top = rows.iter().flat_map(|r| r.result.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;
     let panels = root.split_evenly((1, adversaries.len()));
     for (adversary, area) in adversaries.iter().map(|a| a.name).zip(panels.iter()) {
         let mut chart = ChartBuilder::on(area)
@@ -366,7 +359,7 @@ fn figure(path: &Path, radii: &[Option<u16>], adversaries: &[Adversary], teams: 
                 .filter_map(|(x, radius)| {
                     rows.iter()
                         .find(|r| r.radius == *radius && r.adversary == adversary && r.team == *team)
-                        .map(|r| (x as f64, mean(&r.mean_per_seed)))
+                        .map(|r| (x as f64, mean(&r.result.mean_per_seed)))
                 })
                 .collect();
             chart

@@ -3,10 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::baseline::{self, Policy};
-use adversar::eval::{EvalConfig, EvalReport, evaluate};
-use adversar::{RewardStructure, Role, Scenario};
-use anyhow::{Context, Result, anyhow};
+use adversar::baseline;
+use adversar::eval::{EvalConfig, EvalReport};
+use adversar::experiment::{Player, Team, compare};
+use adversar::{RewardStructure, Scenario};
+use anyhow::{Result, anyhow};
 use clap::Args;
 
 use crate::policy_dir;
@@ -50,121 +51,82 @@ pub struct EvalArgs {
     figure: Option<PathBuf>,
 }
 
-/// Runs the evaluation.
+/// Runs the evaluation: reads the files, then `experiment::compare` plays every policy.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    let mut scenario = crate::load::scenario(&args.scenario, args.adversaries.unwrap_or(0), RewardStructure::Baseline)?;
+    let scenario = crate::load::scenario(&args.scenario, args.adversaries.unwrap_or(0), RewardStructure::Baseline)?;
     let specs: Vec<&str> = args.policy.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
-    let mut notes = Vec::new();
-    let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
-    let first_learned: Option<&str> = specs.iter().copied().find(|s| policy_dir::is_policy_dir(s));
-    if let (true, None, Some(spec)) = (is_map, args.adversaries, first_learned) {
-        scenario = agents_of(spec, scenario, &mut notes)?;
-    }
-    // A learned adversary reads its own observation, so every row plays with it (the classical
-    // policies read the environment, not the observation).
-    let adversary_dir = match args.adversary.as_str() {
-        "learned" => first_learned,
-        other if policy_dir::is_policy_dir(other) => Some(other),
-        _ => None,
-    };
-    if let Some(dir) = adversary_dir {
-        let observation = policy_dir::manifest(Path::new(dir))?.observation;
-        if observation != scenario.env.observation {
-            notes.push(format!("every row plays with the {observation:?} observation of {dir}'s adversary"));
-            scenario.env.observation = observation;
-        }
+    if specs.is_empty() {
+        anyhow::bail!("--policy: give at least one policy (random, nearest, frontier, or a policy folder)");
     }
     if let Some(n) = args.record.filter(|&n| n >= args.envs) {
         anyhow::bail!("--record {n}: there are only {} instantiations (0 to {})", args.envs, args.envs - 1);
     }
-    let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
-    let mut reports = Vec::new();
-    for spec in specs {
-        let mut scenario = scenario.clone();
-        if policy_dir::is_policy_dir(spec) {
-            let m = policy_dir::manifest(Path::new(spec))?;
-            if m.observation != scenario.env.observation {
-                notes.push(format!("{spec} plays with the {:?} observation of its manifest", m.observation));
-                scenario.env.observation = m.observation;
-            }
-            scenario.env.stay_action = m.n_actions == 5;
+    let mut folders = Vec::new();
+    for spec in specs.iter().copied().chain([args.adversary.as_str()]) {
+        if policy_dir::is_policy_dir(spec) && !folders.iter().any(|f: &PolicyFolder| f.spec == spec) {
+            folders.push(PolicyFolder::read(spec)?);
         }
-        let (mut coop, mut adversary) = policies(spec, &args.adversary, first_learned, &scenario)?;
-        let report = evaluate(&scenario, coop.as_mut(), adversary.as_mut(), &cfg)
-            .with_context(|| format!("evaluating `{spec}`"))?;
-        reports.push(report);
     }
+    let folder = |spec: &str| folders.iter().find(|f| f.spec == spec);
+    let teams = specs
+        .iter()
+        .map(|&spec| match folder(spec) {
+            Some(f) => Ok(f.player()),
+            None if baseline::by_name(spec).is_some() => Ok(Player::Classical(spec)),
+            None => Err(anyhow!(
+                "--policy: `{spec}` is neither a classical policy (random, nearest, frontier) nor a policy folder"
+            )),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let first_learned = specs.iter().copied().find_map(folder);
+    let adversary = match args.adversary.as_str() {
+        "learned" => first_learned
+            .map(PolicyFolder::player)
+            .ok_or_else(|| anyhow!("--adversary learned needs a trained policy folder in --policy"))?,
+        spec => match folder(spec) {
+            Some(f) => f.player(),
+            None if baseline::by_name(spec).is_some() => Player::Classical(spec),
+            None => {
+                anyhow::bail!("--adversary: `{spec}` is not one of shadow, random, none, learned, or a policy folder")
+            }
+        },
+    };
+    // A plain map takes the team of the first policy folder unless --adversaries says otherwise.
+    let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
+    let team = if is_map && args.adversaries.is_none() { Team::FromManifest } else { Team::AsDrawn };
+    let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
+    let comparison = compare(&scenario, team, &teams, &adversary, &cfg)?;
     if let Some(path) = &args.figure {
-        figure(path, &scenario, &reports)?;
+        figure(path, &comparison.scenario, &comparison.reports)?;
         eprintln!("drew {}", path.display());
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&reports)?);
+        println!("{}", serde_json::to_string_pretty(&comparison.reports)?);
     } else {
-        for note in &notes {
+        for note in &comparison.notes {
             println!("note: {note}");
         }
-        print!("{}", table(&scenario.name, &reports, &cfg));
+        print!("{}", table(&comparison.scenario.name, &comparison.reports, &cfg));
     }
     Ok(())
 }
 
-/// A plain map's scenario with the agents the policy in folder `spec` was trained with: the map's
-/// first start digits when it has more (as the case studies do: case I's two searchers on a
-/// three-agent map), then the manifest's roles when the counts match. Each change is a note.
-fn agents_of(spec: &str, mut scenario: Scenario, notes: &mut Vec<String>) -> Result<Scenario> {
-    let m = policy_dir::manifest(Path::new(spec))?;
-    if m.shared.is_some() {
-        // One network plays every searcher (and one every adversary): the map's team plays as drawn.
-        return Ok(scenario);
-    }
-    if m.n_agents < scenario.n_agents() {
-        let starts = scenario.map.starts()[..m.n_agents].to_vec();
-        let map = scenario.map.with_starts(starts).map_err(|e| anyhow!("{}", adversar::Error::Map(e)))?;
-        let roles = scenario.roles[..m.n_agents].to_vec();
-        scenario = Scenario::new(&scenario.name, map, roles, scenario.env.clone(), scenario.seed)?;
-        notes.push(format!("{spec} has {} agents: the map's first {} start digits play", m.n_agents, m.n_agents));
-    }
-    if m.n_agents == scenario.n_agents() {
-        let roles = (0..m.n_agents)
-            .map(|i| if m.adversary_agents.contains(&i) { Role::Adversary } else { Role::Cooperative })
-            .collect();
-        scenario = Scenario::new(&scenario.name, scenario.map.clone(), roles, scenario.env.clone(), scenario.seed)?;
-        if !m.adversary_agents.is_empty() {
-            let digits: Vec<String> = m.adversary_agents.iter().map(|i| (i + 1).to_string()).collect();
-            notes.push(format!("roles from {spec}'s manifest: start digit {} is the adversary", digits.join(", ")));
-        }
-    }
-    Ok(scenario)
+/// A policy folder read once: its manifest and weights.
+struct PolicyFolder {
+    spec: String,
+    manifest: adversar::train::PolicyManifest,
+    weights: Vec<u8>,
 }
 
-/// The cooperative and adversary policies for a `--policy` entry and `--adversary`.
-fn policies(
-    spec: &str,
-    adversary: &str,
-    first_learned: Option<&str>,
-    scenario: &Scenario,
-) -> Result<(Box<dyn Policy>, Box<dyn Policy>)> {
-    let learned = policy_dir::is_policy_dir(spec);
-    let coop: Box<dyn Policy> = if learned {
-        Box::new(policy_dir::load(spec, scenario, Role::Cooperative)?)
-    } else {
-        baseline::by_name(spec).ok_or_else(|| {
-            anyhow!("--policy: `{spec}` is neither a classical policy (random, nearest, frontier) nor a policy folder")
-        })?
-    };
-    let adv: Box<dyn Policy> = if adversary == "learned" {
-        let from =
-            first_learned.ok_or_else(|| anyhow!("--adversary learned needs a trained policy folder in --policy"))?;
-        Box::new(policy_dir::load(from, scenario, Role::Adversary)?)
-    } else if policy_dir::is_policy_dir(adversary) {
-        Box::new(policy_dir::load(adversary, scenario, Role::Adversary)?)
-    } else {
-        baseline::by_name(adversary).ok_or_else(|| {
-            anyhow!("--adversary: `{adversary}` is not one of shadow, random, none, learned, or a policy folder")
-        })?
-    };
-    Ok((coop, adv))
+impl PolicyFolder {
+    fn read(spec: &str) -> Result<Self> {
+        let (manifest, weights) = policy_dir::read(spec)?;
+        Ok(Self { spec: spec.to_owned(), manifest, weights })
+    }
+
+    fn player(&self) -> Player<'_> {
+        Player::Learned { name: &self.spec, manifest: &self.manifest, weights: &self.weights }
+    }
 }
 
 /// The recorded instantiation of every report side by side, one panel per policy.

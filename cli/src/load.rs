@@ -16,6 +16,18 @@ pub fn map(path: &Path) -> Result<Map> {
     })
 }
 
+/// The map files (`.txt`) directly in `dir`, sorted: the reference maps are read in place this
+/// way, never copied (they have no licence).
+pub fn map_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let entries = std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
+    let mut files: Vec<_> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
 /// A scenario from a `.toml`/`.json` scenario file, or from a map file with the paper's settings
 /// (`adversaries` last start digits are adversaries).
 pub fn scenario(path: &Path, adversaries: usize, reward: RewardStructure) -> Result<Scenario> {

@@ -19,12 +19,18 @@ pub fn manifest(dir: &Path) -> Result<PolicyManifest> {
     serde_json::from_str(&text).with_context(|| format!("{}: not a policy manifest", path.display()))
 }
 
-/// Loads `role`'s team of the policy in folder `spec` for `scenario`.
-pub fn load(spec: &str, scenario: &Scenario, role: Role) -> Result<LearnedPolicy> {
+/// Reads a policy folder's manifest and weights.
+pub fn read(spec: &str) -> Result<(PolicyManifest, Vec<u8>)> {
     let dir = Path::new(spec);
     let manifest = manifest(dir)?;
     let weights_path = dir.join("policy.safetensors");
     let weights = std::fs::read(&weights_path).with_context(|| format!("cannot read {}", weights_path.display()))?;
+    Ok((manifest, weights))
+}
+
+/// Loads `role`'s team of the policy in folder `spec` for `scenario`.
+pub fn load(spec: &str, scenario: &Scenario, role: Role) -> Result<LearnedPolicy> {
+    let (manifest, weights) = read(spec)?;
     LearnedPolicy::load(&manifest, &weights, role, scenario, spec)
-        .with_context(|| format!("loading {}", weights_path.display()))
+        .with_context(|| format!("loading {}/policy.safetensors", Path::new(spec).display()))
 }

@@ -95,6 +95,30 @@ pub struct EvalReport {
     pub diagnoses: Vec<Diagnosis>,
 }
 
+impl EvalReport {
+    /// Every instantiation's flow time, an unfinished one counted as the cap (the values
+    /// `mean_all` averages).
+    pub fn capped(&self) -> Vec<f64> {
+        self.flow_times.iter().map(|f| f64::from(f.unwrap_or(self.config.cap))).collect()
+    }
+
+    /// The median of [`EvalReport::capped`] (the mean of the middle two for an even count).
+    pub fn median_all(&self) -> f64 {
+        let mut v = self.capped();
+        v.sort_by(f64::total_cmp);
+        match v.len() {
+            0 => 0.0,
+            n if n % 2 == 1 => v[n / 2],
+            n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+        }
+    }
+
+    /// The spread of [`EvalReport::capped`] over the instantiations.
+    pub fn spread_all(&self) -> Option<crate::summary::Spread> {
+        crate::summary::Spread::of(&self.capped())
+    }
+}
+
 /// Plays `cfg.envs` instantiations of `scenario` with `coop` driving the cooperative agents and
 /// `adversary` the adversaries, and measures flow time.
 ///
@@ -304,12 +328,24 @@ mod tests {
     }
 
     #[test]
+    fn the_median_and_spread_count_an_unfinished_instantiation_as_the_cap() {
+        let s = scenario(MAPS[0], TargetMode::Fixed, 0.1);
+        let cfg = EvalConfig { envs: 4, cap: 20, seed: 0, record: None };
+        let r = report(&s, "a", "b", &cfg, vec![Some(4), None, Some(2), Some(10)], vec![None; 4], None);
+        assert_eq!(r.capped(), vec![4.0, 20.0, 2.0, 10.0]);
+        assert_eq!(r.median_all(), 7.0, "the middle two of 2, 4, 10, 20");
+        let spread = r.spread_all().unwrap();
+        assert_eq!((spread.mean, spread.min, spread.max), (r.mean_all, 2.0, 20.0));
+    }
+
+    #[test]
     fn unfinished_envs_count_as_the_cap() {
         let s = scenario(MAPS[0], TargetMode::Fixed, 0.1);
         let r = run(&s, "random", "random", &EvalConfig { envs: 3, cap: 3, seed: 0, record: None });
         assert_eq!(r.successes, 0);
         assert_eq!(r.flow_times, vec![None; 3]);
         assert_eq!((r.mean_all, r.mean_successes), (3.0, None));
+        assert_eq!((r.median_all(), r.spread_all().unwrap().std), (3.0, 0.0));
         assert_eq!(r.paper_form, ">3");
         assert_eq!(r.reference_summed_counter, vec![6; 3], "3 envs x (3 - 1) steps");
         assert_eq!(r.oracle, vec![Some(7); 3], "two agents, A and B each 7 steps away");

@@ -10,6 +10,7 @@ from __future__ import annotations
 from . import _adversar
 from ._adversar import AdversarError, generate_map, stream_seed
 from ._source import MAPS
+from .evaluate import evaluate
 from .parallel import AdversarEnv, parallel_env
 from .policy import BaselinePolicy, LearnedPolicy
 from .vector import VecEnv, VecStep
@@ -23,6 +24,7 @@ __all__ = [
     "LearnedPolicy",
     "VecEnv",
     "VecStep",
+    "evaluate",
     "generate_map",
     "parallel_env",
     "stream_seed",

@@ -1,7 +1,9 @@
-//! Every shipped policy in `pretrained/` loads, plays its case on Map A, and replays the short check
-//! its manifest records (`adversar::train::Check`, the code that made it: its case's inference
-//! scenario on its own training map) to within the spread its seeds showed; the folder stays small
-//! enough for the page.
+//! Every shipped policy in `pretrained/` loads, plays its case on Map A to the same flow times
+//! every time, and replays the short check its manifest records (`adversar::train::Check`, the code
+//! that made it: its case's inference scenario on its own training map) exactly: the replay is
+//! deterministic, so any other number means the policy or the code under it changed. A check that
+//! never finishes (its mean is the cap) must be one of [`NEVER_FINISH`], which says why the policy
+//! is shipped anyway. The folder stays small enough for the page.
 
 use std::path::Path;
 
@@ -10,6 +12,21 @@ use adversar::eval::{EvalConfig, evaluate};
 use adversar::train::{Case, Check, CheckAdversary, LearnedPolicy, PolicyBytes, PolicyManifest};
 use adversar::{Map, RewardStructure, Role, Scenario};
 use adversar_tests::{maps_dir, read_text, workspace_root};
+
+/// The shipped policies whose short check never finishes within its cap, and why they are shipped.
+const NEVER_FINISH: [(&str, &str); 2] = [
+    (
+        "case_ii",
+        "the paper's case II with the paper's observation: three searchers trained without an adversary \
+         meet case IV's at inference; the paper reports >18000 on both maps, and so does this team",
+    ),
+    (
+        "case_iv",
+        "the paper's case IV with the paper's observation at the quick preset's 16,000 steps: it finishes \
+         Map A and Map B (12 of 36 each in results) but not its training room within the check's 2,000 \
+         steps; shipped as the paper-faithful case beside case_iv_memory, which finishes",
+    ),
+];
 
 fn load(folder: &Path) -> (PolicyManifest, Vec<u8>) {
     let manifest = serde_json::from_str(&read_text(&folder.join("manifest.json"))).unwrap();
@@ -40,10 +57,15 @@ fn every_pretrained_case_plays_on_map_a() {
         let scenario = Case::parse(case).unwrap().inference(&base).unwrap();
         let name = folder.display().to_string();
         // Case II's third agent becomes the adversary at inference; a shadow plays it here.
-        let mut coop = LearnedPolicy::load(&manifest, &weights, Role::Cooperative, &scenario, &name).unwrap();
-        let report =
-            evaluate(&scenario, &mut coop, &mut Shadow, &EvalConfig { envs: 2, cap: 300, seed: 0, record: None });
-        assert!(report.is_ok(), "{name}: {:?}", report.err());
+        let cfg = EvalConfig { envs: 2, cap: 300, seed: 0, record: None };
+        let play = || {
+            let mut coop = LearnedPolicy::load(&manifest, &weights, Role::Cooperative, &scenario, &name).unwrap();
+            evaluate(&scenario, &mut coop, &mut Shadow, &cfg).unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let (first, again) = (play(), play());
+        assert_eq!(first.flow_times.len(), 2, "{name}");
+        assert_eq!(first.flow_times, again.flow_times, "{name}: one seed, one evaluation");
+        assert_eq!(first.cooperative, name);
         seen += 1;
     }
     assert!(seen >= 4, "expected the four case studies in pretrained/, found {seen}");
@@ -67,13 +89,19 @@ fn every_pretrained_policy_reproduces_its_manifest_check() {
         let policy = PolicyBytes { manifest: &manifest, weights: &weights, name: &name };
         let sibling = sibling.as_ref().map(|(m, w)| PolicyBytes { manifest: m, weights: w, name: "case_iv" });
         let now = check.replay(check.seed, policy, sibling).unwrap();
-        let spread = check.spread;
-        assert!(spread.admits(check.mean_all, 0.0), "{name}: the recorded check lies outside its own spread");
-        assert!(
-            spread.admits(now, spread.std),
-            "{name}: mean flow time {now} now, {} recorded, seeds spread {spread:?}",
-            check.mean_all
-        );
+        assert!(check.spread.admits(check.mean_all, 0.0), "{name}: the recorded check lies outside its own spread");
+        assert_eq!(now, check.mean_all, "{name}: the check replays to another mean flow time than it recorded");
+        let stem = folder.file_name().unwrap().to_string_lossy().into_owned();
+        let excused = NEVER_FINISH.iter().find(|(n, _)| *n == stem);
+        if check.spread.min >= f64::from(check.cap) {
+            assert!(
+                excused.is_some(),
+                "{name}: its check never finishes within {} steps and nothing says why it is shipped",
+                check.cap
+            );
+        } else {
+            assert!(excused.is_none(), "{name}: its check finishes now; take it off NEVER_FINISH");
+        }
         seen += 1;
     }
     assert!(seen >= 5, "expected cases I-IV and the map-general policy, found {seen}");

@@ -296,3 +296,86 @@ pub struct TrainProgress {
     /// Mean policy loss of that cycle.
     pub policy_loss: Option<f64>,
 }
+
+/// What an `Evaluation` measured: the settings it played and a row per team.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct EvaluationResult {
+    /// The scenario's name.
+    pub scenario: String,
+    /// Instantiations per team.
+    pub envs: usize,
+    /// Steps after which an instantiation counts as unfinished.
+    pub cap: u32,
+    /// The master seed of the instantiations.
+    pub seed: u64,
+    /// What was changed to let a trained policy play, in words.
+    pub notes: Vec<String>,
+    /// One row per team, in the order added.
+    pub rows: Vec<EvaluationRow>,
+}
+
+/// One team's evaluation.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct EvaluationRow {
+    /// The team policy's name.
+    pub cooperative: String,
+    /// The adversary policy's name.
+    pub adversary: String,
+    /// Each instantiation's flow time, `null` when it did not finish within the cap.
+    pub flow_times: Vec<Option<u32>>,
+    /// Instantiations finished.
+    pub successes: usize,
+    /// Mean flow time over every instantiation, an unfinished one counted as the cap.
+    pub mean_all: f64,
+    /// Mean flow time over the finished ones, `null` when none finished.
+    pub mean_successes: Option<f64>,
+    /// Median over every instantiation, an unfinished one counted as the cap.
+    pub median: f64,
+    /// Sample standard deviation over every instantiation, the same way.
+    pub std: f64,
+    /// The smallest and the largest, the same way.
+    pub min: f64,
+    /// The largest.
+    pub max: f64,
+    /// Each instantiation's oracle bound (targets known).
+    pub oracle: Vec<Option<u32>>,
+    /// The mean oracle bound.
+    pub mean_oracle: Option<f64>,
+}
+
+impl EvaluationResult {
+    /// The boundary form of a core comparison.
+    pub fn of(c: &adversar::experiment::Comparison, cfg: &adversar::eval::EvalConfig) -> Self {
+        let rows = c
+            .reports
+            .iter()
+            .map(|r| {
+                let spread = r.spread_all();
+                EvaluationRow {
+                    cooperative: r.cooperative.clone(),
+                    adversary: r.adversary.clone(),
+                    flow_times: r.flow_times.clone(),
+                    successes: r.successes,
+                    mean_all: r.mean_all,
+                    mean_successes: r.mean_successes,
+                    median: r.median_all(),
+                    std: spread.map_or(0.0, |s| s.std),
+                    min: spread.map_or(0.0, |s| s.min),
+                    max: spread.map_or(0.0, |s| s.max),
+                    oracle: r.oracle.clone(),
+                    mean_oracle: r.mean_oracle,
+                }
+            })
+            .collect();
+        Self {
+            scenario: c.scenario.name.clone(),
+            envs: cfg.envs,
+            cap: cfg.cap,
+            seed: cfg.seed,
+            notes: c.notes.clone(),
+            rows,
+        }
+    }
+}

@@ -1,5 +1,5 @@
 //! The browser facade over the adversar core: a few opaque handles (`Sim`, `PolicyFile`,
-//! `Trainer`), boundary types of its own (`dto`), and one error conversion (`error`).
+//! `Trainer`, `Evaluation`), boundary types of its own (`dto`), and one error conversion (`error`).
 //!
 //! This crate is the only one that touches `wasm-bindgen`, `js-sys` or `serde-wasm-bindgen`, and
 //! the only place getrandom's wasm backend is switched on. It holds no logic the core lacks: it
@@ -9,10 +9,12 @@
 pub mod bench;
 pub mod dto;
 mod error;
+mod evaluate;
 mod policy;
 mod sim;
 mod trainer;
 
+pub use evaluate::Evaluation;
 pub use policy::PolicyFile;
 pub use sim::Sim;
 pub use trainer::Trainer;

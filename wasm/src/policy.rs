@@ -5,6 +5,7 @@
 //! that simulation's scenario there, so one file can drive any map with the agents it was made for.
 
 use adversar::Role;
+use adversar::experiment::{Player, check_agents, fit_policy};
 use adversar::train::{LearnedPolicy, POLICY_FORMAT, PolicyManifest};
 use wasm_bindgen::prelude::*;
 
@@ -13,6 +14,7 @@ use crate::error::{Failure, into_js_error, to_js};
 
 /// A trained policy: its manifest and its weights, under a name the page shows.
 #[wasm_bindgen]
+#[derive(Clone)]
 pub struct PolicyFile {
     name: String,
     manifest: PolicyManifest,
@@ -87,42 +89,14 @@ impl PolicyFile {
     fn check(&self, side: &str, map_text: &str, roles: &[String]) -> Result<(), Failure> {
         let role = crate::dto::role_from_name(side)
             .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
-        let mut scenario = crate::sim::page_scenario(map_text, roles)?;
-        scenario.env.observation = self.manifest.observation;
-        self.manifest.check_fits(&scenario, role, &self.name)?;
-        self.check_agents(role, &scenario)
+        self.fit(&crate::sim::page_scenario(map_text, roles)?, role).map(drop)
     }
 
-    /// Every agent of `role` in the scenario must be one the file has a policy for (a shared
-    /// policy has one network for all of them).
-    fn check_agents(&self, role: Role, scenario: &adversar::Scenario) -> Result<(), Failure> {
-        if self.manifest.shared.is_some() {
-            return Ok(());
-        }
-        let trained = match role {
-            Role::Cooperative => &self.manifest.coop_agents,
-            Role::Adversary => &self.manifest.adversary_agents,
-        };
-        let side = crate::dto::role_name(role);
-        let here: Vec<usize> = scenario.roles.iter().enumerate().filter(|(_, r)| **r == role).map(|(i, _)| i).collect();
-        if let Some(&stray) = here.iter().find(|i| !trained.contains(i)) {
-            return Err(Failure::Input(format!(
-                "policy `{}` was trained for {side} agents {}, but agent {} is {side} here",
-                self.name,
-                digits(trained),
-                stray + 1
-            )));
-        }
-        Ok(())
-    }
-
-    /// `role`'s team of this file, ready to play `scenario`, and the name of the head it plays.
-    ///
-    /// Besides the core's checks (observation mode and size, agent count, actions, tensor shapes),
-    /// every agent of that role in the scenario must be one the file has a policy for.
+    /// `role`'s team of this file, ready to play `scenario` (fitted to it by
+    /// `experiment::fit_policy`), and the name of the head it plays.
     pub(crate) fn player(&self, role: Role, scenario: &adversar::Scenario) -> Result<(LearnedPolicy, String), Failure> {
+        check_agents(&self.manifest, &self.name, role, scenario)?;
         let policy = LearnedPolicy::load(&self.manifest, &self.weights, role, scenario, &self.name)?;
-        self.check_agents(role, scenario)?;
         let head = match role {
             Role::Cooperative if self.manifest.shared.is_some() => "shared",
             Role::Cooperative => self.manifest.heads.get(policy.head()).map_or("?", |k| k.name()),
@@ -130,9 +104,14 @@ impl PolicyFile {
         };
         Ok((policy, head.to_owned()))
     }
-}
 
-/// Agent indices as the start digits a person sees (`1, 2`).
-fn digits(agents: &[usize]) -> String {
-    agents.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(", ")
+    /// `scenario` with the observation and actions this file was trained with, checked for `role`.
+    pub(crate) fn fit(&self, scenario: &adversar::Scenario, role: Role) -> Result<adversar::Scenario, Failure> {
+        Ok(fit_policy(scenario, &self.manifest, &self.name, role)?.scenario)
+    }
+
+    /// This file as an evaluation's player.
+    pub(crate) fn as_player(&self) -> Player<'_> {
+        Player::Learned { name: &self.name, manifest: &self.manifest, weights: &self.weights }
+    }
 }

@@ -223,16 +223,7 @@ impl SimState {
     }
 
     fn set_comm_radius(&mut self, radius: Option<f64>) -> Result<(), Failure> {
-        let radius = match radius {
-            None => None,
-            Some(r) if r.fract() == 0.0 && (0.0..=f64::from(MAX_COMM_RADIUS)).contains(&r) => Some(r as u16),
-            Some(r) => {
-                return Err(Failure::Input(format!(
-                    "communication radius: {r} cells; give a whole number of cells from 0 to {MAX_COMM_RADIUS}, \
-                     or none for unlimited"
-                )));
-            }
-        };
+        let radius = comm_radius(radius)?;
         self.scenario.env.comm_radius = radius;
         self.reset(self.seed);
         Ok(())
@@ -257,8 +248,7 @@ impl SimState {
                 theirs.name()
             )));
         }
-        let mut scenario = self.scenario.clone();
-        scenario.env.observation = wanted;
+        let scenario = file.fit(&self.scenario, role)?;
         let (player, head) = file.player(role, &scenario)?;
         self.scenario = scenario;
         self.learned_obs[mine] = Some(wanted);
@@ -362,6 +352,19 @@ impl SimState {
 }
 
 /// The page's scenario of a drawn map: `roles[i]` for start digit `i + 1`, the paper's settings.
+/// A communication radius from the page: a whole number of cells up to [`MAX_COMM_RADIUS`], or
+/// none for unlimited.
+pub(crate) fn comm_radius(radius: Option<f64>) -> Result<Option<u16>, Failure> {
+    match radius {
+        None => Ok(None),
+        Some(r) if r.fract() == 0.0 && (0.0..=f64::from(MAX_COMM_RADIUS)).contains(&r) => Ok(Some(r as u16)),
+        Some(r) => Err(Failure::Input(format!(
+            "communication radius: {r} cells; give a whole number of cells from 0 to {MAX_COMM_RADIUS}, or none for \
+             unlimited"
+        ))),
+    }
+}
+
 pub(crate) fn page_scenario(text: &str, roles: &[String]) -> Result<Scenario, Failure> {
     let map = Map::parse(text).map_err(adversar::Error::Map)?;
     let roles = roles
@@ -393,6 +396,6 @@ fn seeded_rngs(seed: u32) -> (Rng, Rng) {
     (rng::stream(u64::from(seed), COOP_STREAM), rng::stream(u64::from(seed), ADV_STREAM))
 }
 
-fn unknown_policy(name: &str) -> Failure {
+pub(crate) fn unknown_policy(name: &str) -> Failure {
     Failure::Input(format!("unknown policy {name:?} (known: {})", baseline::NAMES.join(", ")))
 }

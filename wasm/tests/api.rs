@@ -9,7 +9,7 @@
 use adversar::train::TrainConfig;
 use adversar::{EnvConfig, Map, RewardStructure, Role, Scenario};
 use adversar_wasm::dto::{Frame, MapRules};
-use adversar_wasm::{PolicyFile, Sim, Trainer, map_rules, policy_names, validate_map};
+use adversar_wasm::{Evaluation, PolicyFile, Sim, Trainer, map_rules, policy_names, validate_map};
 use serde::Deserialize;
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::wasm_bindgen_test;
@@ -423,4 +423,58 @@ fn the_trainer_needs_the_map_inline() {
     };
     let (text, _) = message(error);
     assert!(text.contains("map_inline"), "{text}");
+}
+
+#[wasm_bindgen_test]
+fn an_evaluation_is_the_cores_comparison_and_refuses_what_cannot_play() {
+    #[derive(Deserialize)]
+    #[serde(rename_all = "camelCase")]
+    struct Row {
+        cooperative: String,
+        flow_times: Vec<Option<u32>>,
+        oracle: Vec<Option<u32>>,
+        median: f64,
+    }
+    #[derive(Deserialize)]
+    struct Outcome {
+        envs: usize,
+        cap: u32,
+        rows: Vec<Row>,
+    }
+    let names = roles(&["cooperative", "cooperative", "adversary"]);
+    let mut evaluation = Evaluation::new(MAP_A, names.clone()).unwrap();
+    let policy = file("case_iv", CASE_IV);
+    evaluation.add_trained_team(&policy).unwrap();
+    evaluation.add_team("frontier").unwrap();
+    evaluation.use_adversary(&policy).unwrap();
+    let result: Outcome = serde_wasm_bindgen::from_value(evaluation.run(3, 3000, 11).unwrap()).unwrap();
+    assert_eq!((result.envs, result.cap, result.rows.len()), (3, 3000, 2));
+    assert_eq!((result.rows[0].cooperative.as_str(), result.rows[1].cooperative.as_str()), ("case_iv", "frontier"));
+    assert_eq!(result.rows[0].oracle, result.rows[1].oracle, "both teams meet the same instantiations");
+
+    // The same call of the core, as `adversar eval` makes it.
+    let (manifest, weights) = (serde_json::from_str(CASE_IV.0).unwrap(), CASE_IV.1);
+    let team = adversar::experiment::Player::Learned { name: "case_iv", manifest: &manifest, weights };
+    let scenario =
+        Scenario::new("page", Map::parse(MAP_A).unwrap(), role_list(), EnvConfig::paper(RewardStructure::Baseline), 0)
+            .unwrap();
+    let cfg = adversar::eval::EvalConfig { envs: 3, cap: 3000, seed: 11, record: None };
+    let teams = [team, adversar::experiment::Player::Classical("frontier")];
+    let core =
+        adversar::experiment::compare(&scenario, adversar::experiment::Team::AsDrawn, &teams, &team, &cfg).unwrap();
+    for (row, report) in result.rows.iter().zip(&core.reports) {
+        assert_eq!(row.flow_times, report.flow_times);
+        assert_eq!(row.median, report.median_all());
+    }
+
+    let (text, _) = message(evaluation.add_team("walk").unwrap_err());
+    assert!(text.contains("unknown policy \"walk\""), "{text}");
+    let (text, _) = message(evaluation.add_trained_team(&file("case_i", CASE_I)).unwrap_err());
+    assert!(text.contains("agent count 2") && text.contains("has 3"), "{text}");
+    let (text, _) = message(evaluation.run(0, 100, 0).unwrap_err());
+    assert!(text.contains("instantiations: 0"), "{text}");
+    let (text, _) = message(evaluation.run(2, 0, 0).unwrap_err());
+    assert!(text.contains("cap: 0 steps"), "{text}");
+    let (text, _) = message(Evaluation::new(MAP_A, names).unwrap().run(2, 10, 0).unwrap_err());
+    assert!(text.contains("at least one team"), "{text}");
 }

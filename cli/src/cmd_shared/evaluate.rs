@@ -290,15 +290,8 @@ fn test_maps(args: &EvaluateArgs) -> Result<(Sets, Vec<String>)> {
     });
     let mut skipped = Vec::new();
     if dir.is_dir() {
-        // The reference maps are read in place, never copied (they have no licence).
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .with_context(|| format!("cannot list {}", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-            .collect();
-        files.sort();
         let mut maps = Vec::new();
-        for path in files {
+        for path in crate::load::map_files(&dir)? {
             let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map").trim_end_matches("_multi").to_owned();
             let map = crate::load::map(&path)?;
             if map.targets().is_empty() {

@@ -2,17 +2,15 @@
 //! map (training used neither), against a shadowing adversary and against its own learned one,
 //! beside nearest-unvisited and frontier on the same instantiations (`results::general` sums it up).
 
-use std::path::Path;
-
 use adversar::baseline;
 use adversar::eval::{EvalReport, evaluate};
-use adversar::train::Case;
+use adversar::experiment::general::{general_tests, reference_test};
 use adversar::{Role, Scenario};
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use super::layout::{self, MapEval};
 use super::names::{Classical, Opponent, Player, TestSet};
-use super::plan::{BASELINES, GENERAL_OBSERVATION, Plan, general_tests};
+use super::plan::{BASELINES, Plan};
 use crate::policy_dir;
 
 /// The classical policies played against the learned adversary too.
@@ -32,29 +30,13 @@ pub fn test_sets(plan: &Plan) -> Result<Vec<TestMaps>> {
     let mut sets = vec![TestMaps { set: TestSet::Generated, scenarios: general_tests()? }];
     if let Some(dir) = &plan.reference_maps {
         let mut scenarios = Vec::new();
-        for path in map_files(dir)? {
-            let map = crate::load::map(&path)?;
-            if map.starts().len() != 3 || map.targets().is_empty() {
-                continue;
-            }
-            let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map").trim_end_matches("_multi").to_owned();
-            let mut base = Scenario::paper(&name, map, 0, adversar::RewardStructure::Baseline)?;
-            base.env.observation = GENERAL_OBSERVATION;
-            scenarios.push(Case::Iv.inference(&base)?);
+        for path in crate::load::map_files(dir)? {
+            let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map");
+            scenarios.extend(reference_test(name, crate::load::map(&path)?)?);
         }
         sets.push(TestMaps { set: TestSet::Reference, scenarios });
     }
     Ok(sets)
-}
-
-fn map_files(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
-    let entries = std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))?;
-    let mut files: Vec<_> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .collect();
-    files.sort();
-    Ok(files)
 }
 
 /// The map-general policy of `seed` and the classical policies on every test map, against the

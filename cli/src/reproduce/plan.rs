@@ -4,23 +4,18 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::map::{GenerateConfig, generate};
 use adversar::train::{Case, Preset, TrainConfig};
-use adversar::{Map, ObsMode, RewardStructure, Scenario, TargetMode};
+use adversar::{Map, ObsMode, RewardStructure, Scenario};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::layout::{self, Layout};
 use super::names::{BaselineSetting, Classical, MapRole};
 
-/// Generated maps the map-general policy trains on, and the held-out ones it is tested on.
-pub const GENERAL_TRAIN_MAPS: usize = 16;
-/// Held-out generated maps for the map-general policy's evaluation.
-pub const GENERAL_TEST_MAPS: usize = 8;
-/// Seed of the generated training maps; the held-out maps use [`GENERAL_TEST_SEED`].
-pub const GENERAL_TRAIN_SEED: u64 = 1;
-/// Seed of the held-out generated maps.
-pub const GENERAL_TEST_SEED: u64 = 2;
+pub use adversar::experiment::general::{
+    GENERAL_OBSERVATION, GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, QUICK_GENERAL_STEPS, QUICK_STEPS,
+    general_training,
+};
 
 /// One map of the plan: the 3-agent version (cases II-IV) and the 2-agent one (case I).
 #[derive(Debug, Clone)]
@@ -124,11 +119,6 @@ pub struct PlanArgs<'a> {
     /// The reference maps folder, if found.
     pub reference_maps: Option<&'a Path>,
 }
-
-/// Environment steps per case run of the `quick` preset in the reproduction.
-pub const QUICK_STEPS: u64 = 16_000;
-/// Environment steps of the map-general policy in the `quick` preset (more maps, more steps).
-pub const QUICK_GENERAL_STEPS: u64 = 40_000;
 
 impl Plan {
     /// The plan for `args`, its maps read from disk.
@@ -296,36 +286,4 @@ fn maps(maps_from: Option<&Path>, repo: &Path, observation: ObsMode) -> Result<V
         }
     }
     Ok(out)
-}
-
-/// What the map-general policy observes: the team memory, the observation that learns to search.
-pub const GENERAL_OBSERVATION: ObsMode = ObsMode::Memory;
-
-/// The map-general policy's training scenario (memory observation, coverage reward, random
-/// targets, two searchers and an adversary, case IV's alternating training) and its maps.
-pub fn general_training() -> Result<(Scenario, Vec<Map>)> {
-    let maps = generated(GENERAL_TRAIN_SEED, GENERAL_TRAIN_MAPS)?;
-    let mut base = Scenario::paper("generated", maps[0].clone(), 0, RewardStructure::Coverage)?;
-    base.env.observation = GENERAL_OBSERVATION;
-    base.env.targets = TargetMode::Random;
-    Ok((Case::Iv.training(&base)?, maps))
-}
-
-/// The held-out inference scenarios of the map-general policy: each generated map with its own
-/// targets, two searchers and an adversary.
-pub fn general_tests() -> Result<Vec<Scenario>> {
-    generated(GENERAL_TEST_SEED, GENERAL_TEST_MAPS)?
-        .into_iter()
-        .enumerate()
-        .map(|(k, map)| {
-            let mut base = Scenario::paper(&format!("gen_{GENERAL_TEST_SEED}_{k}"), map, 0, RewardStructure::Baseline)?;
-            base.env.observation = GENERAL_OBSERVATION;
-            Ok(Case::Iv.inference(&base)?)
-        })
-        .collect()
-}
-
-/// `count` generated 20x20 maps of `seed` (as `adversar maps generate` writes them).
-fn generated(seed: u64, count: usize) -> Result<Vec<Map>> {
-    (0..count).map(|k| Ok(generate(&GenerateConfig::paper(), &mut adversar::rng::stream(seed, k as u64))?)).collect()
 }

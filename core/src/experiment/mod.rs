@@ -1,0 +1,21 @@
+//! Experiments: the protocols every front end runs, so the CLI (`eval`, `reproduce`, `comms`,
+//! `shared evaluate`), the page's Evaluate and Python's `evaluate` measure the same way. Front ends
+//! keep flags, files, tables and figures; what is played, on which instantiations, and how it is
+//! summed up lives here.
+//!
+//! - [`general`]: the map-general policy's training and test maps.
+//! - [`fit`]: a scenario made to fit a trained policy (its observation, actions and team).
+//! - [`compare`]: team policies on one scenario against one adversary (`adversar eval`, the page).
+//! - [`grid`]: one row of a grid (a team and an adversary over scenarios and seeds, with spread).
+//! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
+
+pub mod any_team;
+pub mod compare;
+pub mod fit;
+pub mod general;
+pub mod grid;
+
+pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, refit, scenario};
+pub use compare::{Comparison, Player, compare};
+pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};
+pub use grid::{Players, SeedRow, over_seeds};

@@ -1,0 +1,35 @@
+"""Flow-time evaluation of team policies on an environment's scenario: the core's one evaluation,
+the same numbers `adversar eval --json` and the page's Evaluate give for the same scenario,
+policies, seed and cap."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from . import _adversar
+from .parallel import AdversarEnv
+
+
+def _side(policy):
+    """A classical policy's name as it is; a trained policy folder as (name, manifest, weights)."""
+    folder = Path(policy)
+    if (folder / "manifest.json").is_file():
+        return (str(policy), (folder / "manifest.json").read_text(), (folder / "policy.safetensors").read_bytes())
+    return str(policy)
+
+
+def evaluate(env: AdversarEnv, policies, adversary="shadow", envs: int = 12, cap: int = 18_000, seed: int = 0):
+    """Plays every team policy of `policies` (classical names such as `"nearest"` and `"frontier"`,
+    or trained policy folders) against `adversary` on `envs` seeded instantiations of `env`'s
+    scenario, each capped at `cap` steps, with the team as `env` draws it.
+
+    Returns `(reports, notes)`: one dict per policy with the fields of `adversar eval --json`
+    (`flow_times`, `successes`, `mean_all`, `oracle`, ...) and what was changed to let a trained
+    policy play (its observation, in words). A policy that cannot play is refused with the reason
+    before anything is played.
+    """
+    if isinstance(policies, (str, Path)):
+        policies = [policies]
+    reports, notes = _adversar.evaluate(env._env, [_side(p) for p in policies], _side(adversary), envs, cap, seed)
+    return json.loads(reports), notes

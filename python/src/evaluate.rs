@@ -1,0 +1,69 @@
+//! `evaluate`: the core's `experiment::compare` on an environment's scenario, the evaluation
+//! `adversar eval` and the page run, so Python gets the same numbers for the same scenario,
+//! policies, seed and cap.
+
+use adversar::eval::EvalConfig;
+use adversar::experiment::{Player, Team, compare};
+use adversar::train::PolicyManifest;
+use pyo3::prelude::*;
+
+use crate::env::Env;
+use crate::error::{Failure, Result};
+
+/// A side as Python gives it: a classical policy's name, or a trained policy's name, manifest
+/// (JSON text) and weights.
+#[derive(FromPyObject)]
+pub enum Side {
+    /// A classical policy by name.
+    #[pyo3(transparent)]
+    Classical(String),
+    /// `(name, manifest_json, weights)`.
+    Trained((String, String, Vec<u8>)),
+}
+
+/// A side with its manifest read.
+enum Read {
+    Classical(String),
+    Trained(String, Box<PolicyManifest>, Vec<u8>),
+}
+
+impl Read {
+    fn of(side: Side) -> Result<Self> {
+        Ok(match side {
+            Side::Classical(name) => Read::Classical(name),
+            Side::Trained((name, manifest, weights)) => {
+                let manifest = serde_json::from_str(&manifest)
+                    .map_err(|e| Failure::Input(format!("{name}/manifest.json: not a policy manifest ({e})")))?;
+                Read::Trained(name, Box::new(manifest), weights)
+            }
+        })
+    }
+
+    fn player(&self) -> Player<'_> {
+        match self {
+            Read::Classical(name) => Player::Classical(name),
+            Read::Trained(name, manifest, weights) => Player::Learned { name, manifest, weights },
+        }
+    }
+}
+
+/// Plays every team of `teams` against `adversary` on `envs` instantiations of `env`'s scenario
+/// capped at `cap` steps from master seed `seed`, with the scenario's team as drawn; returns the
+/// JSON of `adversar eval --json`'s reports and the notes of what was fitted.
+#[pyfunction]
+pub fn evaluate(
+    env: PyRef<'_, Env>,
+    teams: Vec<Side>,
+    adversary: Side,
+    envs: usize,
+    cap: u32,
+    seed: u64,
+) -> Result<(String, Vec<String>)> {
+    let teams = teams.into_iter().map(Read::of).collect::<Result<Vec<_>>>()?;
+    let adversary = Read::of(adversary)?;
+    let players: Vec<Player<'_>> = teams.iter().map(Read::player).collect();
+    let cfg = EvalConfig { envs, cap, seed, record: None };
+    let comparison = compare(env.scenario(), Team::AsDrawn, &players, &adversary.player(), &cfg)?;
+    let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;
+    Ok((json, comparison.notes))
+}

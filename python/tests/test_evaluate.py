@@ -1,0 +1,54 @@
+"""`adversar.evaluate` is the core's evaluation: every team meets the same instantiations, a
+trained policy folder plays beside the planners, the figures match what the installed CLI's
+`adversar eval --json` prints when one is at hand, and what cannot play is refused before anything
+is played."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+
+import pytest
+
+import adversar
+from conftest import ROOT
+
+CASE_IV = ROOT / "pretrained" / "case_iv"
+MAP_A = ROOT / "maps" / "map_a.txt"
+
+
+def test_planners_and_a_trained_team_meet_the_same_instantiations():
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1)
+    reports, notes = adversar.evaluate(env, ["nearest", "frontier", CASE_IV], adversary=CASE_IV, envs=3, cap=3000, seed=4)
+    assert [r["cooperative"] for r in reports] == ["nearest", "frontier", str(CASE_IV)]
+    assert all(r["oracle"] == reports[0]["oracle"] for r in reports), "the same targets for every team"
+    assert all(len(r["flow_times"]) == 3 and r["config"]["cap"] == 3000 for r in reports)
+    assert reports[1]["successes"] == 3, "frontier finishes Map A within 3000 steps"
+    assert any("observation" in n for n in notes), notes
+    again, _ = adversar.evaluate(env, ["nearest"], envs=3, cap=3000, seed=4)
+    assert again[0]["flow_times"] == adversar.evaluate(env, "nearest", envs=3, cap=3000, seed=4)[0][0]["flow_times"]
+
+
+def test_the_cli_gives_the_same_numbers():
+    binary = os.environ.get("ADVERSAR_BIN")
+    if not binary:
+        pytest.skip("ADVERSAR_BIN is not set: no CLI to compare with")
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1)
+    ours, _ = adversar.evaluate(env, ["nearest", "frontier"], adversary="shadow", envs=4, cap=2000, seed=9)
+    out = subprocess.run(
+        [binary, "eval", "--scenario", str(MAP_A), "--adversaries", "1", "--policy", "nearest,frontier",
+         "--adversary", "shadow", "--envs", "4", "--cap", "2000", "--seed", "9", "--json"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    cli = json.loads(out)
+    assert [r["flow_times"] for r in ours] == [r["flow_times"] for r in cli]
+    assert [r["oracle"] for r in ours] == [r["oracle"] for r in cli]
+
+
+def test_what_cannot_play_is_refused_with_the_reason():
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=0)
+    with pytest.raises(adversar.AdversarError, match="agent count 3, but scenario"):
+        adversar.evaluate(env, [CASE_IV], envs=2, cap=100)
+    with pytest.raises(adversar.AdversarError, match="`walk` is not a classical policy"):
+        adversar.evaluate(env, ["walk"], envs=2, cap=100)
