@@ -1,12 +1,11 @@
 // Import and export: map and scenario text into the editor, shipped maps, policies from disk, downloads.
 //
-// What changes the editor returns, and the caller (controls.js) re-validates and redraws.
+// What changes the editor returns, and the caller (controls.js) re-validates; the page renders after.
 
 import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
 import { addLearned, nextUpload } from './catalogue.js';
 import { defaultRoles, emptyGrid, gridFromText, setRoles } from './editor.js';
-import { state } from './state.js';
-import { status } from './view.js';
+import { setStatus, state } from './state.js';
 
 /** Saves `data` (text or bytes) as a file named `name`. */
 export function download(name, data, type) {
@@ -63,7 +62,7 @@ function importScenario(text) {
 export async function fetchShippedMap(name) {
   const response = await fetch(`maps/${encodeURIComponent(name)}`);
   if (!response.ok) {
-    status(`cannot load ${name}`, true);
+    setStatus(`cannot load ${name}`, true);
     return null;
   }
   return response.text();
@@ -74,7 +73,7 @@ export async function importPolicy(files) {
   const weights = files.find((f) => f.name.endsWith('.safetensors'));
   const manifest = files.find((f) => f.name.endsWith('.json'));
   if (!weights || !manifest) {
-    status('choose both files of a policy at once: policy.safetensors and manifest.json', true);
+    setStatus('choose both files of a policy at once: policy.safetensors and manifest.json', true);
     return null;
   }
   const text = await manifest.text();
@@ -82,7 +81,7 @@ export async function importPolicy(files) {
   try {
     new PolicyFile('uploaded', text, bytes).free();
   } catch (e) {
-    status(`cannot load the policy: ${e.message}`, true);
+    setStatus(`cannot load the policy: ${e.message}`, true);
     return null;
   }
   const [value, name] = nextUpload();

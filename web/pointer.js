@@ -1,22 +1,23 @@
-// Pointer editing on board A: click or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell.
+// Pointer editing on board A: click or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell; each event changes state, then the page renders.
 
 import { applyTool, cellAt, colCount, isAgent, isTarget, moveEntity, rowCount } from './editor.js';
-import { state } from './state.js';
-import { $, boardCell, status } from './view.js';
+import { setStatus, state } from './state.js';
+import { render } from './view.js';
 
 /** The press in progress: `{ tool, last }` while drawing, `{ move: [r, c] }` while moving. */
 let drag = null;
 
 /** Edits the map from the pointer on `canvas`; `changed()` runs after every change to the map. */
 export function attachPointer(canvas, changed) {
+  // The board fills the canvas, a cell per column across its shown width.
   const cellOf = (event) => {
     const rect = canvas.getBoundingClientRect();
-    const s = boardCell() * (rect.width / canvas.width);
+    const s = rect.width / colCount(state.editor);
     return [Math.floor((event.clientY - rect.top) / s), Math.floor((event.clientX - rect.left) / s)];
   };
   const apply = (tool, r, c) => {
     const { changed: did, refused } = applyTool(state.editor, state.rules, tool, r, c);
-    if (refused) status(refused, true);
+    if (refused) setStatus(refused, true);
     if (did) changed();
   };
   canvas.addEventListener('mousedown', (event) => {
@@ -30,32 +31,37 @@ export function attachPointer(canvas, changed) {
     }
     drag = { tool, last: `${r},${c}` };
     apply(tool, r, c);
+    render();
   });
   canvas.addEventListener('mousemove', (event) => {
     const [r, c] = cellOf(event);
-    showHover(r, c);
-    if (!drag || drag.move) return;
+    state.hover = hoverText(r, c);
     const key = `${r},${c}`;
-    if (key === drag.last) return;
-    drag.last = key;
     // Dragging paints walls or erases; placing tools place once per click.
-    if (drag.tool === 'wall' || drag.tool === 'erase') apply(drag.tool, r, c);
+    if (drag && !drag.move && key !== drag.last) {
+      drag.last = key;
+      if (drag.tool === 'wall' || drag.tool === 'erase') apply(drag.tool, r, c);
+    }
+    render();
   });
-  canvas.addEventListener('mouseleave', () => { $('hover').textContent = ''; });
+  canvas.addEventListener('mouseleave', () => {
+    state.hover = '';
+    render();
+  });
   window.addEventListener('mouseup', (event) => {
     if (drag && drag.move && moveEntity(state.editor, state.rules, drag.move, cellOf(event))) changed();
     drag = null;
+    render();
   });
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
 }
 
-/** The cell under the pointer: its place, the agent there and its role, and the problems there. */
-function showHover(r, c) {
+/** The cell under the pointer in words: its place, the agent there and its role, and the problems there. */
+function hoverText(r, c) {
   const { editor, rules, problems } = state;
+  if (r < 0 || r >= rowCount(editor) || c < 0 || c >= colCount(editor)) return '';
   const here = problems.filter((p) => p.row === r && p.col === c).map((p) => p.reason);
   const ch = cellAt(editor, r, c);
   const agent = ch && isAgent(rules, ch) ? `: agent ${ch} (${editor.roles[ch] || 'cooperative'})` : '';
-  $('hover').textContent = r >= 0 && r < rowCount(editor) && c >= 0 && c < colCount(editor)
-    ? `row ${r}, column ${c}${agent}${here.length ? ` - ${here.join('; ')}` : ''}`
-    : '';
+  return `row ${r}, column ${c}${agent}${here.length ? ` - ${here.join('; ')}` : ''}`;
 }

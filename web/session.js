@@ -1,11 +1,11 @@
-// The session: the boards that play the drawn scenario (one per team policy, two in compare mode), stepped in lockstep.
+// The session: the boards that play the drawn scenario (one per team policy, two in compare mode), stepped in lockstep; it changes state and draws nothing.
 
 import { buildSim } from './build-sim.js';
-import { player, prepare } from './catalogue.js';
+import { optionLabel, player } from './catalogue.js';
 import { freeCells, mapText, roleList, targets } from './editor.js';
+import { prepare } from './pretrained.js';
 import { saveHash } from './share.js';
-import { SPEEDS, state, teamPolicies } from './state.js';
-import { describeRun, draw, showCap, showChoice, showPlaying, showStats, status } from './view.js';
+import { SPEEDS, setStatus, state, teamPolicies } from './state.js';
 
 /** The drawn scenario as `buildSim` takes it, at the chosen seed. */
 export function scene() {
@@ -18,11 +18,24 @@ export function scene() {
 /** The episode cap; until a person sets it, one the drawn map's size calls for. */
 export function episodeCap() {
   const { choice } = state;
-  if (!choice.capSet) {
-    choice.cap = Math.max(500, 10 * freeCells(state.editor, state.rules));
-    showCap();
-  }
+  if (!choice.capSet) choice.cap = Math.max(500, 10 * freeCells(state.editor, state.rules));
   return choice.cap;
+}
+
+/** The run in words: which team policies, which adversary policy, which seed. */
+export function describeRun() {
+  const { choice } = state;
+  const b = choice.comparing ? ` vs ${optionLabel(choice.compare, 'cooperative')}` : '';
+  return `team ${optionLabel(choice.cooperative, 'cooperative')}${b}; adversary ${optionLabel(choice.adversary, 'adversary')}; seed ${choice.seed}`;
+}
+
+/** The searchers whose own copy of the team's knowledge frame `f` carries (a finite radius or a falsifying adversary), by index. */
+export const copyHolders = (f) => (f && f.copies ? f.copies.map((c, i) => (c ? i : null)).filter((i) => i !== null) : []);
+
+/** Whose knowledge the boards show falls back to the truth when board A carries no copy of that searcher. */
+function settleView() {
+  const holders = copyHolders(state.session.boards[0]?.frame).map(String);
+  if (!holders.includes(state.choice.view)) state.choice.view = 'truth';
 }
 
 /** Ends the session: the boards' Sims are freed, the next Play builds new ones. */
@@ -30,7 +43,7 @@ export function stopSession() {
   pause();
   for (const board of state.session.boards) board.sim.free();
   state.session.boards = [];
-  showStats();
+  settleView();
 }
 
 function board(policy) {
@@ -44,16 +57,16 @@ export async function ensureBoards() {
   if (session.boards.length) return true;
   if (problems.length) {
     const whole = problems.filter((p) => p.row === undefined || p.row === null).map((p) => p.reason);
-    status(whole.length ? `the map has problems: ${whole.join('; ')}` : 'the map has problems; fix the highlighted cells first', true);
+    setStatus(whole.length ? `the map has problems: ${whole.join('; ')}` : 'the map has problems; fix the highlighted cells first', true);
     return false;
   }
   if (!targets(state.editor, state.rules).length) {
-    status('the map has no target, so there is nothing to search for: place one with the target tool', true);
+    setStatus('the map has no target, so there is nothing to search for: place one with the target tool', true);
     return false;
   }
   try {
     const [a, b] = teamPolicies();
-    await prepare([a, choice.adversary, ...(b === undefined ? [] : [b])], (name) => status(`loading ${name} ...`));
+    await prepare([a, choice.adversary, ...(b === undefined ? [] : [b])], (name) => setStatus(`loading ${name} ...`));
     if (session.boards.length) return true;
     session.boards = [board(a)];
     let noteB = '';
@@ -65,11 +78,12 @@ export async function ensureBoards() {
         noteB = `; board B cannot play: ${e.message}`;
       }
     }
-    status(describeRun() + noteB, Boolean(noteB));
+    settleView();
+    setStatus(describeRun() + noteB, Boolean(noteB));
     return true;
   } catch (e) {
     stopSession();
-    status(e.message, true);
+    setStatus(e.message, true);
     return false;
   }
 }
@@ -77,15 +91,13 @@ export async function ensureBoards() {
 /** Restarts every board from `seed`. */
 export async function resetSession(seed) {
   state.choice.seed = seed >>> 0;
-  showChoice();
   if (!(await ensureBoards())) return;
   for (const b of state.session.boards) {
     b.sim.reset(state.choice.seed);
     b.frame = b.sim.frame();
   }
+  settleView();
   saveHash();
-  showStats();
-  draw();
 }
 
 const allOver = () => state.session.boards.every((b) => b.sim.over);
@@ -94,21 +106,21 @@ export async function play() {
   if (!(await ensureBoards())) return;
   if (allOver()) await resetSession(state.choice.seed);
   Object.assign(state.session, { playing: true, budget: 0, last: performance.now() });
-  showPlaying();
 }
 
 export function pause() {
   state.session.playing = false;
-  showPlaying();
 }
 
-/** Takes `n` steps on every board (lockstep: each board stops at its own end), then copies the frames. */
+/** Takes `n` steps on every board (lockstep: each board stops at its own end). */
 function advance(n) {
   for (const b of state.session.boards) b.sim.run(n);
 }
 
+/** Copies every board's frame after steps. */
 function refreshFrames() {
   for (const b of state.session.boards) b.frame = b.sim.frame();
+  settleView();
 }
 
 export async function stepOnce() {
@@ -121,19 +133,17 @@ export async function stepOnce() {
 
 const outcome = (f) => (f.flowTime !== undefined ? `flow time ${f.flowTime} steps` : `ended at step ${f.step} with targets missing`);
 
+/** Once every board is over, play stops and the status says how each ended. */
 function afterSteps() {
-  showStats();
   const [a, b] = state.session.boards;
-  if (allOver()) {
-    pause();
-    const f = a.frame;
-    if (b) status(`A: ${outcome(f)}; B: ${outcome(b.frame)}`);
-    else status(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
-      : f.step >= a.sim.episodeLength
-        ? `the episode cap of ${a.sim.episodeLength} steps ended the episode with targets missing (raise Cap to let it run on)`
-        : `episode ended at step ${f.step} with targets missing`);
-  }
-  draw();
+  if (!allOver()) return;
+  pause();
+  const f = a.frame;
+  if (b) setStatus(`A: ${outcome(f)}; B: ${outcome(b.frame)}`);
+  else setStatus(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
+    : f.step >= a.sim.episodeLength
+      ? `the episode cap of ${a.sim.episodeLength} steps ended the episode with targets missing (raise Cap to let it run on)`
+      : `episode ended at step ${f.step} with targets missing`);
 }
 
 /** One animation frame of play: the steps the speed allows since the last frame. */
@@ -157,3 +167,4 @@ export function tick(now) {
   }
   session.last = now;
 }
+

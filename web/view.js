@@ -1,117 +1,148 @@
-// What the page shows of the state: the status line, the map's problems, the episode's stats, the controls' values and the boards.
+// The one render path: `render()` draws the whole page from state (controls, selects, status, problems, stats, boards, training and evaluation), each part only when what it shows changed.
+//
+// Actions change state and then call `render()`, and the frame loop calls it every frame; nothing
+// is read back from the page. Writes go through dom.js, which skips what is already shown, and the
+// costly parts (options, lists, boards, curves) redraw only when their inputs changed, so a
+// render that changes nothing costs next to nothing.
 
-import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
-import { cellSize, copyShown, drawBoard } from './board.js';
-import { optionLabel } from './catalogue.js';
-import { agents, colCount, rowCount, targets } from './editor.js';
+import { copyShown, cellSize, drawBoard } from './board.js';
+import { TRAINED, learnedEntry, optionLabel } from './catalogue.js';
+import { renderPolicies } from './catalogue-view.js';
+import { drawCurves, resetCurves } from './curves.js';
+import { $, changed, forget, put, setChecked, setDisabled, setText, setValue } from './dom.js';
+import { colCount, mapText, roleList, rowCount, targets } from './editor.js';
 import { readPalette } from './palette.js';
+import { copyHolders } from './session.js';
+import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
 
-export const $ = (id) => document.getElementById(id);
+/** The tool radios by the tool each chooses. */
+const TOOLS = { wall: 'tool-wall', erase: 'tool-erase', cooperative: 'tool-coop', adversary: 'tool-adv', target: 'tool-target', move: 'tool-move' };
+
 let palette = null;
+/** The plotting library (uPlot), or null: the curves then use a plain canvas. */
+let uPlot = null;
 
-/** Reads the colours; called once the stylesheet has loaded. */
-export function initView() {
+/** Reads the colours (once the stylesheet has loaded) and takes the plotting library. */
+export function initView(plotting) {
   palette = readPalette();
+  uPlot = plotting;
 }
 
-/** The colours read by `initView`. */
-export const colours = () => palette;
-
-export function status(text, error = false) {
-  const el = $('status');
-  el.textContent = text;
-  el.classList.toggle('error', error);
+/** Draws the page from state. */
+export function render() {
+  renderStatus();
+  // Until the facade has started there is only the status line to show.
+  if (!state.rules) return;
+  // One key for the drawn map, for the parts that show it.
+  const mapKey = `${roleList(state.editor, state.rules).join()}|${mapText(state.editor)}`;
+  renderHeader();
+  renderControls();
+  renderPolicies();
+  renderStats(mapKey);
+  if (palette) renderBoards(mapKey);
+  renderTraining();
+  renderEvaluation();
 }
 
-/** Lists the map's problems and sums them up in the status line (or the map's size and contents). */
-export function showProblems() {
-  const { editor, rules, problems } = state;
-  $('errors').replaceChildren(...problems.map((p) => {
-    const li = document.createElement('li');
-    li.textContent = p.message;
-    return li;
-  }));
-  const size = `map ${rowCount(editor)}x${colCount(editor)}`;
-  const [n, m] = [agents(editor, rules).length, targets(editor, rules).length];
-  // A problem of the whole map has no cell to highlight: its reason is the message.
-  const whole = problems.filter((p) => p.row === undefined || p.row === null);
-  if (whole.length) status(`${problems.length} problem(s) in the map: ${whole.map((p) => p.reason).join('; ')}`, true);
-  else if (problems.length) status(`${problems.length} problem(s) in the map: fix the highlighted cells`, true);
-  else if (!m) status(`${size}: ${n} agent(s) and no target yet: place one with the target tool`);
-  else status(`${size}: ${n} agent(s), ${m} target(s)`);
+/** The version, the fields' limits, the shipped maps and the help dialog. */
+function renderHeader() {
+  const { rules } = state;
+  setText('version', state.version ? `adversar ${state.version}` : '');
+  if (changed('limits', rules)) {
+    for (const id of ['rows', 'cols']) put($(id), 'max', String(rules.maxSide));
+    put($('cap'), 'max', String(rules.maxEpisodeLength));
+    put($('comm-radius'), 'max', String(rules.maxCommRadius));
+  }
+  const maps = $('map-select');
+  if (changed('maps', state.maps)) {
+    maps.replaceChildren(...state.maps.map((name) => new Option(name, name)));
+    forget(maps);
+  }
+  put(maps, 'value', state.choice.map);
+  if (changed('help', state.help)) {
+    if (state.help) $('help').showModal();
+    else $('help').close();
+  }
 }
 
-/** The run in words: which team policies, which adversary policy, which seed. */
-export function describeRun() {
-  const { choice } = state;
-  const b = choice.comparing ? ` vs ${optionLabel(choice.compare, 'cooperative')}` : '';
-  return `team ${optionLabel(choice.cooperative, 'cooperative')}${b}; adversary ${optionLabel(choice.adversary, 'adversary')}; seed ${choice.seed}`;
+/** Every field, box and radio shows the state: what is typed and not yet committed, else the choice. */
+function renderControls() {
+  const { choice, fields, training, session } = state;
+  setValue('rows', fields.rows);
+  setValue('cols', fields.cols);
+  setValue('import-text', fields.importText);
+  for (const [tool, id] of Object.entries(TOOLS)) setChecked(id, tool === choice.tool);
+  setChecked('compare', choice.comparing);
+  setText('play', session.playing ? 'Pause' : 'Play');
+  setValue('speed', choice.speed);
+  const speed = SPEEDS[choice.speed];
+  setText('speed-label', speed === Infinity ? 'max' : `${speed} steps/s`);
+  setValue('seed', fields.seed ?? choice.seed);
+  setValue('cap', fields.cap ?? choice.cap);
+  setValue('comm-radius', fields.radius ?? choice.radius ?? '');
+  setChecked('trails', choice.trails);
+  setChecked('heatmap', choice.heatmap);
+  setValue('train-goal', training.settings.goal);
+  setValue('train-observation', training.settings.observation);
+  setValue('train-steps', training.settings.steps);
+  setValue('eval-n', state.evaluation.episodes);
 }
 
-/** The controls show the choice (the selects' options are the catalogue's to fill). */
-export function showChoice() {
-  const { choice } = state;
-  $('coop-policy').value = choice.cooperative;
-  $('adv-policy').value = choice.adversary;
-  $('compare-policy').value = choice.compare;
-  $('compare').checked = choice.comparing;
-  $('seed').value = choice.seed;
-  $('cap').value = choice.cap;
-  $('speed').value = choice.speed;
-  const v = SPEEDS[choice.speed];
-  $('speed-label').textContent = v === Infinity ? 'max' : `${v} steps/s`;
-  $('trails').checked = choice.trails;
-  $('heatmap').checked = choice.heatmap;
-  $('comm-radius').value = choice.radius ?? '';
-  for (const radio of document.querySelectorAll('input[name="tool"]')) radio.checked = radio.value === choice.tool;
-  showPlaying();
+/** The status line, the map's problems and what is under the pointer. */
+function renderStatus() {
+  setText('status', state.status.text);
+  put($('status'), 'className', state.status.error ? 'status error' : 'status');
+  if (changed('problems', state.problems)) {
+    $('errors').replaceChildren(...state.problems.map((p) => {
+      const li = document.createElement('li');
+      li.textContent = p.message;
+      return li;
+    }));
+  }
+  setText('hover', state.hover);
 }
 
-/** The Play button says what it would do. */
-export function showPlaying() {
-  $('play').textContent = state.session.playing ? 'Pause' : 'Play';
-}
+/** Whose knowledge the boards show: an agent's index, or null for the truth. */
+const knowledgeShown = () => (state.choice.view === 'truth' ? null : Number(state.choice.view));
 
-/** The cap field shows the episode cap (set from the map's size until a person sets it). */
-export function showCap() {
-  $('cap').value = state.choice.cap;
-}
-
-/** Step, flow time, oracle bound, active head and seed of each board, and the team board of targets. */
-export function showStats() {
+/** Step, flow time, oracle bound, active head and seed of each board, who is in range, the copy shown, and the team board of targets. */
+function renderStats(mapKey) {
   const [a, b] = state.session.boards.map((board) => board.frame);
   const flow = (f) => (f && f.flowTime !== undefined ? f.flowTime : '-');
-  $('stat-step').textContent = a ? a.step : 0;
-  $('stat-flow').textContent = flow(a);
-  $('stat-oracle').textContent = a && a.oracle !== undefined ? a.oracle : '-';
-  $('stat-head').textContent = a ? a.head : '-';
-  $('stat-seed').textContent = a ? a.seed : '-';
-  $('stat-flow-b').textContent = flow(b);
-  $('stat-step-b').textContent = b ? b.step : '-';
-  $('stat-head-b').textContent = b ? b.head : '-';
-  showKnowledgeChoice(a);
+  setText('stat-step', a ? a.step : 0);
+  setText('stat-flow', flow(a));
+  setText('stat-oracle', a && a.oracle !== undefined ? a.oracle : '-');
+  setText('stat-head', a ? a.head : '-');
+  setText('stat-seed', a ? a.seed : '-');
+  setText('stat-flow-b', flow(b));
+  setText('stat-step-b', b ? b.step : '-');
+  setText('stat-head-b', b ? b.head : '-');
+  renderKnowledgeChoice(a);
   const copy = a ? copyShown(a, knowledgeShown()) : null;
-  $('stat-links').textContent = a ? linksText(a) : '-';
-  $('stat-copy').textContent = copy ? copyText(copy) : a && a.copies ? 'the truth' : '-';
-  $('targets').replaceChildren(...targets(state.editor, state.rules).map((letter, m) => {
-    const tr = document.createElement('tr');
-    let board = 'missing';
-    let foundAt = '-';
-    if (a) {
-      if (a.foundAt[m] !== undefined && a.foundAt[m] !== null) { board = 'found'; foundAt = String(a.foundAt[m]); }
-      else if (a.spoofed[m]) board = 'spoofed';
-    }
-    // The copy shown says what its agent believes.
-    if (copy) board = copy.falseTargets.includes(m) ? 'false' : copy.board[m] ? 'found' : 'missing';
-    for (const [text, cls] of [[letter, ''], [board, board], [foundAt, '']]) {
-      const td = document.createElement('td');
-      td.textContent = text;
-      if (cls) td.className = cls;
-      tr.append(td);
-    }
-    tr.id = `target-${letter}`;
-    return tr;
-  }));
+  setText('stat-links', a ? linksText(a) : '-');
+  setText('stat-copy', copy ? copyText(copy) : a && a.copies ? 'the truth' : '-');
+  if (changed('targets', a, copy, mapKey)) $('targets').replaceChildren(...targets(state.editor, state.rules).map((letter, m) => targetRow(letter, m, a, copy)));
+}
+
+/** One target's row of the team board: what the team (or the copy shown) believes of it, and when it was found. */
+function targetRow(letter, m, a, copy) {
+  const tr = document.createElement('tr');
+  let board = 'missing';
+  let foundAt = '-';
+  if (a) {
+    if (a.foundAt[m] !== undefined && a.foundAt[m] !== null) { board = 'found'; foundAt = String(a.foundAt[m]); }
+    else if (a.spoofed[m]) board = 'spoofed';
+  }
+  // The copy shown says what its agent believes.
+  if (copy) board = copy.falseTargets.includes(m) ? 'false' : copy.board[m] ? 'found' : 'missing';
+  for (const [text, cls] of [[letter, ''], [board, board], [foundAt, '']]) {
+    const td = document.createElement('td');
+    td.textContent = text;
+    if (cls) td.className = cls;
+    tr.append(td);
+  }
+  tr.id = `target-${letter}`;
+  return tr;
 }
 
 /** Who hears whom in frame `f`, by start digit. */
@@ -128,43 +159,72 @@ function copyText(copy) {
   return `${visited} cells visited (${copy.falseCells.length} false), ${found} targets found (${copy.falseTargets.length} false)`;
 }
 
-/** Whose knowledge the boards show: an agent's index, or null for the truth. */
-export const knowledgeShown = () => (state.choice.view === 'truth' ? null : Number(state.choice.view));
-
 /**
  * The Show select offers the truth and, when board A's frame carries copies (a finite radius or a
  * falsifying adversary), each searcher's copy; it is rebuilt only when that list changes.
  */
-function showKnowledgeChoice(f) {
+function renderKnowledgeChoice(f) {
   const select = $('knowledge-view');
-  const searchers = f && f.copies ? f.copies.map((c, i) => (c ? i : null)).filter((i) => i !== null) : [];
-  const key = searchers.join(',');
-  if (select.dataset.key !== key) {
-    select.dataset.key = key;
+  const searchers = copyHolders(f);
+  if (changed('knowledge', searchers.join())) {
     select.replaceChildren(new Option('the truth', 'truth'),
       ...searchers.map((i) => new Option(`searcher ${state.rules.agents[i]}'s copy`, String(i))));
-    select.disabled = !searchers.length;
-    select.title = searchers.length ? "Whose knowledge the board shows: the truth, or one searcher's copy"
-      : 'Each searcher keeps its own copy only with a communication radius or a falsifying adversary';
+    forget(select);
+    put(select, 'disabled', !searchers.length);
+    put(select, 'title', searchers.length ? "Whose knowledge the board shows: the truth, or one searcher's copy"
+      : 'Each searcher keeps its own copy only with a communication radius or a falsifying adversary');
   }
-  if (!searchers.map(String).includes(state.choice.view)) state.choice.view = 'truth';
-  select.value = state.choice.view;
+  put(select, 'value', state.choice.view);
 }
 
-/** The size of a board's cells now (smaller when two boards are shown). */
-export const boardCell = () => cellSize(state.choice.comparing ? COMPARE_PX : BOARD_PX, rowCount(state.editor), colCount(state.editor));
-
-/** Draws board A (with the editor's problems) and, in compare mode, board B. */
-export function draw() {
-  const { editor, rules, choice, session } = state;
-  const view = (board, problems) => ({
-    editor, rules, problems, frame: board?.frame ?? null, cell: boardCell(), trails: choice.trails, heatmap: choice.heatmap,
+/** Draws board A (with the editor's problems) and, in compare mode, board B, when what they show changed. */
+function renderBoards(mapKey) {
+  const { editor, rules, choice, session, problems } = state;
+  const [a, b] = session.boards;
+  const cell = cellSize(choice.comparing ? COMPARE_PX : BOARD_PX, rowCount(editor), colCount(editor));
+  put($('board-b'), 'hidden', !choice.comparing);
+  setText('caption-a', choice.comparing ? `A: ${optionLabel(choice.cooperative, 'cooperative')}` : '');
+  setText('caption-b', choice.comparing ? `B: ${optionLabel(choice.compare, 'cooperative')}` : '');
+  if (!changed('boards', a?.frame, b?.frame, problems, mapKey, cell, choice.trails, choice.heatmap, choice.view, choice.comparing)) return;
+  const view = (board, shown) => ({
+    editor, rules, problems: shown, frame: board?.frame ?? null, cell, trails: choice.trails, heatmap: choice.heatmap,
     knowledge: knowledgeShown(),
   });
-  drawBoard($('grid'), view(session.boards[0], state.problems), palette);
-  $('board-b').hidden = !choice.comparing;
-  if (choice.comparing) drawBoard($('grid-b'), view(session.boards[1], []), palette);
-  $('caption-a').textContent = choice.comparing ? `A: ${optionLabel(choice.cooperative, 'cooperative')}` : '';
-  $('caption-b').textContent = choice.comparing ? `B: ${optionLabel(choice.compare, 'cooperative')}` : '';
+  drawBoard($('grid'), view(a, problems), palette);
+  if (choice.comparing) drawBoard($('grid-b'), view(b, []), palette);
   if (!document.body.dataset.firstFrameMs) document.body.dataset.firstFrameMs = performance.now().toFixed(0);
+}
+
+/** The training run's buttons, progress bar and status line, the downloads, and the curves when new points came. */
+function renderTraining() {
+  const t = state.training;
+  const busy = t.state === 'training' || t.state === 'paused' || t.state === 'starting';
+  // The rate falls once the replay buffer holds a batch: from then on every 100 steps also run
+  // the update cycles, which cost more than the steps themselves.
+  const left = t.stepsPerSecond > 0 ? Math.max(0, t.totalSteps - t.globalStep) / t.stepsPerSecond : 0;
+  const eta = t.state === 'training' && left > 0 ? `, about ${left < 90 ? `${left.toFixed(0)} s` : `${(left / 60).toFixed(0)} min`} left` : '';
+  setDisabled('train-start', busy);
+  setDisabled('train-pause', !busy);
+  setText('train-pause', t.state === 'paused' ? 'Resume' : 'Pause');
+  setDisabled('train-stop', !busy);
+  put($('train-progress'), 'max', Math.max(1, t.totalSteps));
+  put($('train-progress'), 'value', t.globalStep);
+  const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
+  setText('train-status', t.state === 'error' ? `error: ${t.error}` : t.state === 'idle'
+    ? 'quick preset on this map and seed; steps/s falls once the updates start (when the replay buffer holds a batch, after a few hundred steps), since every 100 steps then also train the networks'
+    : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes${eta}`);
+  const nothingTrained = !learnedEntry(TRAINED);
+  setDisabled('download-weights', nothingTrained);
+  setDisabled('download-manifest', nothingTrained);
+  if (changed('run', t.run)) resetCurves();
+  // Each report of the worker moves the step on; a new run starts new points.
+  if (palette && changed('curves', t.points, t.points.length, t.globalStep, t.totalSteps)) {
+    drawCurves({ canvas: $('train-curve'), host: $('train-plots'), uPlot, run: t, palette });
+  }
+}
+
+/** The evaluation's button and result line. */
+function renderEvaluation() {
+  setDisabled('eval-run', state.evaluation.running);
+  setText('eval-result', state.evaluation.result);
 }

@@ -1,0 +1,124 @@
+// Every control's event: what it carries (read from the event's own target, never from another control) goes into state, one action runs, then the page renders.
+
+import { TRAINED, learnedEntry } from './catalogue.js';
+import {
+  adoptRoles, chooseCap, choosePolicy, chooseRadius, chooseSeed, choiceChanged, clearMap, loadPolicyFiles, loadShippedMap,
+  loadText, loadTrainingMap, mapChanged, resizeMap,
+} from './controls.js';
+import { mapText } from './editor.js';
+import { evaluate } from './evaluate.js';
+import { download } from './files.js';
+import { attachPointer } from './pointer.js';
+import { ensureBoards, pause, play, resetSession, stepOnce } from './session.js';
+import { saveHash } from './share.js';
+import { setStatus, state } from './state.js';
+import { pauseOrResume, startTraining, stopTraining } from './training.js';
+import { render } from './view.js';
+
+const $ = (id) => document.getElementById(id);
+const newSeed = () => Math.floor(Math.random() * 2 ** 32);
+const togglePlay = () => (state.session.playing ? pause() : play());
+
+/** Runs `action(target, event)` on `type` events of the element `id`, then renders (once an async action is done too). */
+function on(id, type, action) {
+  $(id).addEventListener(type, async (event) => {
+    try {
+      await action(event.target, event);
+    } finally {
+      render();
+    }
+  });
+}
+
+/** Keyboard shortcuts: space play/pause, s step, r reset, n new seed, ? help; not while typing. */
+async function onKey(event) {
+  const typing = event.target.closest?.('input, textarea, select') && event.target.type !== 'checkbox' && event.target.type !== 'radio';
+  if (typing || event.ctrlKey || event.metaKey || event.altKey) return;
+  const actions = {
+    ' ': togglePlay, s: stepOnce, r: () => resetSession(state.choice.seed), n: () => resetSession(newSeed()),
+    '?': () => { state.help = !state.help; },
+  };
+  const action = actions[event.key];
+  if (!action) return;
+  event.preventDefault();
+  try {
+    await action();
+  } finally {
+    render();
+  }
+}
+
+/** Copies the share link, or says where it is. */
+async function share() {
+  saveHash();
+  try {
+    await navigator.clipboard.writeText(location.href);
+    setStatus('share link copied');
+  } catch {
+    setStatus('the share link is in the address bar');
+  }
+}
+
+/** Wires every control's event to the state and one action. */
+export function wire() {
+  const { choice, fields, training, evaluation } = state;
+  attachPointer($('grid'), mapChanged);
+  for (const radio of document.querySelectorAll('input[name="tool"]')) on(radio.id, 'change', (target) => { choice.tool = target.value; });
+  on('rows', 'input', (target) => { fields.rows = target.value; });
+  on('cols', 'input', (target) => { fields.cols = target.value; });
+  on('resize', 'click', resizeMap);
+  on('clear', 'click', clearMap);
+  on('map-select', 'change', (target) => { choice.map = target.value; });
+  on('load-map', 'click', () => loadShippedMap(choice.map));
+  on('import-text', 'input', (target) => { fields.importText = target.value; });
+  on('import-apply', 'click', () => loadText(fields.importText, 'imported'));
+  on('import-file', 'change', async (target) => {
+    const file = target.files[0];
+    if (file) loadText(await file.text(), file.name.replace(/\.[a-z]+$/, ''));
+  });
+  on('import-policy', 'change', (target) => loadPolicyFiles([...target.files]));
+  on('export-map', 'click', () => download(`${state.editor.name}.txt`, mapText(state.editor), 'text/plain'));
+  on('export-scenario', 'click', async () => {
+    if (await ensureBoards()) download(`${state.editor.name}.json`, state.session.boards[0].sim.scenarioJson(), 'application/json');
+  });
+  on('share', 'click', share);
+  on('play', 'click', togglePlay);
+  on('step', 'click', stepOnce);
+  on('speed', 'input', (target) => { choice.speed = Number(target.value); });
+  on('reset-same', 'click', () => resetSession(choice.seed));
+  on('reset-new', 'click', () => resetSession(newSeed()));
+  on('seed', 'input', (target) => { fields.seed = target.value; });
+  on('seed', 'change', (target) => chooseSeed(target.value));
+  on('cap', 'input', (target) => { fields.cap = target.value; });
+  on('cap', 'change', (target) => chooseCap(target.value));
+  on('comm-radius', 'input', (target) => { fields.radius = target.value; });
+  on('comm-radius', 'change', (target) => chooseRadius(target.value));
+  on('coop-policy', 'change', (target) => choosePolicy('cooperative', target.value));
+  on('adv-policy', 'change', (target) => choosePolicy('adversary', target.value));
+  on('compare-policy', 'change', (target) => choosePolicy('compare', target.value));
+  on('compare', 'change', (target) => { choice.comparing = target.checked; choiceChanged(); });
+  on('unfit-offers', 'click', (target) => {
+    // The offers' buttons name the policy they offer for.
+    const button = target.closest('button');
+    if (button?.dataset.policy) loadTrainingMap(button.dataset.policy);
+    else if (button?.dataset.roles) adoptRoles(button.dataset.roles);
+  });
+  on('train-goal', 'change', (target) => { training.settings.goal = target.value; });
+  on('train-observation', 'change', (target) => { training.settings.observation = target.value; });
+  on('train-steps', 'input', (target) => { training.settings.steps = target.value; });
+  on('train-start', 'click', startTraining);
+  on('train-pause', 'click', pauseOrResume);
+  on('train-stop', 'click', stopTraining);
+  on('download-weights', 'click', () => download('policy.safetensors', learnedEntry(TRAINED).weights, 'application/octet-stream'));
+  on('download-manifest', 'click', () => download('manifest.json', learnedEntry(TRAINED).manifest, 'application/json'));
+  on('trails', 'change', (target) => { choice.trails = target.checked; });
+  on('heatmap', 'change', (target) => { choice.heatmap = target.checked; });
+  on('knowledge-view', 'change', (target) => { choice.view = target.value; });
+  on('eval-n', 'input', (target) => { evaluation.episodes = target.value; });
+  on('eval-run', 'click', evaluate);
+  on('help-open', 'click', () => { state.help = true; });
+  on('help-close', 'click', () => { state.help = false; });
+  // Escape closes the dialog without a click.
+  on('help', 'close', () => { state.help = false; });
+  document.addEventListener('keydown', onKey);
+}
