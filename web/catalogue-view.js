@@ -11,18 +11,20 @@ const SELECTS = { cooperative: 'coop-policy', adversary: 'adv-policy', compare: 
 function fillSelect(select, options) {
   const children = [];
   let group = null;
-  for (const o of options) {
-    const option = new Option(o.label, o.value);
-    option.disabled = o.disabled;
-    if (o.title) option.title = o.title;
-    if (!o.group) {
-      group = null;
+  let groupName = null;
+  for (const { value, label, group: kind, disabled, title } of options) {
+    const option = new Option(label, value);
+    option.disabled = disabled;
+    if (title) option.title = title;
+    if (!kind) {
+      groupName = null;
       children.push(option);
       continue;
     }
-    if (!group || group.label !== o.group) {
+    if (kind !== groupName) {
+      groupName = kind;
       group = document.createElement('optgroup');
-      group.label = o.group;
+      group.label = kind;
       children.push(group);
     }
     group.append(option);

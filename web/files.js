@@ -1,4 +1,4 @@
-// Import and export: map and scenario text into the editor, shipped maps, policies from disk, downloads.
+// Import: map and scenario text into the editor, shipped maps, policies from disk.
 //
 // What changes the editor returns, and the caller (controls.js) re-validates; the page renders after.
 
@@ -6,18 +6,6 @@ import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
 import { addLearned, nextUpload } from './catalogue.js';
 import { defaultRoles, emptyGrid, gridFromText, setRoles } from './editor.js';
 import { setStatus, state } from './state.js';
-
-/** Saves `data` (text or bytes) as a file named `name`. */
-export function download(name, data, type) {
-  const url = URL.createObjectURL(new Blob([data], { type }));
-  const a = document.createElement('a');
-  a.href = url;
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 1000);
-}
 
 /**
  * A map or a scenario (JSON or TOML) into the editor (a scenario also sets the cap and the seed):

@@ -1,4 +1,4 @@
-// Every control's event: what it carries (read from the event's own target, never from another control) goes into state, one action runs, then the page renders.
+// Every control's event: what it carries (read from the event's own target, never from another control) goes into state, one action runs, then the page renders; and the downloads a click asks for.
 
 import { TRAINED, learnedEntry } from './catalogue.js';
 import {
@@ -7,7 +7,6 @@ import {
 } from './controls.js';
 import { mapText } from './editor.js';
 import { evaluate } from './evaluate.js';
-import { download } from './files.js';
 import { attachPointer } from './pointer.js';
 import { ensureBoards, pause, play, resetSession, stepOnce } from './session.js';
 import { saveHash } from './share.js';
@@ -46,6 +45,18 @@ async function onKey(event) {
   } finally {
     render();
   }
+}
+
+/** Saves `data` (text or bytes) as a file named `name`. */
+function download(name, data, type) {
+  const url = URL.createObjectURL(new Blob([data], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
 
 /** Copies the share link, or says where it is. */

@@ -2,8 +2,9 @@
 // wall, place agents and a target by clicking, run the nearest-unvisited baseline until the
 // target is found, reopen the share link, evaluate in the worker, train in the worker while the
 // page keeps drawing, import a broken map; play pretrained policies, compare two policies, and
-// check that the page offers exactly the policies in pretrained/ and that the bundle and the
-// weights come gzip-encoded.
+// check that the page offers exactly the policies in pretrained/, that every control shows the
+// page's state after a person's changes, an action and a restored share link, and that the bundle
+// and the weights come gzip-encoded.
 //
 // Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets
 // both. Screenshots are written to SCREENSHOT_DIR.
@@ -602,6 +603,110 @@ test('communication within a radius: links, each searcher\'s copy, false entries
     await page.dispatchEvent('#comm-radius', 'change');
     await stepTo(2);
     assert.equal(await page.locator('#stat-links').textContent(), 'everyone (unlimited)');
+  });
+  await page.close();
+});
+
+/**
+ * Where a control of `page` does not show the page's state, each as `id: shows X, state says Y`:
+ * the state is the page's own module (the same URL imports the same instance), and the policy
+ * selects must offer and disable exactly what the catalogue store says.
+ */
+function disagreements(page) {
+  return page.evaluate(async () => {
+    const { state, SPEEDS } = await import(new URL('state.js', location.href).href);
+    const { policyOptions } = await import(new URL('catalogue.js', location.href).href);
+    const { choice, fields, training, evaluation } = state;
+    const el = (id) => document.getElementById(id);
+    const wanted = {
+      'coop-policy': ['value', choice.cooperative], 'adv-policy': ['value', choice.adversary], 'compare-policy': ['value', choice.compare],
+      compare: ['checked', choice.comparing], seed: ['value', String(fields.seed ?? choice.seed)], cap: ['value', String(fields.cap ?? choice.cap)],
+      'comm-radius': ['value', String(fields.radius ?? choice.radius ?? '')], speed: ['value', String(choice.speed)],
+      'speed-label': ['textContent', SPEEDS[choice.speed] === Infinity ? 'max' : `${SPEEDS[choice.speed]} steps/s`],
+      trails: ['checked', choice.trails], heatmap: ['checked', choice.heatmap], 'knowledge-view': ['value', choice.view],
+      rows: ['value', fields.rows], cols: ['value', fields.cols], 'import-text': ['value', fields.importText], 'map-select': ['value', choice.map],
+      'train-goal': ['value', training.settings.goal], 'train-observation': ['value', training.settings.observation],
+      'train-steps': ['value', training.settings.steps], 'eval-n': ['value', evaluation.episodes],
+      play: ['textContent', state.session.playing ? 'Pause' : 'Play'], status: ['textContent', state.status.text],
+    };
+    for (const radio of document.querySelectorAll('input[name="tool"]')) wanted[radio.id] = ['checked', radio.value === choice.tool];
+    const out = Object.entries(wanted).filter(([id, [prop, value]]) => el(id)[prop] !== value)
+      .map(([id, [prop, value]]) => `${id}: shows ${prop} ${JSON.stringify(el(id)[prop])}, state says ${JSON.stringify(value)}`);
+    for (const [id, side] of [['coop-policy', 'cooperative'], ['adv-policy', 'adversary'], ['compare-policy', 'cooperative']]) {
+      const shown = [...el(id).options].map((o) => `${o.value}${o.disabled ? ' (disabled)' : ''}`).join(', ');
+      const store = policyOptions(side).map((o) => `${o.value}${o.disabled ? ' (disabled)' : ''}`).join(', ');
+      if (shown !== store) out.push(`${id}: offers ${shown}, the catalogue says ${store}`);
+    }
+    return out;
+  });
+}
+
+test('one render path: what a person sets goes into state and shows; an action and a share link redraw every control from state', async (t) => {
+  const page = await openPage(baseUrl);
+  const stateOf = () => page.evaluate(async () => {
+    const { state } = await import(new URL('state.js', location.href).href);
+    return JSON.parse(JSON.stringify({ choice: state.choice, fields: state.fields, settings: state.training.settings, episodes: state.evaluation.episodes }));
+  });
+  assert.deepEqual(await disagreements(page), [], 'as opened');
+
+  await t.test('every control a person changes is in state, and the page shows the state', async () => {
+    await page.selectOption('#coop-policy', 'frontier');
+    await page.selectOption('#adv-policy', 'random');
+    await page.check('#compare');
+    await page.selectOption('#compare-policy', 'nearest');
+    await page.check('#tool-target');
+    await page.uncheck('#trails');
+    await page.check('#heatmap');
+    // A field commits when a person leaves it.
+    for (const [id, text] of [['#seed', '42'], ['#cap', '321'], ['#comm-radius', '4']]) {
+      await page.fill(id, text);
+      await page.press(id, 'Tab');
+    }
+    await page.fill('#speed', '5');
+    await page.dispatchEvent('#speed', 'input');
+    await page.selectOption('#train-goal', 'fixed');
+    await page.selectOption('#train-observation', 'local');
+    for (const [id, text] of [['#train-steps', '1234'], ['#eval-n', '7'], ['#rows', '15'], ['#cols', '16'], ['#import-text', '#####\n#1 A#\n#####\n']]) {
+      await page.fill(id, text);
+    }
+    const { choice, fields, settings, episodes } = await stateOf();
+    assert.deepEqual(
+      [choice.cooperative, choice.adversary, choice.comparing, choice.compare, choice.tool, choice.trails, choice.heatmap],
+      ['frontier', 'random', true, 'nearest', 'target', false, true]);
+    assert.deepEqual([choice.seed, choice.cap, choice.capSet, choice.radius, choice.speed], [42, 321, true, 4, 5]);
+    assert.deepEqual(fields, { rows: '15', cols: '16', importText: '#####\n#1 A#\n#####\n', seed: null, cap: null, radius: null });
+    assert.deepEqual([settings, episodes], [{ goal: 'fixed', observation: 'local', steps: '1234' }, '7']);
+    assert.deepEqual(await disagreements(page), []);
+    // A radius the state refuses leaves the field showing the one it keeps.
+    await page.fill('#comm-radius', '-1');
+    await page.press('#comm-radius', 'Tab');
+    assert.equal((await stateOf()).choice.radius, 4);
+    assert.equal(await page.locator('#comm-radius').inputValue(), '4');
+    assert.deepEqual(await disagreements(page), []);
+  });
+
+  await t.test('an action redraws what it changed: a loaded map resets the size fields and re-judges the policies', async () => {
+    await page.click('#load-map');
+    await page.waitForFunction(() => /^map 20x20: 3 agent/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    assert.deepEqual([(await stateOf()).fields.rows, await page.locator('#rows').inputValue()], ['20', '20']);
+    assert.deepEqual(await disagreements(page), []);
+    // A click plays a step: the stats and the Play button show the session.
+    await page.click('#step');
+    assert.equal(await page.locator('#stat-step').textContent(), '1');
+    assert.deepEqual(await disagreements(page), []);
+  });
+
+  await t.test('a share link restores what it carries, and every control shows the restored state', async () => {
+    await page.click('#share');
+    const again = await openPage(page.url());
+    const restored = await again.evaluate(async () => (await import(new URL('state.js', location.href).href)).state.choice);
+    assert.deepEqual(
+      [restored.cooperative, restored.adversary, restored.comparing, restored.compare, restored.seed, restored.radius],
+      ['frontier', 'random', true, 'nearest', 42, 4]);
+    assert.deepEqual(await disagreements(again), []);
+    assert.equal(await again.locator('#comm-radius').inputValue(), '4');
+    assert.ok(await again.locator('#compare').isChecked());
+    await again.close();
   });
   await page.close();
 });
