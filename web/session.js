@@ -167,4 +167,3 @@ export function tick(now) {
   }
   session.last = now;
 }
-
