@@ -1,24 +1,11 @@
-// Import and export: map and scenario text into the editor, shipped maps, policies from disk, downloads.
+// Import: map and scenario text into the editor, shipped maps, policies from disk.
 //
-// What changes the editor returns, and the caller (controls.js) re-validates and redraws.
+// What changes the editor returns, and the caller (controls.js) re-validates; the page renders after.
 
 import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
 import { addLearned, nextUpload } from './catalogue.js';
 import { defaultRoles, emptyGrid, gridFromText, setRoles } from './editor.js';
-import { state } from './state.js';
-import { status } from './view.js';
-
-/** Saves `data` (text or bytes) as a file named `name`. */
-export function download(name, data, type) {
-  const url = URL.createObjectURL(new Blob([data], { type }));
-  const a = document.createElement('a');
-  a.href = url;
-  a.download = name;
-  document.body.append(a);
-  a.click();
-  a.remove();
-  setTimeout(() => URL.revokeObjectURL(url), 1000);
-}
+import { setStatus, state } from './state.js';
 
 /**
  * A map or a scenario (JSON or TOML) into the editor (a scenario also sets the cap and the seed):
@@ -63,7 +50,7 @@ function importScenario(text) {
 export async function fetchShippedMap(name) {
   const response = await fetch(`maps/${encodeURIComponent(name)}`);
   if (!response.ok) {
-    status(`cannot load ${name}`, true);
+    setStatus(`cannot load ${name}`, true);
     return null;
   }
   return response.text();
@@ -74,7 +61,7 @@ export async function importPolicy(files) {
   const weights = files.find((f) => f.name.endsWith('.safetensors'));
   const manifest = files.find((f) => f.name.endsWith('.json'));
   if (!weights || !manifest) {
-    status('choose both files of a policy at once: policy.safetensors and manifest.json', true);
+    setStatus('choose both files of a policy at once: policy.safetensors and manifest.json', true);
     return null;
   }
   const text = await manifest.text();
@@ -82,7 +69,7 @@ export async function importPolicy(files) {
   try {
     new PolicyFile('uploaded', text, bytes).free();
   } catch (e) {
-    status(`cannot load the policy: ${e.message}`, true);
+    setStatus(`cannot load the policy: ${e.message}`, true);
     return null;
   }
   const [value, name] = nextUpload();
