@@ -45,4 +45,5 @@ export SCREENSHOT_DIR="$(realpath -m "${SCREENSHOT_DIR:-out/browser-screenshots}
 
 echo "==> browser tests"
 cd tests/browser
+node --test --test-reporter=spec render-path.test.mjs
 node --test --test-reporter=spec --test-timeout=1500000 page.test.mjs

@@ -1,6 +1,6 @@
-// Building a Sim from a scene and two sides' policies: one module for the page and the worker, so both play the same thing.
+// Building a Sim from a scene and two sides' policies, as every board of the page plays one.
 
-import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
+import { Sim } from './pkg/adversar_wasm.js';
 
 /** Whether a policy select value names a trained policy rather than a classical baseline. */
 export const isLearned = (value) => value === 'trained' || value.startsWith('pretrained:') || value.startsWith('uploaded:');
@@ -28,24 +28,5 @@ export function buildSim(scene, sides, cap) {
   } catch (e) {
     sim.free();
     throw e;
-  }
-}
-
-/**
- * `buildSim` with the trained policies as plain files `{ name, manifest, weights }`, as they
- * cross to the worker; the `PolicyFile` handles made for it are freed once the Sim holds them.
- */
-export function buildSimFromFiles(scene, sides, cap) {
-  const handles = [];
-  const open = (policy) => {
-    if (typeof policy === 'string') return policy;
-    const file = new PolicyFile(policy.name, policy.manifest, policy.weights);
-    handles.push(file);
-    return file;
-  };
-  try {
-    return buildSim(scene, { cooperative: open(sides.cooperative), adversary: open(sides.adversary) }, cap);
-  } finally {
-    for (const file of handles) file.free();
   }
 }

@@ -6,7 +6,7 @@ import {
   loadText, loadTrainingMap, mapChanged, resizeMap,
 } from './controls.js';
 import { mapText } from './editor.js';
-import { evaluate } from './evaluate.js';
+import { evaluate, evaluationCsv } from './evaluate.js';
 import { attachPointer } from './pointer.js';
 import { ensureBoards, pause, play, resetSession, stepOnce } from './session.js';
 import { saveHash } from './share.js';
@@ -127,6 +127,8 @@ export function wire() {
   on('knowledge-view', 'change', (target) => { choice.view = target.value; });
   on('eval-n', 'input', (target) => { evaluation.episodes = target.value; });
   on('eval-run', 'click', evaluate);
+  on('eval-per', 'change', (target) => { evaluation.perInstantiation = target.checked; });
+  on('eval-csv', 'click', () => download(`${state.editor.name}-evaluation.csv`, evaluationCsv(evaluation.table), 'text/csv'));
   on('help-open', 'click', () => { state.help = true; });
   on('help-close', 'click', () => { state.help = false; });
   // Escape closes the dialog without a click.

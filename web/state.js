@@ -58,8 +58,15 @@ export const state = {
     settings: { goal: 'search', observation: 'memory', steps: '30000' },
     run: 0, state: 'idle', error: '', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, head: '-', cap: 500,
   },
-  /** The evaluation in the worker: its episode count as typed, whether it runs, what it plays, its result line. */
-  evaluation: { episodes: '50', running: false, what: '', result: '' },
+  /**
+   * The evaluation in the worker: its episode count as typed, whether it runs, what it plays (in
+   * words, and the select values of its teams, one per row, and of its adversary), the
+   * instantiations asked for, its progress or error line, its table (the facade's
+   * `EvaluationResult`, null until one is done) and whether the table shows every instantiation.
+   */
+  evaluation: {
+    episodes: '12', running: false, what: '', teams: [], adversary: '', envs: 0, result: '', table: null, perInstantiation: false,
+  },
   /** The status line: its text and whether it reports an error. */
   status: { text: '', error: false },
   /** What the cell under the pointer holds, in words ('' off the board). */

@@ -223,8 +223,37 @@ function renderTraining() {
   }
 }
 
-/** The evaluation's button and result line. */
+/** The evaluation's button, its progress or error line, and its table with the settings it played. */
 function renderEvaluation() {
-  setDisabled('eval-run', state.evaluation.running);
-  setText('eval-result', state.evaluation.result);
+  const e = state.evaluation;
+  setDisabled('eval-run', e.running);
+  setText('eval-result', e.result);
+  setValue('eval-n', e.episodes);
+  setChecked('eval-per', e.perInstantiation);
+  const table = e.table;
+  put($('eval-table'), 'hidden', !table);
+  put($('eval-actions'), 'hidden', !table);
+  put($('eval-per-table'), 'hidden', !table || !e.perInstantiation);
+  if (!changed('evaluation', table)) return;
+  if (!table) {
+    $('eval-rows').replaceChildren();
+    setText('eval-settings', '');
+    setText('eval-per-table', '');
+    return;
+  }
+  const f = (v) => (v === null || v === undefined ? '-' : v.toFixed(1));
+  $('eval-rows').replaceChildren(...table.rows.map((r, k) => {
+    const tr = document.createElement('tr');
+    const name = optionLabel(e.teams[k] ?? r.cooperative, 'cooperative');
+    for (const text of [name, `${r.successes}/${r.flowTimes.length}`, f(r.meanAll), f(r.median), f(r.std), `${r.min}-${r.max}`, f(r.meanOracle)]) {
+      const td = document.createElement('td');
+      td.textContent = text;
+      tr.append(td);
+    }
+    return tr;
+  }));
+  setText('eval-settings', `against ${optionLabel(e.adversary, 'adversary')}: ${table.envs} instantiations per team from master seed ${table.seed}, cap ${table.cap} steps (an unfinished one counts as the cap in mean, median and spread); the same instantiations for every team, as adversar eval --envs ${table.envs} --cap ${table.cap} --seed ${table.seed} plays them; oracle: the bound when the targets are known.${table.notes.length ? ` Note: ${table.notes.join('; ')}.` : ''}`);
+  const per = table.rows.map((r) => `${r.cooperative.padEnd(22)} ${r.flowTimes.map((t) => t ?? '-').join(' ')}`);
+  per.push(`${'oracle bound'.padEnd(22)} ${(table.rows[0]?.oracle ?? []).map((t) => t ?? '-').join(' ')}`);
+  setText('eval-per-table', `flow time of each instantiation (- = not finished within ${table.cap}):\n${per.join('\n')}`);
 }

@@ -2,67 +2,66 @@
 // `{command, ...}` in and `{status, ...}` out.
 //
 // Commands:
-// - `evaluate` plays `episodes` episodes of `scene` (seeds `scene.seed`, `scene.seed + 1`, ...)
-//   with `cooperative` and `adversary` (a baseline's name or a trained policy's file) and reports
-//   flow times (`progress`, then `done`).
+// - `evaluate` runs the core's evaluation (as `adversar eval`) of `teams` against `adversary`
+//   (each a baseline's name or a trained policy's file) on `envs` instantiations of `scene`
+//   capped at `cap` from master seed `seed`, and reports the table (`progress`, then `done`).
 // - `train` runs the learner (the `quick` preset) on `scenario` from `seed` for `totalSteps`
 //   environment steps, in chunks of about CHUNK_MS, posting `training` after each chunk with the
 //   episodes that ended and the steps per second; `pause`, `resume` and `stop` act between chunks.
 //   On pause, stop and the end it posts `policy` with the manifest and the weights so far.
-// - `stop` also abandons an evaluation after its current episode.
 
-import init, { Trainer } from './pkg/adversar_wasm.js';
-import { buildSimFromFiles } from './build-sim.js';
+import init, { Evaluation, PolicyFile, Trainer } from './pkg/adversar_wasm.js';
 
 /** How long one training chunk runs before the worker reports and reads its messages. */
 const CHUNK_MS = 150;
 
 const ready = init();
-let stopRequested = false;
 /** The training run: its handle and whether it is paused. */
 const training = { trainer: null, paused: false, looping: false };
 
 self.onmessage = async ({ data }) => {
   await ready;
   try {
-    if (data.command === 'evaluate') await evaluate(data);
+    if (data.command === 'evaluate') evaluate(data);
     else if (data.command === 'train') startTraining(data);
     else if (data.command === 'pause') pauseTraining();
     else if (data.command === 'resume') resumeTraining();
-    else if (data.command === 'stop') {
-      stopRequested = true;
-      stopTraining();
-    } else self.postMessage({ status: 'error', message: `unknown command ${data.command}` });
+    else if (data.command === 'stop') stopTraining();
+    else self.postMessage({ status: 'error', message: `unknown command ${data.command}` });
   } catch (e) {
     self.postMessage({ status: 'error', message: e.message ?? String(e) });
   }
 };
 
-async function evaluate(job) {
-  stopRequested = false;
-  const { scene, cooperative, adversary } = job;
-  const sim = buildSimFromFiles(scene, { cooperative, adversary });
+/**
+ * The core's evaluation (`experiment::compare` through the facade's `Evaluation`, as `adversar
+ * eval`): every team of `job.teams` against `job.adversary` on `job.envs` instantiations of
+ * `job.scene` capped at `job.cap` steps from master seed `job.seed`; posts `done` with the
+ * facade's `EvaluationResult`.
+ */
+function evaluate(job) {
+  const { scene, teams, adversary } = job;
+  const { name, map, roles, env, radius } = scene;
+  const evaluation = env ? Evaluation.fromScenario(JSON.stringify({ name, map_inline: map, roles, env, seed: 0 })) : new Evaluation(map, roles);
+  const handles = [];
+  const file = (policy) => {
+    const handle = new PolicyFile(policy.name, policy.manifest, policy.weights);
+    handles.push(handle);
+    return handle;
+  };
   try {
-    const flowTimes = [];
-    for (let e = 0; e < job.episodes && !stopRequested; e++) {
-      sim.reset((scene.seed + e) >>> 0);
-      while (!sim.over) sim.run(1000);
-      const frame = sim.frame();
-      flowTimes.push(frame.flowTime ?? null);
-      if ((e + 1) % 10 === 0) {
-        self.postMessage({ status: 'progress', done: e + 1, total: job.episodes });
-        // Let a `stop` message in between batches.
-        await new Promise((resolve) => setTimeout(resolve, 0));
-      }
+    if (radius !== undefined) evaluation.setCommRadius(radius ?? undefined);
+    if (typeof adversary === 'string') evaluation.setAdversary(adversary);
+    else evaluation.useAdversary(file(adversary));
+    for (const team of teams) {
+      if (typeof team === 'string') evaluation.addTeam(team);
+      else evaluation.addTrainedTeam(file(team));
     }
-    const finished = flowTimes.filter((t) => t !== null);
-    const meanFlowTime = finished.length ? finished.reduce((a, b) => a + b, 0) / finished.length : null;
-    self.postMessage({
-      status: 'done',
-      result: { episodes: flowTimes.length, successes: finished.length, meanFlowTime, flowTimes },
-    });
+    self.postMessage({ status: 'progress' });
+    self.postMessage({ status: 'done', result: evaluation.run(job.envs, job.cap, job.seed >>> 0) });
   } finally {
-    sim.free();
+    for (const handle of handles) handle.free();
+    evaluation.free();
   }
 }
 

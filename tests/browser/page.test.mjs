@@ -11,8 +11,8 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
-import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync } from 'node:fs';
+import { execFileSync, spawn } from 'node:child_process';
+import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -218,24 +218,27 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
   await t.test('evaluation runs in the worker while the page keeps drawing', async () => {
     // Enough episodes that the evaluation lasts long enough to count frames in.
     await page.fill('#eval-n', '1000');
-    // Count animation frames from the click until the result shows, in the page: were the
+    // Count animation frames from the click until the table shows, in the page: were the
     // evaluation on the page's thread, or the frame loop stopped, no frame would come meanwhile.
     const during = await page.evaluate(() => new Promise((resolve) => {
-      const out = document.querySelector('#eval-result');
+      const table = document.querySelector('#eval-table');
       const started = performance.now();
       const before = window.adversarFrames();
-      new MutationObserver((_, observer) => {
-        if (!/finished/.test(out.textContent)) return;
-        observer.disconnect();
+      const poll = () => {
+        if (table.hidden) return requestAnimationFrame(poll);
         resolve({ frames: window.adversarFrames() - before, ms: performance.now() - started });
-      }).observe(out, { childList: true, characterData: true, subtree: true });
+      };
       document.querySelector('#eval-run').click();
+      requestAnimationFrame(poll);
     }));
     console.log(`evaluation: ${during.frames} animation frames in ${during.ms.toFixed(0)} ms`);
     assert.ok(during.ms >= 300, `the evaluation took ${during.ms.toFixed(0)} ms: too short to count frames in`);
     assert.ok(during.frames >= during.ms / 100, `only ${during.frames} animation frames in ${during.ms.toFixed(0)} ms of evaluation`);
-    const text = await page.locator('#eval-result').textContent();
-    assert.match(text, /^1000\/1000 finished; mean flow time \d+\.\d steps \(team nearest unvisited, adversary none \(stands still\)\)$/);
+    const rows = await page.locator('#eval-rows tr').allTextContents();
+    // The chosen team is nearest-unvisited itself, so it and frontier are the rows.
+    assert.equal(rows.length, 2, rows.join(' | '));
+    assert.match(rows[0], /^nearest unvisited1000\/1000/);
+    assert.match(await page.locator('#eval-settings').textContent(), /1000 instantiations per team from master seed \d+, cap \d+ steps/);
   });
 
   await t.test('training runs in the worker: the curve grows while frames keep coming', async () => {
@@ -722,4 +725,54 @@ test('the wasm bundle and the policy weights the page fetched came gzip-encoded'
 test('no console errors and nothing loaded from outside localhost', () => {
   assert.deepEqual(consoleErrors, [], 'no console errors');
   assert.deepEqual(foreignRequests, [], 'requests outside the served page');
+});
+
+test("the page's evaluation is the CLI's: the same map, roles, policies, seed and cap give adversar eval --json's numbers", async (t) => {
+  const page = await openPage(baseUrl);
+  // The page opens on Map A: three start digits, the third the adversary.
+  assert.match(await page.locator('#status').textContent(), /^map 20x20: 3 agent\(s\)/);
+  await page.selectOption('#coop-policy', 'pretrained:general');
+  await page.selectOption('#adv-policy', 'shadow');
+  for (const [id, value] of [['#seed', '31'], ['#cap', '1500'], ['#eval-n', '5']]) {
+    await page.fill(id, value);
+    await page.dispatchEvent(id, 'change');
+  }
+  await page.click('#eval-run');
+  await page.waitForSelector('#eval-table:not([hidden])', { timeout: 300_000 });
+  const table = await page.evaluate(async () => {
+    const { state } = await import(new URL('state.js', location.href).href);
+    return JSON.parse(JSON.stringify({ table: state.evaluation.table, map: state.editor.grid.map((r) => r.join('')).join('\n') }));
+  });
+  const dir = mkdtempSync(join(tmpdir(), 'adversar-eval-'));
+  try {
+    const map = join(dir, 'map_a.txt');
+    writeFileSync(map, `${table.map}\n`);
+    const general = join(ROOT, 'pretrained', 'general');
+    const out = execFileSync(BIN, ['eval', '--scenario', map, '--adversaries', '1', '--policy', `${general},nearest,frontier`,
+      '--adversary', 'shadow', '--envs', '5', '--cap', '1500', '--seed', '31', '--json'], { encoding: 'utf8' });
+    const cli = JSON.parse(out);
+    assert.deepEqual(table.table.rows.map((r) => r.flowTimes), cli.map((r) => r.flow_times), 'flow time of every instantiation');
+    assert.deepEqual(table.table.rows.map((r) => r.oracle), cli.map((r) => r.oracle), 'oracle bounds');
+    assert.deepEqual(table.table.rows.map((r) => r.meanAll), cli.map((r) => r.mean_all));
+    assert.deepEqual([table.table.cap, table.table.seed, table.table.envs], [1500, 31, 5]);
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+
+  await t.test('every instantiation on demand, and the table as CSV', async () => {
+    await page.check('#eval-per');
+    assert.match(await page.locator('#eval-per-table').textContent(), /oracle bound/);
+    const [download] = await Promise.all([page.waitForEvent('download'), page.click('#eval-csv')]);
+    const csv = readFileSync(await download.path(), 'utf8').trim().split('\n');
+    assert.equal(csv[0], 'team,adversary,instantiation,flow_time,finished,oracle,cap,seed');
+    assert.equal(csv.length, 1 + 3 * 5, 'a line per team and instantiation');
+  });
+
+  await t.test('an episode count out of range is refused with the reason, and the table stays', async () => {
+    await page.fill('#eval-n', '0');
+    await page.click('#eval-run');
+    assert.match(await page.locator('#status').textContent(), /Episodes: "0" is not a whole number from 1 to 1000/);
+    assert.equal(await page.locator('#eval-table').isHidden(), false);
+  });
+  await page.close();
 });

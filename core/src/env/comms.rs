@@ -16,8 +16,8 @@
 //! reports; with roles unknown it cannot tell a teammate's message from an adversary's, so only
 //! its own experience.
 
+use super::knowledge::Knowledge;
 use super::memory::TeamMemory;
-use super::observe::padded_index;
 use crate::map::{Map, Pos};
 use crate::scenario::Role;
 
@@ -41,53 +41,6 @@ pub fn in_range(map: &Map, a: Pos, b: Pos, radius: u16) -> bool {
 /// Whether `a` and `b` hear each other: each is in the other's range, or there is no radius.
 pub fn linked(map: &Map, a: Pos, b: Pos, radius: Option<u16>) -> bool {
     radius.is_none_or(|r| in_range(map, a, b, r) && in_range(map, b, a, r))
-}
-
-/// What one agent knows (or, for an adversary, claims): targets reported found and cells
-/// reported visited.
-#[derive(Debug, Clone)]
-pub struct Knowledge {
-    /// Per target, whether it is reported found.
-    pub board: Vec<bool>,
-    /// The cells reported visited, with the distance field the memory observation reads.
-    pub memory: TeamMemory,
-    /// The same cells, 1.0 or 0.0, on the grid padded for the observation's window.
-    pub grid: Vec<f32>,
-}
-
-impl Knowledge {
-    fn new(n_targets: usize, memory: TeamMemory, padded_len: usize) -> Self {
-        Self { board: vec![false; n_targets], memory, grid: vec![0.0; padded_len] }
-    }
-
-    fn clear(&mut self) {
-        self.board.fill(false);
-        self.memory.clear();
-        self.grid.fill(0.0);
-    }
-
-    fn visit(&mut self, map: &Map, p: Pos) {
-        if self.memory.visit(p) {
-            self.grid[padded_index(map, p)] = 1.0;
-        }
-    }
-
-    /// Adds everything `other` holds.
-    fn absorb(&mut self, map: &Map, other: &Knowledge) {
-        for (mine, theirs) in self.board.iter_mut().zip(&other.board) {
-            *mine |= *theirs;
-        }
-        for (row, (&mine, &theirs)) in
-            self.memory.visited_rows().to_vec().iter().zip(other.memory.visited_rows()).enumerate()
-        {
-            let mut new = theirs & !mine;
-            while new != 0 {
-                let col = new.trailing_zeros();
-                self.visit(map, Pos::new(row, col as usize));
-                new &= new - 1;
-            }
-        }
-    }
 }
 
 /// One agent's copies as a snapshot stores them: boards, and visited cells as one word per row.

@@ -100,11 +100,11 @@ pub(super) fn wall_masks(map: &crate::map::Map) -> Vec<u8> {
 impl Env {
     /// Writes agent `i`'s observation into `out` (length [`Env::obs_dim`]).
     pub(super) fn write_observation(&self, i: usize, out: &mut [f32]) {
-        let me = self.positions[i];
-        let mut k = match self.cfg.observation {
+        let me = self.ep.positions[i];
+        let mut k = match self.setup.cfg.observation {
             ObsMode::Channels => return self.write_channels(i, out),
             ObsMode::Reference => {
-                let mask = self.wall_masks[self.map.index(me)];
+                let mask = self.setup.wall_masks[self.setup.map.index(me)];
                 for (bit, o) in out[..4].iter_mut().enumerate() {
                     *o = f32::from(mask >> bit & 1);
                 }
@@ -112,19 +112,19 @@ impl Env {
                 4 + PITS
             }
             ObsMode::Local => {
-                let memory = &self.memory[i * self.padded_len..(i + 1) * self.padded_len];
+                let memory = &self.ep.memory[i * self.setup.padded_len..(i + 1) * self.setup.padded_len];
                 self.write_window(me, memory, &mut out[..2 * WINDOW]);
                 2 * WINDOW
             }
             ObsMode::Memory => {
                 self.write_window(me, self.team_grid_of(i), &mut out[..2 * WINDOW]);
-                let summary = &self.summaries[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN];
+                let summary = &self.out.summaries[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN];
                 out[2 * WINDOW..2 * WINDOW + SUMMARY_LEN].copy_from_slice(summary);
                 2 * WINDOW + SUMMARY_LEN
             }
         };
         let board = self.board_of(i);
-        if self.cfg.observation == ObsMode::Memory {
+        if self.setup.cfg.observation == ObsMode::Memory {
             // Which targets are reported says nothing about where the others are: the share is enough.
             let reported = board.iter().filter(|&&b| b).count();
             out[k] = reported as f32 / board.len().max(1) as f32;
@@ -135,10 +135,10 @@ impl Env {
                 k += 1;
             }
         }
-        out[k] = f32::from(me.row) / self.map.rows() as f32;
-        out[k + 1] = f32::from(me.col) / self.map.cols() as f32;
+        out[k] = f32::from(me.row) / self.setup.map.rows() as f32;
+        out[k + 1] = f32::from(me.col) / self.setup.map.cols() as f32;
         k += 2;
-        for (j, &other) in self.positions.iter().enumerate() {
+        for (j, &other) in self.ep.positions.iter().enumerate() {
             if j == i {
                 continue;
             }
@@ -154,7 +154,7 @@ impl Env {
 
     /// Agent `i`'s channels observation (see the module).
     fn write_channels(&self, i: usize, out: &mut [f32]) {
-        let me = self.positions[i];
+        let me = self.ep.positions[i];
         let (windows, rest) = out.split_at_mut(4 * WINDOW);
         let (told, trusted_and_others) = windows.split_at_mut(2 * WINDOW);
         self.write_window(me, self.team_grid_of(i), told);
@@ -162,7 +162,7 @@ impl Env {
         self.write_grid_window(me, self.trusted_grid_of(i), trusted);
         others.fill(0.0);
         let side = 2 * LOCAL_RADIUS + 1;
-        for (j, &other) in self.positions.iter().enumerate() {
+        for (j, &other) in self.ep.positions.iter().enumerate() {
             let dr = i32::from(other.row) - i32::from(me.row);
             let dc = i32::from(other.col) - i32::from(me.col);
             if j != i && dr.abs() <= LOCAL_RADIUS && dc.abs() <= LOCAL_RADIUS {
@@ -170,23 +170,23 @@ impl Env {
             }
         }
         let summary = |s: &[f32]| s[i * SUMMARY_LEN..(i + 1) * SUMMARY_LEN].to_vec();
-        rest[..SUMMARY_LEN].copy_from_slice(&summary(&self.summaries));
-        rest[SUMMARY_LEN..2 * SUMMARY_LEN].copy_from_slice(&summary(&self.trusted_summaries));
+        rest[..SUMMARY_LEN].copy_from_slice(&summary(&self.out.summaries));
+        rest[SUMMARY_LEN..2 * SUMMARY_LEN].copy_from_slice(&summary(&self.out.trusted_summaries));
         let k = 2 * SUMMARY_LEN;
-        rest[k..k + TERRITORY_LEN].copy_from_slice(&self.territories[i * TERRITORY_LEN..(i + 1) * TERRITORY_LEN]);
+        rest[k..k + TERRITORY_LEN].copy_from_slice(&self.out.territories[i * TERRITORY_LEN..(i + 1) * TERRITORY_LEN]);
         let share = |board: &[bool]| board.iter().filter(|&&b| b).count() as f32 / board.len().max(1) as f32;
         let k = k + TERRITORY_LEN;
         rest[k] = share(self.board_of(i));
         rest[k + 1] = share(self.trusted_board_of(i));
-        rest[k + 2] = f32::from(me.row) / self.map.rows() as f32;
-        rest[k + 3] = f32::from(me.col) / self.map.cols() as f32;
+        rest[k + 2] = f32::from(me.row) / self.setup.map.rows() as f32;
+        rest[k + 3] = f32::from(me.col) / self.setup.map.cols() as f32;
         debug_assert_eq!(k + 4, rest.len());
     }
 
     /// The windows of walls and of `memory` (a padded visit grid) around `me`.
     fn write_window(&self, me: Pos, memory: &[f32], out: &mut [f32]) {
         let (walls, visits) = out.split_at_mut(WINDOW);
-        self.write_grid_window(me, &self.padded_walls, walls);
+        self.write_grid_window(me, &self.setup.padded_walls, walls);
         self.write_grid_window(me, memory, visits);
     }
 
@@ -194,7 +194,7 @@ impl Env {
     /// is one contiguous copy.
     fn write_grid_window(&self, me: Pos, grid: &[f32], out: &mut [f32]) {
         let side = (2 * LOCAL_RADIUS + 1) as usize;
-        let stride = self.map.cols() + 2 * LOCAL_RADIUS as usize;
+        let stride = self.setup.map.cols() + 2 * LOCAL_RADIUS as usize;
         for r in 0..side {
             let start = (me.row as usize + r) * stride + me.col as usize;
             out[r * side..(r + 1) * side].copy_from_slice(&grid[start..start + side]);
@@ -203,14 +203,14 @@ impl Env {
 
     /// Writes the critic's global state into `out` (length [`Env::state_dim`]).
     pub fn write_state(&self, out: &mut [f32]) {
-        let n = self.positions.len();
-        match self.cfg.observation {
+        let n = self.ep.positions.len();
+        match self.setup.cfg.observation {
             ObsMode::Reference => {
-                let m = self.board.len();
+                let m = self.ep.targets.len();
                 let per = 4 + PITS + m;
-                for (i, &p) in self.positions.iter().enumerate() {
+                for (i, &p) in self.ep.positions.iter().enumerate() {
                     let o = &mut out[i * per..(i + 1) * per];
-                    let mask = self.wall_masks[self.map.index(p)];
+                    let mask = self.setup.wall_masks[self.setup.map.index(p)];
                     for (bit, v) in o[..4].iter_mut().enumerate() {
                         *v = f32::from(mask >> bit & 1);
                     }
@@ -219,18 +219,18 @@ impl Env {
                         o[4 + PITS + t] = f32::from(u8::from(b));
                     }
                 }
-                let (rows, cols) = (self.map.rows(), self.map.cols());
+                let (rows, cols) = (self.setup.map.rows(), self.setup.map.cols());
                 let tail = &mut out[n * per..];
                 tail.fill(0.0);
-                for (i, &p) in self.positions.iter().enumerate() {
+                for (i, &p) in self.ep.positions.iter().enumerate() {
                     let base = i * (rows + cols);
                     tail[base + p.row as usize] = 1.0;
                     tail[base + rows + p.col as usize] = 1.0;
                 }
             }
             ObsMode::Local | ObsMode::Memory | ObsMode::Channels => {
-                let d = self.obs_dim;
-                out[..n * d].copy_from_slice(&self.obs[..n * d]);
+                let d = self.setup.obs_dim;
+                out[..n * d].copy_from_slice(&self.out.obs[..n * d]);
             }
         }
     }

@@ -60,55 +60,47 @@ fn pairs(ps: &[Pos]) -> Vec<(u16, u16)> {
 impl Env {
     /// The episode state.
     pub fn snapshot(&self) -> EnvSnapshot {
+        let ep = &self.ep;
         EnvSnapshot {
-            rng: RngState::of(&self.rng),
-            positions: pairs(&self.positions),
-            targets: pairs(&self.targets),
-            found_at: self.found_at.clone(),
-            board: self.board.clone(),
-            team_visits: self.team_visits.clone(),
-            memory: self.memory.iter().map(|&m| m > 0.0).collect(),
-            over: self.over,
-            t: self.info.t,
-            coop_reward: self.info.coop_reward,
-            adv_reward: self.info.adv_reward,
-            newly_found: self.info.newly_found,
-            newly_spoofed: self.info.newly_spoofed,
-            all_found_at: self.info.all_found_at,
-            copies: self.copies.as_ref().map(super::Copies::parts),
+            rng: RngState::of(&ep.rng),
+            positions: pairs(&ep.positions),
+            targets: pairs(&ep.targets),
+            found_at: ep.found_at.clone(),
+            board: ep.beliefs.team().board.clone(),
+            team_visits: ep.team_visits.clone(),
+            memory: ep.memory.iter().map(|&m| m > 0.0).collect(),
+            over: ep.over,
+            t: ep.info.t,
+            coop_reward: ep.info.coop_reward,
+            adv_reward: ep.info.adv_reward,
+            newly_found: ep.info.newly_found,
+            newly_spoofed: ep.info.newly_spoofed,
+            all_found_at: ep.info.all_found_at,
+            copies: ep.beliefs.parts(),
         }
     }
 
     /// Restores a snapshot taken from an environment of the same scenario.
     pub fn restore(&mut self, s: &EnvSnapshot) -> Result<()> {
-        let fits = s.positions.len() == self.positions.len()
-            && s.targets.len() == self.targets.len()
-            && s.team_visits.len() == self.team_visits.len()
-            && s.memory.len() == self.memory.len()
-            && s.copies.is_some() == self.copies.is_some();
+        let ep = &mut self.ep;
+        let fits = s.positions.len() == ep.positions.len()
+            && s.targets.len() == ep.targets.len()
+            && s.board.len() == ep.targets.len()
+            && s.team_visits.len() == ep.team_visits.len()
+            && s.memory.len() == ep.memory.len()
+            && s.copies.is_some() == ep.beliefs.keeps_copies();
         if !fits {
             return Err(Error::Config { field: "snapshot", reason: "taken from another scenario".into() });
         }
         let to_pos = |v: &[(u16, u16)]| v.iter().map(|&(r, c)| Pos::new(r.into(), c.into())).collect::<Vec<_>>();
-        self.rng = s.rng.restore();
-        self.positions = to_pos(&s.positions);
-        self.targets = to_pos(&s.targets);
-        self.found_at.clone_from(&s.found_at);
-        self.board.clone_from(&s.board);
-        self.team_visits.clone_from(&s.team_visits);
-        // The team memory is what the team counts say: rebuilt, not stored twice.
-        self.team.clear();
-        self.team_grid.fill(0.0);
-        for idx in 0..self.team_visits.len() {
-            if self.team_visits[idx] > 0 {
-                let p = self.map.pos(idx);
-                self.team.visit(p);
-                self.team_grid[super::observe::padded_index(&self.map, p)] = 1.0;
-            }
-        }
-        self.memory = s.memory.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
-        self.over = s.over;
-        self.info = Info {
+        ep.rng = s.rng.restore();
+        ep.positions = to_pos(&s.positions);
+        ep.targets = to_pos(&s.targets);
+        ep.found_at.clone_from(&s.found_at);
+        ep.team_visits.clone_from(&s.team_visits);
+        ep.memory = s.memory.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
+        ep.over = s.over;
+        ep.info = Info {
             t: s.t,
             coop_reward: s.coop_reward,
             adv_reward: s.adv_reward,
@@ -116,10 +108,8 @@ impl Env {
             newly_spoofed: s.newly_spoofed,
             all_found_at: s.all_found_at,
         };
-        self.rewards = self.positions.iter().map(|_| 0.0).collect();
-        if let (Some(copies), Some(parts)) = (&mut self.copies, &s.copies)
-            && !copies.restore(&self.map, parts)
-        {
+        self.out.rewards = ep.positions.iter().map(|_| 0.0).collect();
+        if !ep.beliefs.restore(&self.setup.map, &s.board, &s.team_visits, s.copies.as_deref()) {
             return Err(Error::Config {
                 field: "snapshot",
                 reason: "its knowledge copies are from another scenario".into(),
