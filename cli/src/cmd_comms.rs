@@ -4,18 +4,16 @@
 //! team of its own at a finite radius against a falsifying adversary (`train`), and plays that
 //! team and its learned falsifier beside the others.
 //!
-//! Every setting plays the same instantiations (each evaluation seed's 12 per map), so the rows
-//! compare policies on equal terms; the oracle's bound is for those instantiations. "Unlimited"
-//! plays a radius larger than any map, so every row keeps copies of the team's knowledge and the
-//! planners read their copy at every radius alike (on a map whose two halves a line of wall
-//! separates from end to end they would not hear each other across it).
+//! What is played comes from the core (`experiment::comms` for the adversaries and the radius,
+//! `experiment::over_seeds` for each row, the same instantiations for every row); this driver
+//! reads the policy folders, trains the team, and writes the table, the numbers and the figure.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use adversar::baseline::Policy;
 use adversar::experiment::general::{QUICK_GENERAL_STEPS, general_tests};
-use adversar::experiment::{Player, Players, SeedRow, over_seeds};
+use adversar::experiment::{COMMS_ADVERSARIES, CommsAdversary, Player, Players, SeedRow, at_radius, over_seeds};
 use adversar::summary::Spread;
 use adversar::{Role, Scenario};
 use anyhow::{Context, Result, bail};
@@ -74,30 +72,6 @@ pub struct CommsArgs {
     out: PathBuf,
 }
 
-/// Who plays an adversary's part.
-#[derive(Clone, Copy)]
-enum Opponent {
-    /// A classical policy by name.
-    Planner(&'static str),
-    /// The adversary trained beside the team of the evaluation seed's number.
-    Learned,
-}
-
-/// One adversary setting: its name in the table, who plays it, whether it falsifies visits.
-#[derive(Clone, Copy)]
-struct Adversary {
-    name: &'static str,
-    opponent: Opponent,
-    falsify: bool,
-}
-
-/// The adversaries played; the learned falsifier only when a team was trained.
-const ADVERSARIES: [Adversary; 4] = [
-    Adversary { name: "none", opponent: Opponent::Planner("none"), falsify: false },
-    Adversary { name: "shadowing", opponent: Opponent::Planner("shadow"), falsify: false },
-    Adversary { name: "falsifying", opponent: Opponent::Planner("shadow"), falsify: true },
-    Adversary { name: "learned falsifying", opponent: Opponent::Learned, falsify: true },
-];
 /// The planners beside the learned teams.
 const PLANNERS: [&str; 3] = ["nearest", "nearest-trusting", "frontier"];
 
@@ -154,10 +128,8 @@ pub fn run(args: &CommsArgs) -> Result<()> {
         teams.push((trained_name(args), Team::Trained));
     }
     teams.extend(PLANNERS.map(|p| (p.to_owned(), Team::Planner(p))));
-    let adversaries: Vec<Adversary> = ADVERSARIES
-        .into_iter()
-        .filter(|a| matches!(a.opponent, Opponent::Planner(_)) || !trained_dirs.is_empty())
-        .collect();
+    let adversaries: Vec<CommsAdversary> =
+        COMMS_ADVERSARIES.into_iter().filter(|a| a.planner.is_some() || !trained_dirs.is_empty()).collect();
     let dir_of = |seed: u64| trained_dirs[seed as usize].to_string_lossy().into_owned();
     // Every policy folder is read once, before anything plays.
     let mut folders = std::collections::HashMap::new();
@@ -169,16 +141,8 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     for &radius in &radii {
         for adversary in &adversaries {
             for (team_name, team) in &teams {
-                let scenarios: Vec<Scenario> = maps
-                    .iter()
-                    .map(|base| {
-                        let mut scenario = base.clone();
-                        scenario.env.comm_radius = Some(radius.unwrap_or(u16::MAX));
-                        scenario.env.falsify = adversary.falsify;
-                        scenario.env.roles_known = args.roles_known;
-                        scenario
-                    })
-                    .collect();
+                let scenarios: Vec<Scenario> =
+                    maps.iter().map(|base| at_radius(base, radius, *adversary, args.roles_known)).collect();
                 let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
                     let learned = |dir: &str, role| -> adversar::Result<Box<dyn Policy>> {
                         let (manifest, weights) = folders.get(dir).expect("every folder was read first");
@@ -189,9 +153,9 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                         Team::Trained => learned(&dir_of(seed), Role::Cooperative)?,
                         Team::Planner(name) => Player::Classical(name).policy(scenario, Role::Cooperative)?,
                     };
-                    let adv = match adversary.opponent {
-                        Opponent::Planner(name) => Player::Classical(name).policy(scenario, Role::Adversary)?,
-                        Opponent::Learned => learned(&dir_of(seed), Role::Adversary)?,
+                    let adv = match adversary.planner {
+                        Some(name) => Player::Classical(name).policy(scenario, Role::Adversary)?,
+                        None => learned(&dir_of(seed), Role::Adversary)?,
                     };
                     Ok((coop, adv))
                 };
@@ -325,7 +289,13 @@ fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> St
 }
 
 /// One panel per adversary: mean flow time against the radius, a line per team.
-fn figure(path: &Path, radii: &[Option<u16>], adversaries: &[Adversary], teams: &[String], rows: &[Row]) -> Result<()> {
+fn figure(
+    path: &Path,
+    radii: &[Option<u16>],
+    adversaries: &[CommsAdversary],
+    teams: &[String],
+    rows: &[Row],
+) -> Result<()> {
     let root = SVGBackend::new(path, (400 * adversaries.len() as u32, 420)).into_drawing_area();
     root.fill(&WHITE)?;
     let top = rows.iter().flat_map(|r| r.result.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;

@@ -116,12 +116,24 @@ fn eval_plays_every_pretrained_policy_on_a_plain_map_file() {
         // No --adversaries and no observation: both come from the policy's manifest.
         let spec = format!("{},nearest", dir.display());
         let out = adversar()
-            .args(["eval", "--scenario", "maps/map_a.txt", "--envs", "2", "--cap", "400", "--policy", &spec])
+            .args(["eval", "--scenario", "maps/map_a.txt", "--envs", "2", "--cap", "400", "--policy", &spec, "--json"])
             .output()
             .unwrap();
-        let text = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "{}: {}", dir.display(), String::from_utf8_lossy(&out.stderr));
-        assert!(text.contains("nearest") && text.contains("per-instantiation"), "{}: {text}", dir.display());
+        let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let reports = reports.as_array().unwrap();
+        let names: Vec<&str> = reports.iter().map(|r| r["cooperative"].as_str().unwrap()).collect();
+        assert_eq!(names, [dir.display().to_string().as_str(), "nearest"]);
+        assert_eq!(reports[0]["oracle"], reports[1]["oracle"], "{}: the same instantiations for both", dir.display());
+        for r in reports {
+            let flows = r["flow_times"].as_array().unwrap();
+            assert_eq!(flows.len(), 2);
+            assert!(
+                flows.iter().all(|f| f.is_null() || f.as_u64().is_some_and(|f| (1..=400).contains(&f))),
+                "{flows:?}"
+            );
+            assert_eq!(r["successes"].as_u64().unwrap() as usize, flows.iter().filter(|f| !f.is_null()).count());
+        }
         seen += 1;
     }
     assert!(seen >= 5, "expected the shipped policies in pretrained/, found {seen}");

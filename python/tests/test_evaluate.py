@@ -19,13 +19,15 @@ MAP_A = ROOT / "maps" / "map_a.txt"
 
 
 def test_planners_and_a_trained_team_meet_the_same_instantiations():
-    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1)
+    # The environment observes its local window; case IV reads the paper's observation, so every row
+    # plays with that, said in a note.
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1, observation="local")
     reports, notes = adversar.evaluate(env, ["nearest", "frontier", CASE_IV], adversary=CASE_IV, envs=3, cap=3000, seed=4)
     assert [r["cooperative"] for r in reports] == ["nearest", "frontier", str(CASE_IV)]
     assert all(r["oracle"] == reports[0]["oracle"] for r in reports), "the same targets for every team"
     assert all(len(r["flow_times"]) == 3 and r["config"]["cap"] == 3000 for r in reports)
     assert reports[1]["successes"] == 3, "frontier finishes Map A within 3000 steps"
-    assert any("observation" in n for n in notes), notes
+    assert any("Reference observation" in n for n in notes), notes
     again, _ = adversar.evaluate(env, ["nearest"], envs=3, cap=3000, seed=4)
     assert again[0]["flow_times"] == adversar.evaluate(env, "nearest", envs=3, cap=3000, seed=4)[0][0]["flow_times"]
 
@@ -48,7 +50,10 @@ def test_the_cli_gives_the_same_numbers():
 
 def test_what_cannot_play_is_refused_with_the_reason():
     env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=0)
-    with pytest.raises(adversar.AdversarError, match="agent count 3, but scenario"):
+    with pytest.raises(adversar.AdversarError, match="trained for cooperative agents 1, 2, but agent 3 is cooperative"):
         adversar.evaluate(env, [CASE_IV], envs=2, cap=100)
+    two = adversar.parallel_env(map="######\n#1  2#\n#  A #\n######\n")
+    with pytest.raises(adversar.AdversarError, match="agent count 3, but scenario `map` has 2"):
+        adversar.evaluate(two, [CASE_IV], envs=2, cap=100)
     with pytest.raises(adversar.AdversarError, match="`walk` is not a classical policy"):
         adversar.evaluate(env, ["walk"], envs=2, cap=100)

@@ -7,15 +7,18 @@
 //! - [`fit`]: a scenario made to fit a trained policy (its observation, actions and team).
 //! - [`compare`]: team policies on one scenario against one adversary (`adversar eval`, the page).
 //! - [`grid`]: one row of a grid (a team and an adversary over scenarios and seeds, with spread).
+//! - [`comms`]: the communication grid's adversaries and a scenario at a radius.
 //! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
 
 pub mod any_team;
+pub mod comms;
 pub mod compare;
 pub mod fit;
 pub mod general;
 pub mod grid;
 
 pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, refit, scenario};
+pub use comms::{COMMS_ADVERSARIES, CommsAdversary, at_radius};
 pub use compare::{Comparison, Player, compare};
 pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};
 pub use grid::{Players, SeedRow, over_seeds};

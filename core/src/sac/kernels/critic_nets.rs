@@ -354,9 +354,14 @@ mod tests {
 
     #[test]
     fn a_lone_net_cut_into_blocks_matches_the_same_net_among_others() {
-        // Three nets run together are cut into 3 blocks each; one net alone into 8. The batch
+        // Three nets run together are cut into 3 blocks each; one net alone into 7. The batch
         // is not a multiple of either block.
-        let (n, b, c, d1, per, a) = (3, 37, 24, 7, 3, 3);
+        let (n, b, c, d1, per, a) = (3, 1000, 24, 7, 3, 3);
+        assert_eq!((blocks_per_item(n, b), blocks_per_item(1, b)), (3, 7), "the batch is cut, among others and alone");
+        assert!(
+            !b.is_multiple_of(b.div_ceil(3)) && !b.is_multiple_of(b.div_ceil(7)),
+            "each cut leaves a shorter last block"
+        );
         let enc = var(&[b, c], 0.0);
         let ws = var(&[c, n * c], 1.0);
         let w1 = var(&[n, d1, c], 2.0);

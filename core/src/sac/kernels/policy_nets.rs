@@ -364,10 +364,20 @@ mod tests {
 
     #[test]
     fn a_lone_agent_cut_into_blocks_matches_the_same_agent_among_others() {
-        // Three agents run together are cut into 3 blocks each; one agent alone into 8. Neither
+        // Three agents run together are cut into 3 blocks each; one agent alone into 7. Neither
         // the batch nor the trunk width is a multiple of a block.
         let d = PolicyDims { t: 3, h: 2, o: 5, w: 20, p: 6, a: 3, trunk_grad_scale: 0.5 };
-        let b = 37;
+        let b = 1000;
+        assert_eq!(
+            (blocks_per_item(d.t, b), blocks_per_item(1, b)),
+            (3, 7),
+            "the batch is cut, among others and alone"
+        );
+        assert!(
+            !b.is_multiple_of(b.div_ceil(3))
+                && !d.w.is_multiple_of(d.w.div_ceil(3))
+                && !d.w.is_multiple_of(d.w.div_ceil(7))
+        );
         let obs = var(&[d.t, b, d.o], 0.5);
         let wt = var(&[d.t, d.o + 1, d.w], 1.0);
         let wh = var(&[d.t, d.w + 1, d.h * d.p], 2.0);
