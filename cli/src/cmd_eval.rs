@@ -7,7 +7,7 @@ use adversar::baseline;
 use adversar::eval::{EvalConfig, EvalReport};
 use adversar::experiment::{Player, Team, compare};
 use adversar::{RewardStructure, Scenario};
-use anyhow::{Result, anyhow};
+use anyhow::{Context, Result, anyhow};
 use clap::Args;
 
 use crate::policy_dir;
@@ -46,6 +46,11 @@ pub struct EvalArgs {
     /// the JSON output's `trajectory`, for finding out why a run is slow or never finishes.
     #[arg(long, value_name = "N")]
     record: Option<usize>,
+    /// With `--record N`: write that instantiation of the first policy as a trajectory file
+    /// (`adversar-trajectory/1`: scenario, seed, every step's actions and positions), which
+    /// `adversar replay`, the page and Python's `adversar.load_trajectory` read.
+    #[arg(long, value_name = "FILE.json", requires = "record")]
+    trajectory: Option<PathBuf>,
     /// With `--record N`: draw that instantiation's paths, one panel per policy, as an SVG file.
     #[arg(long, value_name = "FILE.svg", requires = "record")]
     figure: Option<PathBuf>,
@@ -96,6 +101,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let team = if is_map && args.adversaries.is_none() { Team::FromManifest } else { Team::AsDrawn };
     let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
     let comparison = compare(&scenario, team, &teams, &adversary, &cfg)?;
+    if let Some(path) = &args.trajectory {
+        let t =
+            comparison.reports.first().and_then(|r| r.trajectory.as_ref()).context("no instantiation was recorded")?;
+        std::fs::write(path, t.to_json()).with_context(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {} ({} steps of {} vs {})", path.display(), t.actions.len(), t.cooperative, t.adversary);
+    }
     if let Some(path) = &args.figure {
         figure(path, &comparison.scenario, &comparison.reports)?;
         eprintln!("drew {}", path.display());

@@ -9,6 +9,7 @@ mod checkpoint;
 mod cmd_comms;
 mod cmd_eval;
 mod cmd_map;
+mod cmd_replay;
 mod cmd_shared;
 mod cmd_train;
 mod load;
@@ -32,6 +33,8 @@ enum Command {
     Map(cmd_map::MapCommand),
     /// Evaluate policies: flow time over seeded instantiations, with the oracle bound.
     Eval(cmd_eval::EvalArgs),
+    /// Play a trajectory file again in the terminal and check it gives what it recorded.
+    Replay(cmd_replay::ReplayArgs),
     /// Flow time against the communication radius, with honest and falsifying adversaries.
     Comms(cmd_comms::CommsArgs),
     /// Train with the paper's Algorithm 1 (multi-head discrete SAC, alternating teams).
@@ -55,6 +58,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Map(cmd) => cmd_map::run(cmd),
         Command::Eval(args) => cmd_eval::run(&args).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Replay(args) => cmd_replay::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Comms(args) => cmd_comms::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Shared(cmd) => cmd_shared::run(&cmd).map(|()| std::process::ExitCode::SUCCESS),

@@ -197,6 +197,36 @@ fn eval_records_an_instantiation_and_draws_it() {
 }
 
 #[test]
+fn a_recorded_trajectory_replays_and_a_tampered_one_is_named() {
+    let file = std::env::temp_dir().join(format!("adversar-cli-test-{}-trajectory.json", std::process::id()));
+    let out = adversar()
+        .args(["eval", "--scenario", "maps/map_a.txt", "--adversaries", "1", "--envs", "3", "--cap", "2000"])
+        .args(["--policy", "pretrained/general,nearest", "--record", "1", "--json", "--trajectory"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let reports: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let flow = reports[0]["flow_times"][1].clone();
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(written["format"], "adversar-trajectory/1");
+    assert_eq!(written["flow_time"], flow, "the file's flow time is the evaluation's");
+    assert_eq!(written["actions"].as_array().unwrap().len() + 1, written["positions"].as_array().unwrap().len());
+    let replay = adversar().args(["replay", "--every", "50"]).arg(&file).output().unwrap();
+    let text = String::from_utf8_lossy(&replay.stdout);
+    assert!(replay.status.success(), "{}", String::from_utf8_lossy(&replay.stderr));
+    assert!(text.contains(&format!("flow time {flow}, as recorded")) && text.contains("step 50 of"), "{text}");
+    // One agent moved by hand at step 5: the replay names the step and the agent.
+    let mut tampered = written.clone();
+    tampered["positions"][5][0] = serde_json::json!([1, 1]);
+    std::fs::write(&file, tampered.to_string()).unwrap();
+    let bad = adversar().args(["replay", "--quiet"]).arg(&file).output().unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("trajectory field `positions[5][0]`: agent 1"), "{err}");
+    std::fs::remove_file(&file).unwrap();
+}
+
+#[test]
 fn bench_env_times_a_peer_in_the_same_run_and_says_when_there_is_none() {
     let out = adversar()
         .args(["bench", "env", "--steps", "2000", "--json", "--peer", r#"echo '{"steps_per_s": 1000}'"#])

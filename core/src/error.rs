@@ -16,6 +16,14 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A trajectory file is wrong or does not replay as recorded; `field` names the place.
+    #[error("trajectory field `{field}`: {reason}")]
+    Trajectory {
+        /// Dotted path of the offending field, e.g. `positions[5][0]`.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// The actions passed to `step` do not fit the environment.
     #[error("actions: {0}")]
     Actions(String),

@@ -10,6 +10,8 @@ use crate::env::{Action, Env};
 use crate::oracle::oracle_flow_time;
 use crate::rng::{self, Rng};
 use crate::scenario::Scenario;
+use crate::trajectory::Recorder;
+pub use crate::trajectory::Trajectory;
 use crate::{Error, Result};
 
 /// Mixed into the seed for the cooperative policy's streams, so they differ from the envs' own.
@@ -44,19 +46,6 @@ impl Default for EvalConfig {
     fn default() -> Self {
         Self::paper(0)
     }
-}
-
-/// One episode's positions, step by step, as `[row, col]` pairs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Trajectory {
-    /// Which instantiation.
-    pub env: usize,
-    /// The episode's targets.
-    pub targets: Vec<[u16; 2]>,
-    /// `positions[t][i]`: agent `i` after `t` steps (`t = 0` is the start).
-    pub positions: Vec<Vec<[u16; 2]>>,
-    /// The step at which each target was found.
-    pub found_at: Vec<Option<u32>>,
 }
 
 /// The result of [`evaluate`]; a result file format.
@@ -147,22 +136,19 @@ pub fn evaluate(
     let mut trajectory = None;
     let mut diagnoses = Vec::with_capacity(cfg.envs);
     for e in 0..cfg.envs {
-        let mut env = Env::new(&scenario, rng::stream_seed(cfg.seed, e as u64));
+        let env_seed = rng::stream_seed(cfg.seed, e as u64);
+        let mut env = Env::new(&scenario, env_seed);
         oracle.push(oracle_flow_time(&env));
         let mut rngs = (rng::stream(cfg.seed ^ COOP_STREAM, e as u64), rng::stream(cfg.seed ^ ADV_STREAM, e as u64));
-        let mut record = (cfg.record == Some(e)).then(|| vec![cells(env.positions())]);
+        let mut record = (cfg.record == Some(e))
+            .then(|| Recorder::start(&scenario, &env, env_seed, coop.name(), adversary.name()).instantiation(e));
         let mut tracker = Tracker::new(&env, &coop_ids, &adv_ids);
         let flow =
             play(&mut env, (coop, &coop_ids), (adversary, &adv_ids), &mut rngs, cfg.cap, &mut record, &mut tracker)?;
         flow_times.push(flow);
         diagnoses.push(tracker.finish());
-        if let Some(positions) = record {
-            trajectory = Some(Trajectory {
-                env: e,
-                targets: cells(env.targets()),
-                positions,
-                found_at: env.found_at().to_vec(),
-            });
+        if let Some(recorder) = record {
+            trajectory = Some(recorder.finish());
         }
     }
     let mut report = report(&scenario, coop.name(), adversary.name(), cfg, flow_times, oracle, trajectory);
@@ -177,7 +163,7 @@ fn play(
     (adversary, adv_ids): (&mut dyn Policy, &[usize]),
     (coop_rng, adv_rng): &mut (Rng, Rng),
     cap: u32,
-    record: &mut Option<Vec<Vec<[u16; 2]>>>,
+    record: &mut Option<Recorder>,
     tracker: &mut Tracker,
 ) -> Result<Option<u32>> {
     coop.reset(env);
@@ -192,7 +178,7 @@ fn play(
         let (terminated, truncated, found) = (step.terminated, step.truncated, step.info.all_found_at);
         tracker.step(&before, env);
         if let Some(r) = record {
-            r.push(cells(env.positions()));
+            r.step(&actions, env);
         }
         if terminated {
             return Ok(found);
@@ -202,10 +188,6 @@ fn play(
         }
     }
     Ok(None)
-}
-
-fn cells(ps: &[crate::map::Pos]) -> Vec<[u16; 2]> {
-    ps.iter().map(|p| [p.row, p.col]).collect()
 }
 
 /// Summaries of the per-env results.

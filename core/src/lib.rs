@@ -21,6 +21,7 @@ pub mod sac;
 pub mod scenario;
 pub mod summary;
 pub mod train;
+pub mod trajectory;
 pub mod workload;
 
 pub use env::{Action, Env, Info, Step, VecEnv};

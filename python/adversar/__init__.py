@@ -10,7 +10,7 @@ from __future__ import annotations
 from . import _adversar
 from ._adversar import AdversarError, generate_map, stream_seed
 from ._source import MAPS
-from .evaluate import evaluate
+from .evaluate import evaluate, load_trajectory
 from .parallel import AdversarEnv, parallel_env
 from .policy import BaselinePolicy, LearnedPolicy
 from .vector import VecEnv, VecStep
@@ -25,6 +25,7 @@ __all__ = [
     "VecEnv",
     "VecStep",
     "evaluate",
+    "load_trajectory",
     "generate_map",
     "parallel_env",
     "stream_seed",

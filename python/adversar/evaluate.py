@@ -19,7 +19,7 @@ def _side(policy):
     return str(policy)
 
 
-def evaluate(env: AdversarEnv, policies, adversary="shadow", envs: int = 12, cap: int = 18_000, seed: int = 0):
+def evaluate(env: AdversarEnv, policies, adversary="shadow", envs: int = 12, cap: int = 18_000, seed: int = 0, record=None):
     """Plays every team policy of `policies` (classical names such as `"nearest"` and `"frontier"`,
     or trained policy folders) against `adversary` on `envs` seeded instantiations of `env`'s
     scenario, each capped at `cap` steps, with the team as `env` draws it.
@@ -31,5 +31,18 @@ def evaluate(env: AdversarEnv, policies, adversary="shadow", envs: int = 12, cap
     """
     if isinstance(policies, (str, Path)):
         policies = [policies]
-    reports, notes = _adversar.evaluate(env._env, [_side(p) for p in policies], _side(adversary), envs, cap, seed)
+    reports, notes = _adversar.evaluate(env._env, [_side(p) for p in policies], _side(adversary), envs, cap, seed, record)
     return json.loads(reports), notes
+
+
+def load_trajectory(path, replay: bool = True) -> dict:
+    """Reads a trajectory file (`adversar-trajectory/1`, as `adversar eval --record N --trajectory
+    FILE` writes it and the page exports it): the scenario (a scenario file with its map inline),
+    `env_seed`, every step's `actions` and `positions`, the `targets`, `found_at` and `flow_time`.
+
+    With `replay` (the default) the core plays it again from its scenario, seed and actions and
+    checks every step, every find and the flow time; a file that does not replay raises
+    `AdversarError` naming the step and the agent.
+    """
+    text, _ = _adversar.load_trajectory(Path(path).read_text(), replay)
+    return json.loads(text)

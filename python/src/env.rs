@@ -172,7 +172,7 @@ impl Env {
     /// The board as text: the map's walls, agents as their start digits, targets as their letter
     /// while missing and in lower case once found.
     fn render_text(&self) -> String {
-        crate::render::text(&self.env)
+        self.env.board_text()
     }
 }
 

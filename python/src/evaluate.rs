@@ -48,9 +48,11 @@ impl Read {
 }
 
 /// Plays every team of `teams` against `adversary` on `envs` instantiations of `env`'s scenario
-/// capped at `cap` steps from master seed `seed`, with the scenario's team as drawn; returns the
-/// JSON of `adversar eval --json`'s reports and the notes of what was fitted.
+/// capped at `cap` steps from master seed `seed`, with the scenario's team as drawn, recording
+/// instantiation `record` when given; returns the JSON of `adversar eval --json`'s reports and the
+/// notes of what was fitted.
 #[pyfunction]
+#[pyo3(signature = (env, teams, adversary, envs, cap, seed, record=None))]
 pub fn evaluate(
     env: PyRef<'_, Env>,
     teams: Vec<Side>,
@@ -58,12 +60,30 @@ pub fn evaluate(
     envs: usize,
     cap: u32,
     seed: u64,
+    record: Option<usize>,
 ) -> Result<(String, Vec<String>)> {
+    if let Some(k) = record.filter(|&k| k >= envs) {
+        return Err(Failure::Input(format!(
+            "record: instantiation {k}, but there are only {envs} (0 to {})",
+            envs.saturating_sub(1)
+        )));
+    }
     let teams = teams.into_iter().map(Read::of).collect::<Result<Vec<_>>>()?;
     let adversary = Read::of(adversary)?;
     let players: Vec<Player<'_>> = teams.iter().map(Read::player).collect();
-    let cfg = EvalConfig { envs, cap, seed, record: None };
+    let cfg = EvalConfig { envs, cap, seed, record };
     let comparison = compare(env.scenario(), Team::AsDrawn, &players, &adversary.player(), &cfg)?;
     let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;
     Ok((json, comparison.notes))
+}
+
+/// Reads a trajectory file's text (`adversar-trajectory/1`) and, when `replay`, plays it again in
+/// the core, checking every step, every find and the flow time; returns the file as JSON and the
+/// steps replayed (0 without `replay`). A file that does not replay is refused, naming the step.
+#[pyfunction]
+#[pyo3(signature = (text, replay=true))]
+pub fn load_trajectory(text: &str, replay: bool) -> Result<(String, usize)> {
+    let t = adversar::trajectory::Trajectory::parse(text)?;
+    let steps = if replay { t.replay()?.steps } else { 0 };
+    Ok((t.to_json(), steps))
 }

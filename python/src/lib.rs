@@ -10,7 +10,6 @@ mod error;
 mod evaluate;
 mod learned;
 mod policy;
-mod render;
 mod scenario;
 mod state;
 mod vec;
@@ -54,6 +53,7 @@ fn _adversar(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<policy::Baseline>()?;
     m.add_class::<learned::Learned>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::load_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(maps, m)?)?;
     m.add_function(wrap_pyfunction!(generate_map, m)?)?;
     m.add_function(wrap_pyfunction!(stream_seed, m)?)?;

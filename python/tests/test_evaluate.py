@@ -57,3 +57,22 @@ def test_what_cannot_play_is_refused_with_the_reason():
         adversar.evaluate(two, [CASE_IV], envs=2, cap=100)
     with pytest.raises(adversar.AdversarError, match="`walk` is not a classical policy"):
         adversar.evaluate(env, ["walk"], envs=2, cap=100)
+
+
+def test_a_recorded_episode_loads_replayed_and_a_tampered_one_is_refused(tmp_path):
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1)
+    reports, _ = adversar.evaluate(env, ["frontier"], envs=2, cap=3000, seed=5, record=1)
+    trajectory = reports[0]["trajectory"]
+    path = tmp_path / "episode.json"
+    path.write_text(json.dumps(trajectory))
+    loaded = adversar.load_trajectory(path)
+    assert loaded["flow_time"] == reports[0]["flow_times"][1]
+    assert len(loaded["positions"]) == len(loaded["actions"]) + 1
+    assert loaded["scenario"]["map_inline"] == MAP_A.read_text()
+    trajectory["positions"][4][0] = [0, 0]  # a wall: no replay stands there
+    path.write_text(json.dumps(trajectory))
+    with pytest.raises(adversar.AdversarError, match=r"trajectory field `positions\[4\]\[0\]`: agent 1 replays to"):
+        adversar.load_trajectory(path)
+    assert adversar.load_trajectory(path, replay=False)["flow_time"] == loaded["flow_time"]
+    with pytest.raises(adversar.AdversarError, match="record: instantiation 2"):
+        adversar.evaluate(env, ["frontier"], envs=2, cap=30, record=2)

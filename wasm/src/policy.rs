@@ -23,7 +23,10 @@ pub struct PolicyFile {
 
 #[wasm_bindgen]
 impl PolicyFile {
-    /// Reads a manifest (`manifest.json` text) and its weights (`policy.safetensors` bytes).
+    /// Reads a manifest (`manifest.json` text) and its weights (`policy.safetensors` bytes), and
+    /// checks at once that the weights hold every network the manifest describes, so a corrupt
+    /// file is refused when it is loaded. Empty weights make a manifest-only file, for judging
+    /// whether it fits a map (`fits`) before the weights are fetched; it cannot play.
     #[wasm_bindgen(constructor)]
     pub fn new(name: &str, manifest_json: &str, weights: Vec<u8>) -> Result<PolicyFile, JsValue> {
         Self::parse(name, manifest_json, weights).map_err(into_js_error)
@@ -73,6 +76,9 @@ impl PolicyFile {
                 "{name}/manifest.json: field `format` is `{}`, expected `{POLICY_FORMAT}`",
                 manifest.format
             )));
+        }
+        if !weights.is_empty() {
+            manifest.check_weights(&weights, name)?;
         }
         Ok(Self { name: name.to_owned(), manifest, weights })
     }

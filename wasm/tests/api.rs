@@ -310,9 +310,25 @@ fn a_policy_that_does_not_fit_says_why() {
     let Err(error) = PolicyFile::new("broken", "{\"format\": 1", Vec::new()) else { panic!("bad JSON") };
     let (text, _) = message(error);
     assert!(text.starts_with("broken/manifest.json: line 1, column"), "{text}");
-    let bad_weights = PolicyFile::new("noise", CASE_IV.0, vec![1, 2, 3]).unwrap();
-    let (text, _) = message(sim.use_policy("cooperative", &bad_weights).unwrap_err());
+    // Corrupt weights are refused when the file is made, not when it first plays; so are weights of
+    // another policy (case I's networks under case IV's manifest).
+    let Err(error) = PolicyFile::new("noise", CASE_IV.0, vec![1, 2, 3]) else {
+        panic!("corrupt weights were accepted")
+    };
+    let (text, _) = message(error);
     assert!(text.contains("noise") && text.contains("safetensors"), "{text}");
+    let Err(error) = PolicyFile::new("swapped", CASE_IV.0, CASE_I.1.to_vec()) else {
+        panic!("other weights were accepted")
+    };
+    let (text, _) = message(error);
+    assert!(text.contains("swapped"), "{text}");
+    // Empty weights: a manifest-only file, which judges fit but cannot play.
+    assert!(
+        PolicyFile::new("probe", CASE_IV.0, Vec::new())
+            .unwrap()
+            .fits("cooperative", MAP_A, roles(&["cooperative", "cooperative", "adversary"]))
+            .is_empty()
+    );
 }
 
 fn role_list() -> Vec<Role> {

@@ -15,6 +15,7 @@ mod motion;
 mod observe;
 mod snapshot;
 mod territory;
+mod text;
 mod trace;
 mod vec;
 

@@ -178,6 +178,18 @@ impl PolicyManifest {
         Ok(())
     }
 
+    /// Whether `weights` hold every network this manifest describes (each side it has agents for)
+    /// with the shapes it says, so a corrupt or mismatched `policy.safetensors` is refused when it
+    /// is loaded rather than when it first plays. The error names the policy and what is wrong.
+    pub fn check_weights(&self, weights: &[u8], name: &str) -> Result<()> {
+        for (role, agents) in [(Role::Cooperative, &self.coop_agents), (Role::Adversary, &self.adversary_agents)] {
+            if !agents.is_empty() {
+                LearnedPolicy::from_weights(self, weights, role, name)?;
+            }
+        }
+        Ok(())
+    }
+
     /// `case`'s inference scenario on the map the policy trained on (the first, for map-general
     /// policies), with the policy's observation mode: where a short check of a shipped policy runs.
     ///
@@ -229,6 +241,12 @@ impl LearnedPolicy {
         name: &str,
     ) -> Result<Self> {
         manifest.check_fits(scenario, role, name)?;
+        Self::from_weights(manifest, weights, role, name)
+    }
+
+    /// `role`'s team from a manifest and weights, without a scenario: the weights must hold every
+    /// network of that side with the shapes the manifest says.
+    fn from_weights(manifest: &PolicyManifest, weights: &[u8], role: Role, name: &str) -> Result<Self> {
         let shared = manifest.shared.is_some();
         let (agents, n_heads, prefix) = match role {
             Role::Cooperative => (manifest.coop_agents.clone(), manifest.heads.len().max(1), "coop"),

@@ -208,3 +208,19 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     let e = manifest.check_fits(&other, Role::Cooperative, "p").unwrap_err().to_string();
     assert!(e.contains("observation mode Channels"), "{e}");
 }
+
+#[test]
+fn weights_are_checked_against_their_manifest_without_a_scenario() {
+    let mut t = Trainer::new(tiny(), scenario(), 1).unwrap();
+    run(&mut t, 100);
+    let (bytes, manifest) = t.export("test").unwrap();
+    manifest.check_weights(&bytes, "p").unwrap();
+    let err = manifest.check_weights(&bytes[..bytes.len() / 2], "p").unwrap_err().to_string();
+    assert!(err.contains("policy `p`") && err.contains("safetensors"), "{err}");
+    // A manifest of two searchers and no adversary does not describe these weights' shapes.
+    let mut two = scenario();
+    two.roles = vec![Role::Cooperative; 3];
+    let (other, other_manifest) = Trainer::new(tiny(), two, 1).unwrap().export("test").unwrap();
+    assert!(other_manifest.check_weights(&bytes, "q").is_err(), "another team's weights pass");
+    other_manifest.check_weights(&other, "q").unwrap();
+}
