@@ -38,6 +38,13 @@ pub trait Policy {
     /// of agents and the other entries are left alone. `rng` is the policy's own stream.
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]);
 
+    /// The probabilities agent `agent` would act with now, one per action, for a policy that
+    /// draws from a distribution (a learned one); `None` for a planner, which has none to show.
+    /// It draws nothing and changes nothing.
+    fn action_probs(&self, _env: &Env, _agent: usize) -> Option<Vec<f32>> {
+        None
+    }
+
     /// What the policy remembers of the episode between steps; empty for one that remembers nothing.
     fn memory(&self) -> PolicyMemory {
         PolicyMemory::default()

@@ -316,6 +316,23 @@ impl Policy for LearnedPolicy {
 
     fn reset(&mut self, _env: &Env) {}
 
+    fn action_probs(&self, env: &Env, agent: usize) -> Option<Vec<f32>> {
+        let d = env.obs_dim();
+        let obs = env.observations();
+        // The team's rows as `act` builds them, so the probabilities are the ones it draws from.
+        let played: Vec<usize> = if self.shared { vec![agent] } else { self.team.shape.team_agents.clone() };
+        let k = played.iter().position(|&t| t == agent)?;
+        let rows: Vec<f32> = played.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect();
+        let probs =
+            if self.shared { self.team.probs_shared(&rows, self.head) } else { self.team.probs(&rows, self.head) };
+        let n = self.team.shape.n_actions;
+        let mut p = probs.ok()?.get(k * n..(k + 1) * n)?.to_vec();
+        if self.mask_walls {
+            mask_blocked_moves(env, agent, self.mask_agents, &mut p);
+        }
+        Some(p)
+    }
+
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
         let d = env.obs_dim();
         let obs = env.observations();

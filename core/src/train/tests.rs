@@ -224,3 +224,20 @@ fn weights_are_checked_against_their_manifest_without_a_scenario() {
     assert!(other_manifest.check_weights(&bytes, "q").is_err(), "another team's weights pass");
     other_manifest.check_weights(&other, "q").unwrap();
 }
+
+#[test]
+fn a_learned_policy_shows_the_probabilities_it_draws_from() {
+    let mut t = Trainer::new(tiny(), scenario(), 1).unwrap();
+    run(&mut t, 100);
+    let (bytes, manifest) = t.export("test").unwrap();
+    let s = scenario();
+    let coop = LearnedPolicy::load(&manifest, &bytes, Role::Cooperative, &s, "p").unwrap();
+    let env = crate::Env::new(&s, 0);
+    for agent in [0, 1] {
+        let p = coop.action_probs(&env, agent).unwrap();
+        assert_eq!(p.len(), 4);
+        assert!((p.iter().sum::<f32>() - 1.0).abs() < 1e-5 && p.iter().all(|&v| v >= 0.0), "{p:?}");
+    }
+    assert!(coop.action_probs(&env, 2).is_none(), "agent 3 is the adversary, not this team's");
+    assert!(crate::baseline::by_name("frontier").unwrap().action_probs(&env, 0).is_none());
+}
