@@ -1,13 +1,18 @@
-// Pointer editing on board A: click or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell; each event changes state, then the page renders.
+// Pointer editing on board A (mouse, pen or touch): press or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell; each event changes state, then the page renders.
 
 import { applyTool, cellAt, colCount, isAgent, isTarget, moveEntity, rowCount } from './editor.js';
 import { setStatus, state } from './state.js';
 import { render } from './view.js';
 
-/** The press in progress: `{ tool, last }` while drawing, `{ move: [r, c] }` while moving. */
+/** The press in progress: `{ tool, last, press }` while drawing, `{ move: [r, c], press }` while moving. */
 let drag = null;
+/** Counts presses, so the edits of one press (a dragged wall) undo as one. */
+let presses = 0;
 
-/** Edits the map from the pointer on `canvas`; `changed()` runs after every change to the map. */
+/**
+ * Edits the map from the pointer on `canvas`; `changed(press)` runs after every change to the
+ * map, with the press it belongs to.
+ */
 export function attachPointer(canvas, changed) {
   // The board fills the canvas, a cell per column across its shown width.
   const cellOf = (event) => {
@@ -18,22 +23,26 @@ export function attachPointer(canvas, changed) {
   const apply = (tool, r, c) => {
     const { changed: did, refused } = applyTool(state.editor, state.rules, tool, r, c);
     if (refused) setStatus(refused, true);
-    if (did) changed();
+    if (did) changed(drag.press);
   };
-  canvas.addEventListener('mousedown', (event) => {
+  canvas.addEventListener('pointerdown', (event) => {
+    if (event.button !== 0) return;
     event.preventDefault();
+    // A touch that starts on the board stays the board's until it lifts, off the board too.
+    canvas.setPointerCapture(event.pointerId);
     const [r, c] = cellOf(event);
     const { tool } = state.choice;
+    presses += 1;
     if (tool === 'move') {
       const ch = cellAt(state.editor, r, c);
-      if (ch && (isAgent(state.rules, ch) || isTarget(state.rules, ch))) drag = { move: [r, c] };
+      if (ch && (isAgent(state.rules, ch) || isTarget(state.rules, ch))) drag = { move: [r, c], press: presses };
       return;
     }
-    drag = { tool, last: `${r},${c}` };
+    drag = { tool, last: `${r},${c}`, press: presses };
     apply(tool, r, c);
     render();
   });
-  canvas.addEventListener('mousemove', (event) => {
+  canvas.addEventListener('pointermove', (event) => {
     const [r, c] = cellOf(event);
     state.hover = hoverText(r, c);
     const key = `${r},${c}`;
@@ -44,15 +53,17 @@ export function attachPointer(canvas, changed) {
     }
     render();
   });
-  canvas.addEventListener('mouseleave', () => {
+  canvas.addEventListener('pointerleave', () => {
     state.hover = '';
     render();
   });
-  window.addEventListener('mouseup', (event) => {
-    if (drag && drag.move && moveEntity(state.editor, state.rules, drag.move, cellOf(event))) changed();
+  const release = (event) => {
+    if (drag && drag.move && moveEntity(state.editor, state.rules, drag.move, cellOf(event))) changed(drag.press);
     drag = null;
     render();
-  });
+  };
+  canvas.addEventListener('pointerup', release);
+  canvas.addEventListener('pointercancel', () => { drag = null; });
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
 }
 
