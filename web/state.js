@@ -13,6 +13,8 @@ export const state = {
   version: '',
   /** The drawn map: a grid of map characters, the role of each start digit, scenario settings. */
   editor: { grid: [], roles: {}, env: null, name: 'page' },
+  /** Every drawn map in order for undo and redo (`{ entry, key, press }`), and the place of the one shown. */
+  history: { entries: [], at: -1 },
   /** Every problem `validateMap` found in the drawn map (row, col, reason, message). */
   problems: [],
   /** The maps shipped in `maps/` (names from `maps/index.json`). */
@@ -20,7 +22,8 @@ export const state = {
   /**
    * What the controls chose: the cooperative agents' policy, the adversaries' policy, compare
    * mode's second team policy (select values: a baseline's name, `pretrained:<folder>`,
-   * `uploaded:<n>` or `trained`), the seed, the episode cap (`capSet` once a person set it),
+   * `uploaded:<n>` or `trained`), the seed, the episode cap (the one the next episode uses: sized
+   * from the map until a person sets it, `capSet`),
    * the speed slider's position, the drawing tool, what the board overlays, the communication
    * radius (null: unlimited), whose knowledge the board shows (`truth` or an agent's index) and
    * the shipped map the Maps select names.
@@ -52,11 +55,12 @@ export const state = {
    * The training run in the worker: the settings of the next run (goal, observation, steps as
    * typed), which run it is (`run` counts them), its state (`idle`, `starting`, `training`,
    * `paused`, `stopped`, `done`, `error`, with `error` the message), the curves' points (one per
-   * finished episode) and its progress.
+   * finished episode) and its progress (the rate over the last seconds of training, and over the
+   * whole run, pauses left out).
    */
   training: {
     settings: { goal: 'search', observation: 'memory', steps: '30000' },
-    run: 0, state: 'idle', error: '', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, head: '-', cap: 500,
+    run: 0, state: 'idle', error: '', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, averageStepsPerSecond: 0, head: '-', cap: 500,
   },
   /**
    * The evaluation in the worker: its episode count as typed, whether it runs, what it plays (in
