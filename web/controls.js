@@ -3,11 +3,13 @@
 import { validateMap } from './pkg/adversar_wasm.js';
 import { isLearned } from './build-sim.js';
 import { OBSERVATIONS, bestLearned, learnedEntry, offered, settlePolicies, trainedRoles, unfit } from './catalogue.js';
-import { agents, colCount, emptyGrid, gridFromText, mapText, resize, rowCount, setRoles, targets } from './editor.js';
+import { agents, colCount, emptyGrid, freeCells, gridFromText, mapText, notDrawable, resize, rowCount, setRoles, targets } from './editor.js';
 import { fetchShippedMap, importPolicy, importText } from './files.js';
+import { recordEdit, stepHistory } from './history.js';
+import { readWhole } from './numbers.js';
 import { resetSession, stopSession } from './session.js';
 import { saveHash } from './share.js';
-import { setStatus, state } from './state.js';
+import { SPEEDS, setStatus, state } from './state.js';
 
 /** The rows and columns fields show the map's size. */
 export function syncSize() {
@@ -28,13 +30,35 @@ function mapSummary() {
   return [`${size}: ${n} agent(s), ${m} target(s)`, false];
 }
 
-/** After any edit of the map: the session ends, Rust judges the map and the policies again. */
-export function mapChanged() {
+/** The cap the map's size calls for: 10 steps per free cell, at least 500, within the facade's limit. */
+const sizedCap = () => Math.min(state.rules.maxEpisodeLength, Math.max(500, 10 * freeCells(state.editor, state.rules)));
+
+/** Until a person sets the cap, it follows the drawn map, so the Cap field shows the one the next episode uses. */
+function settleCap() {
+  if (!state.choice.capSet) state.choice.cap = sizedCap();
+}
+
+/**
+ * After any edit of the map: it is kept for undo (the edits of one pointer `press` as one), the
+ * session ends, Rust judges the map and the policies again.
+ */
+export function mapChanged(press = null) {
+  recordEdit(state.editor, press);
   stopSession();
   state.problems = validateMap(mapText(state.editor));
   setStatus(...mapSummary());
+  settleCap();
   settlePolicies();
   saveHash();
+}
+
+/** Undo (`by` -1) or redo (+1) of the drawn map; says so when there is nothing to undo or redo. */
+export function stepEdit(by) {
+  if (!stepHistory(state.editor, by)) return setStatus(by < 0 ? 'nothing to undo' : 'nothing to redo');
+  syncSize();
+  mapChanged();
+  const [text, error] = mapSummary();
+  setStatus(`${by < 0 ? 'undone' : 'redone'}: ${text}`, error);
 }
 
 /** After the policies, the comparison or the radius changed: the session ends and the link follows. */
@@ -65,18 +89,35 @@ export function chooseRadius(text) {
   setStatus(radius === null ? 'communication unlimited: everyone hears everyone' : `communication radius ${radius}: agents exchange what they know only in range`);
 }
 
-/** The seed field committed `text`: every board restarts from it. */
+/** The largest seed: seeds are 32-bit. */
+export const MAX_SEED = 2 ** 32 - 1;
+
+/** The seed field committed `text`: every board restarts from it; a seed out of range is named and the last one stays. */
 export function chooseSeed(text) {
   state.fields.seed = null;
-  return resetSession(Number(text) || 0);
+  const { n, error } = readWhole('Seed', text, 0, MAX_SEED);
+  if (error) return setStatus(`${error}; the seed stays ${state.choice.seed}`, true);
+  return resetSession(n);
 }
 
-/** The cap field committed `text`: the episode cap a person set (within the facade's limit); the session ends. */
+/**
+ * The cap field committed `text`: the episode cap a person set, or, when emptied, the one the map's
+ * size calls for again; the session ends. A cap out of range is named and the last one stays.
+ */
 export function chooseCap(text) {
   const { choice, rules } = state;
   state.fields.cap = null;
-  Object.assign(choice, { capSet: true, cap: Math.max(1, Math.min(rules.maxEpisodeLength, Number(text) || 500)) });
-  stopSession();
+  if (String(text).trim() === '') {
+    choice.capSet = false;
+    settleCap();
+    choiceChanged();
+    return setStatus(`Cap: ${choice.cap} steps, from the map's size (10 per free cell, at least 500)`);
+  }
+  const { n, error } = readWhole('Cap', text, 1, rules.maxEpisodeLength, 'steps');
+  if (error) return setStatus(`${error}; the cap stays ${choice.cap}`, true);
+  Object.assign(choice, { capSet: true, cap: n });
+  choiceChanged();
+  setStatus(`Cap: an unfinished episode ends after ${n} steps`);
 }
 
 /** A select chose `value` for choice `key` (`cooperative`, `adversary`, `compare`). */
@@ -90,12 +131,19 @@ export function choosePolicy(key, value) {
   }
 }
 
-/** The map takes the size in the rows and columns fields. */
+/** The map takes the size in the rows and columns fields; a size out of range is named and the map stays. */
 export function resizeMap() {
-  const { maxSide } = state.rules;
+  const { editor, rules, fields } = state;
   // The smallest map that holds a cell inside its ring of walls is 3x3.
-  const clamp = (n) => Math.max(3, Math.min(maxSide, Number(n) || 20));
-  resize(state.editor, state.rules, clamp(state.fields.rows), clamp(state.fields.cols));
+  const rows = readWhole('Rows', fields.rows, 3, rules.maxSide);
+  const cols = readWhole('Cols', fields.cols, 3, rules.maxSide);
+  const error = rows.error ?? cols.error;
+  if (error) {
+    const size = `${rowCount(editor)}x${colCount(editor)}`;
+    syncSize();
+    return setStatus(`${error} (a map is 3x3 to ${rules.maxSide}x${rules.maxSide}); the map stays ${size}`, true);
+  }
+  resize(editor, rules, rows.n, cols.n);
   syncSize();
   mapChanged();
 }
@@ -110,9 +158,9 @@ export function clearMap() {
   mapChanged();
 }
 
-/** Map or scenario text into the editor. */
-export function loadText(text, name) {
-  const { changed, error } = importText(text, name);
+/** Map or scenario text into the editor; `source` names it when it is refused. */
+export function loadText(text, name, source = name) {
+  const { changed, error } = importText(text, name, source);
   if (changed) {
     syncSize();
     mapChanged();
@@ -187,12 +235,22 @@ export function trainedPolicyArrived(last, globalStep) {
   }
 }
 
-/** Restores what a shared link carries; what it names but is not here is said in `state.linkNote`. */
+/** Whether `value` is a list of roles (each `cooperative` or `adversary`). */
+const isRoleList = (value) => Array.isArray(value) && value.every((r) => r === 'cooperative' || r === 'adversary');
+
+/**
+ * Restores what a shared link carries; throws, in plain words, when its map cannot be shown (the
+ * page then keeps its default map). What it names but is not here, or holds out of range, is said
+ * in `state.linkNote` and the page's own setting plays instead.
+ */
 export function applyLink(link) {
   const { editor, rules, choice } = state;
+  const why = notDrawable(rules, link.map);
+  if (why) throw new Error(why);
+  if (link.roles !== undefined && !isRoleList(link.roles)) throw new Error('its roles are not a list of cooperative and adversary');
   editor.grid = gridFromText(rules, link.map);
   setRoles(editor, rules, link.roles || []);
-  editor.env = link.env || null;
+  editor.env = link.env && typeof link.env === 'object' ? link.env : null;
   // The policies are judged against the shared map before any is chosen.
   state.problems = validateMap(mapText(editor));
   settlePolicies();
@@ -213,9 +271,24 @@ export function applyLink(link) {
     if (offered('compare', link.compare)) choice.compare = link.compare;
     else missing.push(`${link.compare} (comparing with ${choice.compare} instead)`);
   }
-  choice.seed = (link.seed ?? 7) >>> 0;
+  // What the link holds out of range, each with what plays instead.
+  const refused = [];
+  const number = (field, value, lo, hi, fallback, set) => {
+    if (value === undefined || value === null) return;
+    const { n, error } = readWhole(field, value, lo, hi);
+    if (error) refused.push(`${error} (playing ${fallback} instead)`);
+    else set(n);
+  };
+  number('Seed', link.seed, 0, MAX_SEED, choice.seed, (n) => { choice.seed = n; });
+  number('Cap', link.cap, 1, rules.maxEpisodeLength, 'the cap from the map', (n) => Object.assign(choice, { cap: n, capSet: true }));
+  number('Speed', link.speed, 0, SPEEDS.length - 1, 'the default speed', (n) => { choice.speed = n; });
+  for (const key of ['trails', 'heatmap']) if (typeof link[key] === 'boolean') choice[key] = link[key];
   const { radius, error } = readRadius(link.radius ?? '');
-  if (error) missing.push(`a communication radius of ${link.radius} (${error}; playing unlimited instead)`);
+  if (error) refused.push(`${error} (playing unlimited instead)`);
   choice.radius = error ? null : radius;
-  if (missing.length) state.linkNote = `the shared link names ${missing.join(', ')}: not here, or it cannot play this map`;
+  const notes = [
+    missing.length ? `the shared link names ${missing.join(', ')}: not here, or it cannot play this map` : '',
+    refused.length ? `the shared link holds ${refused.join('; ')}` : '',
+  ];
+  if (missing.length || refused.length) state.linkNote = notes.filter(Boolean).join('. ');
 }

@@ -10,11 +10,32 @@ export function emptyGrid(rules, rows, cols) {
     Array.from({ length: cols }, (_, c) => (r === 0 || c === 0 || r === rows - 1 || c === cols - 1 ? rules.wall : rules.floor)));
 }
 
-/** The grid of a map text; rows and columns past the largest side are cut off. */
+/** The lines of a map text, without the blank lines at its end and the spaces at each line's end. */
+function mapLines(text) {
+  const lines = text.replace(/\r/g, '').split('\n').map((l) => l.replace(/\s+$/, ''));
+  while (lines.length && lines[lines.length - 1] === '') lines.pop();
+  return lines;
+}
+
+/** The grid of a map text; rows and columns past the largest side are cut off (`tooLarge` says when). */
 export function gridFromText(rules, text) {
-  const lines = text.replace(/\r/g, '').split('\n');
-  while (lines.length && lines[lines.length - 1].trim() === '') lines.pop();
-  return lines.slice(0, rules.maxSide).map((l) => Array.from(l.replace(/\s+$/, '')).slice(0, rules.maxSide));
+  return mapLines(text).slice(0, rules.maxSide).map((l) => Array.from(l).slice(0, rules.maxSide));
+}
+
+/** Why a map text is no map the page can draw (empty, binary, or larger than the largest side), or ''. */
+export function notDrawable(rules, text) {
+  if (typeof text !== 'string') return 'it carries no map';
+  // Binary data read as text holds control characters or the replacement character.
+  if (/[\u0000-\u0008\u000b\u000c\u000e-\u001f\ufffd]/.test(text)) {
+    return "this is not a map text file: it holds binary data (a map is rows of '#', ' ', '1'-'9', 'A'-'H')";
+  }
+  const lines = mapLines(text);
+  if (!lines.length) return 'it is empty';
+  const [rows, cols] = [lines.length, Math.max(...lines.map((l) => Array.from(l).length))];
+  if (rows > rules.maxSide || cols > rules.maxSide) {
+    return `the map is ${rows}x${cols}, larger than the ${rules.maxSide}x${rules.maxSide} the page can draw`;
+  }
+  return '';
 }
 
 /** The map in the text format, one line per row. */

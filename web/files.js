@@ -4,26 +4,30 @@
 
 import { PolicyFile, Sim } from './pkg/adversar_wasm.js';
 import { addLearned, nextUpload } from './catalogue.js';
-import { defaultRoles, emptyGrid, gridFromText, setRoles } from './editor.js';
+import { defaultRoles, gridFromText, notDrawable, setRoles } from './editor.js';
 import { setStatus, state } from './state.js';
 
 /**
  * A map or a scenario (JSON or TOML) into the editor (a scenario also sets the cap and the seed):
- * `{ changed, error }`, where a broken scenario's inline map still changes the editor, to show its bad cells.
+ * `{ changed, error }`, the error naming `source`. Text that is no map (empty, binary, too large) or a scenario that does not
+ * read leaves the editor as it was; a map with bad cells, and a scenario whose inline map has
+ * them, is shown with them.
  */
-export function importText(text, name = 'page') {
+export function importText(text, name = 'page', source = name) {
   const { editor, rules } = state;
   const trimmed = text.trim();
-  if (trimmed.startsWith('{') || /^\s*(roles|name|seed|map_inline|\[env\])/m.test(trimmed)) return importScenario(text);
+  const refused = (why) => ({ changed: false, error: `cannot import ${source}: ${why}; the map stays as it was` });
+  if (trimmed.startsWith('{') || /^\s*(roles|name|seed|map_inline|\[env\])/m.test(trimmed)) return importScenario(text, refused);
+  const why = notDrawable(rules, text);
+  if (why) return refused(why);
   editor.grid = gridFromText(rules, text);
-  if (!editor.grid.length) editor.grid = emptyGrid(rules, 20, 20);
   editor.env = null;
   editor.name = name;
   defaultRoles(editor, rules);
   return { changed: true, error: null };
 }
 
-function importScenario(text) {
+function importScenario(text, refused) {
   const { editor, rules, choice } = state;
   let sim;
   try {
@@ -31,8 +35,9 @@ function importScenario(text) {
   } catch (e) {
     // The scenario's inline map is broken: show it with its bad cells.
     const inline = e.cells && text.trim().startsWith('{') ? JSON.parse(text).map_inline : null;
-    if (inline) editor.grid = gridFromText(rules, inline);
-    return { changed: Boolean(inline), error: `cannot import the scenario: ${e.message}` };
+    if (!inline || notDrawable(rules, inline)) return refused(`the scenario does not read: ${e.message}`);
+    editor.grid = gridFromText(rules, inline);
+    return { changed: true, error: `cannot import the scenario: ${e.message}` };
   }
   const file = JSON.parse(sim.scenarioJson());
   const frame = sim.frame();

@@ -3,7 +3,7 @@
 import { TRAINED, learnedEntry } from './catalogue.js';
 import {
   adoptRoles, chooseCap, choosePolicy, chooseRadius, chooseSeed, choiceChanged, clearMap, loadPolicyFiles, loadShippedMap,
-  loadText, loadTrainingMap, mapChanged, resizeMap,
+  loadText, loadTrainingMap, mapChanged, resizeMap, stepEdit,
 } from './controls.js';
 import { mapText } from './editor.js';
 import { evaluate, evaluationCsv } from './evaluate.js';
@@ -29,15 +29,27 @@ function on(id, type, action) {
   });
 }
 
-/** Keyboard shortcuts: space play/pause, s step, r reset, n new seed, ? help; not while typing. */
+/** The undo and redo keys: Ctrl+Z, and Ctrl+Shift+Z or Ctrl+Y (Cmd on a Mac); null for any other key. */
+function editKey(event) {
+  if (!(event.ctrlKey || event.metaKey) || event.altKey) return null;
+  const key = event.key.toLowerCase();
+  if (key === 'z') return event.shiftKey ? () => stepEdit(1) : () => stepEdit(-1);
+  if (key === 'y' && !event.shiftKey) return () => stepEdit(1);
+  return null;
+}
+
+/** Keyboard shortcuts: space play/pause, s step, r reset, n new seed, ? help, undo and redo of the map; not while typing. */
 async function onKey(event) {
   const typing = event.target.closest?.('input, textarea, select') && event.target.type !== 'checkbox' && event.target.type !== 'radio';
-  if (typing || event.ctrlKey || event.metaKey || event.altKey) return;
+  // A field's own undo stays the field's.
+  if (typing) return;
+  const edit = editKey(event);
+  if (!edit && (event.ctrlKey || event.metaKey || event.altKey)) return;
   const actions = {
     ' ': togglePlay, s: stepOnce, r: () => resetSession(state.choice.seed), n: () => resetSession(newSeed()),
     '?': () => { state.help = !state.help; },
   };
-  const action = actions[event.key];
+  const action = edit ?? actions[event.key];
   if (!action) return;
   event.preventDefault();
   try {
@@ -79,13 +91,15 @@ export function wire() {
   on('cols', 'input', (target) => { fields.cols = target.value; });
   on('resize', 'click', resizeMap);
   on('clear', 'click', clearMap);
+  on('undo', 'click', () => stepEdit(-1));
+  on('redo', 'click', () => stepEdit(1));
   on('map-select', 'change', (target) => { choice.map = target.value; });
   on('load-map', 'click', () => loadShippedMap(choice.map));
   on('import-text', 'input', (target) => { fields.importText = target.value; });
-  on('import-apply', 'click', () => loadText(fields.importText, 'imported'));
+  on('import-apply', 'click', () => loadText(fields.importText, 'imported', 'the pasted text'));
   on('import-file', 'change', async (target) => {
     const file = target.files[0];
-    if (file) loadText(await file.text(), file.name.replace(/\.[a-z]+$/, ''));
+    if (file) loadText(await file.text(), file.name.replace(/\.[a-z]+$/, ''), file.name);
   });
   on('import-policy', 'change', (target) => loadPolicyFiles([...target.files]));
   on('export-map', 'click', () => download(`${state.editor.name}.txt`, mapText(state.editor), 'text/plain'));

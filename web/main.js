@@ -48,7 +48,7 @@ function restoreLink() {
     applyLink(link);
     return true;
   } catch (e) {
-    state.linkNote = unreadable(e);
+    state.linkNote = unreadable(e.message);
     return false;
   }
 }

@@ -2,7 +2,7 @@
 
 import { buildSim } from './build-sim.js';
 import { optionLabel, player } from './catalogue.js';
-import { freeCells, mapText, roleList, targets } from './editor.js';
+import { mapText, roleList, targets } from './editor.js';
 import { prepare } from './pretrained.js';
 import { saveHash } from './share.js';
 import { SPEEDS, setStatus, state, teamPolicies } from './state.js';
@@ -15,12 +15,8 @@ export function scene() {
   };
 }
 
-/** The episode cap; until a person sets it, one the drawn map's size calls for. */
-export function episodeCap() {
-  const { choice } = state;
-  if (!choice.capSet) choice.cap = Math.max(500, 10 * freeCells(state.editor, state.rules));
-  return choice.cap;
-}
+/** The episode cap, as the Cap field shows it (until a person sets it, the one the map's size calls for: controls.js keeps it so). */
+export const episodeCap = () => state.choice.cap;
 
 /** The run in words: which team policies, which adversary policy, which seed. */
 export function describeRun() {

@@ -1,4 +1,4 @@
-// The share link: the drawn scenario, the chosen policies and the seed as base64url JSON in the URL's hash.
+// The share link: the drawn scenario, the chosen policies, the seed, the cap, the speed and the overlays as base64url JSON in the URL's hash.
 
 import { mapText, roleList } from './editor.js';
 import { state } from './state.js';
@@ -9,7 +9,7 @@ export function saveHash() {
   const link = {
     v: 1, map: mapText(editor), roles: roleList(editor, rules), coop: choice.cooperative,
     adversary: choice.adversary, seed: choice.seed, env: editor.env, compare: choice.comparing ? choice.compare : null,
-    radius: choice.radius,
+    radius: choice.radius, cap: choice.capSet ? choice.cap : null, speed: choice.speed, trails: choice.trails, heatmap: choice.heatmap,
   };
   const bytes = new TextEncoder().encode(JSON.stringify(link));
   let bin = '';
@@ -18,19 +18,29 @@ export function saveHash() {
   history.replaceState(null, '', `#s=${encoded}`);
 }
 
+/** A note on a link that cannot be restored: why, in plain words. */
+export const unreadable = (why) => `cannot read the shared link: ${why}; showing the default map instead`;
+
 /** The link in `hash`: `{ link }` when it reads, `{ note }` saying why not, `{}` when there is none. */
 export function readLink(hash) {
   if (!hash || hash === '#') return {};
   const m = hash.match(/^#s=([A-Za-z0-9_-]+)$/);
-  if (!m) return { note: 'cannot read the shared link (it is not an adversar link); showing the default map instead' };
+  if (!m) return { note: unreadable('it is not an adversar link') };
+  let text;
   try {
     const b64 = m[1].replace(/-/g, '+').replace(/_/g, '/');
     const bin = atob(b64 + '='.repeat((4 - (b64.length % 4)) % 4));
-    return { link: JSON.parse(new TextDecoder().decode(Uint8Array.from(bin, (ch) => ch.charCodeAt(0)))) };
-  } catch (e) {
-    return { note: `cannot read the shared link (${e.message}); showing the default map instead` };
+    text = new TextDecoder('utf-8', { fatal: true }).decode(Uint8Array.from(bin, (ch) => ch.charCodeAt(0)));
+  } catch {
+    return { note: unreadable('it was cut short or changed, so it does not decode') };
   }
+  let link;
+  try {
+    link = JSON.parse(text);
+  } catch {
+    return { note: unreadable('it was cut short or changed, so it does not hold a scenario') };
+  }
+  if (!link || typeof link !== 'object' || Array.isArray(link)) return { note: unreadable('it does not hold a scenario') };
+  if (typeof link.map !== 'string') return { note: unreadable('it carries no map') };
+  return { link };
 }
-
-/** Why a link could not be applied, in the same words. */
-export const unreadable = (e) => `cannot read the shared link (${e.message}); showing the default map instead`;
