@@ -35,7 +35,7 @@ export function startTraining() {
   if (state.choice.adversary === 'falsifying') file.env.falsify = true;
   const scenario = JSON.stringify(file);
   sim.free();
-  Object.assign(t, { run: t.run + 1, points: [], cap: file.env.episode_length, globalStep: 0, stepsPerSecond: 0, state: 'starting' });
+  Object.assign(t, { run: t.run + 1, points: [], cap: file.env.episode_length, globalStep: 0, stepsPerSecond: 0, averageStepsPerSecond: 0, state: 'starting' });
   const { goal, observation, steps } = t.settings;
   const totalSteps = Math.max(100, Math.min(1_000_000, Number(steps) || 30_000));
   trainWorker().postMessage({ command: 'train', scenario, seed: state.choice.seed, totalSteps, goal, observation });
@@ -52,11 +52,17 @@ function onTraining(data) {
     t.state = 'training';
     t.totalSteps = data.totalSteps;
   } else if (data.status === 'training') {
-    Object.assign(t, { globalStep: data.globalStep, totalSteps: data.totalSteps, stepsPerSecond: data.stepsPerSecond, head: data.head });
+    Object.assign(t, {
+      globalStep: data.globalStep, totalSteps: data.totalSteps, stepsPerSecond: data.stepsPerSecond, averageStepsPerSecond: data.averageStepsPerSecond,
+      head: data.head,
+    });
     for (const e of data.episodes) {
       t.points.push({ x: e.globalStep, ret: e.coopReturn, flow: e.flowTime ?? e.length, found: e.flowTime !== undefined });
     }
-  } else if (['paused', 'stopped', 'done'].includes(data.status)) t.state = data.status;
+  } else if (data.status === 'paused') t.state = data.status;
+  else if (data.status === 'stopped' || data.status === 'done') {
+    Object.assign(t, { state: data.status, averageStepsPerSecond: data.averageStepsPerSecond ?? t.averageStepsPerSecond });
+  }
   else if (data.status === 'resumed') t.state = 'training';
   else if (data.status === 'policy') {
     // The policy as trained so far: offered in the selects and for download.

@@ -11,6 +11,7 @@ import { renderPolicies } from './catalogue-view.js';
 import { drawCurves, resetCurves } from './curves.js';
 import { $, changed, forget, put, setChecked, setDisabled, setText, setValue } from './dom.js';
 import { colCount, mapText, roleList, rowCount, targets } from './editor.js';
+import { canRedo, canUndo } from './history.js';
 import { readPalette } from './palette.js';
 import { copyHolders } from './session.js';
 import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
@@ -71,6 +72,8 @@ function renderControls() {
   setValue('rows', fields.rows);
   setValue('cols', fields.cols);
   setValue('import-text', fields.importText);
+  setDisabled('undo', !canUndo());
+  setDisabled('redo', !canRedo());
   for (const [tool, id] of Object.entries(TOOLS)) setChecked(id, tool === choice.tool);
   setChecked('compare', choice.comparing);
   setText('play', session.playing ? 'Pause' : 'Play');
@@ -210,9 +213,12 @@ function renderTraining() {
   put($('train-progress'), 'max', Math.max(1, t.totalSteps));
   put($('train-progress'), 'value', t.globalStep);
   const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
+  // While it trains, the rate of the last few seconds; once it ended, the rate over the run.
+  const ended = t.state === 'done' || t.state === 'stopped';
+  const rate = ended ? `${t.averageStepsPerSecond.toFixed(0)} steps/s over the run` : `${t.stepsPerSecond.toFixed(0)} steps/s`;
   setText('train-status', t.state === 'error' ? `error: ${t.error}` : t.state === 'idle'
     ? 'quick preset on this map and seed; steps/s falls once the updates start (when the replay buffer holds a batch, after a few hundred steps), since every 100 steps then also train the networks'
-    : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${t.stepsPerSecond.toFixed(0)} steps/s, head ${t.head}, ${t.points.length} episodes${eta}`);
+    : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${rate}, head ${t.head}, ${t.points.length} episodes${eta}`);
   const nothingTrained = !learnedEntry(TRAINED);
   setDisabled('download-weights', nothingTrained);
   setDisabled('download-manifest', nothingTrained);

@@ -7,17 +7,41 @@
 //   capped at `cap` from master seed `seed`, and reports the table (`progress`, then `done`).
 // - `train` runs the learner (the `quick` preset) on `scenario` from `seed` for `totalSteps`
 //   environment steps, in chunks of about CHUNK_MS, posting `training` after each chunk with the
-//   episodes that ended and the steps per second; `pause`, `resume` and `stop` act between chunks.
-//   On pause, stop and the end it posts `policy` with the manifest and the weights so far.
+//   episodes that ended and the steps per second (over the last RATE_WINDOW_MS of training, and
+//   over the whole run; time paused does not count); `pause`, `resume` and `stop` act between
+//   chunks. On pause, stop and the end it posts `policy` with the manifest and the weights so far,
+//   and `stopped` or `done` carries the run's rate.
 
 import init, { Evaluation, PolicyFile, Trainer } from './pkg/adversar_wasm.js';
 
 /** How long one training chunk runs before the worker reports and reads its messages. */
 const CHUNK_MS = 150;
 
+/** How far back the reported rate looks: long enough that one short chunk (the last one) cannot swing it. */
+const RATE_WINDOW_MS = 3000;
+
 const ready = init();
-/** The training run: its handle and whether it is paused. */
-const training = { trainer: null, paused: false, looping: false };
+/**
+ * The training run: its handle, whether it is paused, the milliseconds it has trained (pauses
+ * left out) and `(ms, step)` samples at the end of each chunk over the last RATE_WINDOW_MS.
+ */
+const training = { trainer: null, paused: false, looping: false, activeMs: 0, samples: [] };
+
+/** Steps per second over the last RATE_WINDOW_MS of training, and over the run. */
+function rates() {
+  const { activeMs, samples } = training;
+  const [first, last] = [samples[0], samples[samples.length - 1]];
+  const window = last.ms > first.ms ? (last.step - first.step) / ((last.ms - first.ms) / 1000) : 0;
+  return { stepsPerSecond: window, averageStepsPerSecond: activeMs > 0 ? last.step / (activeMs / 1000) : 0 };
+}
+
+/** Counts a chunk of `ms` milliseconds that ended at `step`. */
+function countChunk(ms, step) {
+  training.activeMs += ms;
+  const { samples } = training;
+  samples.push({ ms: training.activeMs, step });
+  while (samples.length > 2 && training.activeMs - samples[1].ms >= RATE_WINDOW_MS) samples.shift();
+}
 
 self.onmessage = async ({ data }) => {
   await ready;
@@ -68,7 +92,7 @@ function evaluate(job) {
 function startTraining(job) {
   if (training.trainer) training.trainer.free();
   training.trainer = new Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0, job.goal, job.observation);
-  training.paused = false;
+  Object.assign(training, { paused: false, activeMs: 0, samples: [{ ms: 0, step: 0 }] });
   self.postMessage({ status: 'started', totalSteps: training.trainer.totalSteps });
   loop();
 }
@@ -81,17 +105,15 @@ async function loop() {
     while (training.trainer && !training.paused) {
       const trainer = training.trainer;
       const started = performance.now();
-      const before = trainer.globalStep;
       const episodes = [];
       let report = null;
       while (performance.now() - started < CHUNK_MS && !trainer.done) {
         report = trainer.stepFor(1);
         episodes.push(...report.episodes);
       }
-      const seconds = (performance.now() - started) / 1000;
       if (report) {
-        const stepsPerSecond = seconds > 0 ? Number(trainer.globalStep - before) / seconds : 0;
-        self.postMessage({ status: 'training', ...report, episodes, stepsPerSecond });
+        countChunk(performance.now() - started, Number(trainer.globalStep));
+        self.postMessage({ status: 'training', ...report, episodes, ...rates() });
       }
       if (trainer.done) {
         finish(true, 'done');
@@ -128,7 +150,7 @@ function finish(last, how = 'stopped') {
   if (last) {
     training.trainer.free();
     training.trainer = null;
-    self.postMessage({ status: how });
+    self.postMessage({ status: how, ...rates() });
   }
 }
 
