@@ -3,8 +3,9 @@
 // target is found, reopen the share link, evaluate in the worker, train in the worker while the
 // page keeps drawing, import a broken map; play pretrained policies, compare two policies, and
 // check that the page offers exactly the policies in pretrained/, that every control shows the
-// page's state after a person's changes, an action and a restored share link, and that the bundle
-// and the weights come gzip-encoded.
+// page's state after a person's changes, an action and a restored share link, that the bundle
+// and the weights come gzip-encoded; on a phone (touch) and a tablet as well as a desktop, with
+// undo and redo, and every field refusing what it cannot take with the reason.
 //
 // Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets
 // both. Screenshots are written to SCREENSHOT_DIR.
@@ -296,9 +297,32 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     assert.equal(await page.locator('#train-goal').inputValue(), 'search');
     assert.equal(await page.locator('#train-observation').inputValue(), 'memory');
     await page.fill('#train-steps', '3000');
+    // Every line the training status shows, to compare the rate at the end with the rate during the run.
+    await page.evaluate(() => {
+      window.trainStatuses = [];
+      const el = document.querySelector('#train-status');
+      new MutationObserver(() => window.trainStatuses.push(el.textContent)).observe(el, { childList: true, characterData: true, subtree: true });
+    });
     await page.click('#train-start');
     await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 300_000 });
     assert.equal(await page.locator('#coop-policy').inputValue(), 'trained');
+    const statuses = await page.evaluate(() => window.trainStatuses);
+    const rate = (line) => Number(line.match(/, (\d+) steps\/s/)[1]);
+    const during = statuses.filter((line) => /^training: /.test(line)).map(rate);
+    const end = await page.locator('#train-status').textContent();
+    assert.match(end, /^done: 3000 \/ 3000 steps \(100%\), \d+ steps\/s over the run, /);
+    const last = during[during.length - 1];
+    assert.ok(rate(end) <= 2 * last && rate(end) >= last / 2, `the run ended at ${rate(end)} steps/s; it ran at ${during.join(', ')}`);
+    // The curves' axes are in the page's text colour, and the return chart has several y ticks.
+    const axes = await page.evaluate(async () => {
+      const { chartAxes } = await import(new URL('curves.js', location.href).href);
+      const text = getComputedStyle(document.documentElement).getPropertyValue('--text').trim();
+      return { ...chartAxes(), text };
+    });
+    for (const chart of ['ret', 'flow']) {
+      assert.equal(axes[chart].color, axes.text, `${chart}: axis text in the page's text colour`);
+      assert.ok(axes[chart].ticks.length >= 3, `${chart}: y ticks ${axes[chart].ticks}`);
+    }
     await page.fill('#speed', '7');
     await page.dispatchEvent('#speed', 'input');
     await page.click('#play');
@@ -710,6 +734,283 @@ test('one render path: what a person sets goes into state and shows; an action a
     assert.equal(await again.locator('#comm-radius').inputValue(), '4');
     assert.ok(await again.locator('#compare').isChecked());
     await again.close();
+  });
+  await page.close();
+});
+
+/** The drawn map's rows as text, from the page's own state module (the same URL imports the same instance). */
+const gridOf = (page) => page.evaluate(async () => {
+  const { state } = await import(new URL('state.js', location.href).href);
+  return state.editor.grid.map((row) => row.join(''));
+});
+
+/** The status line, and whether it says an error. */
+async function statusOf(page) {
+  return { text: await page.locator('#status').textContent(), error: (await page.locator('#status').getAttribute('class')) === 'status error' };
+}
+
+/** A browser of its own for pages at another screen size, watched for errors like the others. */
+async function screenPage(viewport, extra = {}) {
+  const browser = await chromium.launch({ executablePath: process.env.CHROMIUM, headless: true, args: CHROMIUM_ARGS });
+  const ctx = await browser.newContext({ viewport, ...extra });
+  const page = await ctx.newPage();
+  page.on('console', (msg) => { if (msg.type() === 'error') consoleErrors.push(`${viewport.width}x${viewport.height}: ${msg.text()}`); });
+  page.on('pageerror', (err) => consoleErrors.push(`${viewport.width}x${viewport.height}: ${err.message}`));
+  await page.goto(baseUrl);
+  await page.waitForSelector('body[data-ready="true"]', { timeout: 30_000 });
+  return { page, close: () => browser.close() };
+}
+
+/** The centre of grid cell (row, col) of a board of `cols` columns, in the viewport, once the board is in view. */
+async function cellCentre(page, row, col, cols) {
+  await page.locator('#grid').scrollIntoViewIfNeeded();
+  const box = await page.locator('#grid').boundingBox();
+  const s = box.width / cols;
+  return { x: box.x + (col + 0.5) * s, y: box.y + (row + 0.5) * s };
+}
+
+test('a phone: the board fits the width, the tools and Play come before training, touch draws and moves', async () => {
+  const { page, close } = await screenPage({ width: 390, height: 844 }, { hasTouch: true, isMobile: true, deviceScaleFactor: 2 });
+  try {
+    assert.ok(await page.evaluate(() => document.documentElement.scrollWidth <= innerWidth), 'the page is no wider than the phone');
+    const grid = await page.locator('#grid').boundingBox();
+    assert.ok(grid.x >= 0 && grid.x + grid.width <= 390, `the board spans ${grid.x} to ${grid.x + grid.width}`);
+    const train = await page.locator('#train-panel').boundingBox();
+    for (const id of ['#tool-wall', '#tool-erase', '#tool-coop', '#tool-adv', '#tool-target', '#tool-move', '#play']) {
+      const box = await page.locator(id).boundingBox();
+      assert.ok(box.x >= 0 && box.x + box.width <= 390, `${id} is off the side of the screen`);
+      assert.ok(box.y + box.height < train.y, `${id} at ${box.y} comes after the Train panel at ${train.y}`);
+    }
+    await page.screenshot({ path: join(SHOTS, '30-phone.png'), fullPage: true });
+
+    // A tap with the wall tool draws a wall on an empty board.
+    await page.tap('#clear');
+    assert.equal((await gridOf(page))[5][5], ' ');
+    await page.tap('#tool-wall');
+    const wall = await cellCentre(page, 5, 5, 20);
+    await page.touchscreen.tap(wall.x, wall.y);
+    assert.equal((await gridOf(page))[5][5], '#', 'a tap draws a wall');
+    // A target placed by a tap moves where a finger drags it.
+    await page.tap('#tool-target');
+    const from = await cellCentre(page, 8, 4, 20);
+    await page.touchscreen.tap(from.x, from.y);
+    assert.equal((await gridOf(page))[8][4], 'A');
+    await page.tap('#tool-move');
+    const to = await cellCentre(page, 8, 12, 20);
+    const cdp = await page.context().newCDPSession(page);
+    const touch = (type, { x, y }) => cdp.send('Input.dispatchTouchEvent', { type, touchPoints: type === 'touchEnd' ? [] : [{ x, y }] });
+    await touch('touchStart', from);
+    for (let k = 1; k <= 8; k += 1) await touch('touchMove', { x: from.x + ((to.x - from.x) * k) / 8, y: from.y });
+    await touch('touchEnd', to);
+    const moved = await gridOf(page);
+    assert.deepEqual([moved[8][4], moved[8][12]], [' ', 'A'], 'the finger moved the target');
+    assert.ok(await page.evaluate(() => document.documentElement.scrollWidth <= innerWidth), 'still no wider than the phone');
+  } finally {
+    await close();
+  }
+});
+
+test('a tablet: compare puts the two boards side by side', async () => {
+  const { page, close } = await screenPage({ width: 1024, height: 768 });
+  try {
+    await page.check('#compare');
+    const [a, b] = [await page.locator('#grid').boundingBox(), await page.locator('#grid-b').boundingBox()];
+    assert.ok(Math.abs(a.y - b.y) < 2, `board A at y ${a.y}, board B at y ${b.y}: not side by side`);
+    assert.ok(b.x >= a.x + a.width && b.x + b.width <= 1024, `board A ${a.x}+${a.width}, board B ${b.x}+${b.width}`);
+    await page.screenshot({ path: join(SHOTS, '31-tablet-compare.png') });
+  } finally {
+    await close();
+  }
+});
+
+test('the page as an instrument: every field says what it refused and keeps what was there', async (t) => {
+  const page = await openPage(baseUrl);
+  const maxCap = await page.evaluate(async () => (await import(new URL('state.js', location.href).href)).state.rules.maxEpisodeLength);
+
+  await t.test('undo and redo: buttons and keys, a dragged stroke as one edit', async () => {
+    assert.equal(await page.locator('#undo').isDisabled(), true, 'nothing to undo on a fresh page');
+    await page.click('#clear');
+    const empty = await gridOf(page);
+    await page.check('#tool-wall');
+    await dragCells(page, [3, 3], [3, 9], 20);
+    const drawn = await gridOf(page);
+    assert.equal(drawn[3].slice(3, 10), '#######');
+    await page.click('#undo');
+    assert.deepEqual(await gridOf(page), empty, 'one undo takes the whole stroke back');
+    assert.match((await statusOf(page)).text, /^undone: 1 problem\(s\) in the map: the map has no agent start/);
+    await page.click('#redo');
+    assert.deepEqual(await gridOf(page), drawn);
+    assert.equal(await page.locator('#redo').isDisabled(), true);
+    await page.locator('#grid').focus().catch(() => {});
+    await page.click('body', { position: { x: 5, y: 5 } });
+    await page.keyboard.press('Control+z');
+    assert.deepEqual(await gridOf(page), empty, 'Ctrl+Z');
+    await page.keyboard.press('Control+Shift+Z');
+    assert.deepEqual(await gridOf(page), drawn, 'Ctrl+Shift+Z');
+    await page.keyboard.press('Control+z');
+    await page.keyboard.press('Control+y');
+    assert.deepEqual(await gridOf(page), drawn, 'Ctrl+Y');
+    // Undo reaches back past the Clear to the map the page opened with.
+    await page.click('#undo');
+    await page.click('#undo');
+    assert.match((await statusOf(page)).text, /^undone: map 20x20: 3 agent\(s\), 2 target\(s\)$/);
+    await page.click('#redo');
+    assert.deepEqual(await gridOf(page), empty);
+    assert.deepEqual(await disagreements(page), []);
+  });
+
+  await t.test('importing a file that is no map leaves the map as it was', async () => {
+    const before = await gridOf(page);
+    await page.setInputFiles('#import-file', { name: 'photo.png', mimeType: 'image/png', buffer: Buffer.from([0x89, 0x50, 0x4e, 0x47, 0, 0, 0x1a, 0xff, 0xfe]) });
+    await page.waitForFunction(() => /photo\.png/.test(document.querySelector('#status').textContent));
+    let status = await statusOf(page);
+    assert.match(status.text, /^cannot import photo\.png: this is not a map text file: it holds binary data .*; the map stays as it was$/);
+    assert.ok(status.error);
+    assert.deepEqual(await gridOf(page), before);
+    const huge = Array.from({ length: 200 }, (_, r) => (r === 0 || r === 199 ? '#'.repeat(200) : `#1${' '.repeat(196)}A#`)).join('\n');
+    await page.setInputFiles('#import-file', { name: 'huge.txt', mimeType: 'text/plain', buffer: Buffer.from(huge) });
+    await page.waitForFunction(() => /huge\.txt/.test(document.querySelector('#status').textContent));
+    status = await statusOf(page);
+    assert.match(status.text, /^cannot import huge\.txt: the map is 200x200, larger than the 64x64 the page can draw; the map stays as it was$/);
+    assert.deepEqual(await gridOf(page), before);
+    await page.fill('#import-text', '{ "map_inline": 3');
+    await page.click('#import-apply');
+    assert.match((await statusOf(page)).text, /^cannot import the pasted text: the scenario does not read: .*; the map stays as it was$/);
+    assert.deepEqual(await gridOf(page), before);
+  });
+
+  await t.test('resize says what it refuses and the map stays', async () => {
+    await page.click('#load-map');
+    await page.waitForFunction(() => /^map 20x20: 3 agent/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    const before = await gridOf(page);
+    for (const [rows, cols, said] of [['0', '0', 'Rows: "0"'], ['1000', '1000', 'Rows: "1000"'], ['2', '70', 'Rows: "2"'], ['20', '70', 'Cols: "70"']]) {
+      await page.fill('#rows', rows);
+      await page.fill('#cols', cols);
+      await page.click('#resize');
+      const status = await statusOf(page);
+      assert.ok(status.error, status.text);
+      assert.equal(status.text, `${said} is not a whole number from 3 to 64 (a map is 3x3 to 64x64); the map stays 20x20`);
+      assert.deepEqual(await gridOf(page), before);
+      assert.deepEqual([await page.locator('#rows').inputValue(), await page.locator('#cols').inputValue()], ['20', '20']);
+    }
+  });
+
+  await t.test('the Cap field shows the cap that plays, and refuses a cap out of range', async () => {
+    // At load the cap follows the map's size, and the field shows the one the first episode plays.
+    const shown = Number(await page.locator('#cap').inputValue());
+    assert.ok(shown >= 500, String(shown));
+    await page.selectOption('#coop-policy', 'nearest');
+    await page.click('#step');
+    const used = () => page.evaluate(async () => (await import(new URL('state.js', location.href).href)).state.session.boards[0].sim.episodeLength);
+    assert.equal(await used(), shown, 'the first episode plays the cap the field shows');
+    for (const bad of ['-5', '0', String(maxCap + 1), '2.5']) {
+      await page.fill('#cap', bad);
+      await page.press('#cap', 'Tab');
+      const status = await statusOf(page);
+      assert.equal(status.text, `Cap: "${bad}" is not a whole number of steps from 1 to ${maxCap}; the cap stays ${shown}`);
+      assert.ok(status.error);
+      assert.equal(await page.locator('#cap').inputValue(), String(shown));
+    }
+    await page.fill('#cap', '321');
+    await page.press('#cap', 'Tab');
+    await page.click('#step');
+    assert.equal(await used(), 321);
+    // Emptied, it follows the map again.
+    await page.fill('#cap', '');
+    await page.press('#cap', 'Tab');
+    assert.equal(await page.locator('#cap').inputValue(), String(shown));
+    assert.match((await statusOf(page)).text, new RegExp(`^Cap: ${shown} steps, from the map's size`));
+    assert.deepEqual(await disagreements(page), []);
+  });
+
+  await t.test('the seed refuses what it would wrap', async () => {
+    await page.fill('#seed', '9');
+    await page.press('#seed', 'Tab');
+    for (const bad of ['-1', '99999999999', '4294967296', '1.5']) {
+      await page.fill('#seed', bad);
+      await page.press('#seed', 'Tab');
+      const status = await statusOf(page);
+      assert.equal(status.text, `Seed: "${bad}" is not a whole number from 0 to 4294967295; the seed stays 9`);
+      assert.ok(status.error);
+      assert.equal(await page.locator('#seed').inputValue(), '9');
+    }
+    await page.fill('#seed', '4294967295');
+    await page.press('#seed', 'Tab');
+    assert.equal(await page.locator('#stat-seed').textContent(), '4294967295');
+  });
+
+  await t.test('the share link carries the cap, the speed and the overlays', async () => {
+    await page.fill('#cap', '432');
+    await page.press('#cap', 'Tab');
+    await page.fill('#speed', '5');
+    await page.dispatchEvent('#speed', 'input');
+    await page.uncheck('#trails');
+    await page.check('#heatmap');
+    await page.click('#share');
+    const again = await openPage(page.url());
+    assert.equal(await again.locator('#cap').inputValue(), '432');
+    assert.equal(await again.locator('#speed').inputValue(), '5');
+    assert.equal(await again.locator('#trails').isChecked(), false);
+    assert.equal(await again.locator('#heatmap').isChecked(), true);
+    assert.equal(await again.locator('#seed').inputValue(), '4294967295');
+    assert.deepEqual(await disagreements(again), []);
+    await again.close();
+  });
+
+  await t.test('a broken share link says why in plain words', async () => {
+    const base = page.url().replace(/#.*$/, '');
+    const link = (value) => `${base}#s=${Buffer.from(JSON.stringify(value)).toString('base64url')}`;
+    const square = (n) => `${Array.from({ length: n }, (_, r) => (r === 0 || r === n - 1 ? '#'.repeat(n) : `#1${' '.repeat(n - 4)}A#`)).join('\n')}\n`;
+    const cases = [
+      [`${base}#s=abcde`, /^cannot read the shared link: it was cut short or changed, so it does not decode; showing the default map instead$/],
+      [`${base}#s=${Buffer.from('{"v":1,"map":').toString('base64url')}`, /^cannot read the shared link: it was cut short or changed, so it does not hold a scenario; showing the default map instead$/],
+      [link({ v: 1, seed: 3 }), /^cannot read the shared link: it carries no map; showing the default map instead$/],
+      [link({ v: 1, map: square(200), roles: ['cooperative'] }), /^cannot read the shared link: the map is 200x200, larger than the 64x64 the page can draw; showing the default map instead$/],
+      [link({ v: 1, map: '#####\n#1 A#\n#####\n', roles: ['cooperative'], seed: -1, cap: 0, speed: 9 }),
+        /^the shared link holds Seed: "-1" is not a whole number from 0 to 4294967295 \(playing 7 instead\); Cap: "0" .*; Speed: "9" is not a whole number from 0 to 7 \(playing the default speed instead\)$/],
+    ];
+    for (const [url, said] of cases) {
+      const opened = await openPage(url);
+      const text = await opened.locator('#status').textContent();
+      assert.match(text, said, url);
+      assert.doesNotMatch(text, /Cannot read properties|atob|undefined|JSON/, text);
+      await opened.close();
+    }
+  });
+
+  await t.test('the help dialog opens at its top, with its keys styled', async () => {
+    await page.setViewportSize({ width: 900, height: 420 });
+    await page.click('#help-open');
+    const dialog = page.locator('#help');
+    await dialog.waitFor();
+    assert.ok(await dialog.evaluate((d) => d.scrollHeight > d.clientHeight), 'the dialog is taller than the screen here');
+    assert.equal(await dialog.evaluate((d) => d.scrollTop), 0);
+    assert.ok(await page.locator('#help h2').isVisible());
+    const kbd = await page.locator('#help kbd').first().evaluate((k) => {
+      const s = getComputedStyle(k);
+      return { border: s.borderTopStyle, width: s.borderTopWidth, font: s.fontFamily };
+    });
+    assert.equal(kbd.border, 'solid');
+    assert.notEqual(kbd.width, '0px');
+    assert.match(kbd.font, /mono/);
+    await page.keyboard.press('Escape');
+    assert.equal(await dialog.isVisible(), false);
+    await page.setViewportSize({ width: 1400, height: 900 });
+  });
+
+  await t.test('choosing a policy, or trained teams that cannot play the map, never moves Play', async () => {
+    await page.click('#load-map');
+    await page.waitForFunction(() => /^map 20x20: 3 agent/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    const where = async () => page.locator('#play').boundingBox();
+    await page.selectOption('#coop-policy', 'nearest');
+    const first = await where();
+    assert.ok(await page.locator('#unfit-offers li').count() > 0, 'map A has teams that cannot play it');
+    for (const value of ['pretrained:general', 'pretrained:case_iv', 'frontier']) {
+      await page.selectOption('#coop-policy', value);
+      assert.deepEqual(await where(), first, value);
+    }
+    await page.selectOption('#adv-policy', 'pretrained:case_iv');
+    assert.deepEqual(await where(), first, 'a learned adversary');
   });
   await page.close();
 });
