@@ -1077,3 +1077,21 @@ test("the page's evaluation is the CLI's: the same map, roles, policies, seed an
   });
   await page.close();
 });
+
+test('a policy whose weights do not hold what its manifest describes is refused when it is loaded, not at Play', async () => {
+  const manifest = { name: 'manifest.json', mimeType: 'application/json', buffer: readFileSync(join(ROOT, 'pretrained', 'general', 'manifest.json')) };
+  const cases = [
+    ['corrupt bytes', Buffer.from('not a safetensors file at all'), /^cannot load the policy: .*not a readable safetensors file/],
+    ["case I's weights under the map-general manifest", readFileSync(join(ROOT, 'pretrained', 'case_i', 'policy.safetensors')), /^cannot load the policy: weights: policy `uploaded`: (?!not a readable)/],
+  ];
+  for (const [what, bytes, message] of cases) {
+    const page = await openPage(baseUrl);
+    const before = await page.locator('#coop-policy').inputValue();
+    await page.setInputFiles('#import-policy', [manifest, { name: 'policy.safetensors', mimeType: 'application/octet-stream', buffer: bytes }]);
+    await page.waitForFunction(() => /cannot load the policy/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    assert.match(await page.locator('#status').textContent(), message, what);
+    assert.equal(await page.locator('#coop-policy').inputValue(), before, `${what}: the team policy stays`);
+    assert.equal(await page.locator('#coop-policy option[value^="uploaded:"]').count(), 0, `${what}: nothing was added`);
+    await page.close();
+  }
+});
