@@ -123,6 +123,14 @@ pub struct Frame {
     /// Each agent's copy of the team's knowledge when the scenario keeps copies (a finite radius
     /// or falsifying adversaries), `null` for an adversary; `null` as a whole otherwise.
     pub copies: Option<Vec<Option<AgentCopy>>>,
+    /// Steps of the recorded episode (the timeline's length; more than `step` after a seek back).
+    pub recorded: usize,
+    /// The agent a person plays, if any.
+    pub human: Option<usize>,
+    /// The step waits for the person's move.
+    pub waiting: bool,
+    /// An imported episode, played as recorded.
+    pub imported: bool,
 }
 
 /// One cooperative agent's copy of the team's knowledge, and which of its entries are false.
@@ -378,4 +386,28 @@ impl EvaluationResult {
             rows,
         }
     }
+}
+
+/// What one agent sees and would do now (`Sim.inspect`).
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Inspection {
+    /// The agent (0-based).
+    pub agent: usize,
+    /// The policy that plays it.
+    pub policy: String,
+    /// The probabilities it acts with (up, down, left, right, and stay where the scenario has it)
+    /// for a learned policy; `null` for a planner, which draws from none.
+    pub probs: Option<Vec<f32>>,
+    /// The head selector's probabilities of a learned team (empty otherwise).
+    pub head_probs: Vec<f64>,
+    /// The action it took at the last step.
+    pub last_action: Option<u8>,
+    /// The recorded action of the next step, where the episode plays a recording.
+    pub next_action: Option<u8>,
+    /// The cells its observation window covers, `[top, left, bottom, right]` within the grid;
+    /// `null` for the paper's observation, which has no window.
+    pub window: Option<[i32; 4]>,
+    /// The observation the scenario gives it.
+    pub observation: String,
 }

@@ -12,6 +12,7 @@ mod error;
 mod evaluate;
 mod policy;
 mod sim;
+mod timeline;
 mod trainer;
 
 pub use evaluate::Evaluation;

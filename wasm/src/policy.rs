@@ -83,6 +83,11 @@ impl PolicyFile {
         Ok(Self { name: name.to_owned(), manifest, weights })
     }
 
+    /// The head selector's probabilities of the cooperative team (its manifest's).
+    pub(crate) fn head_probs(&self) -> Vec<f64> {
+        self.manifest.head_probs.clone()
+    }
+
     /// The observation the policy reads.
     pub(crate) fn observation(&self) -> adversar::ObsMode {
         self.manifest.observation

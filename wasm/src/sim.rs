@@ -9,12 +9,14 @@ use std::collections::VecDeque;
 use adversar::baseline::{self, Policy};
 use adversar::env::{Action, Env, TraceHash};
 use adversar::rng::{self, Rng};
+use adversar::trajectory::{Recorder, Trajectory};
 use adversar::{Map, ObsMode, Pos, Role, Scenario, ScenarioFile};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::{self, Frame};
 use crate::error::{Failure, into_js_error, to_js};
 use crate::policy::PolicyFile;
+use crate::timeline::{Next, Timeline};
 
 /// How many recent cells of each agent a frame carries.
 const TRAIL: usize = 32;
@@ -48,6 +50,46 @@ impl Sim {
     #[wasm_bindgen(js_name = fromScenario)]
     pub fn from_scenario(text: &str) -> Result<Sim, JsValue> {
         SimState::from_scenario(text).map(|state| Sim { state }).map_err(into_js_error)
+    }
+
+    /// A simulation that plays a trajectory file (`adversar-trajectory/1`: `adversar eval --record N
+    /// --trajectory`, or one this page exported) again, checked first to replay as recorded; it
+    /// plays the recorded actions and stops where the recording ends.
+    #[wasm_bindgen(js_name = fromTrajectory)]
+    pub fn from_trajectory(text: &str) -> Result<Sim, JsValue> {
+        SimState::from_trajectory(text).map(|state| Sim { state }).map_err(into_js_error)
+    }
+
+    /// The episode so far as a trajectory file (JSON), in the format `adversar eval --record`
+    /// writes and `adversar replay` checks.
+    #[wasm_bindgen(js_name = trajectoryJson)]
+    pub fn trajectory_json(&self) -> String {
+        self.state.timeline.trajectory().to_json()
+    }
+
+    /// Goes to step `step` of the recorded episode (back or forward), playing it again from the
+    /// start; stepping on from there plays the recorded steps until they run out.
+    pub fn seek(&mut self, step: u32) -> Result<(), JsValue> {
+        self.state.seek(step).map_err(into_js_error)
+    }
+
+    /// Lets a person play agent `agent` (0-based; `undefined`: its policy plays it again): each
+    /// step then waits for `humanMove`. The recorded steps after this one are dropped.
+    #[wasm_bindgen(js_name = setHuman)]
+    pub fn set_human(&mut self, agent: Option<u32>) -> Result<(), JsValue> {
+        self.state.set_human(agent).map_err(into_js_error)
+    }
+
+    /// The person's move for the agent they play (0 up, 1 down, 2 left, 3 right, 4 stay where the
+    /// scenario has it), taken by the next step.
+    #[wasm_bindgen(js_name = humanMove)]
+    pub fn human_move(&mut self, action: u32) -> Result<(), JsValue> {
+        self.state.human_move(action).map_err(into_js_error)
+    }
+
+    /// What agent `agent` sees and would do now (see `Inspection` in the boundary types).
+    pub fn inspect(&self, agent: u32) -> Result<JsValue, JsValue> {
+        self.state.inspect(agent).map_err(into_js_error).and_then(|i| to_js(&i))
     }
 
     /// Chooses the policies by name and restarts the episode with the same seed.
@@ -171,6 +213,12 @@ pub(crate) struct SimState {
     trace: TraceHash,
     oracle: Option<u32>,
     seed: u32,
+    /// The environment's seed: the page's seed, or an imported episode's.
+    env_seed: u64,
+    /// The recorded episode, the steps ahead, the agent a person plays.
+    timeline: Timeline,
+    /// The cooperative trained policy's head probabilities (its manifest's), empty for a baseline.
+    head_probs: Vec<f64>,
 }
 
 impl SimState {
@@ -185,11 +233,26 @@ impl SimState {
         Ok(state)
     }
 
+    /// A Sim that plays an exported or recorded episode again (`adversar-trajectory/1`), checked
+    /// to replay as recorded before anything is shown.
+    fn from_trajectory(text: &str) -> Result<Self, Failure> {
+        let t = Trajectory::parse(text)?;
+        t.replay()?;
+        let mut state = Self::build(t.scenario()?);
+        state.timeline.imported = Some((t.cooperative.clone(), t.adversary.clone()));
+        state.env_seed = t.env_seed;
+        state.timeline.load(t.actions);
+        state.restart(true);
+        Ok(state)
+    }
+
     fn build(scenario: Scenario) -> Self {
         let seed = 0;
         let n = scenario.n_agents();
+        let env = Env::new(&scenario, u64::from(seed));
+        let recorder = Recorder::start(&scenario, &env, u64::from(seed), "nearest", "shadow");
         let mut state = Self {
-            env: Env::new(&scenario, u64::from(seed)),
+            env,
             coop: policy("nearest"),
             adversary: policy("shadow"),
             head: "nearest".to_owned(),
@@ -202,6 +265,9 @@ impl SimState {
             trace: TraceHash::new(),
             oracle: None,
             seed,
+            env_seed: u64::from(seed),
+            timeline: Timeline::new(recorder),
+            head_probs: Vec::new(),
             scenario,
         };
         state.reset(seed);
@@ -215,6 +281,8 @@ impl SimState {
         let adv_name = if falsify { "shadow" } else { adversary };
         let adv = baseline::by_name(adv_name).ok_or_else(|| unknown_policy(adversary))?;
         (self.coop, self.adversary) = (coop, adv);
+        self.timeline.imported = None;
+        self.head_probs.clear();
         self.scenario.env.falsify = falsify;
         self.learned_obs = [None, None];
         self.head = cooperative.to_owned();
@@ -251,11 +319,13 @@ impl SimState {
         let scenario = file.fit(&self.scenario, role)?;
         let (player, head) = file.player(role, &scenario)?;
         self.scenario = scenario;
+        self.timeline.imported = None;
         self.learned_obs[mine] = Some(wanted);
         match role {
             Role::Cooperative => {
                 self.coop = Box::new(player);
                 self.head = head;
+                self.head_probs = file.head_probs();
             }
             Role::Adversary => self.adversary = Box::new(player),
         }
@@ -265,8 +335,16 @@ impl SimState {
 
     fn reset(&mut self, seed: u32) {
         self.seed = seed;
-        self.env = Env::new(&self.scenario, u64::from(seed));
-        self.rngs = seeded_rngs(seed);
+        if self.timeline.imported.is_none() {
+            self.env_seed = u64::from(seed);
+        }
+        self.restart(false);
+    }
+
+    /// A new episode from the environment's seed; the recorded actions stay when `keep` (a seek).
+    fn restart(&mut self, keep: bool) {
+        self.env = Env::new(&self.scenario, self.env_seed);
+        self.rngs = seeded_rngs(self.seed);
         self.coop.reset(&self.env);
         self.adversary.reset(&self.env);
         self.trace = TraceHash::new();
@@ -275,15 +353,36 @@ impl SimState {
             trail.clear();
             trail.push_back(p);
         }
+        let (coop, adversary) = self.names();
+        let recorder = Recorder::start(&self.scenario, &self.env, self.env_seed, &coop, &adversary);
+        self.timeline.restart(recorder, keep);
+    }
+
+    /// Who plays each side, as the frame and the recording name them.
+    fn names(&self) -> (String, String) {
+        match &self.timeline.imported {
+            Some(names) => names.clone(),
+            None => (self.coop.name().to_owned(), self.adversary.name().to_owned()),
+        }
     }
 
     fn step(&mut self) -> Result<bool, Failure> {
         if self.env.is_over() {
             return Ok(false);
         }
-        self.coop.act(&self.env, &self.coop_ids, &mut self.rngs.0, &mut self.actions);
-        self.adversary.act(&self.env, &self.adv_ids, &mut self.rngs.1, &mut self.actions);
+        let t = self.env.info().t as usize;
+        if matches!(self.timeline.next(t), Next::Waiting | Next::End) {
+            return Ok(false);
+        }
+        if self.timeline.imported.is_none() {
+            // The policies act even where recorded actions are played again, so their memories and
+            // streams stand where they stood when the step was first played.
+            self.coop.act(&self.env, &self.coop_ids, &mut self.rngs.0, &mut self.actions);
+            self.adversary.act(&self.env, &self.adv_ids, &mut self.rngs.1, &mut self.actions);
+        }
+        self.timeline.fill(t, &mut self.actions);
         self.env.step(&self.actions)?;
+        self.timeline.record(&self.actions, &self.env);
         self.trace.record(self.env.positions());
         for (trail, &p) in self.trails.iter_mut().zip(self.env.positions()) {
             if trail.len() == TRAIL {
@@ -292,6 +391,92 @@ impl SimState {
             trail.push_back(p);
         }
         Ok(true)
+    }
+
+    /// The episode at step `step` of its recording: played again from the start.
+    fn seek(&mut self, step: u32) -> Result<(), Failure> {
+        let length = self.timeline.length();
+        let step = usize::try_from(step).unwrap_or(usize::MAX);
+        if step > length {
+            return Err(Failure::Input(format!("step {step}: the episode has {length} recorded steps")));
+        }
+        let actions = self.timeline.all_actions();
+        self.restart(true);
+        self.timeline.load(actions);
+        while (self.env.info().t as usize) < step && self.step()? {}
+        Ok(())
+    }
+
+    /// Agent `agent` is played by a person from now on (`None`: by its policy again); the steps
+    /// recorded after this one are dropped, so the episode goes on as played now.
+    fn set_human(&mut self, agent: Option<u32>) -> Result<(), Failure> {
+        let n = self.env.roles().len();
+        let agent = match agent {
+            Some(a) if (a as usize) < n => Some(a as usize),
+            Some(a) => return Err(Failure::Input(format!("agent {a}: the map has agents 0 to {}", n - 1))),
+            None => None,
+        };
+        if self.timeline.imported.is_some() && agent.is_some() {
+            return Err(Failure::Input(
+                "an imported episode plays as recorded; play it live to take an agent over".into(),
+            ));
+        }
+        self.timeline.human = agent;
+        self.timeline.branch(self.env.info().t as usize);
+        Ok(())
+    }
+
+    /// The person's move for the agent they play, taken at the next step.
+    fn human_move(&mut self, action: u32) -> Result<(), Failure> {
+        let n_actions = self.scenario.env.n_actions();
+        if self.timeline.human.is_none() {
+            return Err(Failure::Input("no agent is played by hand (setHuman first)".into()));
+        }
+        match Action::try_from(action).ok().filter(|&a| usize::from(a) < n_actions) {
+            Some(a) => {
+                self.timeline.branch(self.env.info().t as usize);
+                self.timeline.set_move(a);
+                Ok(())
+            }
+            None => Err(Failure::Input(format!(
+                "action {action}: give 0 to {} (up, down, left, right{})",
+                n_actions - 1,
+                if n_actions == 5 { ", stay" } else { "" }
+            ))),
+        }
+    }
+
+    /// What agent `agent` sees and would do now (`Inspection`).
+    fn inspect(&self, agent: u32) -> Result<dto::Inspection, Failure> {
+        let n = self.env.roles().len();
+        let i = agent as usize;
+        if i >= n {
+            return Err(Failure::Input(format!("agent {agent}: the map has agents 0 to {}", n - 1)));
+        }
+        let cooperative = self.env.roles()[i] == Role::Cooperative;
+        let policy = if cooperative { &self.coop } else { &self.adversary };
+        let probs = if self.timeline.imported.is_some() { None } else { policy.action_probs(&self.env, i) };
+        let t = self.env.info().t as usize;
+        let last = t.checked_sub(1).and_then(|k| self.timeline.trajectory().actions.get(k)).map(|a| a[i]);
+        let next = self.timeline.all_actions().get(t).map(|a| a[i]);
+        let p = self.env.positions()[i];
+        let mode = self.scenario.env.observation;
+        let window = (mode != ObsMode::Reference).then(|| {
+            let r = adversar::env::LOCAL_RADIUS;
+            let (rows, cols) = (self.env.map().rows() as i32, self.env.map().cols() as i32);
+            let (row, col) = (i32::from(p.row), i32::from(p.col));
+            [(row - r).max(0), (col - r).max(0), (row + r).min(rows - 1), (col + r).min(cols - 1)]
+        });
+        Ok(dto::Inspection {
+            agent: i,
+            policy: policy.name().to_owned(),
+            probs,
+            head_probs: if cooperative { self.head_probs.clone() } else { Vec::new() },
+            last_action: last,
+            next_action: next,
+            window,
+            observation: mode.name().to_owned(),
+        })
     }
 
     fn frame(&self) -> Frame {
@@ -312,14 +497,18 @@ impl SimState {
             spoofed: env.board().iter().zip(env.found_at()).map(|(&b, f)| b && f.is_none()).collect(),
             visits: env.team_visits().to_vec(),
             trails: self.trails.iter().map(|t| t.iter().map(cell).collect()).collect(),
-            cooperative: self.coop.name().to_owned(),
-            adversary: self.adversary.name().to_owned(),
+            cooperative: self.names().0,
+            adversary: self.names().1,
             head: self.head.clone(),
             seed: self.seed,
             comm_radius: self.scenario.env.comm_radius,
             falsify: self.scenario.env.falsify,
             links: env.links().into_iter().map(|(a, b)| [a, b]).collect(),
             copies: env.copies().map(|_| (0..env.roles().len()).map(|i| self.copy_of(i)).collect()),
+            recorded: self.timeline.length(),
+            human: self.timeline.human,
+            waiting: !env.is_over() && self.timeline.next(env.info().t as usize) == Next::Waiting,
+            imported: self.timeline.imported.is_some(),
         }
     }
 

@@ -494,3 +494,63 @@ fn an_evaluation_is_the_cores_comparison_and_refuses_what_cannot_play() {
     let (text, _) = message(Evaluation::new(MAP_A, names).unwrap().run(2, 10, 0).unwrap_err());
     assert!(text.contains("at least one team"), "{text}");
 }
+
+#[wasm_bindgen_test]
+fn an_episode_is_recorded_scrubbed_back_replayed_from_its_file_and_played_by_hand() {
+    #[derive(Deserialize)]
+    #[serde(rename_all = "camelCase")]
+    struct Inspection {
+        probs: Option<Vec<f32>>,
+        head_probs: Vec<f64>,
+        window: Option<[i32; 4]>,
+        last_action: Option<u8>,
+    }
+    let names = roles(&["cooperative", "cooperative", "adversary"]);
+    let mut sim = Sim::new(MAP_A, names.clone()).unwrap();
+    sim.use_policy("cooperative", &file("case_iv", CASE_IV)).unwrap();
+    let (end, hash) = play(&mut sim, 9);
+    let steps = end.step;
+    assert!(end.over && frame(&sim).recorded == steps as usize);
+    // Back to step 10 and on to the end again: the same episode, step for step.
+    sim.seek(10).unwrap();
+    assert_eq!((frame(&sim).step, frame(&sim).recorded), (10, steps as usize));
+    sim.run(100_000).unwrap();
+    assert_eq!((frame(&sim).step, sim.trace_hash()), (steps, hash.clone()), "a seek back replays the episode");
+    let (text, _) = message(sim.seek(steps + 1).unwrap_err());
+    assert!(text.contains(&format!("{steps} recorded steps")), "{text}");
+
+    // The exported file plays again in a Sim of its own, to the same flow time, and stops at its end.
+    let json = sim.trajectory_json();
+    let mut again = Sim::from_trajectory(&json).unwrap();
+    assert!(frame(&again).imported);
+    again.run(100_000).unwrap();
+    assert_eq!((frame(&again).step, frame(&again).flow_time, again.trace_hash()), (steps, end.flow_time, hash));
+    let mut tampered: serde_json::Value = serde_json::from_str(&json).unwrap();
+    tampered["positions"][3][0] = serde_json::json!([0, 0]);
+    let Err(error) = Sim::from_trajectory(&tampered.to_string()) else { panic!("a tampered file was accepted") };
+    assert!(message(error).0.contains("positions[3][0]"));
+
+    // What agent 1 would do: the trained team's probabilities and its head selector's; its window.
+    sim.seek(5).unwrap();
+    let seen: Inspection = serde_wasm_bindgen::from_value(sim.inspect(0).unwrap()).unwrap();
+    let probs = seen.probs.unwrap();
+    assert!(probs.len() == 4 && (probs.iter().sum::<f32>() - 1.0).abs() < 1e-4, "{probs:?}");
+    assert_eq!(seen.head_probs.len(), 3);
+    assert!(seen.window.is_none(), "the paper's observation has no window");
+    assert!(seen.last_action.is_some());
+    let planner: Inspection = serde_wasm_bindgen::from_value(sim.inspect(2).unwrap()).unwrap();
+    assert!(planner.probs.is_none(), "the shadowing adversary draws from no distribution");
+
+    // A person plays the adversary: the step waits for the move, then takes it.
+    let mut live = Sim::new(MAP_A, names).unwrap();
+    live.set_policies("frontier", "shadow").unwrap();
+    live.set_human(Some(2)).unwrap();
+    assert!(frame(&live).waiting && !live.step().unwrap(), "no move yet: no step");
+    live.human_move(0).unwrap();
+    assert!(live.step().unwrap());
+    assert!(frame(&live).step == 1 && frame(&live).waiting, "one step, then the next move is awaited");
+    assert!(message(live.human_move(9).unwrap_err()).0.contains("action 9"));
+    assert!(message(live.set_human(Some(7)).unwrap_err()).0.contains("agent 7"));
+    let recorded: serde_json::Value = serde_json::from_str(&live.trajectory_json()).unwrap();
+    assert_eq!(recorded["actions"][0][2], 0, "the person's move is recorded");
+}
