@@ -9,14 +9,19 @@ use std::collections::VecDeque;
 use adversar::baseline::{self, Policy};
 use adversar::env::{Action, Env, TraceHash};
 use adversar::rng::{self, Rng};
-use adversar::trajectory::{Recorder, Trajectory};
-use adversar::{Map, ObsMode, Pos, Role, Scenario, ScenarioFile};
+use adversar::trajectory::Recorder;
+use adversar::{ObsMode, Pos, Role, Scenario};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::{self, Frame};
 use crate::error::{Failure, into_js_error, to_js};
 use crate::policy::PolicyFile;
 use crate::timeline::{Next, Timeline};
+
+mod replay;
+mod scene;
+
+pub(crate) use scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
 
 /// How many recent cells of each agent a frame carries.
 const TRAIL: usize = 32;
@@ -233,19 +238,6 @@ impl SimState {
         Ok(state)
     }
 
-    /// A Sim that plays an exported or recorded episode again (`adversar-trajectory/1`), checked
-    /// to replay as recorded before anything is shown.
-    fn from_trajectory(text: &str) -> Result<Self, Failure> {
-        let t = Trajectory::parse(text)?;
-        t.replay()?;
-        let mut state = Self::build(t.scenario()?);
-        state.timeline.imported = Some((t.cooperative.clone(), t.adversary.clone()));
-        state.env_seed = t.env_seed;
-        state.timeline.load(t.actions);
-        state.restart(true);
-        Ok(state)
-    }
-
     fn build(scenario: Scenario) -> Self {
         let seed = 0;
         let n = scenario.n_agents();
@@ -393,92 +385,6 @@ impl SimState {
         Ok(true)
     }
 
-    /// The episode at step `step` of its recording: played again from the start.
-    fn seek(&mut self, step: u32) -> Result<(), Failure> {
-        let length = self.timeline.length();
-        let step = usize::try_from(step).unwrap_or(usize::MAX);
-        if step > length {
-            return Err(Failure::Input(format!("step {step}: the episode has {length} recorded steps")));
-        }
-        let actions = self.timeline.all_actions();
-        self.restart(true);
-        self.timeline.load(actions);
-        while (self.env.info().t as usize) < step && self.step()? {}
-        Ok(())
-    }
-
-    /// Agent `agent` is played by a person from now on (`None`: by its policy again); the steps
-    /// recorded after this one are dropped, so the episode goes on as played now.
-    fn set_human(&mut self, agent: Option<u32>) -> Result<(), Failure> {
-        let n = self.env.roles().len();
-        let agent = match agent {
-            Some(a) if (a as usize) < n => Some(a as usize),
-            Some(a) => return Err(Failure::Input(format!("agent {a}: the map has agents 0 to {}", n - 1))),
-            None => None,
-        };
-        if self.timeline.imported.is_some() && agent.is_some() {
-            return Err(Failure::Input(
-                "an imported episode plays as recorded; play it live to take an agent over".into(),
-            ));
-        }
-        self.timeline.human = agent;
-        self.timeline.branch(self.env.info().t as usize);
-        Ok(())
-    }
-
-    /// The person's move for the agent they play, taken at the next step.
-    fn human_move(&mut self, action: u32) -> Result<(), Failure> {
-        let n_actions = self.scenario.env.n_actions();
-        if self.timeline.human.is_none() {
-            return Err(Failure::Input("no agent is played by hand (setHuman first)".into()));
-        }
-        match Action::try_from(action).ok().filter(|&a| usize::from(a) < n_actions) {
-            Some(a) => {
-                self.timeline.branch(self.env.info().t as usize);
-                self.timeline.set_move(a);
-                Ok(())
-            }
-            None => Err(Failure::Input(format!(
-                "action {action}: give 0 to {} (up, down, left, right{})",
-                n_actions - 1,
-                if n_actions == 5 { ", stay" } else { "" }
-            ))),
-        }
-    }
-
-    /// What agent `agent` sees and would do now (`Inspection`).
-    fn inspect(&self, agent: u32) -> Result<dto::Inspection, Failure> {
-        let n = self.env.roles().len();
-        let i = agent as usize;
-        if i >= n {
-            return Err(Failure::Input(format!("agent {agent}: the map has agents 0 to {}", n - 1)));
-        }
-        let cooperative = self.env.roles()[i] == Role::Cooperative;
-        let policy = if cooperative { &self.coop } else { &self.adversary };
-        let probs = if self.timeline.imported.is_some() { None } else { policy.action_probs(&self.env, i) };
-        let t = self.env.info().t as usize;
-        let last = t.checked_sub(1).and_then(|k| self.timeline.trajectory().actions.get(k)).map(|a| a[i]);
-        let next = self.timeline.all_actions().get(t).map(|a| a[i]);
-        let p = self.env.positions()[i];
-        let mode = self.scenario.env.observation;
-        let window = (mode != ObsMode::Reference).then(|| {
-            let r = adversar::env::LOCAL_RADIUS;
-            let (rows, cols) = (self.env.map().rows() as i32, self.env.map().cols() as i32);
-            let (row, col) = (i32::from(p.row), i32::from(p.col));
-            [(row - r).max(0), (col - r).max(0), (row + r).min(rows - 1), (col + r).min(cols - 1)]
-        });
-        Ok(dto::Inspection {
-            agent: i,
-            policy: policy.name().to_owned(),
-            probs,
-            head_probs: if cooperative { self.head_probs.clone() } else { Vec::new() },
-            last_action: last,
-            next_action: next,
-            window,
-            observation: mode.name().to_owned(),
-        })
-    }
-
     fn frame(&self) -> Frame {
         let env = &self.env;
         let cell = |p: &Pos| [p.row, p.col];
@@ -541,41 +447,6 @@ impl SimState {
 }
 
 /// The page's scenario of a drawn map: `roles[i]` for start digit `i + 1`, the paper's settings.
-/// A communication radius from the page: a whole number of cells up to [`MAX_COMM_RADIUS`], or
-/// none for unlimited.
-pub(crate) fn comm_radius(radius: Option<f64>) -> Result<Option<u16>, Failure> {
-    match radius {
-        None => Ok(None),
-        Some(r) if r.fract() == 0.0 && (0.0..=f64::from(MAX_COMM_RADIUS)).contains(&r) => Ok(Some(r as u16)),
-        Some(r) => Err(Failure::Input(format!(
-            "communication radius: {r} cells; give a whole number of cells from 0 to {MAX_COMM_RADIUS}, or none for \
-             unlimited"
-        ))),
-    }
-}
-
-pub(crate) fn page_scenario(text: &str, roles: &[String]) -> Result<Scenario, Failure> {
-    let map = Map::parse(text).map_err(adversar::Error::Map)?;
-    let roles = roles
-        .iter()
-        .enumerate()
-        .map(|(i, r)| dto::role_from_name(r).ok_or_else(|| Failure::Input(format!("roles[{i}]: unknown role {r:?}"))))
-        .collect::<Result<Vec<Role>, _>>()?;
-    let env = adversar::EnvConfig::paper(adversar::RewardStructure::Baseline);
-    Ok(Scenario::new("page", map, roles, env, 0)?)
-}
-
-/// A scenario file (JSON or TOML) with its map inline, and its seed.
-pub(crate) fn parse_scenario(text: &str) -> Result<(Scenario, u32), Failure> {
-    let file = ScenarioFile::parse(text)?;
-    let Some(inline) = file.map_inline.as_deref() else {
-        return Err(Failure::Input("the scenario needs its map inline (`map_inline`) in the browser".into()));
-    };
-    let map = Map::parse(inline).map_err(adversar::Error::Map)?;
-    let seed = u32::try_from(file.seed).map_err(|_| Failure::Input("seed: the page takes seeds below 2^32".into()))?;
-    Ok((file.build("scenario", map)?, seed))
-}
-
 fn policy(name: &str) -> Box<dyn Policy> {
     // Only called with names from `baseline::NAMES`.
     baseline::by_name(name).expect("a baseline of that name exists")
@@ -583,8 +454,4 @@ fn policy(name: &str) -> Box<dyn Policy> {
 
 fn seeded_rngs(seed: u32) -> (Rng, Rng) {
     (rng::stream(u64::from(seed), COOP_STREAM), rng::stream(u64::from(seed), ADV_STREAM))
-}
-
-pub(crate) fn unknown_policy(name: &str) -> Failure {
-    Failure::Input(format!("unknown policy {name:?} (known: {})", baseline::NAMES.join(", ")))
 }
