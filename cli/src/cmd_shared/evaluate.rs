@@ -160,6 +160,9 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     let rows = Mutex::new(vec![None; jobs.len()]);
     let failure = Mutex::new(None);
     let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    // Without a terminal the bar is hidden: a line every twentieth of the grid says how far it is.
+    let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let (done, every, started) = (AtomicUsize::new(0), jobs.len().div_ceil(20).max(1), std::time::Instant::now());
     std::thread::scope(|scope| {
         for _ in 0..crate::threads::requested() {
             scope.spawn(|| {
@@ -199,6 +202,14 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
                         }
                     }
                     bar.inc(1);
+                    let finished = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    if lines && (finished.is_multiple_of(every) || finished == jobs.len()) {
+                        eprintln!(
+                            "{finished}/{} evaluations done ({:.0} s)",
+                            jobs.len(),
+                            started.elapsed().as_secs_f64()
+                        );
+                    }
                 }
             });
         }
