@@ -1,9 +1,9 @@
 // The board renderer: draws a grid, and a frame or the editor's agents and targets, from what it is given.
 //
 // It reads nothing from the page: `view` = `{ editor, rules, frame, problems, cell, trails, heatmap,
-// knowledge }` says what to draw (the frame of a playing Sim, or null for the map being edited; the
-// problems to highlight, or none; whose copy of the team's knowledge to show, an agent's index or
-// null for the truth) and `palette` the colours.
+// knowledge, inspection }` says what to draw (the frame of a playing Sim, or null for the map being
+// edited; the problems to highlight, or none; whose copy of the team's knowledge to show, an agent's
+// index or null for the truth; the inspected agent's `Sim.inspect`, or none) and `palette` the colours.
 
 import { cellAt, colCount, isAgent, isTarget, isUnknown, rowCount } from './editor.js';
 import { heatColor } from './palette.js';
@@ -41,7 +41,59 @@ export function drawBoard(canvas, view, palette) {
     }
   }
   if (f) drawFrame(g, f, s, view, palette); else drawEditorEntities(g, view, s, palette);
+  if (f && view.inspection) drawInspection(g, f, view.inspection, s, palette);
   drawProblems(g, view, s, palette);
+}
+
+/** The unit step of each action (up, down, left, right, stay) as [row, col]. */
+const MOVES = [[-1, 0], [1, 0], [0, -1], [0, 1], [0, 0]];
+
+/**
+ * What the inspected agent sees and would do: its observation window outlined, an arrow per
+ * action sized by its probability (a learned policy), or one arrow for the action it took or
+ * takes next (a planner, or a recording played again).
+ */
+function drawInspection(g, f, inspection, s, palette) {
+  const { agent, probs, window: area } = inspection;
+  g.strokeStyle = palette.inspect;
+  g.lineWidth = Math.max(1.5, s / 10);
+  if (area) {
+    const [top, left, bottom, right] = area;
+    g.setLineDash([Math.max(3, s / 3), Math.max(2, s / 5)]);
+    g.strokeRect(left * s + 1, top * s + 1, (right - left + 1) * s - 2, (bottom - top + 1) * s - 2);
+    g.setLineDash([]);
+  }
+  const [r, c] = f.positions[agent];
+  const shown = probs ?? MOVES.map((_, k) => (k === (inspection.nextAction ?? inspection.lastAction) ? 1 : 0));
+  shown.forEach((p, k) => { if (p > 0.005) arrow(g, r, c, MOVES[k], p, s, palette.inspect); });
+  g.lineWidth = 1;
+}
+
+/** An arrow from the centre of cell (r, c) along `move`, as long as `p` of a cell and a half (a ring for staying). */
+function arrow(g, r, c, [dr, dc], p, s, color) {
+  const [x, y] = [(c + 0.5) * s, (r + 0.5) * s];
+  g.strokeStyle = color;
+  g.fillStyle = color;
+  g.lineWidth = Math.max(1.5, s * (0.05 + 0.15 * p));
+  if (!dr && !dc) {
+    g.beginPath();
+    g.arc(x, y, s * (0.15 + 0.35 * p), 0, Math.PI * 2);
+    g.stroke();
+    return;
+  }
+  const len = s * (0.3 + 1.2 * p);
+  const [x1, y1] = [x + dc * len, y + dr * len];
+  g.beginPath();
+  g.moveTo(x, y);
+  g.lineTo(x1, y1);
+  g.stroke();
+  const head = Math.max(3, s * 0.25);
+  g.beginPath();
+  g.moveTo(x1 + dc * head, y1 + dr * head);
+  g.lineTo(x1 - dr * head * 0.7, y1 + dc * head * 0.7);
+  g.lineTo(x1 + dr * head * 0.7, y1 - dc * head * 0.7);
+  g.closePath();
+  g.fill();
 }
 
 /** The problems' cells outlined, and unknown characters drawn as themselves so the reason shows in place. */

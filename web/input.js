@@ -5,12 +5,16 @@ import {
   adoptRoles, chooseCap, choosePolicy, chooseRadius, chooseSeed, choiceChanged, clearMap, loadPolicyFiles, loadShippedMap,
   loadText, loadTrainingMap, mapChanged, resizeMap, stepEdit,
 } from './controls.js';
-import { mapText } from './editor.js';
+import { mapText, roleList } from './editor.js';
 import { evaluate, evaluationCsv } from './evaluate.js';
+import { becomeAdversary, chooseHuman, humanStep, moveOfKey, playingByHand } from './human.js';
+import { chooseInspected } from './inspector.js';
 import { attachPointer } from './pointer.js';
+import { gifBytes, webmBytes } from './recording.js';
 import { ensureBoards, pause, play, resetSession, stepOnce } from './session.js';
 import { saveHash } from './share.js';
 import { setStatus, state } from './state.js';
+import { importTrajectory, seekTo, stepBack, trajectoryText } from './timeline.js';
 import { pauseOrResume, startTraining, stopTraining } from './training.js';
 import { render } from './view.js';
 
@@ -38,15 +42,23 @@ function editKey(event) {
   return null;
 }
 
-/** Keyboard shortcuts: space play/pause, s step, r reset, n new seed, ? help, undo and redo of the map; not while typing. */
+/** Keyboard shortcuts: space play/pause, s step, b step back, r reset, n new seed, ? help, undo and redo of the map, and while a person plays an agent the arrows and WASD move it; not while typing. */
 async function onKey(event) {
   const typing = event.target.closest?.('input, textarea, select') && event.target.type !== 'checkbox' && event.target.type !== 'radio';
   // A field's own undo stays the field's.
   if (typing) return;
   const edit = editKey(event);
   if (!edit && (event.ctrlKey || event.metaKey || event.altKey)) return;
+  const move = moveOfKey(event.key);
+  if (move !== undefined && playingByHand()) {
+    // The arrow keys move the agent, not the page.
+    event.preventDefault();
+    humanStep(move);
+    render();
+    return;
+  }
   const actions = {
-    ' ': togglePlay, s: stepOnce, r: () => resetSession(state.choice.seed), n: () => resetSession(newSeed()),
+    ' ': togglePlay, s: stepOnce, b: stepBack, r: () => resetSession(state.choice.seed), n: () => resetSession(newSeed()),
     '?': () => { state.help = !state.help; },
   };
   const action = edit ?? actions[event.key];
@@ -69,6 +81,42 @@ function download(name, data, type) {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+/** Board A's episode as a film (`kind` 'gif' or 'webm') at the chosen speed, downloaded; the export says how far it got. */
+async function exportFilm(kind) {
+  const a = state.session.boards[0];
+  if (!a) return setStatus('nothing recorded yet: play or step first', true);
+  state.recording = kind;
+  const name = kind === 'gif' ? 'GIF' : 'WebM';
+  setStatus(`${kind === 'gif' ? 'encoding' : 'recording'} the episode as ${name} ...`);
+  render();
+  const progress = (done, total) => {
+    setStatus(`${kind === 'gif' ? 'encoding' : 'recording'} the episode as ${name}: ${done} of ${total} frames`);
+    render();
+  };
+  try {
+    const bytes = await (kind === 'gif' ? gifBytes : webmBytes)(a, progress);
+    download(`${state.editor.name}-episode.${kind}`, bytes, kind === 'gif' ? 'image/gif' : 'video/webm');
+    setStatus(`exported the episode (${a.frame.recorded} steps) as ${name}: ${(bytes.length / 1024).toFixed(0)} KiB`);
+  } catch (e) {
+    setStatus(`cannot export the episode as ${name}: ${e.message}`, true);
+  } finally {
+    state.recording = null;
+  }
+  return undefined;
+}
+
+/** Board A's whole recorded episode as a trajectory file. */
+function exportTrajectory() {
+  const a = state.session.boards[0];
+  if (!a) return setStatus('nothing recorded yet: play or step first', true);
+  try {
+    download(`${state.editor.name}-episode.json`, trajectoryText(a), 'application/json');
+    return setStatus(`exported the episode (${a.frame.recorded} steps) as a trajectory file: adversar replay checks it`);
+  } catch (e) {
+    return setStatus(`cannot export the episode: ${e.message}`, true);
+  }
 }
 
 /** Copies the share link, or says where it is. */
@@ -109,6 +157,22 @@ export function wire() {
   on('share', 'click', share);
   on('play', 'click', togglePlay);
   on('step', 'click', stepOnce);
+  on('step-back', 'click', stepBack);
+  on('timeline', 'input', (target) => seekTo(Number(target.value)));
+  on('export-trajectory', 'click', exportTrajectory);
+  on('export-gif', 'click', () => exportFilm('gif'));
+  on('export-webm', 'click', () => exportFilm('webm'));
+  on('import-trajectory', 'change', async (target) => {
+    const file = target.files[0];
+    if (file) importTrajectory(await file.text(), file.name);
+  });
+  on('inspect-agent', 'change', (target) => chooseInspected(target.value));
+  on('human-agent', 'change', (target) => {
+    chooseHuman(target.value);
+    // The arrow keys then move the agent rather than the select.
+    target.blur();
+  });
+  on('you-adversary', 'click', () => becomeAdversary(state.session.boards[0]?.frame.roles ?? roleList(state.editor, state.rules)));
   on('speed', 'input', (target) => { choice.speed = Number(target.value); });
   on('reset-same', 'click', () => resetSession(choice.seed));
   on('reset-new', 'click', () => resetSession(newSeed()));
@@ -121,7 +185,12 @@ export function wire() {
   on('coop-policy', 'change', (target) => choosePolicy('cooperative', target.value));
   on('adv-policy', 'change', (target) => choosePolicy('adversary', target.value));
   on('compare-policy', 'change', (target) => choosePolicy('compare', target.value));
-  on('compare', 'change', (target) => { choice.comparing = target.checked; choiceChanged(); });
+  on('compare', 'change', (target) => {
+    choice.comparing = target.checked;
+    // Two boards in lockstep cannot wait for one person's moves: comparing hands the agent back to its policy.
+    if (target.checked) Object.assign(choice, { human: null, versus: false });
+    choiceChanged();
+  });
   on('unfit-offers', 'click', (target) => {
     // The offers' buttons name the policy they offer for.
     const button = target.closest('button');

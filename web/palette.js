@@ -3,7 +3,7 @@
 // The legend and the target table are styled with the same properties, so what the board draws
 // and what the legend says cannot drift apart; a canvas needs them as strings, hence this read.
 
-const NAMES = ['text', 'muted', 'line', 'wall', 'floor', 'grid', 'outside', 'coop', 'adv', 'target', 'found', 'spoofed', 'bad', 'bad-fill', 'label', 'heat', 'trail', 'trail-adv', 'link', 'told', 'false'];
+const NAMES = ['text', 'muted', 'line', 'wall', 'floor', 'grid', 'outside', 'coop', 'adv', 'target', 'found', 'spoofed', 'bad', 'bad-fill', 'label', 'heat', 'trail', 'trail-adv', 'link', 'told', 'false', 'inspect'];
 
 /** The colours as `{ text, muted, line, wall, floor, ..., badFill, trailAdv }`, read once at start-up. */
 export function readPalette(root = document.documentElement) {

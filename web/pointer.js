@@ -1,5 +1,6 @@
-// Pointer editing on board A (mouse, pen or touch): press or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell; each event changes state, then the page renders.
+// Pointer editing on board A (mouse, pen or touch): press or drag to draw with the chosen tool, drag to move an agent or a target, hover to read a cell, or, while a person plays an agent, click a neighbouring cell to move it; each event changes state, then the page renders.
 
+import { humanClick, playingByHand } from './human.js';
 import { applyTool, cellAt, colCount, isAgent, isTarget, moveEntity, rowCount } from './editor.js';
 import { setStatus, state } from './state.js';
 import { render } from './view.js';
@@ -28,6 +29,12 @@ export function attachPointer(canvas, changed) {
   canvas.addEventListener('pointerdown', (event) => {
     if (event.button !== 0) return;
     event.preventDefault();
+    // While a person plays an agent, a click moves it: the map is not edited under a playing board.
+    if (playingByHand()) {
+      humanClick(...cellOf(event));
+      render();
+      return;
+    }
     // A touch that starts on the board stays the board's until it lifts, off the board too.
     canvas.setPointerCapture(event.pointerId);
     const [r, c] = cellOf(event);

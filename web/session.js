@@ -3,6 +3,8 @@
 import { buildSim } from './build-sim.js';
 import { optionLabel, player } from './catalogue.js';
 import { mapText, roleList, targets } from './editor.js';
+import { settleHuman } from './human.js';
+import { inspectionOf } from './inspector.js';
 import { prepare } from './pretrained.js';
 import { saveHash } from './share.js';
 import { SPEEDS, setStatus, state, teamPolicies } from './state.js';
@@ -42,9 +44,20 @@ export function stopSession() {
   settleView();
 }
 
-function board(policy) {
+/** A board playing team policy `policy`; on board A (`first`) the agent a person plays waits for their moves. */
+function board(policy, first) {
   const sim = buildSim(scene(), { cooperative: player(policy), adversary: player(state.choice.adversary) }, episodeCap());
-  return { policy, sim, frame: sim.frame() };
+  try {
+    // An agent the drawn map no longer has plays its policy.
+    if (state.choice.human !== null && state.choice.human >= sim.frame().roles.length) Object.assign(state.choice, { human: null, versus: false });
+    if (first && state.choice.human !== null) sim.setHuman(state.choice.human);
+  } catch (e) {
+    sim.free();
+    throw e;
+  }
+  const b = { policy, sim, frame: sim.frame(), inspection: null };
+  b.inspection = inspectionOf(b);
+  return b;
 }
 
 /** Builds the boards from the editor if there are none; false when that is impossible. */
@@ -64,12 +77,12 @@ export async function ensureBoards() {
     const [a, b] = teamPolicies();
     await prepare([a, choice.adversary, ...(b === undefined ? [] : [b])], (name) => setStatus(`loading ${name} ...`));
     if (session.boards.length) return true;
-    session.boards = [board(a)];
+    session.boards = [board(a, true)];
     let noteB = '';
     if (b !== undefined) {
       // Board B's policy failing leaves board A playing alone, with the reason.
       try {
-        session.boards.push(board(b));
+        session.boards.push(board(b, false));
       } catch (e) {
         noteB = `; board B cannot play: ${e.message}`;
       }
@@ -90,13 +103,15 @@ export async function resetSession(seed) {
   if (!(await ensureBoards())) return;
   for (const b of state.session.boards) {
     b.sim.reset(state.choice.seed);
-    b.frame = b.sim.frame();
   }
-  settleView();
+  state.human.result = '';
+  refreshFrames();
   saveHash();
 }
 
-const allOver = () => state.session.boards.every((b) => b.sim.over);
+/** A board has nothing left to play: its episode is over, or an imported recording has run out. */
+const ended = (b) => b.sim.over || (b.frame.imported && b.frame.step >= b.frame.recorded);
+const allOver = () => state.session.boards.every(ended);
 
 export async function play() {
   if (!(await ensureBoards())) return;
@@ -113,9 +128,12 @@ function advance(n) {
   for (const b of state.session.boards) b.sim.run(n);
 }
 
-/** Copies every board's frame after steps. */
-function refreshFrames() {
-  for (const b of state.session.boards) b.frame = b.sim.frame();
+/** Copies every board's frame, and the inspection of the agent inspected, after steps or a seek. */
+export function refreshFrames() {
+  for (const b of state.session.boards) {
+    b.frame = b.sim.frame();
+    b.inspection = inspectionOf(b);
+  }
   settleView();
 }
 
@@ -125,9 +143,11 @@ export async function stepOnce() {
   advance(1);
   refreshFrames();
   afterSteps();
+  if (state.session.boards[0].frame.waiting) setStatus('waiting for your move: arrow keys or WASD, or click a neighbouring cell');
 }
 
-const outcome = (f) => (f.flowTime !== undefined ? `flow time ${f.flowTime} steps` : `ended at step ${f.step} with targets missing`);
+/** How the episode of frame `f` ended (or stands), in words. */
+export const outcome = (f) => (f.flowTime !== undefined ? `flow time ${f.flowTime} steps` : `ended at step ${f.step} with targets missing`);
 
 /** Once every board is over, play stops and the status says how each ended. */
 function afterSteps() {
@@ -135,6 +155,8 @@ function afterSteps() {
   if (!allOver()) return;
   pause();
   const f = a.frame;
+  if (state.choice.human !== null) return settleHuman();
+  if (f.imported && !a.sim.over) return setStatus(`the recording ends at step ${f.step}: ${outcome(f)}`);
   if (b) setStatus(`A: ${outcome(f)}; B: ${outcome(b.frame)}`);
   else setStatus(f.flowTime !== undefined ? `every target found: flow time ${f.flowTime} steps`
     : f.step >= a.sim.episodeLength

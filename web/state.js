@@ -26,12 +26,13 @@ export const state = {
    * from the map until a person sets it, `capSet`),
    * the speed slider's position, the drawing tool, what the board overlays, the communication
    * radius (null: unlimited), whose knowledge the board shows (`truth` or an agent's index) and
-   * the shipped map the Maps select names.
+   * the shipped map the Maps select names, the agent the inspector shows and the agent a person
+   * plays (indices, null for none), and whether that person plays "you are the adversary".
    */
   choice: {
     cooperative: 'nearest', adversary: 'shadow', compare: 'frontier', comparing: false,
     seed: 7, cap: 500, capSet: false, speed: 3, tool: 'wall', trails: true, heatmap: false,
-    radius: null, view: 'truth', map: '',
+    radius: null, view: 'truth', map: '', inspect: null, human: null, versus: false,
   },
   /**
    * What is typed into the text fields: the size fields and the import text as they stand, and
@@ -48,9 +49,14 @@ export const state = {
   policies: { learned: new Map(), revision: 0, judged: { key: null, labels: new Map(), unfit: new Map() } },
   /**
    * The session: one board per team policy played (a second in compare mode), each
-   * `{ policy, sim, frame }`, stepped in lockstep; empty until something plays.
+   * `{ policy, sim, frame, inspection }` (an imported episode's board also `envSeed`), stepped in
+   * lockstep; empty until something plays.
    */
   session: { boards: [], playing: false, budget: 0, last: 0 },
+  /** How the last episode a person played ended, and against the policy's adversary ('' until it ends). */
+  human: { result: '' },
+  /** The GIF or WebM export under way (`'gif'`, `'webm'`), or null. */
+  recording: null,
   /**
    * The training run in the worker: the settings of the next run (goal, observation, steps as
    * typed), which run it is (`run` counts them), its state (`idle`, `starting`, `training`,

@@ -12,6 +12,7 @@ import { drawCurves, resetCurves } from './curves.js';
 import { $, changed, forget, put, setChecked, setDisabled, setText, setValue } from './dom.js';
 import { colCount, mapText, roleList, rowCount, targets } from './editor.js';
 import { canRedo, canUndo } from './history.js';
+import { renderInstruments } from './instrument-view.js';
 import { readPalette } from './palette.js';
 import { copyHolders } from './session.js';
 import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
@@ -41,6 +42,7 @@ export function render() {
   renderPolicies();
   renderStats(mapKey);
   if (palette) renderBoards(mapKey);
+  renderInstruments();
   renderTraining();
   renderEvaluation();
 }
@@ -116,7 +118,8 @@ function renderStats(mapKey) {
   setText('stat-flow', flow(a));
   setText('stat-oracle', a && a.oracle !== undefined ? a.oracle : '-');
   setText('stat-head', a ? a.head : '-');
-  setText('stat-seed', a ? a.seed : '-');
+  // An imported episode plays the environment seed its file names.
+  setText('stat-seed', a ? (a.imported ? state.session.boards[0].envSeed : a.seed) : '-');
   setText('stat-flow-b', flow(b));
   setText('stat-step-b', b ? b.step : '-');
   setText('stat-head-b', b ? b.head : '-');
@@ -188,10 +191,10 @@ function renderBoards(mapKey) {
   put($('board-b'), 'hidden', !choice.comparing);
   setText('caption-a', choice.comparing ? `A: ${optionLabel(choice.cooperative, 'cooperative')}` : '');
   setText('caption-b', choice.comparing ? `B: ${optionLabel(choice.compare, 'cooperative')}` : '');
-  if (!changed('boards', a?.frame, b?.frame, problems, mapKey, cell, choice.trails, choice.heatmap, choice.view, choice.comparing)) return;
+  if (!changed('boards', a?.frame, b?.frame, a?.inspection, b?.inspection, problems, mapKey, cell, choice.trails, choice.heatmap, choice.view, choice.comparing)) return;
   const view = (board, shown) => ({
     editor, rules, problems: shown, frame: board?.frame ?? null, cell, trails: choice.trails, heatmap: choice.heatmap,
-    knowledge: knowledgeShown(),
+    knowledge: knowledgeShown(), inspection: board?.inspection ?? null,
   });
   drawBoard($('grid'), view(a, problems), palette);
   if (choice.comparing) drawBoard($('grid-b'), view(b, []), palette);

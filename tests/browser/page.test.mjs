@@ -1015,6 +1015,221 @@ test('the page as an instrument: every field says what it refused and keeps what
   await page.close();
 });
 
+/** The text of stat `id` (`#stat-step`, `#stat-flow`, ...). */
+const stat = async (page, id) => page.locator(`#stat-${id}`).textContent();
+
+/** Sets the speed slider to position `n` as a person drags it. */
+async function setSpeed(page, n) {
+  await page.fill('#speed', String(n));
+  await page.dispatchEvent('#speed', 'input');
+}
+
+/** Clicks `selector` and saves the download it starts under SHOTS as `name`; resolves with the path. */
+async function downloadOf(page, selector, name, timeout = 120_000) {
+  const [file] = await Promise.all([page.waitForEvent('download', { timeout }), page.click(selector)]);
+  const path = join(SHOTS, name);
+  await file.saveAs(path);
+  return path;
+}
+
+/** `adversar replay --quiet FILE`'s flow time ('-' when not every target was found); throws when it does not replay. */
+function cliReplay(path) {
+  const out = execFileSync(BIN, ['replay', '--quiet', path], { encoding: 'utf8' });
+  const m = out.match(/flow time (\d+), as recorded/);
+  assert.ok(m || /not every target found, as recorded/.test(out), out);
+  return m ? m[1] : '-';
+}
+
+const ended = /flow time|targets missing|recording ends/;
+
+test('record and replay: the timeline scrubs back and forth, the episode exports, replays in the CLI, imports back, and films as GIF and WebM', async (t) => {
+  const page = await openPage(baseUrl);
+  await page.selectOption('#coop-policy', 'frontier');
+  await page.selectOption('#adv-policy', 'shadow');
+  await setSpeed(page, 7);
+  await page.click('#play');
+  await page.waitForFunction((re) => new RegExp(re).test(document.querySelector('#status').textContent), ended.source, { timeout: 60_000 });
+  const flow = await stat(page, 'flow');
+  const last = Number(await stat(page, 'step'));
+  assert.match(flow, /^\d+$/, 'frontier finds both targets on Map A');
+  assert.equal(String(last), flow);
+  let exported;
+
+  await t.test('the slider and Step back scrub the episode; the stats and the team board follow; stepping on reaches the same flow time', async () => {
+    await page.fill('#timeline', '10');
+    await page.dispatchEvent('#timeline', 'input');
+    assert.equal(await stat(page, 'step'), '10');
+    assert.equal(await stat(page, 'flow'), '-');
+    assert.equal(await page.locator('#timeline-label').textContent(), `step 10 of ${last}`);
+    assert.equal(await page.locator('#target-A td').nth(1).textContent(), 'missing', 'no target is found at step 10');
+    await page.click('#step-back');
+    assert.equal(await stat(page, 'step'), '9');
+    await page.keyboard.press('b');
+    assert.equal(await stat(page, 'step'), '8');
+    await page.click('#step');
+    assert.equal(await stat(page, 'step'), '9');
+    await page.screenshot({ path: join(SHOTS, '40-scrubbed.png') });
+    await page.click('#play');
+    await page.waitForFunction((re) => new RegExp(re).test(document.querySelector('#status').textContent), ended.source, { timeout: 60_000 });
+    assert.equal(await stat(page, 'flow'), flow, 'the replayed steps and the policies on from there give the same flow time');
+    assert.equal(await stat(page, 'step'), String(last));
+  });
+
+  await t.test('the episode exports as a trajectory file that adversar replay checks, with the same flow time', async () => {
+    // Scrubbed back, the export is still the whole episode.
+    await page.fill('#timeline', '5');
+    await page.dispatchEvent('#timeline', 'input');
+    exported = await downloadOf(page, '#export-trajectory', 'episode.json');
+    assert.equal(JSON.parse(readFileSync(exported, 'utf8')).format, 'adversar-trajectory/1');
+    assert.equal(cliReplay(exported), flow);
+    assert.equal(await stat(page, 'step'), '5', 'the export leaves the timeline where it was');
+  });
+
+  await t.test('the exported file imports back and plays to the same flow time', async () => {
+    await page.setInputFiles('#import-trajectory', exported);
+    await page.waitForFunction(() => /^imported episode\.json/.test(document.querySelector('#status').textContent), null, { timeout: 30_000 });
+    assert.equal(await stat(page, 'step'), '0');
+    assert.match(await page.locator('#timeline-label').textContent(), new RegExp(`^step 0 of ${last} \\(imported\\)`));
+    await page.click('#play');
+    await page.waitForFunction((re) => new RegExp(re).test(document.querySelector('#status').textContent), ended.source, { timeout: 60_000 });
+    assert.equal(await stat(page, 'flow'), flow);
+  });
+
+  await t.test('a corrupt file is refused with the reason, and the board stays', async () => {
+    await page.fill('#timeline', '7');
+    await page.dispatchEvent('#timeline', 'input');
+    const file = JSON.parse(readFileSync(exported, 'utf8'));
+    // Step 3's recorded positions no longer follow from its actions.
+    file.positions[3] = file.positions[3].map(([r, c]) => [r + 5, c + 5]);
+    const cases = [
+      ['broken.json', Buffer.from(JSON.stringify(file)), /^cannot import broken\.json: .+; the board stays as it was$/],
+      ['garbage.json', Buffer.from('{"format": "adversar-trajectory/1", "scenario": 3'), /^cannot import garbage\.json: .+; the board stays as it was$/],
+    ];
+    for (const [name, buffer, message] of cases) {
+      await page.setInputFiles('#import-trajectory', { name, mimeType: 'application/json', buffer });
+      await page.waitForFunction((n) => document.querySelector('#status').textContent.includes(n), name, { timeout: 30_000 });
+      assert.match(await page.locator('#status').textContent(), message);
+      assert.equal(await page.locator('#status').getAttribute('class'), 'status error');
+      assert.equal(await stat(page, 'step'), '7', `${name}: the board stays`);
+      assert.match(await page.locator('#timeline-label').textContent(), /\(imported\)$/);
+    }
+  });
+
+  await t.test('the episode exports as an animated GIF and as WebM at the chosen speed', async () => {
+    await setSpeed(page, 5);
+    const gif = readFileSync(await downloadOf(page, '#export-gif', 'episode.gif'));
+    assert.equal(gif.subarray(0, 6).toString('latin1'), 'GIF89a');
+    // Each frame has its graphic control extension (0x21 0xF9 0x04).
+    let frames = 0;
+    for (let i = 0; i + 2 < gif.length; i++) if (gif[i] === 0x21 && gif[i + 1] === 0xf9 && gif[i + 2] === 0x04) frames++;
+    assert.ok(frames > 1, `${frames} frames`);
+    const webm = readFileSync(await downloadOf(page, '#export-webm', 'episode.webm'));
+    assert.ok(webm.length > 0);
+    assert.deepEqual([...webm.subarray(0, 4)], [0x1a, 0x45, 0xdf, 0xa3], 'the WebM (EBML) magic bytes');
+    assert.match(await page.locator('#status').textContent(), /^exported the episode .* as WebM/);
+  });
+  await page.close();
+});
+
+test('the policy inspector: a learned team\'s action and head probabilities as arrows, its window; a planner said so', async (t) => {
+  const page = await openPage(baseUrl);
+  await page.selectOption('#coop-policy', 'pretrained:general');
+  await page.selectOption('#adv-policy', 'shadow');
+  await page.selectOption('#inspect-agent', '0');
+  await page.click('#step');
+  await page.waitForFunction(() => document.querySelector('#stat-step').textContent === '1', null, { timeout: 60_000 });
+
+  await t.test('the learned searcher: four probabilities summing to 1, head probabilities, its observation window', async () => {
+    const inspector = page.locator('#inspector');
+    const probs = (await inspector.getAttribute('data-probs')).split(',').map(Number);
+    assert.equal(probs.length, 4, 'up, down, left, right on Map A');
+    assert.ok(Math.abs(probs.reduce((s, p) => s + p, 0) - 1) < 0.02, probs.join());
+    assert.equal(await inspector.getAttribute('data-kind'), 'learned');
+    const text = await inspector.textContent();
+    assert.match(text, /action probabilities: up [\d.]+, down [\d.]+, left [\d.]+, right [\d.]+ \(sum 1\.00\)/);
+    assert.match(text, /head selector: minimum [\d.]+, covering [\d.]+, burrowing [\d.]+/);
+    const window = (await inspector.getAttribute('data-window')).split(',').map(Number);
+    assert.equal(window.length, 4);
+    assert.match(text, /observation window: rows \d+-\d+, columns \d+-\d+/);
+    const drawn = await page.evaluate(async () => {
+      const { state } = await import(new URL('state.js', location.href).href);
+      return state.session.boards[0].inspection;
+    });
+    assert.deepEqual(drawn.window, window, 'the board draws the window the text reports');
+    await page.screenshot({ path: join(SHOTS, '41-inspector.png') });
+  });
+
+  await t.test('scrubbed back, it inspects the replayed step', async () => {
+    await page.click('#step');
+    await page.click('#step-back');
+    assert.equal(await stat(page, 'step'), '1');
+    assert.match(await page.locator('#inspector').textContent(), /step 1\n/);
+    assert.equal(await page.locator('#inspector').getAttribute('data-kind'), 'learned');
+  });
+
+  await t.test('a planner draws from no probabilities: the inspector says so', async () => {
+    await page.selectOption('#coop-policy', 'nearest');
+    await page.click('#step');
+    await page.waitForFunction(() => document.querySelector('#stat-step').textContent === '1', null, { timeout: 60_000 });
+    assert.equal(await page.locator('#inspector').getAttribute('data-kind'), 'planner');
+    assert.match(await page.locator('#inspector').textContent(), /a planner/);
+  });
+  await page.close();
+});
+
+test('a person plays an agent: the board waits for each move; "you are the adversary" is scored against the policy\'s own adversary', async (t) => {
+  const page = await openPage(baseUrl);
+  await page.selectOption('#coop-policy', 'nearest');
+  await page.selectOption('#adv-policy', 'shadow');
+  await page.fill('#cap', '12');
+  await page.dispatchEvent('#cap', 'change');
+
+  await t.test('take over the adversary (agent 3): one step per key, none without', async () => {
+    await page.selectOption('#human-agent', '2');
+    await page.click('#play');
+    await page.waitForSelector('body[data-waiting="true"]', { timeout: 30_000 });
+    await page.waitForTimeout(300);
+    assert.equal(await stat(page, 'step'), '0', 'the board waits for the move');
+    const scrolled = await page.evaluate(() => window.scrollY);
+    await page.keyboard.press('ArrowLeft');
+    assert.equal(await stat(page, 'step'), '1');
+    await page.keyboard.press('w');
+    assert.equal(await stat(page, 'step'), '2');
+    await page.waitForTimeout(300);
+    assert.equal(await stat(page, 'step'), '2', 'no move, no step');
+    assert.equal(await page.evaluate(() => window.scrollY), scrolled, 'the arrow keys do not scroll the page');
+    // A click on a neighbouring cell is a move too.
+    const [r, c] = await page.evaluate(async () => {
+      const { state } = await import(new URL('state.js', location.href).href);
+      return state.session.boards[0].frame.positions[2];
+    });
+    await clickCell(page, r, c + 3, 20);
+    assert.match(await page.locator('#status').textContent(), /^click a cell next to agent 3/);
+    assert.equal(await stat(page, 'step'), '2', 'a cell that is no neighbour is no move, and the map is not edited');
+    await clickCell(page, r, c - 1, 20);
+    assert.equal(await stat(page, 'step'), '3', 'clicking a neighbouring cell moves there');
+    // A key while typing in a field moves nothing.
+    await page.focus('#import-text');
+    await page.keyboard.press('ArrowUp');
+    assert.equal(await stat(page, 'step'), '3');
+  });
+
+  await t.test('"you are the adversary" ends with the comparison line, and the episode exports like any other', async () => {
+    await page.selectOption('#coop-policy', 'pretrained:general');
+    await page.click('#you-adversary');
+    await page.click('#play');
+    await page.waitForSelector('body[data-waiting="true"]', { timeout: 60_000 });
+    for (let k = 0; k < 20 && !(await page.locator('#human-result').textContent()); k++) await page.keyboard.press(k % 2 ? 'ArrowRight' : 'ArrowUp');
+    const line = await page.locator('#human-result').textContent();
+    assert.match(line, /^you as the adversary: (flow time \d+ steps|ended at step 12 with targets missing); the policy's own adversary on seed 7: (flow time \d+ steps|ended at step \d+ with targets missing)$/);
+    assert.equal(await stat(page, 'step'), '12', 'the cap of 12 ends it');
+    await page.screenshot({ path: join(SHOTS, '42-you-are-the-adversary.png') });
+    const path = await downloadOf(page, '#export-trajectory', 'human.json');
+    assert.equal(cliReplay(path), await stat(page, 'flow'));
+  });
+  await page.close();
+});
+
 test('the wasm bundle and the policy weights the page fetched came gzip-encoded', () => {
   // The page became ready, so the browser decoded and compiled the gzip bundle it was sent.
   assert.equal(encodings.get('/pkg/adversar_wasm_bg.wasm'), 'gzip');

@@ -25,7 +25,7 @@ import { fileURLToPath } from 'node:url';
 
 const WEB = join(dirname(fileURLToPath(import.meta.url)), '..', '..', 'web');
 const INPUT = ['input.js', 'pointer.js'];
-const VIEW = ['view.js', 'dom.js', 'catalogue-view.js', 'board.js', 'curves.js', 'palette.js', 'titles.js'];
+const VIEW = ['view.js', 'dom.js', 'catalogue-view.js', 'board.js', 'curves.js', 'palette.js', 'titles.js', 'instrument-view.js', 'recording.js'];
 const ENTRY = ['main.js'];
 /** The catalogue's store and fetcher: model modules, whatever the lists above say. */
 const STORE = ['catalogue.js', 'pretrained.js', 'state.js'];
