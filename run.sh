@@ -23,16 +23,17 @@ if ! wait "$bundle_pid"; then
   cat "$bundle_log"
   echo "the wasm bundle's build failed (above); adversar serve tries it again" >&2
 fi
-# The page's plotting library (uPlot, from npm; web/package-lock.json). Without npm the page still
-# works and draws its training curves on a plain canvas.
-if [ ! -d web/node_modules/uplot ]; then
+# The page's npm packages (web/package-lock.json): uPlot, the plotting library, and gifenc, the GIF
+# encoder. Without npm the page still works: it draws its training curves on a plain canvas and
+# says it cannot export a GIF.
+if [ ! -d web/node_modules/uplot ] || [ ! -d web/node_modules/gifenc ]; then
   if ! command -v npm >/dev/null && command -v apt-get >/dev/null; then
     apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm || true
   fi
   if command -v npm >/dev/null; then
     (cd web && npm ci --no-audit --no-fund)
   else
-    echo "npm not found: the page's training curves fall back to a plain canvas (install Node.js and npm, then rerun)"
+    echo "npm not found: the page's training curves fall back to a plain canvas and it cannot export a GIF (install Node.js and npm, then rerun)"
   fi
 fi
 trap - EXIT

@@ -26,8 +26,8 @@ echo "==> browser: $CHROMIUM"
 if ! command -v npm >/dev/null; then
   apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y nodejs npm
 fi
-if [ ! -d web/node_modules/uplot ]; then
-  echo "==> npm ci in web/ (uPlot, the page's plotting library)"
+if [ ! -d web/node_modules/uplot ] || [ ! -d web/node_modules/gifenc ]; then
+  echo "==> npm ci in web/ (uPlot, the page's plotting library, and gifenc, its GIF encoder)"
   (cd web && npm ci --no-audit --no-fund)
 fi
 if [ ! -d tests/browser/node_modules/playwright-core ]; then
