@@ -1131,6 +1131,27 @@ test('record and replay: the timeline scrubs back and forth, the episode exports
   await page.close();
 });
 
+test('in compare mode the timeline drives both boards', async () => {
+  const page = await openPage(baseUrl);
+  await page.selectOption('#coop-policy', 'frontier');
+  await page.selectOption('#adv-policy', 'shadow');
+  await page.check('#compare');
+  await page.selectOption('#compare-policy', 'nearest');
+  await setSpeed(page, 7);
+  await page.click('#play');
+  await page.waitForFunction(() => /^A: .*; B: .*/.test(document.querySelector('#status').textContent), null, { timeout: 60_000 });
+  const flows = [await stat(page, 'flow'), await stat(page, 'flow-b')];
+  await page.fill('#timeline', '6');
+  await page.dispatchEvent('#timeline', 'input');
+  assert.deepEqual([await stat(page, 'step'), await stat(page, 'step-b')], ['6', '6']);
+  await page.click('#step-back');
+  assert.deepEqual([await stat(page, 'step'), await stat(page, 'step-b')], ['5', '5']);
+  await page.click('#play');
+  await page.waitForFunction(() => /^A: .*; B: .*/.test(document.querySelector('#status').textContent), null, { timeout: 60_000 });
+  assert.deepEqual([await stat(page, 'flow'), await stat(page, 'flow-b')], flows, 'both boards replay to their flow times');
+  await page.close();
+});
+
 test('the policy inspector: a learned team\'s action and head probabilities as arrows, its window; a planner said so', async (t) => {
   const page = await openPage(baseUrl);
   await page.selectOption('#coop-policy', 'pretrained:general');
