@@ -41,6 +41,10 @@ pub struct TrainArgs {
     /// Output folder: `metrics.jsonl`, then `policy.safetensors` and `manifest.json`.
     #[arg(long)]
     out: PathBuf,
+    /// The entropy coefficient of both learners (the paper's 0.01, `1 / reward_scale`); the
+    /// manifest records it.
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    alpha: f64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -64,7 +68,9 @@ pub fn run(cmd: &SharedCommand) -> Result<()> {
 
 fn train(args: &TrainArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let mut trainer = SharedTrainer::new(train_config(args.steps, args.envs), Distribution::any_team(), args.seed)?;
+    let mut cfg = train_config(args.steps, args.envs);
+    cfg.sac.alpha = args.alpha;
+    let mut trainer = SharedTrainer::new(cfg, Distribution::any_team(), args.seed)?;
     let metrics_path = args.out.join("metrics.jsonl");
     let file =
         std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;

@@ -337,3 +337,17 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("not a shared policy"));
 }
+
+#[test]
+fn shared_train_refuses_a_negative_entropy_coefficient_before_training() {
+    let out = std::env::temp_dir().join(format!("adversar-cli-test-{}-alpha", std::process::id()));
+    let run = adversar()
+        .args(["shared", "train", "--steps", "100", "--alpha", "-0.5", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && err.contains("config `alpha`: must be zero or positive, got -0.5"), "{err}");
+    assert!(!out.join("policy.safetensors").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

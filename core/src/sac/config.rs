@@ -85,6 +85,12 @@ impl SacConfig {
                 return Err(Error::Config { field, reason: format!("must be positive, got {v}") });
             }
         }
+        if !(self.alpha.is_finite() && self.alpha >= 0.0) {
+            return Err(Error::Config {
+                field: "alpha",
+                reason: format!("must be zero or positive, got {}", self.alpha),
+            });
+        }
         let unit = [("gamma_e", self.gamma_e), ("gamma_i", self.gamma_i), ("tau", self.tau)];
         for (field, v) in unit {
             if !(0.0..=1.0).contains(&v) {
