@@ -11,7 +11,6 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use adversar::baseline::Policy;
 use adversar::experiment::general::{QUICK_GENERAL_STEPS, general_tests};
 use adversar::experiment::{COMMS_ADVERSARIES, CommsAdversary, Player, Players, SeedRow, at_radius, over_seeds};
 use adversar::summary::Spread;
@@ -134,8 +133,8 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     // Every policy folder is read once, before anything plays.
     let mut folders = std::collections::HashMap::new();
     for dir in std::iter::once(spec.clone()).chain((0..trained_dirs.len() as u64).map(dir_of)) {
-        let read = policy_dir::read(&dir)?;
-        folders.insert(dir, read);
+        let player = policy_dir::read_player(&dir)?;
+        folders.insert(dir, player);
     }
     let mut rows = Vec::new();
     for &radius in &radii {
@@ -144,10 +143,7 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                 let scenarios: Vec<Scenario> =
                     maps.iter().map(|base| at_radius(base, radius, *adversary, args.roles_known)).collect();
                 let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
-                    let learned = |dir: &str, role| -> adversar::Result<Box<dyn Policy>> {
-                        let (manifest, weights) = folders.get(dir).expect("every folder was read first");
-                        Ok(Box::new(adversar::train::LearnedPolicy::load(manifest, weights, role, scenario, dir)?))
-                    };
+                    let learned = |dir: &str, role| folders[dir].player().policy(scenario, role);
                     let coop = match team {
                         Team::Fixed(spec) => learned(spec, Role::Cooperative)?,
                         Team::Trained => learned(&dir_of(seed), Role::Cooperative)?,

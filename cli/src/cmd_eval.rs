@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use adversar::baseline;
 use adversar::eval::{EvalConfig, EvalReport};
-use adversar::experiment::{Player, Team, compare};
+use adversar::experiment::{OwnedPlayer, Player, Team, compare};
 use adversar::{RewardStructure, Scenario};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
@@ -66,13 +66,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if let Some(n) = args.record.filter(|&n| n >= args.envs) {
         anyhow::bail!("--record {n}: there are only {} instantiations (0 to {})", args.envs, args.envs - 1);
     }
-    let mut folders = Vec::new();
+    // Every policy folder is read once, whichever side it plays.
+    let mut folders: Vec<OwnedPlayer> = Vec::new();
     for spec in specs.iter().copied().chain([args.adversary.as_str()]) {
-        if policy_dir::is_policy_dir(spec) && !folders.iter().any(|f: &PolicyFolder| f.spec == spec) {
-            folders.push(PolicyFolder::read(spec)?);
+        if policy_dir::is_policy_dir(spec) && !folders.iter().any(|f| f.name() == spec) {
+            folders.push(policy_dir::read_player(spec)?);
         }
     }
-    let folder = |spec: &str| folders.iter().find(|f| f.spec == spec);
+    let folder = |spec: &str| folders.iter().find(|f| f.name() == spec);
     let teams = specs
         .iter()
         .map(|&spec| match folder(spec) {
@@ -86,7 +87,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let first_learned = specs.iter().copied().find_map(folder);
     let adversary = match args.adversary.as_str() {
         "learned" => first_learned
-            .map(PolicyFolder::player)
+            .map(OwnedPlayer::player)
             .ok_or_else(|| anyhow!("--adversary learned needs a trained policy folder in --policy"))?,
         spec => match folder(spec) {
             Some(f) => f.player(),
@@ -120,24 +121,6 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         print!("{}", table(&comparison.scenario.name, &comparison.reports, &cfg));
     }
     Ok(())
-}
-
-/// A policy folder read once: its manifest and weights.
-struct PolicyFolder {
-    spec: String,
-    manifest: adversar::train::PolicyManifest,
-    weights: Vec<u8>,
-}
-
-impl PolicyFolder {
-    fn read(spec: &str) -> Result<Self> {
-        let (manifest, weights) = policy_dir::read(spec)?;
-        Ok(Self { spec: spec.to_owned(), manifest, weights })
-    }
-
-    fn player(&self) -> Player<'_> {
-        Player::Learned { name: &self.spec, manifest: &self.manifest, weights: &self.weights }
-    }
 }
 
 /// The recorded instantiation of every report side by side, one panel per policy.

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use adversar::experiment::OwnedPlayer;
 use adversar::train::{LearnedPolicy, PolicyManifest};
 use adversar::{Role, Scenario};
 use anyhow::{Context, Result};
@@ -26,6 +27,12 @@ pub fn read(spec: &str) -> Result<(PolicyManifest, Vec<u8>)> {
     let weights_path = dir.join("policy.safetensors");
     let weights = std::fs::read(&weights_path).with_context(|| format!("cannot read {}", weights_path.display()))?;
     Ok((manifest, weights))
+}
+
+/// Reads a policy folder as an evaluation's side, named by `spec`.
+pub fn read_player(spec: &str) -> Result<OwnedPlayer> {
+    let (manifest, weights) = read(spec)?;
+    Ok(OwnedPlayer::Learned { name: spec.to_owned(), manifest: Box::new(manifest), weights })
 }
 
 /// Loads `role`'s team of the policy in folder `spec` for `scenario`.

@@ -3,8 +3,7 @@
 //! policies, seed and cap.
 
 use adversar::eval::EvalConfig;
-use adversar::experiment::{Player, Team, compare};
-use adversar::train::PolicyManifest;
+use adversar::experiment::{OwnedPlayer, Player, Team, compare};
 use pyo3::prelude::*;
 
 use crate::env::Env;
@@ -22,29 +21,15 @@ pub enum Side {
 }
 
 /// A side with its manifest read.
-enum Read {
-    Classical(String),
-    Trained(String, Box<PolicyManifest>, Vec<u8>),
-}
-
-impl Read {
-    fn of(side: Side) -> Result<Self> {
-        Ok(match side {
-            Side::Classical(name) => Read::Classical(name),
-            Side::Trained((name, manifest, weights)) => {
-                let manifest = serde_json::from_str(&manifest)
-                    .map_err(|e| Failure::Input(format!("{name}/manifest.json: not a policy manifest ({e})")))?;
-                Read::Trained(name, Box::new(manifest), weights)
-            }
-        })
-    }
-
-    fn player(&self) -> Player<'_> {
-        match self {
-            Read::Classical(name) => Player::Classical(name),
-            Read::Trained(name, manifest, weights) => Player::Learned { name, manifest, weights },
+fn read(side: Side) -> Result<OwnedPlayer> {
+    Ok(match side {
+        Side::Classical(name) => OwnedPlayer::Classical(name),
+        Side::Trained((name, manifest, weights)) => {
+            let manifest = serde_json::from_str(&manifest)
+                .map_err(|e| Failure::Input(format!("{name}/manifest.json: not a policy manifest ({e})")))?;
+            OwnedPlayer::Learned { name, manifest: Box::new(manifest), weights }
         }
-    }
+    })
 }
 
 /// Plays every team of `teams` against `adversary` on `envs` instantiations of `env`'s scenario
@@ -68,9 +53,9 @@ pub fn evaluate(
             envs.saturating_sub(1)
         )));
     }
-    let teams = teams.into_iter().map(Read::of).collect::<Result<Vec<_>>>()?;
-    let adversary = Read::of(adversary)?;
-    let players: Vec<Player<'_>> = teams.iter().map(Read::player).collect();
+    let teams = teams.into_iter().map(read).collect::<Result<Vec<_>>>()?;
+    let adversary = read(adversary)?;
+    let players: Vec<Player<'_>> = teams.iter().map(OwnedPlayer::player).collect();
     let cfg = EvalConfig { envs, cap, seed, record };
     let comparison = compare(env.scenario(), Team::AsDrawn, &players, &adversary.player(), &cfg)?;
     let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;

@@ -4,7 +4,7 @@
 
 use adversar::Scenario;
 use adversar::eval::EvalConfig;
-use adversar::experiment::{Player, Team, compare};
+use adversar::experiment::{OwnedPlayer, Player, Team, compare};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::EvaluationResult;
@@ -15,27 +15,12 @@ use crate::sim::{FALSIFYING, comm_radius, page_scenario, parse_scenario, unknown
 /// The most instantiations one evaluation plays.
 pub const MAX_INSTANTIATIONS: u32 = 1_000;
 
-/// Who plays a side of an evaluation.
-enum Side {
-    Classical(String),
-    Trained(Box<PolicyFile>),
-}
-
-impl Side {
-    fn player(&self) -> Player<'_> {
-        match self {
-            Side::Classical(name) => Player::Classical(name),
-            Side::Trained(file) => file.as_player(),
-        }
-    }
-}
-
 /// A scenario, the teams to compare and the adversary they all face.
 #[wasm_bindgen]
 pub struct Evaluation {
     scenario: Scenario,
-    teams: Vec<Side>,
-    adversary: Side,
+    teams: Vec<OwnedPlayer>,
+    adversary: OwnedPlayer,
 }
 
 #[wasm_bindgen]
@@ -66,7 +51,7 @@ impl Evaluation {
         if adversar::baseline::by_name(name).is_none() || name == FALSIFYING {
             return Err(into_js_error(unknown_policy(name)));
         }
-        self.teams.push(Side::Classical(name.to_owned()));
+        self.teams.push(OwnedPlayer::Classical(name.to_owned()));
         Ok(())
     }
 
@@ -74,7 +59,7 @@ impl Evaluation {
     #[wasm_bindgen(js_name = addTrainedTeam)]
     pub fn add_trained_team(&mut self, file: &PolicyFile) -> Result<(), JsValue> {
         file.fit(&self.scenario, adversar::Role::Cooperative).map_err(into_js_error)?;
-        self.teams.push(Side::Trained(Box::new(file.clone())));
+        self.teams.push(file.to_player());
         Ok(())
     }
 
@@ -88,7 +73,7 @@ impl Evaluation {
             return Err(into_js_error(unknown_policy(name)));
         }
         self.scenario.env.falsify = falsify;
-        self.adversary = Side::Classical(played.to_owned());
+        self.adversary = OwnedPlayer::Classical(played.to_owned());
         Ok(())
     }
 
@@ -97,7 +82,7 @@ impl Evaluation {
     pub fn use_adversary(&mut self, file: &PolicyFile) -> Result<(), JsValue> {
         file.fit(&self.scenario, adversar::Role::Adversary).map_err(into_js_error)?;
         self.scenario.env.falsify = false;
-        self.adversary = Side::Trained(Box::new(file.clone()));
+        self.adversary = file.to_player();
         Ok(())
     }
 
@@ -111,7 +96,7 @@ impl Evaluation {
 
 impl Evaluation {
     fn of(scenario: Scenario) -> Self {
-        Self { scenario, teams: Vec::new(), adversary: Side::Classical("shadow".to_owned()) }
+        Self { scenario, teams: Vec::new(), adversary: OwnedPlayer::Classical("shadow".to_owned()) }
     }
 
     pub(crate) fn measure(&self, envs: u32, cap: u32, seed: u32) -> Result<EvaluationResult, Failure> {
@@ -126,7 +111,7 @@ impl Evaluation {
                 crate::sim::MAX_EPISODE_LENGTH
             )));
         }
-        let teams: Vec<Player<'_>> = self.teams.iter().map(Side::player).collect();
+        let teams: Vec<Player<'_>> = self.teams.iter().map(OwnedPlayer::player).collect();
         let cfg = EvalConfig { envs: envs as usize, cap, seed: u64::from(seed), record: None };
         let comparison = compare(&self.scenario, Team::AsDrawn, &teams, &self.adversary.player(), &cfg)?;
         Ok(EvaluationResult::of(&comparison, &cfg))

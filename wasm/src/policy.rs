@@ -5,7 +5,7 @@
 //! that simulation's scenario there, so one file can drive any map with the agents it was made for.
 
 use adversar::Role;
-use adversar::experiment::{Player, check_agents, fit_policy};
+use adversar::experiment::{OwnedPlayer, check_agents, fit_policy};
 use adversar::train::{LearnedPolicy, POLICY_FORMAT, PolicyManifest};
 use wasm_bindgen::prelude::*;
 
@@ -14,7 +14,6 @@ use crate::error::{Failure, into_js_error, to_js};
 
 /// A trained policy: its manifest and its weights, under a name the page shows.
 #[wasm_bindgen]
-#[derive(Clone)]
 pub struct PolicyFile {
     name: String,
     manifest: PolicyManifest,
@@ -121,8 +120,12 @@ impl PolicyFile {
         Ok(fit_policy(scenario, &self.manifest, &self.name, role)?.scenario)
     }
 
-    /// This file as an evaluation's player.
-    pub(crate) fn as_player(&self) -> Player<'_> {
-        Player::Learned { name: &self.name, manifest: &self.manifest, weights: &self.weights }
+    /// A copy of this file as an evaluation's side.
+    pub(crate) fn to_player(&self) -> OwnedPlayer {
+        OwnedPlayer::Learned {
+            name: self.name.clone(),
+            manifest: Box::new(self.manifest.clone()),
+            weights: self.weights.clone(),
+        }
     }
 }

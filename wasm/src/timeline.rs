@@ -87,8 +87,18 @@ impl Timeline {
     /// Every action recorded for the episode: what was played, or more where the timeline was
     /// scrubbed back.
     pub(crate) fn all_actions(&self) -> Vec<Vec<Action>> {
+        self.recorded().to_vec()
+    }
+
+    /// The longer of what was played and what is recorded ahead.
+    fn recorded(&self) -> &[Vec<Action>] {
         let played = &self.recorder.trajectory().actions;
-        if self.script.len() > played.len() { self.script.clone() } else { played.clone() }
+        if self.script.len() > played.len() { &self.script } else { played }
+    }
+
+    /// The recorded actions of step `t + 1` (played or ahead), without copying the episode.
+    pub(crate) fn recorded_at(&self, t: usize) -> Option<&[Action]> {
+        self.recorded().get(t).map(Vec::as_slice)
     }
 
     /// The recorded episode's length in steps.

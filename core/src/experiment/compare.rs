@@ -25,10 +25,10 @@ pub enum Player<'a> {
     },
 }
 
-impl Player<'_> {
+impl<'a> Player<'a> {
     /// The name reports and messages use.
-    pub fn name(&self) -> &str {
-        match self {
+    pub fn name(&self) -> &'a str {
+        match *self {
             Player::Classical(name) | Player::Learned { name, .. } => name,
         }
     }
@@ -43,6 +43,39 @@ impl Player<'_> {
             Player::Learned { name, manifest, weights } => {
                 Ok(Box::new(LearnedPolicy::load(manifest, weights, role, scenario, name)?))
             }
+        }
+    }
+}
+
+/// A side as a front end keeps it between calls (a parsed file, a handle): a classical policy's
+/// name, or a trained policy's name, manifest and weights; [`OwnedPlayer::player`] lends it to
+/// [`compare`].
+#[derive(Debug, Clone)]
+pub enum OwnedPlayer {
+    /// A classical policy by [`baseline::by_name`] name.
+    Classical(String),
+    /// A trained policy.
+    Learned {
+        /// The name reports and messages use (its folder).
+        name: String,
+        /// Its manifest.
+        manifest: Box<PolicyManifest>,
+        /// Its safetensors bytes.
+        weights: Vec<u8>,
+    },
+}
+
+impl OwnedPlayer {
+    /// The name reports and messages use.
+    pub fn name(&self) -> &str {
+        self.player().name()
+    }
+
+    /// This side as [`compare`] takes it.
+    pub fn player(&self) -> Player<'_> {
+        match self {
+            OwnedPlayer::Classical(name) => Player::Classical(name),
+            OwnedPlayer::Learned { name, manifest, weights } => Player::Learned { name, manifest, weights },
         }
     }
 }

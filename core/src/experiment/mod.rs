@@ -19,6 +19,6 @@ pub mod grid;
 
 pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, refit, scenario};
 pub use comms::{COMMS_ADVERSARIES, CommsAdversary, at_radius};
-pub use compare::{Comparison, Player, compare};
+pub use compare::{Comparison, OwnedPlayer, Player, compare};
 pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};
 pub use grid::{Players, SeedRow, over_seeds};

@@ -387,6 +387,7 @@ impl SimState {
 
     fn frame(&self) -> Frame {
         let env = &self.env;
+        let (cooperative, adversary) = self.names();
         let cell = |p: &Pos| [p.row, p.col];
         Frame {
             rows: env.map().rows(),
@@ -403,8 +404,8 @@ impl SimState {
             spoofed: env.board().iter().zip(env.found_at()).map(|(&b, f)| b && f.is_none()).collect(),
             visits: env.team_visits().to_vec(),
             trails: self.trails.iter().map(|t| t.iter().map(cell).collect()).collect(),
-            cooperative: self.names().0,
-            adversary: self.names().1,
+            cooperative,
+            adversary,
             head: self.head.clone(),
             seed: self.seed,
             comm_radius: self.scenario.env.comm_radius,

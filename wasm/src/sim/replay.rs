@@ -88,7 +88,7 @@ impl SimState {
         let probs = if self.timeline.imported.is_some() { None } else { policy.action_probs(&self.env, i) };
         let t = self.env.info().t as usize;
         let last = t.checked_sub(1).and_then(|k| self.timeline.trajectory().actions.get(k)).map(|a| a[i]);
-        let next = self.timeline.all_actions().get(t).map(|a| a[i]);
+        let next = self.timeline.recorded_at(t).map(|a| a[i]);
         let p = self.env.positions()[i];
         let mode = self.scenario.env.observation;
         let window = (mode != ObsMode::Reference).then(|| {
