@@ -9,7 +9,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use adversar::train::{Distribution, SharedTrainer, TrainConfig};
+use adversar::train::{Distribution, Kickstart, SharedTrainer, TrainConfig};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -45,6 +45,20 @@ pub struct TrainArgs {
     /// manifest records it.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     alpha: f64,
+    /// A planner that kickstarts the searcher: it labels every searcher step with its move (none
+    /// where adversaries falsify), plays a falling share of the early episodes, and the policy
+    /// step imitates its labels (`frontier`, `nearest` or `nearest-trusting`).
+    #[arg(long)]
+    teacher: Option<String>,
+    /// The imitation weight at the start (with `--teacher`).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    imitation: f64,
+    /// Steps over which the imitation weight falls linearly to 0 (default: the whole run).
+    #[arg(long)]
+    imitation_steps: Option<u64>,
+    /// Steps over which the share of episodes the teacher plays falls from 1 to 0.
+    #[arg(long, default_value_t = 0)]
+    teacher_plays: u64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -71,6 +85,15 @@ fn train(args: &TrainArgs) -> Result<()> {
     let mut cfg = train_config(args.steps, args.envs);
     cfg.sac.alpha = args.alpha;
     let mut trainer = SharedTrainer::new(cfg, Distribution::any_team(), args.seed)?;
+    if let Some(teacher) = &args.teacher {
+        let kickstart = Kickstart {
+            teacher: teacher.clone(),
+            weight: args.imitation,
+            decay_steps: args.imitation_steps.unwrap_or(args.steps),
+            play_steps: args.teacher_plays,
+        };
+        trainer = trainer.kickstarted(kickstart).context("--teacher")?;
+    }
     let metrics_path = args.out.join("metrics.jsonl");
     let file =
         std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;

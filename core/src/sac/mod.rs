@@ -47,7 +47,7 @@ pub use layout::JointActions;
 pub use policy::Policy;
 pub use selector::HeadSelector;
 pub use team::Team;
-pub use update::{Draws, Losses, OtherTeam};
+pub use update::{Draws, Imitation, Losses, OtherTeam};
 
 #[cfg(test)]
 mod tests;

@@ -579,3 +579,56 @@ fn the_fused_adam_step_and_soft_update_equal_the_op_by_op_ones_bit_for_bit() {
         }
     }
 }
+
+#[test]
+fn imitation_pulls_the_policy_towards_the_labels_and_weight_zero_changes_nothing() {
+    fn other(adv: &Team) -> Option<OtherTeam<'_>> {
+        Some(OtherTeam { team: adv, head: 0 })
+    }
+    let cfg = tiny_cfg();
+    let batch = random_batch(21);
+    // Every row of both team agents labelled with action 2, but agent 1's last row unlabelled.
+    let mut labels = vec![2u32; 2 * B];
+    labels[2 * B - 1] = u32::MAX;
+    let label_prob = |team: &Team| {
+        let (o, a) = (coop_shape().obs_dim, coop_shape().n_actions);
+        let mut sum = 0.0;
+        for bb in 0..B {
+            let obs: Vec<f32> = (0..2).flat_map(|t| batch.obs[(t * B + bb) * o..][..o].to_vec()).collect();
+            let p = team.probs(&obs, 0).unwrap();
+            sum += p[2] + p[a + 2];
+        }
+        sum
+    };
+    let (plain, adv) = teams(&cfg, 3);
+    let before = label_prob(&plain);
+    let update = |weight: f64, plain_update: bool| {
+        let (mut coop, adv) = teams(&cfg, 3);
+        let mut rng = Rng::seed_from_u64(8);
+        let losses = if plain_update {
+            coop.update(&batch, other(&adv), 0.0, 0, &mut rng).unwrap()
+        } else {
+            let im = Imitation { labels: &labels, weight };
+            coop.update_imitating(&batch, other(&adv), 0, im, &mut rng).unwrap()
+        };
+        (coop, losses)
+    };
+    let (without, l0) = update(0.0, true);
+    let (weight0, l1) = update(0.0, false);
+    assert_eq!(l0, l1);
+    assert_eq!(without.policy_tensors("p").len(), weight0.policy_tensors("p").len());
+    for ((_, a), (_, b)) in without.policy_tensors("p").iter().zip(weight0.policy_tensors("p").iter()) {
+        assert_eq!(v64(a), v64(b), "weight 0 is the plain update");
+    }
+    let (taught, l2) = update(50.0, false);
+    assert!(l2.policy_loss > l0.policy_loss, "the imitation term is in the loss: {l2:?} {l0:?}");
+    let (p_plain, p_taught) = (label_prob(&without), label_prob(&taught));
+    assert!(p_taught > p_plain && p_taught > before, "p(label): {before} before, {p_plain} plain, {p_taught} taught");
+    // A label list of the wrong length, or a negative weight, is refused before any change.
+    let (mut coop, _) = teams(&cfg, 3);
+    let short = Imitation { labels: &labels[..B], weight: 1.0 };
+    let e = coop.update_imitating(&batch, other(&adv), 0, short, &mut Rng::seed_from_u64(8)).unwrap_err();
+    assert!(e.to_string().contains("imitation"), "{e}");
+    let negative = Imitation { labels: &labels, weight: -1.0 };
+    assert!(coop.update_imitating(&batch, other(&adv), 0, negative, &mut Rng::seed_from_u64(8)).is_err());
+}

@@ -76,6 +76,17 @@ impl Draws {
     }
 }
 
+/// A teacher the policy step imitates (kickstarting): `weight` times the mean over labelled rows of
+/// `-log pi(label)` is added to the policy loss, for every head.
+#[derive(Debug, Clone, Copy)]
+pub struct Imitation<'a> {
+    /// The teacher's action per team agent and batch row, `[T, B]`; a label at or above the action
+    /// count marks a row the teacher did not label.
+    pub labels: &'a [u32],
+    /// The term's weight (0 leaves the update exactly as without a teacher).
+    pub weight: f64,
+}
+
 impl Team {
     /// One update of this team on `batch` (SPEC 4.3-4.5): critic step, policy step, soft target
     /// update. `beta` weighs the intrinsic critics in the policy loss; `step` is the env-step
@@ -93,6 +104,20 @@ impl Team {
         self.update_with_draws(batch, other, beta, step, &draws)
     }
 
+    /// [`Team::update`] with a teacher's labels for the policy step ([`Imitation`]).
+    pub fn update_imitating(
+        &mut self,
+        batch: &Batch,
+        other: Option<OtherTeam<'_>>,
+        step: u64,
+        imitation: Imitation<'_>,
+        rng: &mut Rng,
+    ) -> Result<Losses> {
+        let n_other = other.map_or(0, |o| o.team.shape.n_team());
+        let draws = Draws::new(&self.shape, n_other, batch.batch_size, rng);
+        self.update_full(batch, other, 0.0, step, &draws, Some(imitation))
+    }
+
     /// [`Team::update`] with the random draws given.
     pub fn update_with_draws(
         &mut self,
@@ -102,7 +127,32 @@ impl Team {
         step: u64,
         draws: &Draws,
     ) -> Result<Losses> {
+        self.update_full(batch, other, beta, step, draws, None)
+    }
+
+    fn update_full(
+        &mut self,
+        batch: &Batch,
+        other: Option<OtherTeam<'_>>,
+        beta: f64,
+        step: u64,
+        draws: &Draws,
+        imitation: Option<Imitation<'_>>,
+    ) -> Result<Losses> {
         check_batch(&self.shape, batch, other.map(|o| &o.team.shape))?;
+        if let Some(im) = imitation
+            && (im.labels.len() != self.shape.n_team() * batch.batch_size || !im.weight.is_finite() || im.weight < 0.0)
+        {
+            return Err(Error::Config {
+                field: "imitation",
+                reason: format!(
+                    "needs {} labels and a finite weight of at least 0, got {} and {}",
+                    self.shape.n_team() * batch.batch_size,
+                    im.labels.len(),
+                    im.weight
+                ),
+            });
+        }
         let x = BatchTensors::new(&self.shape, batch)?;
         let nonfinite = |what: &str, update| Error::NonFinite { what: what.into(), update, step };
 
@@ -122,7 +172,7 @@ impl Team {
         self.q_optimizer.step(&q_vars, &q_grads)?;
 
         // Policy step (SPEC 4.4, the critic detached).
-        let (policy_loss_t, entropy) = self.policy_loss(&x, batch, beta, draws)?;
+        let (policy_loss_t, entropy) = self.policy_loss(&x, batch, beta, draws, imitation)?;
         let policy_loss = scalar(&policy_loss_t)?;
         if !policy_loss.is_finite() {
             for (v, saved) in q_vars.iter().zip(&last_good.0) {
@@ -200,7 +250,14 @@ impl Team {
     /// The policy loss summed over agents and heads with the exact expectation over the agent's
     /// own action, the logit regulariser included, and the mean entropy (SPEC 4.4). Teammates'
     /// actions come from their current head-h policies, the other team's from the batch.
-    fn policy_loss(&self, x: &BatchTensors, batch: &Batch, beta: f64, draws: &Draws) -> Result<(Tensor, f64)> {
+    fn policy_loss(
+        &self,
+        x: &BatchTensors,
+        batch: &Batch,
+        beta: f64,
+        draws: &Draws,
+        imitation: Option<Imitation<'_>>,
+    ) -> Result<(Tensor, f64)> {
         let sh = &self.shape;
         let (k_n, h_n, t_n, b, a_n) = (sh.n_kinds(), sh.n_heads, sh.n_team(), batch.batch_size, sh.n_actions);
         let logits = self.policy.forward(&x.obs)?; // [T, H, B, A]
@@ -216,10 +273,35 @@ impl Team {
         let q_mix = q_mix.transpose(0, 1)?; // [T, H, B, A]
         let per_head = (&pi * ((&log_pi * self.alpha())? - q_mix)?)?.sum(D::Minus1)?.mean(D::Minus1)?; // [T, H]
         let reg = logits.sqr()?.mean(D::Minus1)?.mean(D::Minus1)?; // [T, H]
-        let loss = (per_head + (reg * self.cfg.logit_reg)?)?.sum_all()?;
+        let mut loss = (per_head + (reg * self.cfg.logit_reg)?)?.sum_all()?;
+        if let Some(im) = imitation.filter(|im| im.weight > 0.0) {
+            loss = (loss + (imitation_loss(&log_pi, im)? * im.weight)?)?;
+        }
         let entropy = -scalar(&(&pi * &log_pi)?.sum(D::Minus1)?.mean_all()?)?;
         Ok((loss, entropy))
     }
+}
+
+/// The mean over labelled rows, agents and heads of `-log pi(label | o)` for `log_pi`
+/// `[T, H, B, A]`; 0 when no row is labelled.
+fn imitation_loss(log_pi: &Tensor, im: Imitation<'_>) -> Result<Tensor> {
+    let (t_n, h_n, b, a_n) = log_pi.dims4()?;
+    let mut mask = vec![0f32; t_n * h_n * b * a_n];
+    let mut labelled = 0usize;
+    for t in 0..t_n {
+        for (row, &label) in im.labels[t * b..(t + 1) * b].iter().enumerate() {
+            let label = label as usize;
+            if label >= a_n {
+                continue;
+            }
+            labelled += h_n;
+            for h in 0..h_n {
+                mask[((t * h_n + h) * b + row) * a_n + label] = 1.0;
+            }
+        }
+    }
+    let mask = Tensor::from_vec(mask, (t_n, h_n, b, a_n), log_pi.device())?;
+    Ok(((log_pi * mask)?.sum_all()? * (-1.0 / labelled.max(1) as f64))?)
 }
 
 /// SmoothL1 with beta 1: `0.5 x^2` for `|x| < 1`, else `|x| - 0.5`, written as

@@ -81,6 +81,9 @@ pub struct SharedSpec {
     pub distribution: super::Distribution,
     /// Episodes trained.
     pub episodes: u64,
+    /// The teacher that kickstarted it, if one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kickstart: Option<super::Kickstart>,
 }
 
 impl Trainer {

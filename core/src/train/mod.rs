@@ -1,7 +1,7 @@
 //! Training: the paper's Algorithm 1 (alternating cooperative and adversary updates) around the
 //! SAC learner, the presets, the case studies, intrinsic relabelling, checkpoints, exported
 //! policies and the short check a shipped policy records; and the shared searcher, one network
-//! for any team trained over a distribution of maps and teams.
+//! for any team trained over a distribution of maps and teams, optionally kickstarted by a planner.
 
 mod case;
 mod check;
@@ -11,6 +11,7 @@ mod distribution;
 mod export;
 mod relabel;
 mod shared;
+mod teacher;
 mod trainer;
 
 pub use case::Case;
@@ -20,6 +21,7 @@ pub use distribution::Distribution;
 pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SHARED_CHECK_SEED, SharedSpec, shared_check_map};
 pub use relabel::Intrinsic;
 pub use shared::{SharedReport, SharedTrainer};
+pub use teacher::{Kickstart, TEACHERS};
 pub use trainer::{Episode, StepReport, Trainer};
 
 #[cfg(test)]

@@ -14,26 +14,47 @@
 //!
 //! An episode ends for training when every target is found or at its length, both as a time limit
 //! (bootstrapped): the coverage reward would go on after the flow time, which is what is measured.
+//!
+//! With a [`Kickstart`] a planner teaches the searcher (`teacher.rs`): it labels every searcher
+//! step, plays a falling share of the episodes, and the searcher's policy step imitates its labels.
+//! Without one, nothing of the teacher runs and training is exactly as before.
 
 use rand::SeedableRng;
 
 use super::config::TrainConfig;
 use super::distribution::Distribution;
 use super::export::{POLICY_FORMAT, PolicyManifest, SharedSpec};
+use super::teacher::{Kickstart, Labels, UNLABELLED};
+use crate::baseline::Policy;
 use super::trainer::Episode;
 use crate::env::{CHANNELS_DIM, Env};
 use crate::rng::{Rng, stream, stream_seed};
-use crate::sac::{Losses, ReplayBuffer, RewardOf, Team, TeamShape, Transition};
+use crate::sac::{Imitation, Losses, ReplayBuffer, RewardOf, Team, TeamShape, Transition};
 use crate::scenario::{ObsMode, Role, Scenario};
 use crate::{Error, Result};
 
 /// One environment slot: the episode it plays and its running returns.
-#[derive(Debug)]
 struct Slot {
     scenario: Scenario,
     env: Env,
     coop_return: f32,
     adv_return: f32,
+    /// The teacher's planner for this episode, when kickstarting.
+    teacher: Option<Box<dyn Policy>>,
+    /// Whether the teacher plays the searchers this episode.
+    taught: bool,
+}
+
+impl std::fmt::Debug for Slot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Slot")
+            .field("scenario", &self.scenario)
+            .field("coop_return", &self.coop_return)
+            .field("adv_return", &self.adv_return)
+            .field("teacher", &self.teacher.as_ref().map(|t| t.name().to_owned()))
+            .field("taught", &self.taught)
+            .finish_non_exhaustive()
+    }
 }
 
 /// What one call of [`SharedTrainer::step`] did.
@@ -65,6 +86,8 @@ pub struct SharedTrainer {
     global_step: u64,
     since_update: u64,
     episodes: u64,
+    /// The teacher's settings, its labels beside the searcher's buffer, and its own stream.
+    kickstart: Option<(Kickstart, Labels, Rng)>,
 }
 
 /// The shape of a shared network: one agent, its observation as the critic's state, one head.
@@ -109,14 +132,39 @@ impl SharedTrainer {
             global_step: 0,
             since_update: 0,
             episodes: 0,
+            kickstart: None,
         })
+    }
+
+    /// The same trainer with `kickstart`'s teacher (before any step).
+    pub fn kickstarted(mut self, kickstart: Kickstart) -> Result<Self> {
+        kickstart.validate()?;
+        if self.global_step > 0 {
+            return Err(Error::Config { field: "teacher", reason: "must be set before training starts".into() });
+        }
+        let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - 3));
+        for slot in &mut self.slots {
+            Self::teach(slot, &kickstart, 0, &mut rng);
+        }
+        let labels = Labels::new(self.cfg.sac.buffer_size);
+        self.kickstart = Some((kickstart, labels, rng));
+        Ok(self)
     }
 
     fn fresh_slot(dist: &Distribution, draws: &mut Rng) -> Result<Slot> {
         use rand::Rng as _;
         let scenario = dist.draw(draws)?;
         let env = Env::new(&scenario, draws.random::<u64>());
-        Ok(Slot { scenario, env, coop_return: 0.0, adv_return: 0.0 })
+        Ok(Slot { scenario, env, coop_return: 0.0, adv_return: 0.0, teacher: None, taught: false })
+    }
+
+    /// Gives a slot's new episode its teacher, and draws whether the teacher plays it.
+    fn teach(slot: &mut Slot, kickstart: &Kickstart, step: u64, rng: &mut Rng) {
+        use rand::Rng as _;
+        let mut teacher = crate::baseline::by_name(&kickstart.teacher).expect("a validated teacher");
+        teacher.reset(&slot.env);
+        slot.teacher = Some(teacher);
+        slot.taught = rng.random::<f64>() < kickstart.plays_at(step);
     }
 
     /// Environment steps so far, summed over slots.
@@ -149,9 +197,21 @@ impl SharedTrainer {
             let roles = env.roles().to_vec();
             let obs = env.observations().to_vec();
             let mut actions = vec![0u32; roles.len()];
+            // The teacher's move for every searcher (its label), when kickstarting.
+            let mut taught = vec![0u8; roles.len()];
+            if let (Some(teacher), Some((_, _, rng))) = (slot.teacher.as_mut(), self.kickstart.as_mut()) {
+                let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == Role::Cooperative).collect();
+                teacher.act(env, &ids, rng, &mut taught);
+            }
             for (role, team) in [(Role::Cooperative, &self.searcher), (Role::Adversary, &self.adversary)] {
                 let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
                 if ids.is_empty() {
+                    continue;
+                }
+                if role == Role::Cooperative && slot.taught {
+                    for &i in &ids {
+                        actions[i] = u32::from(taught[i]);
+                    }
                     continue;
                 }
                 let rows: Vec<f32> = ids.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect();
@@ -180,7 +240,12 @@ impl SharedTrainer {
                     env: k as u16,
                 };
                 match role {
-                    Role::Cooperative => self.searcher_buffer.push(&transition)?,
+                    Role::Cooperative => {
+                        self.searcher_buffer.push(&transition)?;
+                        if let Some((_, labels, _)) = self.kickstart.as_mut() {
+                            labels.push(if env.config().falsify { UNLABELLED } else { taught[i] });
+                        }
+                    }
                     Role::Adversary => self.adversary_buffer.push(&transition)?,
                 }
             }
@@ -199,6 +264,9 @@ impl SharedTrainer {
                 report.episodes.push((episode, searchers, adversaries));
                 self.episodes += 1;
                 self.slots[k] = Self::fresh_slot(&self.dist, &mut self.draws)?;
+                if let Some((kickstart, _, rng)) = self.kickstart.as_mut() {
+                    Self::teach(&mut self.slots[k], kickstart, self.global_step, rng);
+                }
             }
         }
         let n = self.slots.len() as u64;
@@ -218,9 +286,21 @@ impl SharedTrainer {
     fn update_cycle(&mut self) -> Result<(Losses, Option<Losses>)> {
         let b = self.cfg.sac.batch_size;
         let mut coop = Vec::with_capacity(self.cfg.coop_updates);
+        let weight = self.kickstart.as_ref().map_or(0.0, |(k, _, _)| k.weight_at(self.global_step));
         for _ in 0..self.cfg.coop_updates {
-            let batch = self.searcher_buffer.sample(b, RewardOf::Coop, &mut self.rng)?;
-            coop.push(self.searcher.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+            if let (Some((_, labels, _)), true) = (self.kickstart.as_ref(), weight > 0.0) {
+                use rand::Rng as _;
+                // The draws `ReplayBuffer::sample` makes, kept to read the same rows' labels.
+                let len = self.searcher_buffer.len();
+                let idx: Vec<usize> = (0..b).map(|_| self.rng.random_range(0..len)).collect();
+                let batch = self.searcher_buffer.gather(&idx, RewardOf::Coop);
+                let labels = labels.gather(&idx);
+                let imitation = Imitation { labels: &labels, weight };
+                coop.push(self.searcher.update_imitating(&batch, None, self.global_step, imitation, &mut self.rng)?);
+            } else {
+                let batch = self.searcher_buffer.sample(b, RewardOf::Coop, &mut self.rng)?;
+                coop.push(self.searcher.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+            }
         }
         let mut adv = Vec::new();
         if self.adversary_buffer.len() >= b {
@@ -258,7 +338,11 @@ impl SharedTrainer {
             head_probs: Vec::new(),
             mask_walls: true,
             mask_agents: true,
-            shared: Some(SharedSpec { distribution: self.dist.clone(), episodes: self.episodes }),
+            shared: Some(SharedSpec {
+                distribution: self.dist.clone(),
+                episodes: self.episodes,
+                kickstart: self.kickstart.as_ref().map(|(k, _, _)| k.clone()),
+            }),
             evaluation: None,
         };
         Ok((bytes, manifest))
