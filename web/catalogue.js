@@ -104,12 +104,18 @@ export function policyOptions(side) {
 /** Whether `value` is offered, and enabled, for choice `key` (`cooperative`, `adversary`, `compare`). */
 export const offered = (key, value) => policyOptions(SIDES[key]).some((o) => o.value === value && !o.disabled);
 
-/** The map-general trained policy with the best measured mean that can play the drawn map. */
+/**
+ * The learned searcher a first visit watches, and a learned choice falls back to: among the
+ * map-general policies that can play the drawn map, a shared one (any team) first, then the best
+ * measured mean. Shared policies come first because the means of the two kinds are taken on
+ * different grids and cannot be compared; on Map A itself (`adversar eval`, 48 instantiations
+ * against shadow) the shipped shared searcher takes 52.7 steps, the map-general team 138.0.
+ */
 export function bestLearned() {
   const candidates = learnedEntries()
     .filter(([value, e]) => value !== TRAINED && !e.info.case && e.info.qualityMean != null)
     .filter(([value]) => !unfit(value, 'cooperative'))
-    .sort(([, a], [, b]) => a.info.qualityMean - b.info.qualityMean);
+    .sort(([, a], [, b]) => Number(Boolean(b.info.shared)) - Number(Boolean(a.info.shared)) || a.info.qualityMean - b.info.qualityMean);
   return candidates.length ? candidates[0][0] : null;
 }
 

@@ -393,9 +393,9 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     assert.equal(await caseI.isDisabled(), true);
     assert.match(await caseI.getAttribute('title'), /agent count 2.*has 3/);
     assert.equal(await page.locator('#coop-policy option[value="pretrained:general"]').isDisabled(), false);
-    // A first visit watches the best learned searcher, which states its measured result.
-    assert.equal(await page.locator('#coop-policy').inputValue(), 'pretrained:general');
-    assert.match(await page.locator('#policy-info').textContent(), /measured: held-out maps: \d+\/\d+ finished/);
+    // A first visit watches the shared searcher (any team), which states its measured result.
+    assert.equal(await page.locator('#coop-policy').inputValue(), 'pretrained:shared');
+    assert.match(await page.locator('#policy-info').textContent(), /measured: any team, held-out sets: \d+\/\d+ finished/);
     // Only policies with adversary weights are offered for the adversary.
     const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
     const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);
