@@ -329,6 +329,28 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
     {
         assert!(md.contains(set), "{set} missing from\n{md}");
     }
+    // `--families` keeps the named families' sets alone; an unknown family is named.
+    let rooms = dir.join("rooms");
+    let only = |families: &str| {
+        adversar()
+            .args(["shared", "evaluate", "--maps", "1", "--sizes", "12", "--searchers", "1", "--instantiations", "1"])
+            .args(["--cap", "300", "--families", families, "--policy"])
+            .arg(&policy)
+            .arg("--out")
+            .arg(&rooms)
+            .arg("--reference-maps")
+            .arg(&missing)
+            .output()
+            .unwrap()
+    };
+    let out = only("rooms");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(rooms.join("results.json")).unwrap()).unwrap();
+    let cells = results["cells"].as_array().unwrap();
+    assert!(cells.len() == 7 && cells.iter().all(|c| c["set"] == "rooms-12"), "{cells:?}");
+    let out = only("rooms,lakes");
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("unknown map family `lakes`"));
     let refused = adversar()
         .args(["shared", "evaluate", "--policy", "pretrained/general", "--out"])
         .arg(&table)

@@ -38,12 +38,16 @@ pub struct EvaluateArgs {
     /// Output folder: `results.json` and `RESULTS.md`.
     #[arg(long)]
     out: PathBuf,
-    /// Held-out generated maps per family and size.
+    /// Held-out generated maps per family and size (0: the reference maps alone).
     #[arg(long, default_value_t = 2)]
     maps: usize,
     /// Map sides of the generated sets.
     #[arg(long, value_delimiter = ',', default_value = "16,20,32")]
     sizes: Vec<usize>,
+    /// Families of the generated sets (`bars`, `rooms`, `maze`, `caves`); a family's maps are the
+    /// same whichever others are named.
+    #[arg(long, value_delimiter = ',', default_value = "bars,rooms,maze,caves")]
+    families: Vec<String>,
     /// Team sizes (searchers).
     #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
     searchers: Vec<usize>,
@@ -276,7 +280,12 @@ fn ship(dir: &Path, results: &Results, manifest: &PolicyManifest, weights: &[u8]
 /// left out, with why.
 fn test_maps(args: &EvaluateArgs) -> Result<(Sets, Vec<String>)> {
     let mut sets = Vec::new();
+    let named = args.families.iter().map(|f| Family::parse(f)).collect::<adversar::Result<Vec<_>>>()?;
     for (f, family) in Family::ALL.into_iter().enumerate() {
+        // `--maps 0` leaves the generated sets out.
+        if !named.contains(&family) || args.maps == 0 {
+            continue;
+        }
         for &side in &args.sizes {
             let cfg = GenerateConfig {
                 rows: side,
