@@ -336,8 +336,12 @@ impl SharedTrainer {
             coop_agents: vec![0],
             adversary_agents: vec![0],
             head_probs: Vec::new(),
+            // Moves into walls are masked at play; moves into another agent's cell are not: training
+            // masks nothing, and such a move holds the cell and takes the next one as soon as the
+            // other agent gives way, which is how a searcher gets past an adversary in a corridor
+            // (masked, it stepped back instead, and was walked into dead ends).
             mask_walls: true,
-            mask_agents: true,
+            mask_agents: false,
             shared: Some(SharedSpec {
                 distribution: self.dist.clone(),
                 episodes: self.episodes,
