@@ -59,6 +59,10 @@ pub struct TrainArgs {
     /// Steps over which the share of episodes the teacher plays falls from 1 to 0.
     #[arg(long, default_value_t = 0)]
     teacher_plays: u64,
+    /// Label the steps of episodes whose adversaries falsify too (by default they carry no label:
+    /// the teacher believes the lies).
+    #[arg(long)]
+    teach_falsified: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -91,6 +95,7 @@ fn train(args: &TrainArgs) -> Result<()> {
             weight: args.imitation,
             decay_steps: args.imitation_steps.unwrap_or(args.steps),
             play_steps: args.teacher_plays,
+            falsified: args.teach_falsified,
         };
         trainer = trainer.kickstarted(kickstart).context("--teacher")?;
     }

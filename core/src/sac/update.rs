@@ -99,9 +99,12 @@ impl Team {
         step: u64,
         rng: &mut Rng,
     ) -> Result<Losses> {
-        let n_other = other.map_or(0, |o| o.team.shape.n_team());
-        let draws = Draws::new(&self.shape, n_other, batch.batch_size, rng);
+        let draws = self.draws_for(batch, other, rng);
         self.update_with_draws(batch, other, beta, step, &draws)
+    }
+
+    fn draws_for(&self, batch: &Batch, other: Option<OtherTeam<'_>>, rng: &mut Rng) -> Draws {
+        Draws::new(&self.shape, other.map_or(0, |o| o.team.shape.n_team()), batch.batch_size, rng)
     }
 
     /// [`Team::update`] with a teacher's labels for the policy step ([`Imitation`]).
@@ -113,8 +116,7 @@ impl Team {
         imitation: Imitation<'_>,
         rng: &mut Rng,
     ) -> Result<Losses> {
-        let n_other = other.map_or(0, |o| o.team.shape.n_team());
-        let draws = Draws::new(&self.shape, n_other, batch.batch_size, rng);
+        let draws = self.draws_for(batch, other, rng);
         self.update_full(batch, other, 0.0, step, &draws, Some(imitation))
     }
 

@@ -242,8 +242,9 @@ impl SharedTrainer {
                 match role {
                     Role::Cooperative => {
                         self.searcher_buffer.push(&transition)?;
-                        if let Some((_, labels, _)) = self.kickstart.as_mut() {
-                            labels.push(if env.config().falsify { UNLABELLED } else { taught[i] });
+                        if let Some((kickstart, labels, _)) = self.kickstart.as_mut() {
+                            let lied_to = env.config().falsify && !kickstart.falsified;
+                            labels.push(if lied_to { UNLABELLED } else { taught[i] });
                         }
                     }
                     Role::Adversary => self.adversary_buffer.push(&transition)?,

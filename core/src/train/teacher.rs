@@ -5,8 +5,8 @@
 //! states). The critic learns from every transition either way: SAC is off-policy.
 //!
 //! Steps where the teacher's knowledge can be false (episodes whose adversaries falsify) carry no
-//! label: a planner that believes the lies is not worth imitating there, and the reward alone
-//! teaches what to do.
+//! label unless `falsified` says so: a planner that believes the lies may not be worth imitating
+//! there, and then the reward alone teaches what to do.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +24,9 @@ pub struct Kickstart {
     /// Environment steps over which the share of new episodes the teacher plays falls linearly
     /// from 1 to 0 (0: the learner plays every episode).
     pub play_steps: u64,
+    /// Whether steps of episodes whose adversaries falsify are labelled too.
+    #[serde(default)]
+    pub falsified: bool,
 }
 
 /// The planners a teacher can be.
@@ -98,7 +101,8 @@ mod tests {
 
     #[test]
     fn the_weight_and_the_teachers_share_fall_linearly_to_zero() {
-        let k = Kickstart { teacher: "frontier".into(), weight: 2.0, decay_steps: 100, play_steps: 50 };
+        let k =
+            Kickstart { teacher: "frontier".into(), weight: 2.0, decay_steps: 100, play_steps: 50, falsified: false };
         k.validate().unwrap();
         assert_eq!((k.weight_at(0), k.weight_at(50), k.weight_at(100), k.weight_at(1000)), (2.0, 1.0, 0.0, 0.0));
         assert_eq!((k.plays_at(0), k.plays_at(25), k.plays_at(50)), (1.0, 0.5, 0.0));

@@ -218,16 +218,17 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
 
 #[test]
 fn a_teacher_that_neither_plays_nor_weighs_changes_nothing_and_one_that_does_is_recorded() {
-    let idle = Kickstart { teacher: "frontier".into(), weight: 0.0, decay_steps: 800, play_steps: 0 };
+    let idle = Kickstart { teacher: "frontier".into(), weight: 0.0, decay_steps: 800, play_steps: 0, falsified: false };
     let plain = shared_run(4).export("test").unwrap().0;
     assert_eq!(shared_run_taught(4, Some(idle)).export("test").unwrap().0, plain);
-    let active = Kickstart { teacher: "frontier".into(), weight: 5.0, decay_steps: 1600, play_steps: 400 };
+    let active =
+        Kickstart { teacher: "frontier".into(), weight: 5.0, decay_steps: 1600, play_steps: 400, falsified: true };
     let taught = shared_run_taught(4, Some(active.clone()));
     let (bytes, manifest) = taught.export("test").unwrap();
     assert_ne!(bytes, plain);
     assert_eq!(bytes, shared_run_taught(4, Some(active.clone())).export("test").unwrap().0, "one seed, one run");
     assert_eq!(manifest.shared.unwrap().kickstart, Some(active));
-    let wrong = Kickstart { teacher: "shadow".into(), weight: 1.0, decay_steps: 1, play_steps: 0 };
+    let wrong = Kickstart { teacher: "shadow".into(), weight: 1.0, decay_steps: 1, play_steps: 0, falsified: false };
     let cfg = TrainConfig { n_envs: 2, total_steps: 10, ..tiny() };
     let e = SharedTrainer::new(cfg, small_distribution(), 1).unwrap().kickstarted(wrong).unwrap_err();
     assert!(e.to_string().contains("teacher"), "{e}");
