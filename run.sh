@@ -11,17 +11,24 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
-# The bundle's build ends in a long single-threaded link (whole-program LTO), so it runs beside the
-# CLI's instead of after it; cargo's build locks are per profile, so the two do not wait on each
-# other. The command is the one `adversar serve` runs, so serve finds it fresh.
+# The bundle's builds end in long single-threaded links (whole-program LTO), so they run beside the
+# CLI's instead of after it; each has its own target folder (the relaxed-SIMD and threaded builds)
+# or profile, so none waits on another's lock. The commands are the ones `adversar serve` runs
+# (cli/src/serve/build.rs), so serve finds them built. The threaded build needs rustup's nightly
+# with rust-src; without it serve says so and the page trains on one thread.
 bundle_log="$(mktemp /tmp/adversar-bundle.XXXXXX)"
-cargo build --target wasm32-unknown-unknown --profile wasm-bundle -p adversar-wasm --locked >"$bundle_log" 2>&1 &
+(
+  cargo build --target wasm32-unknown-unknown --profile wasm-bundle -p adversar-wasm --locked &
+  RUSTFLAGS="-C target-feature=+simd128,+relaxed-simd" cargo build --target wasm32-unknown-unknown \
+    --profile wasm-bundle -p adversar-wasm --locked --target-dir target/wasm-relaxed &
+  wait
+) >"$bundle_log" 2>&1 &
 bundle_pid=$!
 trap 'kill "$bundle_pid" 2>/dev/null || true; rm -f "$bundle_log"' EXIT
 cargo build --locked -p adversar-cli
 if ! wait "$bundle_pid"; then
   cat "$bundle_log"
-  echo "the wasm bundle's build failed (above); adversar serve tries it again" >&2
+  echo "a wasm bundle's build failed (above); adversar serve tries it again" >&2
 fi
 # The page's npm packages (web/package-lock.json): uPlot, the plotting library, and gifenc, the GIF
 # encoder. Without npm the page still works: it draws its training curves on a plain canvas and

@@ -78,9 +78,18 @@ finish() {
 trap finish EXIT
 trap 'exit 130' INT TERM
 
-step "toolchain: wasm32 target, rustfmt, clippy"
+step "toolchain: wasm32 target, rustfmt, clippy, nightly with rust-src (the threaded page build)"
 rustup target add wasm32-unknown-unknown >/dev/null 2>&1 || rustup target add wasm32-unknown-unknown
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
+# The page's threaded wasm build needs a nightly toolchain with the standard library's source
+# (cli/src/serve/build.rs); without it the build is skipped with a line and the page trains on one
+# thread, which the browser tests then check instead.
+# A nightly already installed is kept as it is (not updated), with what it lacks added.
+if rustup run nightly rustc --version >/dev/null 2>&1; then
+  rustup component add --toolchain nightly rust-src && rustup target add --toolchain nightly wasm32-unknown-unknown
+else
+  rustup toolchain install nightly --profile minimal --component rust-src --target wasm32-unknown-unknown
+fi >/dev/null 2>&1 || echo "no nightly toolchain with rust-src: the threaded wasm build is skipped"
 
 # What the later steps need from the system (Node, Chromium, Slurm and munge, the Python venv, the
 # npm packages), installed while the workspace compiles: downloads, not compute.

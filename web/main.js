@@ -5,7 +5,8 @@
 // (state.js); one render path (view.js) draws the page from it. See ARCHITECTURE.md (`web/`) for
 // the modules.
 
-import init, { mapRules, version } from './pkg/adversar_wasm.js';
+import { mapRules, version } from './pkg/adversar_wasm.js';
+import { loadWasm } from './wasm.js';
 import { bestLearned } from './catalogue.js';
 import { applyLink, loadShippedMap, mapChanged, syncSize } from './controls.js';
 import { emptyGrid } from './editor.js';
@@ -54,7 +55,7 @@ function restoreLink() {
 }
 
 async function main() {
-  await init();
+  await loadWasm();
   state.rules = mapRules();
   state.version = version();
   initView(await loadPlotting());

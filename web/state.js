@@ -66,7 +66,7 @@ export const state = {
    */
   training: {
     settings: { goal: 'search', observation: 'memory', steps: '30000' },
-    run: 0, state: 'idle', error: '', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, averageStepsPerSecond: 0, head: '-', cap: 500,
+    run: 0, state: 'idle', error: '', points: [], totalSteps: 0, globalStep: 0, stepsPerSecond: 0, averageStepsPerSecond: 0, engine: '', head: '-', cap: 500,
   },
   /**
    * The evaluation in the worker: its episode count as typed, whether it runs, what it plays (in

@@ -51,6 +51,7 @@ function onTraining(data) {
   if (data.status === 'started') {
     t.state = 'training';
     t.totalSteps = data.totalSteps;
+    t.engine = data.engine;
   } else if (data.status === 'training') {
     Object.assign(t, {
       globalStep: data.globalStep, totalSteps: data.totalSteps, stepsPerSecond: data.stepsPerSecond, averageStepsPerSecond: data.averageStepsPerSecond,

@@ -218,7 +218,7 @@ function renderTraining() {
   const pct = t.totalSteps ? ((100 * t.globalStep) / t.totalSteps).toFixed(0) : 0;
   // While it trains, the rate of the last few seconds; once it ended, the rate over the run.
   const ended = t.state === 'done' || t.state === 'stopped';
-  const rate = ended ? `${t.averageStepsPerSecond.toFixed(0)} steps/s over the run` : `${t.stepsPerSecond.toFixed(0)} steps/s`;
+  const rate = `${ended ? `${t.averageStepsPerSecond.toFixed(0)} steps/s over the run` : `${t.stepsPerSecond.toFixed(0)} steps/s`}${t.engine ? ` on ${t.engine}` : ''}`;
   setText('train-status', t.state === 'error' ? `error: ${t.error}` : t.state === 'idle'
     ? 'quick preset on this map and seed; steps/s falls once the updates start (when the replay buffer holds a batch, after a few hundred steps), since every 100 steps then also train the networks'
     : `${t.state}: ${t.globalStep} / ${t.totalSteps} steps (${pct}%), ${rate}, head ${t.head}, ${t.points.length} episodes${eta}`);

@@ -12,7 +12,7 @@
 //   chunks. On pause, stop and the end it posts `policy` with the manifest and the weights so far,
 //   and `stopped` or `done` carries the run's rate.
 
-import init, { Evaluation, PolicyFile, Trainer } from './pkg/adversar_wasm.js';
+import { loadWorkerWasm } from './wasm.js';
 
 /** How long one training chunk runs before the worker reports and reads its messages. */
 const CHUNK_MS = 150;
@@ -20,7 +20,11 @@ const CHUNK_MS = 150;
 /** How far back the reported rate looks: long enough that one short chunk (the last one) cannot swing it. */
 const RATE_WINDOW_MS = 3000;
 
-const ready = init();
+/** The facade (`{ wasm, engine }`): threaded where the page allows it, else one thread. */
+let facade = null;
+const ready = loadWorkerWasm().then((loaded) => {
+  facade = loaded;
+});
 /**
  * The training run: its handle, whether it is paused, the milliseconds it has trained (pauses
  * left out) and `(ms, step)` samples at the end of each chunk over the last RATE_WINDOW_MS.
@@ -66,10 +70,10 @@ self.onmessage = async ({ data }) => {
 function evaluate(job) {
   const { scene, teams, adversary } = job;
   const { name, map, roles, env, radius } = scene;
-  const evaluation = env ? Evaluation.fromScenario(JSON.stringify({ name, map_inline: map, roles, env, seed: 0 })) : new Evaluation(map, roles);
+  const evaluation = env ? facade.wasm.Evaluation.fromScenario(JSON.stringify({ name, map_inline: map, roles, env, seed: 0 })) : new facade.wasm.Evaluation(map, roles);
   const handles = [];
   const file = (policy) => {
-    const handle = new PolicyFile(policy.name, policy.manifest, policy.weights);
+    const handle = new facade.wasm.PolicyFile(policy.name, policy.manifest, policy.weights);
     handles.push(handle);
     return handle;
   };
@@ -91,9 +95,9 @@ function evaluate(job) {
 
 function startTraining(job) {
   if (training.trainer) training.trainer.free();
-  training.trainer = new Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0, job.goal, job.observation);
+  training.trainer = new facade.wasm.Trainer(job.scenario, job.seed >>> 0, job.totalSteps >>> 0, job.goal, job.observation);
   Object.assign(training, { paused: false, activeMs: 0, samples: [{ ms: 0, step: 0 }] });
-  self.postMessage({ status: 'started', totalSteps: training.trainer.totalSteps });
+  self.postMessage({ status: 'started', totalSteps: training.trainer.totalSteps, engine: facade.engine });
   loop();
 }
 

@@ -37,18 +37,35 @@ pub fn random_steps(scenario: &Scenario, steps: u64) -> Result<f32> {
     Ok(checksum)
 }
 
+/// The page's training ("Train here" with its defaults, the quick preset) on `map` (last start
+/// digit the adversary) for `steps` environment steps from `seed`: the searcher's goal (the
+/// coverage reward, targets placed at random each episode, episodes run to their length) with the
+/// memory observation. Returns the steps taken, so the work cannot be skipped.
+pub fn page_training(map: &Map, steps: u64, seed: u64) -> Result<u64> {
+    let mut scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Coverage)?;
+    scenario.env.targets = crate::TargetMode::Random;
+    scenario.env.stop_when_found = false;
+    scenario.env.observation = crate::ObsMode::Memory;
+    let cfg = crate::train::TrainConfig { total_steps: steps, ..crate::train::TrainConfig::quick() };
+    let mut trainer = crate::train::Trainer::new(cfg, scenario, seed)?;
+    while !trainer.is_done() {
+        trainer.step()?;
+    }
+    Ok(trainer.global_step())
+}
+
 /// The update's main kernel alone: one critic net's dense product at the reference sizes,
-/// `[1024, 128] @ [128, 128]` through candle, `reps` times; returns a checksum. Most of an
-/// update's time is this product, so its wasm-over-native ratio bounds the update's.
+/// `[1024, 128] @ [128, 128]` through the kernels' product (`gemm`, or with relaxed SIMD in wasm
+/// the fused one), `reps` times; returns a checksum. Most of an update's time is such products,
+/// so this ratio bounds the update's.
 pub fn critic_matmul(reps: u32) -> Result<f32> {
+    use crate::sac::kernels::{View, matmul_new};
     let mut rng = stream(3, 0);
     let mut uniform = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
-    let dev = candle_core::Device::Cpu;
-    let a = candle_core::Tensor::from_vec(uniform(1024 * 128), (1024, 128), &dev)?;
-    let b = candle_core::Tensor::from_vec(uniform(128 * 128), (128, 128), &dev)?;
+    let (a, b) = (uniform(1024 * 128), uniform(128 * 128));
     let mut checksum = 0.0f32;
     for _ in 0..reps {
-        checksum += a.matmul(&b)?.get(0)?.get(0)?.to_scalar::<f32>()?;
+        checksum += matmul_new(&a, View::dense(0, 1024, 128), &b, View::dense(0, 128, 128))[0];
     }
     Ok(checksum)
 }
@@ -202,6 +219,8 @@ mod tests {
         let map = Map::parse("#######\n#  A  #\n#1 2 3#\n#######\n").unwrap();
         assert_eq!(env_steps(&map, 300).unwrap(), env_steps(&map, 300).unwrap(), "one seed, one run");
         assert_eq!(critic_matmul(2).unwrap(), 2.0 * critic_matmul(1).unwrap());
+        // The page's training takes the steps it is given, past the first update cycle.
+        assert_eq!(page_training(&map, 600, 0).unwrap(), 600);
         let mut cfg = SacConfig::quick();
         cfg.batch_size = 16;
         let mut w = UpdateWorkload::new(&cfg, 0).unwrap();

@@ -256,7 +256,7 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     assert.equal(await page.locator('#train-plots .uplot').count(), 2);
     const legend = await page.locator('#train-plots').textContent();
     assert.match(legend, /Flow time per episode.*mean of the last 10/, legend);
-    assert.match(await page.locator('#train-status').textContent(), /steps\/s, head (minimum|covering|burrowing), \d+ episodes/);
+    assert.match(await page.locator('#train-status').textContent(), /steps\/s on \d+ threads? with [^,]+, head (minimum|covering|burrowing), \d+ episodes/);
 
     await page.click('#train-pause');
     await page.waitForFunction(() => document.querySelector('#train-pause').textContent === 'Resume', null, { timeout: 60_000 });
@@ -310,7 +310,13 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     const rate = (line) => Number(line.match(/, (\d+) steps\/s/)[1]);
     const during = statuses.filter((line) => /^training: /.test(line)).map(rate);
     const end = await page.locator('#train-status').textContent();
-    assert.match(end, /^done: 3000 \/ 3000 steps \(100%\), \d+ steps\/s over the run, /);
+    assert.match(end, /^done: 3000 \/ 3000 steps \(100%\), \d+ steps\/s over the run on /);
+    // The worker trains on every core with the threaded build where it is served (the page is
+    // cross-origin isolated), else on one thread, with relaxed SIMD where Chromium validates it.
+    const threaded = existsSync(join(ROOT, 'web', 'pkg-threads', 'adversar_wasm_bg.wasm'));
+    const cores = Math.min(8, await page.evaluate(() => navigator.hardwareConcurrency));
+    const engine = threaded && cores > 1 ? `${cores} threads with relaxed SIMD` : '1 thread with relaxed SIMD';
+    assert.ok(end.includes(`over the run on ${engine}, head`), `${end}: expected "${engine}"`);
     const last = during[during.length - 1];
     assert.ok(rate(end) <= 2 * last && rate(end) >= last / 2, `the run ended at ${rate(end)} steps/s; it ran at ${during.join(', ')}`);
     // The curves' axes are in the page's text colour, and the return chart has several y ticks.
@@ -1251,9 +1257,11 @@ test('a person plays an agent: the board waits for each move; "you are the adver
   await page.close();
 });
 
-test('the wasm bundle and the policy weights the page fetched came gzip-encoded', () => {
-  // The page became ready, so the browser decoded and compiled the gzip bundle it was sent.
-  assert.equal(encodings.get('/pkg/adversar_wasm_bg.wasm'), 'gzip');
+test('the wasm bundle (the relaxed-SIMD build alone) and the policy weights the page fetched came gzip-encoded', () => {
+  // The page became ready, so the browser decoded and compiled the gzip bundle it was sent:
+  // Chromium runs relaxed SIMD, so that build alone (web/wasm.js's probe), not both.
+  assert.equal(encodings.get('/pkg/adversar_wasm_relaxed_bg.wasm'), 'gzip');
+  assert.ok(!encodings.has('/pkg/adversar_wasm_bg.wasm'), 'the 128-bit build was fetched as well');
   const weights = [...encodings].filter(([path]) => path.endsWith('/policy.safetensors'));
   assert.ok(weights.length > 0, 'the earlier tests fetched policy weights');
   for (const [path, encoding] of weights) assert.equal(encoding, 'gzip', path);

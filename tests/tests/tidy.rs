@@ -8,7 +8,10 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
         let path = entry.unwrap().path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if path.is_dir() && !matches!(name, "target" | "node_modules" | "pkg") && !name.starts_with('.') {
+        if path.is_dir()
+            && !matches!(name, "target" | "node_modules" | "pkg" | "pkg-threads" | "out")
+            && !name.starts_with('.')
+        {
             rust_files(&path, out);
         } else if path.extension().is_some_and(|e| e == "rs") {
             out.push(path);
@@ -123,7 +126,10 @@ fn source_files(root: &Path, dir: &Path, out: &mut Vec<String>) {
     for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
         let path = entry.unwrap().path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let skipped = matches!(name, "target" | "node_modules" | "pkg" | "__pycache__") || name.starts_with('.');
+        // Build outputs and what commands write (`out/`, the bundles), not sources.
+        let built = matches!(name, "target" | "node_modules" | "pkg" | "pkg-threads" | "__pycache__")
+            || (dir == root && name == "out");
+        let skipped = built || name.starts_with('.');
         if path.is_dir() && !skipped {
             source_files(root, &path, out);
         } else if path.is_file()

@@ -15,6 +15,14 @@ pub fn bench_env_steps(map_text: &str, steps: u32) -> Result<f32, JsValue> {
     workload::env_steps(&map, steps).map_err(|e| into_js_error(e.into()))
 }
 
+/// The page's training preset on a map for `steps` environment steps; returns the steps taken.
+#[wasm_bindgen(js_name = benchPageTraining)]
+pub fn bench_page_training(map_text: &str, steps: u32) -> Result<f64, JsValue> {
+    let map = Map::parse(map_text).map_err(|e| into_js_error(Failure::Core(adversar::Error::Map(e))))?;
+    let taken = workload::page_training(&map, u64::from(steps), 0).map_err(|e| into_js_error(e.into()))?;
+    Ok(taken as f64)
+}
+
 /// One critic net's `[1024, 128] @ [128, 128]` product, `reps` times; returns a checksum.
 #[wasm_bindgen(js_name = benchCriticMatmul)]
 pub fn bench_critic_matmul(reps: u32) -> Result<f32, JsValue> {

@@ -11,6 +11,8 @@ pub mod dto;
 mod error;
 mod evaluate;
 mod policy;
+#[cfg(target_feature = "atomics")]
+mod pool;
 mod sim;
 mod timeline;
 mod trainer;

@@ -1,13 +1,18 @@
 // `adversar bench wasm`'s Node side: times the facade's workloads (adversar::workload) in wasm and
-// prints one JSON line; each figure is a median (RUNS must match the CLI's RUNS). Arguments: the map file, environment steps, update repetitions.
+// prints one JSON line; each figure is a median (RUNS must match the CLI's RUNS). Arguments: the bundle's folder, the map file, environment steps,
+// update repetitions, training steps.
 'use strict';
 const fs = require('node:fs');
-const { benchEnvSteps, benchCriticMatmul, UpdateBench } = require('./adversar_wasm.js');
+// Node 20's V8 (11.3) has relaxed SIMD behind this flag (on by default from V8 11.4); it must be
+// set before the module compiles, and an engine that no longer knows it ignores it.
+require('node:v8').setFlagsFromString('--experimental-wasm-relaxed-simd');
+const [dir, mapPath, stepsArg, repsArg, trainStepsArg] = process.argv.slice(2);
+const { benchEnvSteps, benchCriticMatmul, benchPageTraining, UpdateBench } = require(`${dir}/adversar_wasm.js`);
 
-const [mapPath, stepsArg, repsArg] = process.argv.slice(2);
 const map = fs.readFileSync(mapPath, 'utf8');
 const steps = Number(stepsArg);
 const reps = Number(repsArg);
+const trainSteps = Number(trainStepsArg);
 const WARMUP = 3;
 
 const RUNS = 5;
@@ -47,9 +52,18 @@ function medianUpdateMs(reference) {
   return median(ms);
 }
 
+// One untimed run (the first call compiles), then one timed.
+function trainingStepsPerSecond() {
+  benchPageTraining(map, Math.min(trainSteps, 1000));
+  const t0 = performance.now();
+  const taken = benchPageTraining(map, trainSteps);
+  return taken / ((performance.now() - t0) / 1000);
+}
+
 console.log(JSON.stringify({
   env_steps_per_s: envStepsPerSecond(),
   critic_matmul_ms: medianMs(() => benchCriticMatmul(MATMUL_REPS)) / MATMUL_REPS,
   quick_update_ms: medianUpdateMs(false),
   reference_update_ms: medianUpdateMs(true),
+  training_steps_per_s: trainingStepsPerSecond(),
 }));

@@ -52,9 +52,11 @@ pub fn run(args: ServeArgs) -> Result<ExitCode> {
         return Err(anyhow!("{} is missing; run without --no-build", build::pkg_dir(&root).display()));
     }
     let site = Arc::new(Site::new(&root)?);
-    // The bundle is the largest file: compressed before the first request, so the first page
+    // The bundle's wasm files are the largest: compressed before the first request, so the first page
     // load does not wait for it (if this fails, a request tries again and falls back to the plain file).
-    let _ = site.gzip.get(&build::pkg_dir(&root).join(build::BUNDLE_WASM));
+    for wasm in [build::BUNDLE_WASM, build::BUNDLE_WASM_RELAXED] {
+        let _ = site.gzip.get(&build::pkg_dir(&root).join(wasm));
+    }
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_io().build().context("cannot start the server")?;
     runtime.block_on(async {
         let listener = TcpListener::bind(("127.0.0.1", args.port))
@@ -299,6 +301,10 @@ async fn answer(request: Request<Incoming>, site: Arc<Site>) -> Result<Response<
             "default-src 'self'; script-src 'self' 'wasm-unsafe-eval'; img-src 'self' blob: data:",
         ),
     );
+    // Cross-origin isolation: the page's worker may then share memory with workers of its own
+    // (the threaded wasm build, `web/wasm.js`); the page loads nothing from other origins.
+    headers.insert("cross-origin-opener-policy", HeaderValue::from_static("same-origin"));
+    headers.insert("cross-origin-embedder-policy", HeaderValue::from_static("require-corp"));
     // A file's reply depends on the request's encoding, so caches must key on it.
     headers.insert(header::VARY, HeaderValue::from_static("Accept-Encoding"));
     if reply.gzip {

@@ -126,7 +126,11 @@ fn serves_with_mime_types_over_http() {
     let wasm = get(port, "/pkg/adversar_wasm_bg.wasm");
     assert!(wasm.starts_with("http/1.1 200"), "{wasm}");
     assert!(wasm.contains("content-type: application/wasm"), "{wasm}");
-    assert!(get(port, "/main.js").contains("content-type: text/javascript"));
+    let script = get(port, "/main.js");
+    assert!(script.contains("content-type: text/javascript"), "{script}");
+    // Cross-origin isolated, so the worker can share memory with its own workers.
+    assert!(script.contains("cross-origin-opener-policy: same-origin"), "{script}");
+    assert!(script.contains("cross-origin-embedder-policy: require-corp"), "{script}");
     assert!(get(port, "/maps/a.txt").contains("content-type: text/plain"));
     let evil = get(port, "/../secret.txt");
     assert!(evil.starts_with("http/1.1 404") && !evil.contains("do not serve"), "{evil}");

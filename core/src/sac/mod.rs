@@ -43,6 +43,7 @@ pub mod update;
 pub use buffer::{Batch, ReplayBuffer, RewardOf, Transition};
 pub use config::{SacConfig, TeamShape};
 pub use critic::Critic;
+pub use kernels::{TaskPool, lend_task_pool};
 pub use layout::JointActions;
 pub use policy::Policy;
 pub use selector::HeadSelector;

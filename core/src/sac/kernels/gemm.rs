@@ -211,11 +211,19 @@ pub fn fresh_blocks(lens: &[usize], fill: impl Fn(usize, Fresh<'_>) + Sync) -> V
 /// `read_dst` its elements need not be initialised.
 #[allow(unsafe_code)]
 unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: View, read_dst: bool) {
-    let signed = |x: usize| x as isize;
     #[cfg(feature = "bench")]
     recording::note(d.rows, l.cols, d.cols);
+    // With relaxed SIMD, wasm's products fuse their multiply-adds (`fused.rs`).
+    #[cfg(all(target_arch = "wasm32", target_feature = "relaxed-simd"))]
+    // SAFETY: the caller's contract above is the slots' own.
+    unsafe {
+        let mut slots = super::fused::DstSlots::new(dst, d);
+        super::fused::product::<super::fused::Relaxed>(&mut slots, lhs, l, rhs, r, read_dst);
+    }
+    #[cfg(not(all(target_arch = "wasm32", target_feature = "relaxed-simd")))]
     // SAFETY: the caller's contract above is gemm's own.
     unsafe {
+        let signed = |x: usize| x as isize;
         gemm::gemm(
             d.rows,
             d.cols,

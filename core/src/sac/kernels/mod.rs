@@ -7,6 +7,8 @@
 
 mod critic_nets;
 mod encoder;
+#[cfg(any(test, all(target_arch = "wasm32", target_feature = "relaxed-simd")))]
+mod fused;
 mod gemm;
 mod policy_nets;
 mod tasks;
@@ -14,8 +16,10 @@ mod tasks;
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
 pub(crate) use encoder::encoder;
 #[cfg(feature = "bench")]
-pub(crate) use gemm::{View, matmul_new, recording};
+pub(crate) use gemm::recording;
+pub(crate) use gemm::{View, matmul_new};
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
+pub use tasks::{TaskPool, lend_task_pool};
 pub(crate) use tasks::{cpu_f32, for_each_task, lock};
 
 /// A variable of `shape` holding a fixed smooth pattern (`sin` of the index, shifted by `seed`),

@@ -2,16 +2,35 @@
 //! per-task output blocks, and reading a tensor's storage in a backward pass.
 
 use std::borrow::Cow;
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Mutex, MutexGuard, OnceLock, PoisonError};
 
 use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, Layout, Storage};
 
-/// Runs `f(i)` for `i in 0..n` on candle's CPU worker pool: the threads candle's own element-wise
-/// kernels run on (`CANDLE_NUM_THREADS`, else `RAYON_NUM_THREADS`; the calling thread alone in
-/// wasm). Core spawns no thread of its own.
+/// Threads a front end lends the kernels where candle has none: in wasm, candle's pool is the
+/// calling thread alone, and a page with shared memory can offer its own workers.
+pub trait TaskPool: Sync {
+    /// Runs `task(i)` once for every `i in 0..n`, in any order and on any of its threads, and
+    /// returns once all have returned.
+    fn run(&self, n: usize, task: &(dyn Fn(usize) + Sync));
+}
+
+static LENT: OnceLock<&'static dyn TaskPool> = OnceLock::new();
+
+/// Lends the kernels `pool` for the rest of the process; false (and nothing changed) when one was
+/// lent before. How the kernels cut their work never depends on it, so results do not either.
+pub fn lend_task_pool(pool: &'static dyn TaskPool) -> bool {
+    LENT.set(pool).is_ok()
+}
+
+/// Runs `f(i)` for `i in 0..n` on the lent pool if there is one, else on candle's CPU worker
+/// pool: the threads candle's own element-wise kernels run on (`CANDLE_NUM_THREADS`, else
+/// `RAYON_NUM_THREADS`; the calling thread alone in wasm). Core spawns no thread of its own.
 pub(crate) fn for_each_task(n: usize, f: impl Fn(usize) + Sync) {
-    candle_core::utils::barrier_pool().execute_chunked(n, |tasks| tasks.for_each(&f));
+    match LENT.get() {
+        Some(pool) => pool.run(n, &f),
+        None => candle_core::utils::barrier_pool().execute_chunked(n, |tasks| tasks.for_each(&f)),
+    }
 }
 
 /// The fewest tasks a kernel's pass aims for, whatever the thread count: a pass over fewer
