@@ -115,9 +115,17 @@ pub fn ensure_bundle(root: &Path) -> Result<()> {
     let threads = root.join("web").join(PKG_THREADS);
     // A threaded bundle from older sources must not stay behind.
     let _ = std::fs::remove_dir_all(&threads);
+    // The threaded build rides on a nightly toolchain: when it cannot be built, or fails (a
+    // nightly's regression), the page still works, on one thread, and says so.
     match nightly_missing(root) {
         Some(why) => eprintln!("no threaded bundle: {why}; the page trains on one thread"),
-        None => bindgen(&cargo_build_wasm(root, Build::Threads)?, &threads, Glue::Web)?,
+        None => {
+            if let Err(e) = cargo_build_wasm(root, Build::Threads).and_then(|wasm| bindgen(&wasm, &threads, Glue::Web))
+            {
+                let _ = std::fs::remove_dir_all(&threads);
+                eprintln!("no threaded bundle: its build failed ({e:#}); the page trains on one thread");
+            }
+        }
     }
     let size = |f: &str| std::fs::metadata(pkg.join(f)).map(|m| m.len()).unwrap_or(0) / 1024;
     eprintln!(
