@@ -94,14 +94,18 @@ fn native(map: &adversar::Map, args: &WasmArgs) -> anyhow::Result<Figures> {
         critic_matmul_ms,
         quick_update_ms: update_ms(SacConfig::quick())?,
         reference_update_ms: update_ms(SacConfig::paper())?,
-        training_steps_per_s: {
-            // One untimed run, then one timed, as `wasm.cjs` does.
-            workload::page_training(map, u64::from(args.train_steps.min(1000)), 0)?;
-            let t = Instant::now();
-            let taken = workload::page_training(map, u64::from(args.train_steps), 0)?;
-            taken as f64 / t.elapsed().as_secs_f64()
-        },
+        training_steps_per_s: training_rate(map, args.train_steps)?,
     })
+}
+
+/// The page's training preset on `map` for `steps` steps, in steps/s on this process's threads:
+/// one untimed short run, then one timed, as `wasm.cjs` and `browser.mjs` do.
+#[allow(clippy::disallowed_methods)]
+fn training_rate(map: &adversar::Map, steps: u32) -> anyhow::Result<f64> {
+    workload::page_training(map, u64::from(steps.min(1000)), 0)?;
+    let t = Instant::now();
+    let taken = workload::page_training(map, u64::from(steps), 0)?;
+    Ok(taken as f64 / t.elapsed().as_secs_f64())
 }
 
 /// The median of [`RUNS`] timed calls of `f`, in ms, after one untimed call.
@@ -283,13 +287,7 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
     let native: Figures = super::one_thread_child(CHILD_ENV, "native benchmark")?;
     // The same training natively on every thread this process has (the CLI's default).
     let threads = crate::threads::in_use();
-    let native_all = {
-        workload::page_training(&map, u64::from(args.train_steps.min(1000)), 0)?;
-        #[allow(clippy::disallowed_methods)]
-        let t = Instant::now();
-        let taken = workload::page_training(&map, u64::from(args.train_steps), 0)?;
-        taken as f64 / t.elapsed().as_secs_f64()
-    };
+    let native_all = training_rate(&map, args.train_steps)?;
     build::ensure_bundle(&root)?;
     let site = Site::new(&root)?;
     let bundle = served_size(&site, &root, &format!("web/pkg/{}", build::BUNDLE_WASM))?;
