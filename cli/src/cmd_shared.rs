@@ -1,9 +1,11 @@
 //! `adversar shared`: the shared searcher, one network for any team, trained over the distribution
 //! of maps, teams, radii and falsification (`shared train`), and its table on held-out sets beside
-//! the classical planners and the oracle (`shared evaluate`, in `cmd_shared/evaluate.rs`).
+//! the classical planners and the oracle (`shared evaluate`, in `cmd_shared/evaluate.rs`, on the
+//! held-out grid of `cmd_shared/grid.rs`, which `reproduce` plays too).
 
-mod evaluate;
-mod report;
+pub(crate) mod evaluate;
+pub(crate) mod grid;
+pub(crate) mod report;
 
 use std::io::Write as _;
 use std::path::PathBuf;

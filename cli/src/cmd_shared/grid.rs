@@ -1,0 +1,332 @@
+//! The shared searcher's held-out grid, as `shared evaluate` and `reproduce` both play it: the sets
+//! (every family at each size from seeds training never drew, and the reference maps), their
+//! cells (a map, a team of 1-4 searchers, no, one or two adversaries of each opposition), and the
+//! rows each searcher leaves in a cell. Every cell's instantiations depend on the cell's seed
+//! alone, so rows played in separate processes (one per training seed, one for the planners) join
+//! into one table.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use adversar::eval::EvalConfig;
+use adversar::experiment::{self, Opposition, Searcher, SharedPolicy};
+use adversar::map::{Family, GenerateConfig, generate};
+use adversar::train::PolicyManifest;
+use adversar::{Map, rng};
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+
+/// Seeds of the held-out generated maps: family `f` at side `s` draws map `k` from stream
+/// `(HELD_OUT_SEED + 100 f + s, k)`. Training draws its maps from another stream of its own seed.
+const HELD_OUT_SEED: u64 = 0x5EED_7E57_0000;
+/// Start cells a held-out generated map is made with (refitted to each team).
+const GENERATED_AGENTS: usize = 6;
+/// Targets of a held-out generated map.
+const GENERATED_TARGETS: usize = 2;
+/// `results.json`'s format.
+pub const RESULTS_FORMAT: &str = "adversar-shared-results/1";
+
+/// Which sets and cells a grid holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridSpec {
+    /// Held-out generated maps per family and size (0: none).
+    pub maps: usize,
+    /// Map sides of the generated sets.
+    pub sizes: Vec<usize>,
+    /// Families of the generated sets, by name.
+    pub families: Vec<String>,
+    /// Team sizes (searchers).
+    pub searchers: Vec<usize>,
+    /// Instantiations (target placements) per cell.
+    pub instantiations: usize,
+    /// Steps after which an instantiation counts as unfinished.
+    pub cap: u32,
+    /// Evaluation seed.
+    pub seed: u64,
+}
+
+/// One cell of the grid: a map of a set, a team and an opposition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// The set: `<family>-<side>` or `reference`.
+    pub set: String,
+    /// The map's name.
+    pub map: String,
+    /// Searchers.
+    pub searchers: usize,
+    /// Adversaries.
+    pub adversaries: usize,
+    /// What the adversaries do.
+    pub opposition: Opposition,
+    /// The cell's evaluation seed, the same for every searcher.
+    pub seed: u64,
+}
+
+/// One searcher's result in one cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Index into the cells.
+    pub cell: usize,
+    /// `shared`, `nearest`, `nearest-trusting` or `frontier`.
+    pub searcher: String,
+    /// The policy (training seed index) whose networks played, if any did.
+    pub policy: Option<usize>,
+    /// Flow time per instantiation, `None` when unfinished within the cap.
+    pub flow_times: Vec<Option<u32>>,
+    /// The oracle's bound per instantiation.
+    pub oracle: Vec<Option<u32>>,
+}
+
+/// `results.json`: the grid's cells and every row played in them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Results {
+    /// Always [`RESULTS_FORMAT`].
+    pub format: String,
+    /// The policy folders, in index order, with their training seeds and steps.
+    pub policies: Vec<(String, u64, u64)>,
+    /// The cap of an instantiation.
+    pub cap: u32,
+    /// Every cell.
+    pub cells: Vec<Cell>,
+    /// Every searcher's row.
+    pub rows: Vec<Row>,
+    /// Sets that could not be evaluated, with why.
+    pub skipped: Vec<String>,
+}
+
+/// A shared policy read from its folder.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The folder, as given.
+    pub dir: String,
+    /// Its manifest (with a `shared` section).
+    pub manifest: PolicyManifest,
+    /// Its safetensors bytes.
+    pub weights: Vec<u8>,
+}
+
+impl Loaded {
+    /// Reads the shared policy in `dir`; a policy without a `shared` section is refused.
+    pub fn read(dir: &Path) -> Result<Self> {
+        let manifest = crate::policy_dir::manifest(dir)?;
+        if manifest.shared.is_none() {
+            bail!("{}: not a shared policy (train one with `adversar shared train`)", dir.display());
+        }
+        let path = dir.join("policy.safetensors");
+        let weights = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        Ok(Self { dir: dir.display().to_string(), manifest, weights })
+    }
+}
+
+/// The held-out sets and their cells.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    /// What it was made from.
+    pub spec: GridSpec,
+    /// Each set's name and its named maps.
+    sets: Vec<(String, Vec<(String, Map)>)>,
+    /// Every (set, map, team, opposition) cell.
+    pub cells: Vec<Cell>,
+    /// Sets left out, with why.
+    pub skipped: Vec<String>,
+}
+
+/// Which rows to play: each given policy's own, and the planners' outside the learned cells.
+#[derive(Debug, Clone, Copy)]
+pub struct Which<'a> {
+    /// `(policy index, policy)`: its searcher in every cell, and the planners against its learned
+    /// adversary in the `learned` cells.
+    pub policies: &'a [(usize, &'a Loaded)],
+    /// The planners in the cells without a learned adversary.
+    pub planners: bool,
+    /// The learned networks take their most probable action.
+    pub greedy: bool,
+}
+
+impl Grid {
+    /// The grid of `spec`: its generated sets, and the reference maps in `reference` when it is a
+    /// folder (else a line in [`Grid::skipped`] says why they are left out).
+    pub fn new(spec: &GridSpec, reference: &Path) -> Result<Self> {
+        let mut sets = Vec::new();
+        let named = spec.families.iter().map(|f| Family::parse(f)).collect::<adversar::Result<Vec<_>>>()?;
+        for (f, family) in Family::ALL.into_iter().enumerate() {
+            if !named.contains(&family) || spec.maps == 0 {
+                continue;
+            }
+            for &side in &spec.sizes {
+                let cfg = GenerateConfig {
+                    rows: side,
+                    cols: side,
+                    agents: GENERATED_AGENTS,
+                    targets: GENERATED_TARGETS,
+                    family,
+                    ..GenerateConfig::paper()
+                };
+                let stream = HELD_OUT_SEED + 100 * f as u64 + side as u64;
+                let maps = (0..spec.maps)
+                    .map(|k| {
+                        Ok((format!("{}_{k}", family.name()), generate(&cfg, &mut rng::stream(stream, k as u64))?))
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                sets.push((format!("{}-{side}", family.name()), maps));
+            }
+        }
+        let mut skipped = Vec::new();
+        if reference.is_dir() {
+            let mut maps = Vec::new();
+            for path in crate::load::map_files(reference)? {
+                let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map");
+                let name = stem.trim_end_matches("_multi").to_owned();
+                let map = crate::load::map(&path)?;
+                if map.targets().is_empty() {
+                    skipped.push(format!("reference map {name} left out: it has no target, so no flow time"));
+                    continue;
+                }
+                maps.push((name, map));
+            }
+            sets.push(("reference".to_owned(), maps));
+        } else {
+            skipped.push(format!("reference set left out: {}", adversar::reference::missing_reference_maps(reference)));
+        }
+        let cells = cells(spec, &sets);
+        Ok(Self { spec: spec.clone(), sets, cells, skipped })
+    }
+
+    /// The reference maps' folder a grid reads when none is named: `ADVERSAR_REFERENCE_MAPS`,
+    /// else `../shared/reference/maps`.
+    pub fn default_reference() -> PathBuf {
+        adversar::reference::reference_maps_dir(
+            std::env::var_os(adversar::reference::REFERENCE_MAPS_VAR).as_deref(),
+            Path::new("."),
+        )
+    }
+
+    /// Plays the rows `which` selects on every core (`RAYON_NUM_THREADS`), in cell order; without
+    /// a terminal, a line every twentieth of the work says how far it is. The first failure stops
+    /// the rest and is returned, naming its cell.
+    pub fn play(&self, which: Which<'_>) -> Result<Vec<Row>> {
+        let jobs = self.jobs(which);
+        eprintln!("{} cells, {} evaluations of {} instantiations", self.cells.len(), jobs.len(), self.spec.instantiations);
+        let maps: std::collections::HashMap<(&str, &str), &Map> = self
+            .sets
+            .iter()
+            .flat_map(|(set, maps)| maps.iter().map(move |(name, m)| ((set.as_str(), name.as_str()), m)))
+            .collect();
+        let next = AtomicUsize::new(0);
+        let rows = Mutex::new(vec![None; jobs.len()]);
+        let failure = Mutex::new(None);
+        let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+        let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let (done, every, started) = (AtomicUsize::new(0), jobs.len().div_ceil(20).max(1), std::time::Instant::now());
+        std::thread::scope(|scope| {
+            for _ in 0..crate::threads::requested() {
+                scope.spawn(|| {
+                    loop {
+                        let j = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(&(c, searcher, policy)) = jobs.get(j) else { break };
+                        let cell = &self.cells[c];
+                        let result = (|| -> Result<Row> {
+                            let map = maps[&(cell.set.as_str(), cell.map.as_str())];
+                            let name = format!("{}/{}", cell.set, cell.map);
+                            let scenario =
+                                experiment::scenario(&name, map, cell.searchers, cell.adversaries, cell.opposition)?;
+                            let cfg = EvalConfig {
+                                envs: self.spec.instantiations,
+                                cap: self.spec.cap,
+                                seed: cell.seed,
+                                record: None,
+                            };
+                            let shared = policy.map(|(_, p): (usize, &Loaded)| SharedPolicy {
+                                manifest: &p.manifest,
+                                weights: &p.weights,
+                                greedy: which.greedy,
+                            });
+                            let report = experiment::play(&scenario, searcher, cell.opposition, shared, &cfg)
+                                .with_context(|| {
+                                    format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
+                                })?;
+                            Ok(Row {
+                                cell: c,
+                                searcher: searcher.name().to_owned(),
+                                policy: policy.map(|(p, _)| p),
+                                flow_times: report.flow_times,
+                                oracle: report.oracle,
+                            })
+                        })();
+                        match result {
+                            Ok(row) => rows.lock().expect("rows")[j] = Some(row),
+                            Err(e) => {
+                                failure.lock().expect("failure").get_or_insert(e);
+                                next.store(jobs.len(), Ordering::SeqCst);
+                                break;
+                            }
+                        }
+                        bar.inc(1);
+                        let finished = done.fetch_add(1, Ordering::SeqCst) + 1;
+                        if lines && (finished.is_multiple_of(every) || finished == jobs.len()) {
+                            let secs = started.elapsed().as_secs_f64();
+                            eprintln!("{finished}/{} evaluations done ({secs:.0} s)", jobs.len());
+                        }
+                    }
+                });
+            }
+        });
+        bar.finish_and_clear();
+        if let Some(e) = failure.into_inner().expect("failure") {
+            return Err(e);
+        }
+        Ok(rows.into_inner().expect("rows").into_iter().flatten().collect())
+    }
+
+    /// `(cell, searcher, policy)` of every row `which` selects, cell by cell.
+    fn jobs<'a>(&self, which: Which<'a>) -> Vec<Job<'a>> {
+        let mut jobs = Vec::new();
+        for (c, cell) in self.cells.iter().enumerate() {
+            jobs.extend(which.policies.iter().map(|&(p, l)| (c, Searcher::Learned, Some((p, l)))));
+            for s in Searcher::CLASSICAL {
+                if cell.opposition == Opposition::Learned {
+                    jobs.extend(which.policies.iter().map(|&(p, l)| (c, s, Some((p, l)))));
+                } else if which.planners {
+                    jobs.push((c, s, None));
+                }
+            }
+        }
+        jobs
+    }
+
+    /// The table of `rows` played by `policies` (in index order).
+    pub fn results(&self, policies: &[&Loaded], rows: Vec<Row>) -> Results {
+        Results {
+            format: RESULTS_FORMAT.into(),
+            policies: policies.iter().map(|p| (p.dir.clone(), p.manifest.seed, p.manifest.steps)).collect(),
+            cap: self.spec.cap,
+            cells: self.cells.clone(),
+            rows,
+            skipped: self.skipped.clone(),
+        }
+    }
+}
+
+/// One row to play: its cell, its searcher, and the policy (index and networks) it plays with.
+type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>);
+
+/// Every (set, map, team, opposition) cell, with its evaluation seed.
+fn cells(spec: &GridSpec, sets: &[(String, Vec<(String, Map)>)]) -> Vec<Cell> {
+    let mut cells = Vec::new();
+    for (set, maps) in sets {
+        for (name, _) in maps {
+            for &searchers in &spec.searchers {
+                let mut teams = vec![(0, Opposition::None)];
+                for adversaries in [1, 2] {
+                    teams.extend(Opposition::WITH_ADVERSARIES.iter().map(|&o| (adversaries, o)));
+                }
+                for (adversaries, opposition) in teams {
+                    let seed = rng::stream_seed(spec.seed, cells.len() as u64);
+                    cells.push(Cell { set: set.clone(), map: name.clone(), searchers, adversaries, opposition, seed });
+                }
+            }
+        }
+    }
+    cells
+}
