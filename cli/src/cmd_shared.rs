@@ -7,8 +7,10 @@ pub(crate) mod evaluate;
 pub(crate) mod grid;
 pub(crate) mod report;
 
+use std::collections::BTreeMap;
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use adversar::train::{Distribution, Kickstart, SharedTrainer, TrainConfig};
@@ -101,18 +103,40 @@ fn train(args: &TrainArgs) -> Result<()> {
         };
         trainer = trainer.kickstarted(kickstart).context("--teacher")?;
     }
-    let metrics_path = args.out.join("metrics.jsonl");
-    let file =
-        std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;
-    let mut metrics = std::io::BufWriter::new(file);
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.steps) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let seconds = drive(&mut trainer, &args.out, &bar, &AtomicBool::new(false))?
+        .context("training stopped before its last step")?;
+    bar.finish_and_clear();
+    eprintln!(
+        "trained {} steps ({} episodes) in {seconds:.1}s; policy {}",
+        trainer.global_step(),
+        trainer.episodes(),
+        args.out.join("policy.safetensors").display()
+    );
+    Ok(())
+}
+
+/// Trains `trainer` to its last step in `out`, a line of `metrics.jsonl` per episode and per
+/// update, then writes `policy.safetensors` and `manifest.json` (with the training time); returns
+/// that time in seconds, or `None` when `stop` was raised first (nothing but the metrics written:
+/// shared training keeps no checkpoint, so it starts again).
+pub fn drive(trainer: &mut SharedTrainer, out: &Path, bar: &ProgressBar, stop: &AtomicBool) -> Result<Option<f64>> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let metrics_path = out.join("metrics.jsonl");
+    let file =
+        std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;
+    let mut metrics = std::io::BufWriter::new(file);
     let start = Instant::now();
     let mut recent: Vec<f64> = Vec::new();
     while !trainer.is_done() {
+        if stop.load(Ordering::SeqCst) {
+            metrics.flush()?;
+            return Ok(None);
+        }
         let report = trainer.step()?;
         for (episode, searchers, adversaries) in &report.episodes {
             let line = serde_json::json!({
@@ -128,10 +152,11 @@ fn train(args: &TrainArgs) -> Result<()> {
             recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
         }
         if let Some((coop, adv)) = report.losses {
+            let named = |m: [(&str, f64); 5]| m.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>();
             let line = serde_json::json!({
                 "global_step": report.global_step,
-                "searcher": coop.metrics().iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>(),
-                "adversary": adv.map(|a| a.metrics().iter().map(|(k, v)| (k.to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>()),
+                "searcher": named(coop.metrics()),
+                "adversary": adv.map(|a| named(a.metrics())),
             });
             writeln!(metrics, "{line}")?;
         }
@@ -145,14 +170,7 @@ fn train(args: &TrainArgs) -> Result<()> {
     let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
     let seconds = start.elapsed().as_secs_f64();
     manifest.evaluation = Some(serde_json::json!({ "train_seconds": seconds }));
-    checkpoint::write_atomic(&args.out.join("policy.safetensors"), &weights)?;
-    checkpoint::write_atomic(&args.out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
-    bar.finish_and_clear();
-    eprintln!(
-        "trained {} steps ({} episodes) in {seconds:.1}s; policy {}",
-        trainer.global_step(),
-        trainer.episodes(),
-        args.out.join("policy.safetensors").display()
-    );
-    Ok(())
+    checkpoint::write_atomic(&out.join("policy.safetensors"), &weights)?;
+    checkpoint::write_atomic(&out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    Ok(Some(seconds))
 }

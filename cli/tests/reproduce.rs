@@ -16,7 +16,8 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
     let _ = std::fs::remove_dir_all(&out);
     let run = || {
         adversar()
-            .args(["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--quiet", "--out"])
+            .args(["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--shared-grid", "small"])
+            .args(["--quiet", "--out"])
             .arg(&out)
             .output()
             .unwrap()
@@ -64,15 +65,39 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
         assert!(row["finished"].as_u64().unwrap() <= row["instantiations"].as_u64().unwrap());
         assert!(row["median"].as_f64().unwrap() <= f64::from(row["worst"].as_u64().unwrap() as u32));
     }
+    // The shared searcher: its small grid's four sets, at the plan's cap, beside every planner.
+    let shared = &json["shared"];
+    assert_eq!(shared["steps"], 400);
+    assert_eq!(shared["grid"]["cap"], 500);
+    let by_set = shared["tables"]["by_set"].as_array().unwrap();
+    let sets: Vec<&str> = by_set.iter().map(|r| r["group"].as_str().unwrap()).collect();
+    assert_eq!(sets, ["bars-16", "rooms-16", "maze-16", "caves-16"]);
+    for row in by_set {
+        // One map, teams of 1 and 3, seven oppositions, two instantiations.
+        assert_eq!(row["shared_finished"][1], 2 * 7 * 2, "{row}");
+        let planners: Vec<&str> = row["planners"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
+        assert_eq!(planners, ["nearest", "nearest-trusting", "frontier"]);
+        assert!(row["oracle"].as_f64().unwrap() >= 1.0);
+    }
+    let teams: Vec<&str> =
+        shared["tables"]["by_team"].as_array().unwrap().iter().map(|r| r["group"].as_str().unwrap()).collect();
+    assert_eq!(teams, ["1 searchers", "3 searchers"]);
+    assert!(shared["skipped"][0].as_str().unwrap().contains("reference set left out"));
+    let grid: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("shared/results.json")).unwrap()).unwrap();
+    assert_eq!(grid["format"], "adversar-shared-results/1");
+    assert_eq!(grid["cells"].as_array().unwrap().len(), 4 * 2 * 7);
+    assert!(std::fs::read_to_string(out.join("shared/RESULTS.md")).unwrap().contains("### bars-16 by opposition"));
     assert!(json["timing"]["cores"].as_u64().unwrap() >= 1);
-    assert_eq!(json["timing"]["runs"].as_array().unwrap().len(), 4);
+    assert_eq!(json["timing"]["runs"].as_array().unwrap().len(), 5, "four cases and the shared searcher");
 
     let md = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
     assert!(md.contains("| case | map | setting | flow time"), "{md}");
     assert!(md.contains("| IV | map_a |") && md.contains("| 290 |"), "{md}");
     assert!(md.contains("## Map-general policy"), "{md}");
+    assert!(md.contains("## Shared searcher") && md.contains("| caves-16 |"), "{md}");
     let figures = json["figures"].as_array().unwrap();
-    assert_eq!(figures.len(), 4, "{figures:?}");
+    assert_eq!(figures.len(), 5, "{figures:?}");
     for f in figures {
         let text = std::fs::read_to_string(out.join(f.as_str().unwrap())).unwrap();
         assert!(text.starts_with("<svg") && text.contains("</svg>") && text.len() > 1000, "{f}");
@@ -93,6 +118,7 @@ fn local_observation_table_and_a_folder_bound_to_its_settings() {
     let run = |observation: &str| {
         adversar()
             .args(["reproduce", "--cases", "i", "--seeds", "1", "--steps", "300", "--cap", "200", "--no-general"])
+            .arg("--no-shared")
             .args(["--quiet", "--observation", observation, "--out"])
             .arg(&out)
             .output()

@@ -47,7 +47,8 @@ fn fresh(name: &str) -> PathBuf {
     out
 }
 
-const TINY: [&str; 8] = ["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--quiet"];
+const TINY: [&str; 10] =
+    ["reproduce", "--seeds", "1", "--steps", "400", "--cap", "500", "--shared-grid", "small", "--quiet"];
 
 /// The tiny pipeline run here, and its wall time.
 fn local_tiny() -> (serde_json::Value, f64) {
@@ -77,7 +78,7 @@ fn assert_same_tables(a: &serde_json::Value, b: &serde_json::Value) {
         v
     };
     let (a, b) = (tables(a), tables(b));
-    for key in ["cases", "baselines", "general"] {
+    for key in ["cases", "baselines", "general", "shared"] {
         assert!(a[key] == b[key], "`{key}` differs between the local run and the Slurm run:\n{}\n{}", a[key], b[key]);
     }
 }
@@ -132,17 +133,18 @@ fn submit(args: &[&str], out: &Path) -> String {
 #[ignore = "needs a Slurm cluster: scripts/test-slurm.sh starts one and runs these"]
 fn the_tiny_pipeline_through_slurm_gives_the_local_results() {
     let (local, local_s) = local_tiny();
+    assert!(local["shared"]["tables"]["by_set"].as_array().is_some_and(|s| !s.is_empty()), "no shared table");
     let out = fresh("slurm");
     let start = Instant::now();
     let printed = submit(&[&TINY[..], &["--slurm", "--cpus-per-task", "1"]].concat(), &out);
-    assert!(printed.contains("submitted pieces as job") && printed.contains("6 task(s)"), "{printed}");
+    assert!(printed.contains("submitted pieces as job") && printed.contains("8 task(s)"), "{printed}");
     assert!(printed.contains("submitted case_ii") && printed.contains("submitted collect"), "{printed}");
     wait_for_queue(&out, Duration::from_secs(600));
     let slurm_s = start.elapsed().as_secs_f64();
     assert_same_tables(&local, &results(&out));
     let status = adversar(&["reproduce", "--status"], &out);
     let shown = text(&status.stdout);
-    assert!(shown.contains("8 tasks: 8 done, 0 running, 0 queued, 0 failed"), "{shown}");
+    assert!(shown.contains("10 tasks: 10 done, 0 running, 0 queued, 0 failed"), "{shown}");
     let again = submit(&[&TINY[..], &["--slurm"]].concat(), &out);
     assert!(again.contains("nothing to submit"), "{again}");
     println!(
@@ -157,8 +159,20 @@ fn the_tiny_pipeline_through_slurm_gives_the_local_results() {
 fn a_cancelled_task_is_reported_and_only_what_is_missing_is_resubmitted() {
     // Case IV trains long enough here (several seconds) to be cancelled while it runs; case II
     // plays its adversary, so its evaluation waits for it too.
-    let plan =
-        ["reproduce", "--cases", "iv,ii", "--seeds", "1", "--no-general", "--steps", "6000", "--cap", "500", "--quiet"];
+    let plan = [
+        "reproduce",
+        "--cases",
+        "iv,ii",
+        "--seeds",
+        "1",
+        "--no-general",
+        "--no-shared",
+        "--steps",
+        "6000",
+        "--cap",
+        "500",
+        "--quiet",
+    ];
     let here = fresh("cancelled-local");
     assert!(adversar(&plan, &here).status.success());
     let out = fresh("cancelled");
@@ -187,8 +201,20 @@ fn a_task_warned_of_its_time_limit_checkpoints_requeues_and_finishes_the_same() 
     // check) at a moment its 30 s polling decides; waiting for it made the task run out its limit
     // again and again on a slow machine, each cut costing minutes. Here the test sends that same
     // signal to the batch shell once training runs, so the cut comes exactly once.
-    let plan =
-        ["reproduce", "--cases", "iv", "--seeds", "1", "--no-general", "--steps", "8000", "--cap", "500", "--quiet"];
+    let plan = [
+        "reproduce",
+        "--cases",
+        "iv",
+        "--seeds",
+        "1",
+        "--no-general",
+        "--no-shared",
+        "--steps",
+        "8000",
+        "--cap",
+        "500",
+        "--quiet",
+    ];
     let out = fresh("time-limit");
     let printed = submit(&[&plan[..], &["--slurm", "--time", "30"]].concat(), &out);
     let task = case_iv_training(&printed, &out);

@@ -68,12 +68,13 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         cap: args.cap,
         seed: args.seed,
     };
-    let grid = Grid::new(&spec, &args.reference_maps.clone().unwrap_or_else(Grid::default_reference))?;
+    let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
+    let grid = Grid::new(&spec, Some(&reference))?;
     for line in &grid.skipped {
         eprintln!("{line}");
     }
     let indexed: Vec<(usize, &Loaded)> = loaded.iter().enumerate().collect();
-    let rows = grid.play(Which { policies: &indexed, planners: true, greedy: args.greedy })?;
+    let rows = grid.play(Which { policies: &indexed, planners: true, greedy: args.greedy, quiet: false })?;
     let results = grid.results(&loaded.iter().collect::<Vec<_>>(), rows);
     write(&args.out, &results, "`adversar shared evaluate`")?;
     println!("{}\n{}", args.out.join("results.json").display(), args.out.join("RESULTS.md").display());

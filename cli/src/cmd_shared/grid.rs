@@ -142,12 +142,15 @@ pub struct Which<'a> {
     pub planners: bool,
     /// The learned networks take their most probable action.
     pub greedy: bool,
+    /// Say nothing about progress (else a bar on a terminal, a line every twentieth of the work
+    /// otherwise).
+    pub quiet: bool,
 }
 
 impl Grid {
-    /// The grid of `spec`: its generated sets, and the reference maps in `reference` when it is a
-    /// folder (else a line in [`Grid::skipped`] says why they are left out).
-    pub fn new(spec: &GridSpec, reference: &Path) -> Result<Self> {
+    /// The grid of `spec`: its generated sets, and the reference maps in `reference` when it is
+    /// named and a folder (else a line in [`Grid::skipped`] says why they are left out).
+    pub fn new(spec: &GridSpec, reference: Option<&Path>) -> Result<Self> {
         let mut sets = Vec::new();
         let named = spec.families.iter().map(|f| Family::parse(f)).collect::<adversar::Result<Vec<_>>>()?;
         for (f, family) in Family::ALL.into_iter().enumerate() {
@@ -173,21 +176,12 @@ impl Grid {
             }
         }
         let mut skipped = Vec::new();
-        if reference.is_dir() {
-            let mut maps = Vec::new();
-            for path in crate::load::map_files(reference)? {
-                let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map");
-                let name = stem.trim_end_matches("_multi").to_owned();
-                let map = crate::load::map(&path)?;
-                if map.targets().is_empty() {
-                    skipped.push(format!("reference map {name} left out: it has no target, so no flow time"));
-                    continue;
-                }
-                maps.push((name, map));
+        match reference {
+            None => skipped.push("reference set left out: not part of this grid".to_owned()),
+            Some(dir) if !dir.is_dir() => {
+                skipped.push(format!("reference set left out: {}", adversar::reference::missing_reference_maps(dir)));
             }
-            sets.push(("reference".to_owned(), maps));
-        } else {
-            skipped.push(format!("reference set left out: {}", adversar::reference::missing_reference_maps(reference)));
+            Some(dir) => sets.push(("reference".to_owned(), reference_set(dir, &mut skipped)?)),
         }
         let cells = cells(spec, &sets);
         Ok(Self { spec: spec.clone(), sets, cells, skipped })
@@ -202,12 +196,14 @@ impl Grid {
         )
     }
 
-    /// Plays the rows `which` selects on every core (`RAYON_NUM_THREADS`), in cell order; without
-    /// a terminal, a line every twentieth of the work says how far it is. The first failure stops
-    /// the rest and is returned, naming its cell.
+    /// Plays the rows `which` selects on every core (`RAYON_NUM_THREADS`), in cell order. The
+    /// first failure stops the rest and is returned, naming its cell.
     pub fn play(&self, which: Which<'_>) -> Result<Vec<Row>> {
         let jobs = self.jobs(which);
-        eprintln!("{} cells, {} evaluations of {} instantiations", self.cells.len(), jobs.len(), self.spec.instantiations);
+        if !which.quiet {
+            let (cells, n) = (self.cells.len(), self.spec.instantiations);
+            eprintln!("{cells} cells, {} evaluations of {n} instantiations", jobs.len());
+        }
         let maps: std::collections::HashMap<(&str, &str), &Map> = self
             .sets
             .iter()
@@ -216,8 +212,13 @@ impl Grid {
         let next = AtomicUsize::new(0);
         let rows = Mutex::new(vec![None; jobs.len()]);
         let failure = Mutex::new(None);
-        let bar = indicatif::ProgressBar::new(jobs.len() as u64);
-        let lines = !std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+        let bar = if which.quiet || !terminal {
+            indicatif::ProgressBar::hidden()
+        } else {
+            indicatif::ProgressBar::new(jobs.len() as u64)
+        };
+        let lines = !which.quiet && !terminal;
         let (done, every, started) = (AtomicUsize::new(0), jobs.len().div_ceil(20).max(1), std::time::Instant::now());
         std::thread::scope(|scope| {
             for _ in 0..crate::threads::requested() {
@@ -306,6 +307,23 @@ impl Grid {
             skipped: self.skipped.clone(),
         }
     }
+}
+
+/// The reference maps in `dir` with at least one target, by name; a line in `skipped` for each
+/// map left out.
+fn reference_set(dir: &Path, skipped: &mut Vec<String>) -> Result<Vec<(String, Map)>> {
+    let mut maps = Vec::new();
+    for path in crate::load::map_files(dir)? {
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("map");
+        let name = stem.trim_end_matches("_multi").to_owned();
+        let map = crate::load::map(&path)?;
+        if map.targets().is_empty() {
+            skipped.push(format!("reference map {name} left out: it has no target, so no flow time"));
+            continue;
+        }
+        maps.push((name, map));
+    }
+    Ok(maps)
 }
 
 /// One row to play: its cell, its searcher, and the policy (index and networks) it plays with.

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use adversar::experiment::Opposition;
 use adversar::summary::Spread;
+use serde::{Deserialize, Serialize};
 
 use super::grid::{Cell, Results};
 
@@ -76,52 +77,158 @@ fn oracle(results: &Results, keep: &dyn Fn(&Cell) -> bool) -> Option<f64> {
     (n > 0).then(|| sum / n as f64)
 }
 
-fn spread_text(f: &Figures) -> String {
-    match Spread::of(&f.per_seed) {
-        Some(s) if f.per_seed.len() > 1 => format!("{:.1} ± {:.1}", s.mean, s.std),
-        Some(s) => format!("{:.1}", s.mean),
-        None => "-".into(),
-    }
-}
-
 fn mean(f: &Figures) -> f64 {
     f.per_seed.iter().sum::<f64>() / f.per_seed.len().max(1) as f64
 }
 
-/// One table: a row per group, the searchers' figures, the oracle and the verdict.
-fn table(out: &mut String, results: &Results, title: &str, groups: &[Group]) {
-    let _ = writeln!(out, "\n### {title}\n");
-    let _ = writeln!(
-        out,
-        "| {title} | shared (mean ± std over seeds) | shared finished | nearest | nearest-trusting | frontier | oracle | shared <= frontier, all finished |"
-    );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+/// One row of a table: a group of cells, every searcher's figures over it and the verdict.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// The group (a set, a team size, an opposition).
+    pub group: String,
+    /// The shared searcher's mean flow time per training seed.
+    pub shared_per_seed: Vec<f64>,
+    /// Their mean and standard deviation.
+    pub shared: Option<Spread>,
+    /// The shared searcher's instantiations finished, and played.
+    pub shared_finished: (usize, usize),
+    /// Each planner's (`nearest`, `nearest-trusting`, `frontier`) mean over the seeds, with its
+    /// spread across them, and its unfinished instantiations.
+    pub planners: Vec<(String, Option<Spread>, usize)>,
+    /// The oracle's mean bound.
+    pub oracle: Option<f64>,
+    /// Every shared instantiation finished and its mean at or below frontier's.
+    pub at_or_below_frontier: bool,
+}
+
+/// The rows of a table over `groups`, leaving out groups with no shared instantiation.
+fn summary(results: &Results, groups: &[Group]) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
     for (name, keep) in groups {
         let figs: Vec<Figures> = SEARCHERS.iter().map(|s| figures(results, s, keep.as_ref())).collect();
         if figs[0].finished.1 == 0 {
             continue;
         }
         let all_finished = figs[0].finished.0 == figs[0].finished.1;
-        let verdict = if all_finished && mean(&figs[0]) <= mean(&figs[3]) { "yes" } else { "**no**" };
-        let classical: Vec<String> = figs[1..]
+        rows.push(SummaryRow {
+            group: name.clone(),
+            shared_per_seed: figs[0].per_seed.clone(),
+            shared: Spread::of(&figs[0].per_seed),
+            shared_finished: figs[0].finished,
+            planners: SEARCHERS[1..]
+                .iter()
+                .zip(&figs[1..])
+                .map(|(s, f)| ((*s).to_owned(), Spread::of(&f.per_seed), f.finished.1 - f.finished.0))
+                .collect(),
+            oracle: oracle(results, keep.as_ref()),
+            at_or_below_frontier: all_finished && mean(&figs[0]) <= mean(&figs[3]),
+        });
+    }
+    rows
+}
+
+fn spread_cell(s: Option<&Spread>) -> String {
+    match s {
+        Some(s) if s.n > 1 => format!("{:.1} ± {:.1}", s.mean, s.std),
+        Some(s) => format!("{:.1}", s.mean),
+        None => "-".into(),
+    }
+}
+
+/// One table: a row per group, the searchers' figures, the oracle and the verdict.
+fn table(out: &mut String, results: &Results, title: &str, groups: &[Group]) {
+    render(out, title, &summary(results, groups));
+}
+
+/// A table of `rows` under a third-level heading `title`.
+pub fn render(out: &mut String, title: &str, rows: &[SummaryRow]) {
+    let _ = writeln!(out, "\n### {title}\n");
+    let _ = writeln!(
+        out,
+        "| {title} | shared (mean ± std over seeds) | shared finished | nearest | nearest-trusting | frontier | oracle | shared <= frontier, all finished |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    for row in rows {
+        let planners: Vec<String> = row
+            .planners
             .iter()
-            .map(|f| {
-                let unfinished = f.finished.1 - f.finished.0;
-                let note = if unfinished > 0 { format!(" ({unfinished} unfinished)") } else { String::new() };
-                format!("{}{note}", spread_text(f))
+            .map(|(_, s, unfinished)| {
+                let note = if *unfinished > 0 { format!(" ({unfinished} unfinished)") } else { String::new() };
+                format!("{}{note}", spread_cell(s.as_ref()))
             })
             .collect();
         let _ = writeln!(
             out,
-            "| {name} | {} | {}/{} | {} | {} | {} | {} | {verdict} |",
-            spread_text(&figs[0]),
-            figs[0].finished.0,
-            figs[0].finished.1,
-            classical[0],
-            classical[1],
-            classical[2],
-            oracle(results, keep.as_ref()).map_or("-".into(), |o| format!("{o:.1}")),
+            "| {} | {} | {}/{} | {} | {} | {} | {} | {} |",
+            row.group,
+            spread_cell(row.shared.as_ref()),
+            row.shared_finished.0,
+            row.shared_finished.1,
+            planners[0],
+            planners[1],
+            planners[2],
+            row.oracle.map_or("-".into(), |o| format!("{o:.1}")),
+            if row.at_or_below_frontier { "yes" } else { "**no**" },
         );
+    }
+}
+
+/// The tables' rows, as `reproduce`'s `results.json` carries them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Tables {
+    /// A row per set.
+    pub by_set: Vec<SummaryRow>,
+    /// A row per team size.
+    pub by_team: Vec<SummaryRow>,
+    /// A row per number and kind of adversaries.
+    pub by_opposition: Vec<SummaryRow>,
+}
+
+/// Every set, in the order the cells first name them.
+fn sets(results: &Results) -> Vec<String> {
+    let mut sets: Vec<String> = Vec::new();
+    for c in &results.cells {
+        if !sets.contains(&c.set) {
+            sets.push(c.set.clone());
+        }
+    }
+    sets
+}
+
+fn set_groups(results: &Results) -> Vec<Group> {
+    sets(results)
+        .into_iter()
+        .map(|s| {
+            let name = s.clone();
+            group(s, move |c: &Cell| c.set == name)
+        })
+        .collect()
+}
+
+fn team_groups(results: &Results) -> Vec<Group> {
+    let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
+    teams.sort_unstable();
+    teams.dedup();
+    teams.iter().map(|&k| group(format!("{k} searchers"), move |c: &Cell| c.searchers == k)).collect()
+}
+
+fn opposition_groups() -> Vec<Group> {
+    let mut groups: Vec<Group> = Vec::new();
+    for adversaries in [0usize, 1, 2] {
+        for o in [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying] {
+            let keep = move |c: &Cell| c.adversaries == adversaries && c.opposition == o;
+            groups.push(group(format!("{adversaries} x {}", o.name()), keep));
+        }
+    }
+    groups
+}
+
+/// The rows of the set, team and opposition tables.
+pub fn tables(results: &Results) -> Tables {
+    Tables {
+        by_set: summary(results, &set_groups(results)),
+        by_team: summary(results, &team_groups(results)),
+        by_opposition: summary(results, &opposition_groups()),
     }
 }
 
@@ -152,34 +259,10 @@ pub fn body(results: &Results, by: &str) -> String {
     for line in &results.skipped {
         let _ = writeln!(out, "- {line}");
     }
-    let mut sets: Vec<String> = Vec::new();
-    for c in &results.cells {
-        if !sets.contains(&c.set) {
-            sets.push(c.set.clone());
-        }
-    }
-    let by_set: Vec<Group> = sets
-        .iter()
-        .map(|s| {
-            let name = s.clone();
-            group(s.clone(), move |c: &Cell| c.set == name)
-        })
-        .collect();
-    table(&mut out, results, "set", &by_set);
-    let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
-    teams.sort_unstable();
-    teams.dedup();
-    let by_team: Vec<Group> =
-        teams.iter().map(|&k| group(format!("{k} searchers"), move |c: &Cell| c.searchers == k)).collect();
-    table(&mut out, results, "team", &by_team);
-    let mut by_opposition: Vec<Group> = Vec::new();
-    for adversaries in [0usize, 1, 2] {
-        for o in [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying] {
-            let keep = move |c: &Cell| c.adversaries == adversaries && c.opposition == o;
-            by_opposition.push(group(format!("{adversaries} x {}", o.name()), keep));
-        }
-    }
-    table(&mut out, results, "adversaries", &by_opposition);
+    table(&mut out, results, "set", &set_groups(results));
+    table(&mut out, results, "team", &team_groups(results));
+    table(&mut out, results, "adversaries", &opposition_groups());
+    let sets = sets(results);
     for set in &sets {
         let groups: Vec<Group> = Opposition::WITH_ADVERSARIES
             .iter()

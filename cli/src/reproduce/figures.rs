@@ -1,6 +1,7 @@
 //! The reproduction's figures as SVG (plotters): agent trajectories at an early, middle and final
 //! training stage for cases I vs II and III vs IV (the paper's Figs. 3 and 4), training curves, and
-//! a bar chart of flow times per case and map.
+//! a bar chart of flow times per case and map, and the shared searcher beside the planners by team
+//! size and by held-out set.
 
 use std::path::Path;
 
@@ -31,6 +32,10 @@ pub fn draw(plan: &Plan, results: &Results) -> Result<Vec<String>> {
     out.push(Layout::figure_name("flow_times.svg"));
     curves(&dir.join("training_curves.svg"), plan)?;
     out.push(Layout::figure_name("training_curves.svg"));
+    if let Some(shared) = &results.shared {
+        shared_figure(&dir.join("shared.svg"), shared)?;
+        out.push(Layout::figure_name("shared.svg"));
+    }
     if let Some(&seed) = plan.seeds.first() {
         for (a, b, name) in
             [(Case::I, Case::Ii, "trajectories_i_vs_ii.svg"), (Case::Iii, Case::Iv, "trajectories_iii_vs_iv.svg")]
@@ -85,6 +90,79 @@ fn bars(path: &Path, results: &Results) -> Result<()> {
         (0.1, cap / 2.0),
         ("sans-serif", 13).into_font().color(&RED),
     )))?;
+    root.present()?;
+    Ok(())
+}
+
+/// The shared searcher beside the planners and the oracle: mean flow time by team size (left, with
+/// the spread across seeds) and by held-out set (right), both on a log scale.
+fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
+    use crate::cmd_shared::report::SummaryRow;
+    let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(480);
+    let colours = [RGBColor(200, 60, 60), RGBColor(120, 120, 120), RGBColor(150, 110, 40), RGBColor(40, 90, 200)];
+    let names = ["shared", "nearest", "nearest-trusting", "frontier"];
+    // Each row's four means (shared, then the planners) and the oracle.
+    let means = |row: &SummaryRow| -> Vec<Option<f64>> {
+        std::iter::once(row.shared.map(|s| s.mean)).chain(row.planners.iter().map(|p| p.1.map(|s| s.mean))).collect()
+    };
+    let rows = [&shared.tables.by_team, &shared.tables.by_set];
+    let top = rows.iter().flat_map(|r| r.iter()).flat_map(|row| means(row).into_iter().flatten()).fold(10.0, f64::max);
+    let range = (1f64..top * 1.5).log_scale();
+    let team = &shared.tables.by_team;
+    let mut chart = ChartBuilder::on(&left)
+        .caption("Mean flow time by team size (held-out sets)", ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.5f64..team.len() as f64 + 0.5, range.clone())?;
+    chart
+        .configure_mesh()
+        .x_labels(team.len())
+        .x_label_formatter(&|x| team.get((*x as usize).wrapping_sub(1)).map_or(String::new(), |r| r.group.clone()))
+        .y_desc("flow time (steps)")
+        .draw()?;
+    for (k, (name, colour)) in names.iter().zip(colours).enumerate() {
+        let points: Vec<(f64, f64)> =
+            team.iter().enumerate().filter_map(|(i, row)| Some((i as f64 + 1.0, means(row)[k]?.max(1.0)))).collect();
+        chart
+            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], colour.stroke_width(2)));
+        chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+    }
+    for (i, row) in team.iter().enumerate() {
+        if let Some(s) = row.shared {
+            let x = i as f64 + 1.0;
+            let (lo, hi) = ((s.mean - s.std).max(1.0), s.mean + s.std);
+            chart.draw_series(std::iter::once(PathElement::new(vec![(x, lo), (x, hi)], colours[0])))?;
+        }
+    }
+    let oracle: Vec<(f64, f64)> =
+        team.iter().enumerate().filter_map(|(i, r)| Some((i as f64 + 1.0, r.oracle?.max(1.0)))).collect();
+    chart
+        .draw_series(LineSeries::new(oracle, BLACK.stroke_width(1)))?
+        .label("oracle")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLACK));
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    let sets = &shared.tables.by_set;
+    let mut chart = ChartBuilder::on(&right)
+        .caption("Mean flow time by held-out set (colours as on the left)", ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..sets.len().max(1) as f64, range)?;
+    chart.configure_mesh().disable_x_mesh().x_labels(0).y_desc("flow time (steps)").draw()?;
+    for (i, row) in sets.iter().enumerate() {
+        let x = i as f64;
+        for (k, m) in means(row).into_iter().enumerate() {
+            let Some(m) = m else { continue };
+            let x0 = x + 0.1 + 0.2 * k as f64;
+            chart.draw_series(std::iter::once(Rectangle::new([(x0, 1.0), (x0 + 0.2, m.max(1.0))], colours[k].filled())))?;
+        }
+        chart.draw_series(std::iter::once(Text::new(row.group.clone(), (x + 0.1, 1.2), ("sans-serif", 11))))?;
+    }
     root.present()?;
     Ok(())
 }

@@ -83,6 +83,23 @@ impl Layout {
         self.out.join("runs").join(format!("general_seed_{seed}"))
     }
 
+    /// The folder of the shared searcher trained from `seed` (its `eval.json` holds its rows of the
+    /// shared grid).
+    pub fn shared_dir(&self, seed: u64) -> PathBuf {
+        self.out.join("runs").join(format!("shared_seed_{seed}"))
+    }
+
+    /// The shared grid's folder: the planners' rows, and the grid's own `results.json` and
+    /// `RESULTS.md` once collected.
+    pub fn shared_grid_dir(&self) -> PathBuf {
+        self.out.join("shared")
+    }
+
+    /// The planners' rows of the shared grid outside its learned cells.
+    pub fn shared_planners_file(&self) -> PathBuf {
+        self.shared_grid_dir().join("planners.json")
+    }
+
     /// The classical baselines' result file of `seed`.
     pub fn baselines_file(&self, seed: u64) -> PathBuf {
         self.out.join("baselines").join(format!("seed_{seed}.json"))

@@ -1,5 +1,6 @@
 //! `adversar reproduce`: trains and evaluates the paper's four case studies over several seeds
-//! (and the map-general policy), resumably, then writes `results.json`, `RESULTS.md` and figures.
+//! (and the map-general policy and the shared searcher), resumably, then writes `results.json`,
+//! `RESULTS.md` and figures.
 
 pub(crate) mod figures;
 mod general;
@@ -10,6 +11,7 @@ pub(crate) mod plan;
 mod pretrained;
 mod results;
 pub(crate) mod run;
+mod shared;
 mod slurm;
 
 use std::path::PathBuf;
@@ -60,6 +62,13 @@ pub struct ReproduceArgs {
     /// Skip the map-general policy.
     #[arg(long)]
     no_general: bool,
+    /// Skip the shared searcher (one network for any team, trained over generated maps and teams).
+    #[arg(long)]
+    no_shared: bool,
+    /// How large the shared searcher's held-out grid is (default: `quick` with the quick preset,
+    /// `full` with the paper preset; `small` for pipeline checks).
+    #[arg(long, value_enum)]
+    shared_grid: Option<plan::SharedGrid>,
     /// Runs trained (and evaluated) at the same time, each on its own thread.
     #[arg(long, default_value_t = 1)]
     jobs: usize,
@@ -105,6 +114,12 @@ impl ReproduceArgs {
         }
         if self.no_general {
             args.push("--no-general".into());
+        }
+        if self.no_shared {
+            args.push("--no-shared".into());
+        }
+        if let Some(grid) = self.shared_grid {
+            args.extend(["--shared-grid".into(), name(grid.to_possible_value())]);
         }
         Ok(args)
     }
@@ -172,8 +187,8 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
     let reference_maps = match crate::load::reference_maps(&repo) {
         Ok(dir) => Some(dir),
         Err(e) => {
-            if !args.no_general {
-                eprintln!("the map-general policy is tested on generated maps only: {e}");
+            if !args.no_general || !args.no_shared {
+                eprintln!("the map-general policy and the shared searcher are tested on generated maps only: {e}");
             }
             None
         }
@@ -190,6 +205,12 @@ pub fn run(args: &ReproduceArgs) -> Result<ExitCode> {
             out: &args.out,
             cap: args.cap,
             reference_maps: reference_maps.as_deref(),
+            shared: (!args.no_shared).then(|| {
+                args.shared_grid.unwrap_or(match args.preset {
+                    PresetArg::Quick => plan::SharedGrid::Quick,
+                    PresetArg::Paper => plan::SharedGrid::Full,
+                })
+            }),
         },
         &repo,
     )?;

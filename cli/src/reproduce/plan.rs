@@ -4,12 +4,13 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::train::{Case, Preset, TrainConfig};
+use adversar::train::{Case, Kickstart, Preset, TrainConfig};
 use adversar::{Map, ObsMode, RewardStructure, Scenario};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::layout::{self, Layout};
+use crate::cmd_shared::grid::GridSpec;
 use super::names::{BaselineSetting, Classical, MapRole};
 
 pub use adversar::experiment::general::{
@@ -93,6 +94,65 @@ pub struct Plan {
     pub cap: u32,
     /// The authors' reference maps, where found: the map-general policy is also tested on them.
     pub reference_maps: Option<PathBuf>,
+    /// The shared searcher's training and held-out grid, if it is part of the plan.
+    pub shared: Option<SharedPlan>,
+}
+
+/// Environment steps of each shared searcher (`pretrained/shared`'s recipe).
+pub const SHARED_STEPS: u64 = 100_000;
+/// The longest an instantiation of the shared grid plays: a blocked cell plays all of it.
+pub const SHARED_CAP: u32 = 3000;
+
+/// How large the shared searcher's held-out grid is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SharedGrid {
+    /// One map per family at 16x16, teams of 1 and 3, two instantiations, no reference maps:
+    /// pipeline checks.
+    Small,
+    /// One map per family at 16, 20 and 32, teams of 1-4, three instantiations, the reference maps.
+    Quick,
+    /// Two maps per family at 16, 20 and 32, teams of 1-4, four instantiations, the reference maps.
+    Full,
+}
+
+/// The shared searcher's part of the plan: one searcher and one adversary network per seed,
+/// trained over the any-team distribution, kickstarted by frontier, then played on the grid.
+#[derive(Debug, Clone)]
+pub struct SharedPlan {
+    /// Training settings of each seed.
+    pub train: TrainConfig,
+    /// The kickstart.
+    pub kickstart: Kickstart,
+    /// The held-out grid.
+    pub grid: GridSpec,
+    /// Whether the grid includes the reference maps (when they are found).
+    pub reference: bool,
+}
+
+impl SharedPlan {
+    /// `pretrained/shared`'s recipe (alpha 0.1, 16 slots, frontier's labels at a constant weight 1,
+    /// frontier playing a share of the episodes falling to 0 at 20,000 steps) over `steps`, played
+    /// on `grid` with instantiations capped at `cap`.
+    pub fn new(steps: u64, grid: SharedGrid, cap: u32) -> Self {
+        let mut train = crate::cmd_shared::train_config(steps, 16);
+        train.sac.alpha = 0.1;
+        let kickstart = Kickstart {
+            teacher: "frontier".into(),
+            weight: 1.0,
+            decay_steps: 1_000_000_000,
+            play_steps: 20_000,
+            falsified: false,
+        };
+        let all = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+        let families = all(&["bars", "rooms", "maze", "caves"]);
+        let (maps, sizes, searchers, instantiations) = match grid {
+            SharedGrid::Small => (1, vec![16], vec![1, 3], 2),
+            SharedGrid::Quick => (1, vec![16, 20, 32], vec![1, 2, 3, 4], 3),
+            SharedGrid::Full => (2, vec![16, 20, 32], vec![1, 2, 3, 4], 4),
+        };
+        let grid_spec = GridSpec { maps, sizes, families, searchers, instantiations, cap: cap.min(SHARED_CAP), seed: 0 };
+        Self { train, kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
+    }
 }
 
 /// The command-line choices the plan is made from.
@@ -118,6 +178,8 @@ pub struct PlanArgs<'a> {
     pub cap: u32,
     /// The reference maps folder, if found.
     pub reference_maps: Option<&'a Path>,
+    /// The shared searcher's grid, if it is part of the plan.
+    pub shared: Option<SharedGrid>,
 }
 
 impl Plan {
@@ -156,6 +218,7 @@ impl Plan {
             folder: Layout::new(args.out),
             cap: args.cap,
             reference_maps: args.reference_maps.map(Path::to_owned),
+            shared: args.shared.map(|grid| SharedPlan::new(args.steps.unwrap_or(SHARED_STEPS), grid, args.cap)),
         })
     }
 
@@ -181,6 +244,11 @@ impl Plan {
         self.folder.general_dir(seed)
     }
 
+    /// The folder of the shared searcher trained from `seed`.
+    pub fn shared_dir(&self, seed: u64) -> PathBuf {
+        self.folder.shared_dir(seed)
+    }
+
     /// The folder whose learned adversary run `id`'s inference plays (its own where it has none).
     pub fn adversary_dir(&self, id: RunId) -> PathBuf {
         id.adversary_run().unwrap_or(id).dir(&self.folder)
@@ -195,6 +263,8 @@ impl Plan {
             observation: self.observation,
             maps: self.maps.iter().map(|m| format!("{}={}", m.role.name(), m.name)).collect(),
             cap: self.cap,
+            shared_steps: self.shared.as_ref().map(|s| s.train.total_steps),
+            shared_grid: self.shared.as_ref().map(|s| s.grid.clone()),
         }
     }
 
@@ -253,6 +323,12 @@ pub struct Settings {
     pub maps: Vec<String>,
     /// Step cap of every evaluation.
     pub cap: u32,
+    /// Environment steps of each shared searcher, if it is trained.
+    #[serde(default)]
+    pub shared_steps: Option<u64>,
+    /// The shared searcher's held-out grid, if it is played.
+    #[serde(default)]
+    pub shared_grid: Option<GridSpec>,
 }
 
 /// Our `maps/` or the reference maps named in DECISIONS "Evaluation".

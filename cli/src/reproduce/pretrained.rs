@@ -54,6 +54,15 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         ship(&dir, &dest.join("general"), evaluation)?;
         written.push("general".into());
     }
+    if results.shared.is_some() {
+        // As `shared evaluate --ship` writes it: the grid's figures for seed 0 and the short check.
+        let path = plan.folder.shared_grid_dir().join("results.json");
+        let table: crate::cmd_shared::grid::Results =
+            layout::read_json(&path).with_context(|| format!("{}: missing or unreadable", path.display()))?;
+        let policy = crate::cmd_shared::grid::Loaded::read(&plan.shared_dir(seed0))?;
+        crate::cmd_shared::evaluate::ship(&dest.join("shared"), &table, &policy)?;
+        written.push("shared".into());
+    }
     Ok(written)
 }
 

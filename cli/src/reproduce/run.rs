@@ -15,6 +15,7 @@ use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar};
 
 use super::general::evaluate_general;
+use super::shared;
 use super::layout::{self, MapEval, Timing};
 use super::names::Classical;
 use super::piece::Piece;
@@ -92,6 +93,8 @@ fn evaluate_piece(plan: &Plan, piece: Piece) -> Result<()> {
         Piece::Baselines(seed) => baselines(plan, seed),
         Piece::Case(id) => evaluate_case(plan, id),
         Piece::General(seed) => evaluate_general(plan, seed),
+        Piece::Shared(seed) => shared::evaluate_seed(plan, seed),
+        Piece::SharedPlanners => shared::evaluate_planners(plan),
     }
 }
 
@@ -123,7 +126,15 @@ pub(crate) fn parallel<T: Sync>(jobs: usize, items: &[T], f: impl Fn(&T) -> Resu
 /// Trains one task in its folder; false when interrupted.
 fn train_task(plan: &Plan, task: Piece, multi: &MultiProgress, quiet: bool, stop: &AtomicBool) -> Result<bool> {
     let done = match task {
-        Piece::Baselines(_) => true,
+        Piece::Baselines(_) | Piece::SharedPlanners => true,
+        Piece::Shared(seed) => {
+            let steps = plan.shared.as_ref().map_or(0, |s| s.train.total_steps);
+            let run_bar = bar(multi, quiet, steps);
+            run_bar.set_prefix(format!("shared   seed {seed}"));
+            let done = shared::train(plan, seed, &run_bar, stop)?;
+            multi.remove(&run_bar);
+            done
+        }
         Piece::Case(id) => {
             let training = id.case.training(&plan.training_map().base(id.case)?)?;
             let run_bar = bar(multi, quiet, plan.train.total_steps);

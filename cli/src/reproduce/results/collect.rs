@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 
 use super::general::general;
 use super::machine::Machine;
-use super::schema::{MapName, PaperNumber, RESULTS_FORMAT, Results, Row, SeedResult, TimingSummary};
+use super::schema::{MapName, PaperNumber, RESULTS_FORMAT, Results, Row, SeedResult, Shared, TimingSummary};
 use crate::reproduce::layout::{self, MapEval};
 use crate::reproduce::names::{BaselineSetting, Classical, MapRole};
 use crate::reproduce::plan::{BASELINE_SETTINGS, BASELINES, Plan, RunId};
@@ -51,6 +51,26 @@ pub fn collect(plan: &Plan, wall_seconds: f64) -> Result<Results> {
         Some(_) => Some(general(plan)?),
         None => None,
     };
+    let shared = match &plan.shared {
+        Some(part) => {
+            let table = crate::reproduce::shared::collect(plan)?;
+            for &seed in &plan.seeds {
+                if let Some(t) = layout::read_timing(&plan.shared_dir(seed)) {
+                    runs.push(("shared".to_owned(), seed, t.steps, t.train_seconds));
+                }
+            }
+            let grid_dir = |name: &str| format!("shared/{name}");
+            Some(Shared {
+                results: grid_dir("results.json"),
+                table: grid_dir("RESULTS.md"),
+                steps: part.train.total_steps,
+                grid: part.grid.clone(),
+                skipped: table.skipped.clone(),
+                tables: crate::cmd_shared::report::tables(&table),
+            })
+        }
+        None => None,
+    };
     let train_seconds: f64 = runs.iter().map(|r| r.3).sum();
     let steps: u64 = runs.iter().map(|r| r.2).sum();
     let machine = Machine::probe();
@@ -67,6 +87,7 @@ pub fn collect(plan: &Plan, wall_seconds: f64) -> Result<Results> {
         cases,
         baselines,
         general,
+        shared,
         timing: TimingSummary {
             runs,
             train_seconds,

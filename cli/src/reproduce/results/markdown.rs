@@ -150,6 +150,9 @@ pub fn markdown(r: &Results) -> String {
             );
         }
     }
+    if let Some(sh) = &r.shared {
+        shared(&mut s, sh, r.seeds.len());
+    }
     let t = &r.timing;
     let _ = writeln!(s, "\n## Time and hardware\n");
     let _ = writeln!(
@@ -205,4 +208,36 @@ fn observation_name(mode: ObsMode) -> &'static str {
             "channels (beyond the paper: windows of walls, told and trusted visits and the other agents, for any team)"
         }
     }
+}
+
+/// The shared searcher's section: its recipe, the grid, and the set, team and opposition tables.
+fn shared(s: &mut String, sh: &super::schema::Shared, seeds: usize) {
+    let g = &sh.grid;
+    let _ = writeln!(s, "\n## Shared searcher: one network for any team, on held-out sets\n");
+    let _ = writeln!(
+        s,
+        "One searcher network and one adversary network for each of the {seeds} seed(s), trained for {} environment steps \
+         over generated maps, teams of 1-4 searchers with 0-2 adversaries, radii and falsification, kickstarted by \
+         frontier (`pretrained/shared`'s recipe). Played on maps training never saw: {} generated map(s) per \
+         family ({}) at sides {:?}, teams of {:?} searchers against no adversary and one or two shadowing, learned \
+         and falsifying (radius 4) ones, {} instantiations per cell, cap {} (an unfinished instantiation counts as \
+         the cap). Every searcher meets the same instantiations in a cell. The tables per set and opposition are \
+         in [`{}`]({}), every row in `{}`.",
+        sh.steps,
+        g.maps,
+        g.families.join(", "),
+        g.sizes,
+        g.searchers,
+        g.instantiations,
+        g.cap,
+        sh.table,
+        sh.table,
+        sh.results
+    );
+    for line in &sh.skipped {
+        let _ = writeln!(s, "\n- {line}");
+    }
+    crate::cmd_shared::report::render(s, "set", &sh.tables.by_set);
+    crate::cmd_shared::report::render(s, "team", &sh.tables.by_team);
+    crate::cmd_shared::report::render(s, "adversaries", &sh.tables.by_opposition);
 }

@@ -11,7 +11,7 @@ use anyhow::Result;
 
 pub use collect::collect;
 pub use markdown::markdown;
-pub use schema::{General, Results, Row};
+pub use schema::{General, Results, Row, Shared};
 
 use super::layout::{self, Layout};
 

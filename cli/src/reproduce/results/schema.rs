@@ -36,10 +36,30 @@ pub struct Results {
     pub baselines: Vec<Row>,
     /// The map-general policy on held-out generated maps, if trained.
     pub general: Option<General>,
+    /// The shared searcher on its held-out grid, if trained.
+    #[serde(default)]
+    pub shared: Option<Shared>,
     /// Training time and hardware.
     pub timing: TimingSummary,
     /// Figure files, relative to the output folder.
     pub figures: Vec<String>,
+}
+
+/// The shared searcher's summary; every cell and row are in [`Shared::results`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Shared {
+    /// The grid's own `results.json` (every cell and row), relative to the output folder.
+    pub results: String,
+    /// The grid's own `RESULTS.md` (with a table per set and opposition), relative to the output folder.
+    pub table: String,
+    /// Environment steps of each seed's searcher.
+    pub steps: u64,
+    /// What the grid holds.
+    pub grid: crate::cmd_shared::grid::GridSpec,
+    /// Sets left out, with why.
+    pub skipped: Vec<String>,
+    /// The rows of the set, team and opposition tables.
+    pub tables: crate::cmd_shared::report::Tables,
 }
 
 fn reference() -> ObsMode {

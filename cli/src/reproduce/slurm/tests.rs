@@ -9,6 +9,10 @@ use crate::reproduce::piece::COLLECT;
 use crate::reproduce::plan::{Plan, PlanArgs};
 
 fn plan(seeds: u64, cases: &str) -> Plan {
+    plan_with(seeds, cases, None)
+}
+
+fn plan_with(seeds: u64, cases: &str, shared: Option<crate::reproduce::plan::SharedGrid>) -> Plan {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let cases = cases.split(',').map(|c| adversar::train::Case::parse(c).unwrap()).collect();
     Plan::new(
@@ -23,6 +27,7 @@ fn plan(seeds: u64, cases: &str) -> Plan {
             out: std::path::Path::new("/shared/runs/quick"),
             cap: 500,
             reference_maps: None,
+            shared,
         },
         &repo,
     )
@@ -88,6 +93,36 @@ fn the_dry_run_submits_one_array_of_pieces_then_case_ii_then_collect() {
     assert!(args.contains(&"--dependency=afterok:$PIECES:$CASE_II".to_owned()), "{args:?}");
     assert!(!args.iter().any(|a| a.starts_with("--array")));
     assert!(text.contains("--piece collect") && text.contains("collect_%j.log"));
+}
+
+#[test]
+fn the_shared_searcher_is_a_piece_per_seed_and_one_for_the_planners_before_collect() {
+    let plan = plan_with(2, "iv", Some(crate::reproduce::plan::SharedGrid::Small));
+    let ids: Vec<String> = Piece::all(&plan).iter().map(ToString::to_string).collect();
+    assert_eq!(
+        ids,
+        [
+            "baselines_seed_0",
+            "case_iv_seed_0",
+            "general_seed_0",
+            "shared_seed_0",
+            "baselines_seed_1",
+            "case_iv_seed_1",
+            "general_seed_1",
+            "shared_seed_1",
+            "shared_planners"
+        ]
+    );
+    let jobs = dry_scripts(&plan, &common());
+    let names: Vec<&str> = jobs.iter().map(|(s, _, _)| s.name).collect();
+    assert_eq!(names, ["pieces", "collect"], "nothing waits for another piece");
+    let (pieces, text, _) = &jobs[0];
+    assert_eq!(pieces.tasks.len(), 9);
+    assert!(text.contains("shared_seed_1 shared_planners)"), "{text}");
+    let settings = plan.settings();
+    assert_eq!(settings.shared_steps, Some(400), "--steps sets the shared searcher's steps too");
+    let grid = settings.shared_grid.unwrap();
+    assert_eq!((grid.cap, grid.sizes, grid.searchers), (500, vec![16], vec![1, 3]), "the small grid at the plan's cap");
 }
 
 #[test]
