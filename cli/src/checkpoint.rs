@@ -63,6 +63,17 @@ pub fn read(out: &Path) -> Result<Option<Files>> {
     Ok(Some(files))
 }
 
+/// Removes `out/checkpoint/` and whatever an interrupted swap left beside it.
+pub fn remove(out: &Path) -> Result<()> {
+    for dir in [DIR.to_owned(), format!("{DIR}.old"), format!("{DIR}.tmp")] {
+        let path = out.join(dir);
+        if path.exists() {
+            std::fs::remove_dir_all(&path).with_context(|| format!("cannot remove {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
 /// Writes one file atomically: a temporary sibling of this process's own, then rename (so two
 /// processes writing the same file never share the temporary one).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

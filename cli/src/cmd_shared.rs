@@ -67,6 +67,10 @@ pub struct TrainArgs {
     /// the teacher believes the lies).
     #[arg(long)]
     teach_falsified: bool,
+    /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
+    /// starting afresh; the other settings come from the checkpoint.
+    #[arg(long)]
+    resume: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -90,6 +94,37 @@ pub fn run(cmd: &SharedCommand) -> Result<()> {
 
 fn train(args: &TrainArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let found = checkpoint::read(&args.out)?;
+    let mut trainer = match (found, args.resume) {
+        (Some(files), true) => SharedTrainer::resume(&files).context("--resume: the checkpoint cannot be restored")?,
+        (None, true) => anyhow::bail!("--resume: no checkpoint in {}", args.out.display()),
+        (Some(_), false) => anyhow::bail!(
+            "{} already holds a checkpoint: pass --resume to continue it, or choose another --out",
+            args.out.display()
+        ),
+        (None, false) => fresh(args)?,
+    };
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(trainer.config().total_steps) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let Some(seconds) = drive(&mut trainer, &args.out, &bar, &crate::cmd_train::stop_flag(), args.resume)? else {
+        bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
+        return Ok(());
+    };
+    bar.finish_and_clear();
+    eprintln!(
+        "trained {} steps ({} episodes) in {seconds:.1}s; policy {}",
+        trainer.global_step(),
+        trainer.episodes(),
+        args.out.join("policy.safetensors").display()
+    );
+    Ok(())
+}
+
+/// A new trainer of `args`' settings.
+fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     let mut cfg = train_config(args.steps, args.envs);
     cfg.sac.alpha = args.alpha;
     let mut trainer = SharedTrainer::new(cfg, Distribution::any_team(), args.seed)?;
@@ -103,38 +138,41 @@ fn train(args: &TrainArgs) -> Result<()> {
         };
         trainer = trainer.kickstarted(kickstart).context("--teacher")?;
     }
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(args.steps) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let seconds = drive(&mut trainer, &args.out, &bar, &AtomicBool::new(false))?
-        .context("training stopped before its last step")?;
-    bar.finish_and_clear();
-    eprintln!(
-        "trained {} steps ({} episodes) in {seconds:.1}s; policy {}",
-        trainer.global_step(),
-        trainer.episodes(),
-        args.out.join("policy.safetensors").display()
-    );
-    Ok(())
+    Ok(trainer)
 }
 
-/// Trains `trainer` to its last step in `out`, a line of `metrics.jsonl` per episode and per
-/// update, then writes `policy.safetensors` and `manifest.json` (with the training time); returns
-/// that time in seconds, or `None` when `stop` was raised first (nothing but the metrics written:
-/// shared training keeps no checkpoint, so it starts again).
-pub fn drive(trainer: &mut SharedTrainer, out: &Path, bar: &ProgressBar, stop: &AtomicBool) -> Result<Option<f64>> {
+/// Trains `trainer` to its last step in `out`: a line of `metrics.jsonl` per episode and per
+/// update (appended to when `resumed`), an atomic checkpoint every `checkpoint_interval` steps,
+/// then `policy.safetensors` and `manifest.json` with the training time, which it returns (the
+/// seconds of this call), and the checkpoint is removed (a buffer's worth of bytes that a finished
+/// run no longer needs). When `stop` is raised first it writes a checkpoint and returns `None`;
+/// [`SharedTrainer::resume`] continues it bit for bit.
+pub fn drive(
+    trainer: &mut SharedTrainer,
+    out: &Path,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+    resumed: bool,
+) -> Result<Option<f64>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let metrics_path = out.join("metrics.jsonl");
-    let file =
-        std::fs::File::create(&metrics_path).with_context(|| format!("cannot write {}", metrics_path.display()))?;
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .append(resumed)
+        .truncate(!resumed)
+        .open(&metrics_path)
+        .with_context(|| format!("cannot write {}", metrics_path.display()))?;
     let mut metrics = std::io::BufWriter::new(file);
+    let interval = trainer.config().checkpoint_interval;
+    let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
     let start = Instant::now();
     let mut recent: Vec<f64> = Vec::new();
+    bar.set_position(trainer.global_step());
     while !trainer.is_done() {
         if stop.load(Ordering::SeqCst) {
             metrics.flush()?;
+            checkpoint::write(out, &trainer.checkpoint()?)?;
             return Ok(None);
         }
         let report = trainer.step()?;
@@ -165,6 +203,11 @@ pub fn drive(trainer: &mut SharedTrainer, out: &Path, bar: &ProgressBar, stop: &
             recent.clear();
         }
         bar.set_position(report.global_step);
+        if report.global_step >= next_checkpoint && !trainer.is_done() {
+            metrics.flush()?;
+            checkpoint::write(out, &trainer.checkpoint()?)?;
+            next_checkpoint += interval;
+        }
     }
     metrics.flush()?;
     let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
@@ -172,5 +215,38 @@ pub fn drive(trainer: &mut SharedTrainer, out: &Path, bar: &ProgressBar, stop: &
     manifest.evaluation = Some(serde_json::json!({ "train_seconds": seconds }));
     checkpoint::write_atomic(&out.join("policy.safetensors"), &weights)?;
     checkpoint::write_atomic(&out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    checkpoint::remove(out)?;
     Ok(Some(seconds))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> TrainConfig {
+        let mut cfg = train_config(160, 2);
+        (cfg.steps_per_update, cfg.sac.batch_size, cfg.sac.buffer_size, cfg.checkpoint_interval) = (40, 32, 400, 60);
+        cfg
+    }
+
+    #[test]
+    fn a_stopped_run_leaves_a_checkpoint_that_resumes_to_the_same_policy_and_a_finished_one_none() {
+        let dir = std::env::temp_dir().join(format!("adversar-shared-drive-{}", std::process::id()));
+        let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+        let bar = ProgressBar::hidden();
+        let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 2).unwrap();
+        assert!(drive(&mut t, &whole, &bar, &AtomicBool::new(false), false).unwrap().is_some());
+        assert!(checkpoint::read(&whole).unwrap().is_none(), "a finished run keeps no checkpoint");
+
+        let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 2).unwrap();
+        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(true), false).unwrap().is_none(), "stopped");
+        let files = checkpoint::read(&parts).unwrap().expect("a checkpoint on stop");
+        let mut t = SharedTrainer::resume(&files).unwrap();
+        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(false), true).unwrap().is_some());
+        let weights = |d: &Path| std::fs::read(d.join("policy.safetensors")).unwrap();
+        assert_eq!(weights(&whole), weights(&parts));
+        let lines = |d: &Path| std::fs::read_to_string(d.join("metrics.jsonl")).unwrap().lines().count();
+        assert_eq!(lines(&whole), lines(&parts), "the resumed run appends to its metrics");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -290,6 +290,10 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!policy.join("checkpoint").exists(), "a finished run keeps no checkpoint");
+    let resume = adversar().args(["shared", "train", "--resume", "--quiet", "--out"]).arg(&policy).output().unwrap();
+    assert!(!resume.status.success());
+    assert!(String::from_utf8_lossy(&resume.stderr).contains("--resume: no checkpoint in"), "{resume:?}");
     // The map has three start digits; the shared policy plays the map's team as drawn, one
     // adversary included, and its own adversary too.
     let eval = adversar()

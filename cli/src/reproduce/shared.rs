@@ -12,6 +12,7 @@ use indicatif::ProgressBar;
 use super::layout::{self, Timing};
 use super::plan::{Plan, SharedPlan};
 use crate::cmd_shared::grid::{Grid, Loaded, Results, Row, Which};
+use crate::checkpoint;
 use crate::cmd_shared::{drive, evaluate};
 
 /// The plan's shared part, which the caller has checked is there.
@@ -27,20 +28,32 @@ fn grid(plan: &Plan) -> Result<Grid> {
     Grid::new(&shared.grid, reference.as_deref())
 }
 
-/// Trains the shared searcher of `seed` unless it is trained; false when interrupted (shared
-/// training keeps no checkpoint, so the next invocation trains it from the start).
+/// Trains the shared searcher of `seed` unless it is trained, continuing its checkpoint if there
+/// is one; false when interrupted (a checkpoint is written).
 pub fn train(plan: &Plan, seed: u64, bar: &ProgressBar, stop: &AtomicBool) -> Result<bool> {
     let dir = plan.shared_dir(seed);
     if layout::is_trained(&dir) {
         return Ok(true);
     }
     let shared = part(plan)?;
-    let mut trainer = SharedTrainer::new(shared.train.clone(), Distribution::any_team(), seed)?
-        .kickstarted(shared.kickstart.clone())?;
-    let Some(seconds) = drive(&mut trainer, &dir, bar, stop)? else { return Ok(false) };
-    let timing = Timing { steps: trainer.global_step(), train_seconds: seconds, resumed: false };
-    layout::write_timing(&dir, &timing, true)?;
-    Ok(true)
+    let (mut trainer, resumed) = match checkpoint::read(&dir)? {
+        Some(files) => (
+            SharedTrainer::resume(&files)
+                .with_context(|| format!("{}: the checkpoint cannot be restored", dir.display()))?,
+            true,
+        ),
+        None => (
+            SharedTrainer::new(shared.train.clone(), Distribution::any_team(), seed)?
+                .kickstarted(shared.kickstart.clone())?,
+            false,
+        ),
+    };
+    let before: f64 = layout::read_partial_timing(&dir).map_or(0.0, |t| t.train_seconds);
+    let start = std::time::Instant::now();
+    let finished = drive(&mut trainer, &dir, bar, stop, resumed)?.is_some();
+    let train_seconds = before + start.elapsed().as_secs_f64();
+    layout::write_timing(&dir, &Timing { steps: trainer.global_step(), train_seconds, resumed }, finished)?;
+    Ok(finished)
 }
 
 /// The policy index of `seed`'s shared searcher in the grid's table: its place among the seeds.

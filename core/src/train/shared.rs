@@ -19,6 +19,8 @@
 //! step, plays a falling share of the episodes, and the searcher's policy step imitates its labels.
 //! Without one, nothing of the teacher runs and training is exactly as before.
 
+mod checkpoint;
+
 use rand::SeedableRng;
 
 use super::config::TrainConfig;

@@ -93,6 +93,24 @@ impl Labels {
     pub fn gather(&self, idx: &[usize]) -> Vec<u32> {
         idx.iter().map(|&i| u32::from(self.labels[i])).collect()
     }
+
+    /// The ring as bytes: the next position (8 bytes, little-endian), then one byte per label.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = (self.next as u64).to_le_bytes().to_vec();
+        out.extend_from_slice(&self.labels);
+        out
+    }
+
+    /// A ring of `capacity` labels from [`Labels::to_bytes`]'s bytes.
+    pub fn from_bytes(bytes: &[u8], capacity: usize) -> Result<Self> {
+        let bad = |why: &str| Error::Weights(format!("teacher labels: {why}"));
+        let (next, labels) = bytes.split_at_checked(8).ok_or_else(|| bad("shorter than its header"))?;
+        let next = u64::from_le_bytes(next.try_into().map_err(|_| bad("no header"))?) as usize;
+        if labels.len() != capacity || next >= capacity.max(1) {
+            return Err(bad(&format!("{} labels at position {next}, but the buffer holds {capacity}", labels.len())));
+        }
+        Ok(Self { labels: labels.to_vec(), next })
+    }
 }
 
 #[cfg(test)]
@@ -123,5 +141,9 @@ mod tests {
         // The fourth push overwrote position 0, as a full ring of 3 does.
         assert_eq!(labels.gather(&[0, 1, 2, 0]), vec![0, 2, 3, 0]);
         assert_eq!(Labels::new(2).gather(&[1]), vec![u32::from(UNLABELLED)]);
+        let back = Labels::from_bytes(&labels.to_bytes(), 3).unwrap();
+        assert_eq!((back.labels, back.next), (labels.labels.clone(), labels.next));
+        assert!(Labels::from_bytes(&labels.to_bytes(), 4).is_err(), "another capacity");
+        assert!(Labels::from_bytes(&[1, 2], 3).is_err(), "no header");
     }
 }

@@ -235,6 +235,36 @@ fn a_teacher_that_neither_plays_nor_weighs_changes_nothing_and_one_that_does_is_
 }
 
 #[test]
+fn a_shared_run_resumed_from_a_checkpoint_ends_bit_for_bit_as_one_that_never_stopped() {
+    let active =
+        Kickstart { teacher: "frontier".into(), weight: 5.0, decay_steps: 1600, play_steps: 400, falsified: false };
+    for kickstart in [None, Some(active)] {
+        let whole = shared_run_taught(4, kickstart.clone()).export("test").unwrap().0;
+        let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+        let mut t = SharedTrainer::new(cfg, small_distribution(), 4).unwrap();
+        if let Some(k) = kickstart.clone() {
+            t = t.kickstarted(k).unwrap();
+        }
+        // Stopped mid-episode and between update cycles (every 40 steps).
+        while t.global_step() < 300 {
+            t.step().unwrap();
+        }
+        let files = t.checkpoint().unwrap();
+        drop(t);
+        let mut resumed = SharedTrainer::resume(&files).unwrap();
+        assert_eq!(resumed.global_step(), 300);
+        while !resumed.is_done() {
+            resumed.step().unwrap();
+        }
+        assert_eq!(resumed.export("test").unwrap().0, whole, "kickstart {kickstart:?}");
+    }
+    let files = shared_run(1).checkpoint().unwrap();
+    let without_searcher: Vec<_> = files.iter().filter(|(n, _)| n != "searcher.safetensors").cloned().collect();
+    let e = SharedTrainer::resume(&without_searcher).unwrap_err().to_string();
+    assert!(e.contains("searcher.safetensors"), "{e}");
+}
+
+#[test]
 fn weights_are_checked_against_their_manifest_without_a_scenario() {
     let mut t = Trainer::new(tiny(), scenario(), 1).unwrap();
     run(&mut t, 100);

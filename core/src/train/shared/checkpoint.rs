@@ -1,0 +1,173 @@
+//! Checkpoints of the shared trainer as named byte blobs, as the case trainer's: the counters,
+//! streams, every slot's scenario, episode and teacher memory as JSON, both learners' full state
+//! and both replay buffers as safetensors, the teacher's labels as bytes. Restoring one continues
+//! the run bit for bit.
+
+use serde::{Deserialize, Serialize};
+
+use super::{SharedTrainer, Slot};
+use crate::baseline::PolicyMemory;
+use crate::env::{Env, EnvSnapshot, RngState};
+use crate::map::Map;
+use crate::scenario::ScenarioFile;
+use crate::train::config::TrainConfig;
+use crate::train::distribution::Distribution;
+use crate::train::teacher::{Kickstart, Labels};
+use crate::{Error, Result};
+
+/// Version of the shared checkpoint layout.
+pub const SHARED_CHECKPOINT_VERSION: u32 = 1;
+const TRAINER: &str = "shared_trainer.json";
+const SEARCHER: &str = "searcher.safetensors";
+const ADVERSARY: &str = "adversary.safetensors";
+const SEARCHER_BUFFER: &str = "searcher_buffer.safetensors";
+const ADVERSARY_BUFFER: &str = "adversary_buffer.safetensors";
+const LABELS: &str = "labels.bin";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct SlotState {
+    /// The episode's scenario, its map inline.
+    scenario: ScenarioFile,
+    env: EnvSnapshot,
+    coop_return: f32,
+    adv_return: f32,
+    /// The teacher's memory of this episode, when kickstarting.
+    teacher: Option<PolicyMemory>,
+    taught: bool,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct TrainerState {
+    version: u32,
+    cfg: TrainConfig,
+    dist: Distribution,
+    seed: u64,
+    global_step: u64,
+    since_update: u64,
+    episodes: u64,
+    draws: RngState,
+    rng: RngState,
+    slots: Vec<SlotState>,
+    /// The kickstart and its stream (its labels are in [`LABELS`]).
+    kickstart: Option<(Kickstart, RngState)>,
+}
+
+impl SharedTrainer {
+    /// Every file of a checkpoint, `(name, bytes)`.
+    pub fn checkpoint(&self) -> Result<Vec<(String, Vec<u8>)>> {
+        let slots = self
+            .slots
+            .iter()
+            .map(|s| SlotState {
+                scenario: s.scenario.to_file(),
+                env: s.env.snapshot(),
+                coop_return: s.coop_return,
+                adv_return: s.adv_return,
+                teacher: s.teacher.as_ref().map(|t| t.memory()),
+                taught: s.taught,
+            })
+            .collect();
+        let state = TrainerState {
+            version: SHARED_CHECKPOINT_VERSION,
+            cfg: self.cfg.clone(),
+            dist: self.dist.clone(),
+            seed: self.seed,
+            global_step: self.global_step,
+            since_update: self.since_update,
+            episodes: self.episodes,
+            draws: RngState::of(&self.draws),
+            rng: RngState::of(&self.rng),
+            slots,
+            kickstart: self.kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
+        };
+        let json = serde_json::to_vec(&state).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
+        let mut files = vec![
+            (TRAINER.to_owned(), json),
+            (SEARCHER.to_owned(), self.searcher.state_to_safetensors()?),
+            (ADVERSARY.to_owned(), self.adversary.state_to_safetensors()?),
+            (SEARCHER_BUFFER.to_owned(), self.searcher_buffer.to_safetensors()?),
+            (ADVERSARY_BUFFER.to_owned(), self.adversary_buffer.to_safetensors()?),
+        ];
+        if let Some((_, labels, _)) = &self.kickstart {
+            files.push((LABELS.to_owned(), labels.to_bytes()));
+        }
+        Ok(files)
+    }
+
+    /// A trainer continuing from [`SharedTrainer::checkpoint`]'s files.
+    pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
+        let file = |name: &str| {
+            files
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, b)| b.as_slice())
+                .ok_or_else(|| Error::Weights(format!("checkpoint has no `{name}`")))
+        };
+        let state: TrainerState =
+            serde_json::from_slice(file(TRAINER)?).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
+        if state.version != SHARED_CHECKPOINT_VERSION {
+            return Err(Error::Weights(format!(
+                "{TRAINER}: checkpoint version {} but this build reads {SHARED_CHECKPOINT_VERSION}",
+                state.version
+            )));
+        }
+        if state.slots.len() != state.cfg.n_envs {
+            return Err(Error::Weights(format!(
+                "{TRAINER}: {} slots, but its settings have {}",
+                state.slots.len(),
+                state.cfg.n_envs
+            )));
+        }
+        // A fresh trainer of the same settings has the networks' and buffers' shapes; every value
+        // is then replaced.
+        let mut t = SharedTrainer::new(state.cfg.clone(), state.dist.clone(), state.seed)?;
+        t.searcher.load_state_safetensors(file(SEARCHER)?)?;
+        t.adversary.load_state_safetensors(file(ADVERSARY)?)?;
+        t.searcher_buffer.load_safetensors(file(SEARCHER_BUFFER)?)?;
+        t.adversary_buffer.load_safetensors(file(ADVERSARY_BUFFER)?)?;
+        let kickstart = match state.kickstart {
+            Some((kickstart, rng)) => {
+                let labels = Labels::from_bytes(file(LABELS)?, state.cfg.sac.buffer_size)?;
+                Some((kickstart, labels, rng.restore()))
+            }
+            None => None,
+        };
+        t.slots = state
+            .slots
+            .into_iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let text = s.scenario.map_inline.clone().unwrap_or_default();
+                let map = Map::parse(&text).map_err(Error::Map)?;
+                let scenario = s.scenario.build(&format!("slot {k}"), map)?;
+                let mut env = Env::new(&scenario, 0);
+                env.restore(&s.env)?;
+                let teacher = match (s.teacher, &kickstart) {
+                    (Some(memory), Some((k, _, _))) => {
+                        let mut teacher = crate::baseline::by_name(&k.teacher)
+                            .ok_or_else(|| Error::Weights(format!("no planner `{}` to teach", k.teacher)))?;
+                        teacher.reset(&env);
+                        teacher.restore_memory(&memory)?;
+                        Some(teacher)
+                    }
+                    _ => None,
+                };
+                Ok(Slot {
+                    scenario,
+                    env,
+                    coop_return: s.coop_return,
+                    adv_return: s.adv_return,
+                    teacher,
+                    taught: s.taught,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        t.kickstart = kickstart;
+        t.global_step = state.global_step;
+        t.since_update = state.since_update;
+        t.episodes = state.episodes;
+        t.draws = state.draws.restore();
+        t.rng = state.rng.restore();
+        Ok(t)
+    }
+}
