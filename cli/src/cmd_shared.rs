@@ -190,7 +190,8 @@ pub fn drive(
             recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
         }
         if let Some((coop, adv)) = report.losses {
-            let named = |m: [(&str, f64); 5]| m.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>();
+            let named =
+                |m: [(&str, f64); 5]| m.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>();
             let line = serde_json::json!({
                 "global_step": report.global_step,
                 "searcher": named(coop.metrics()),

@@ -159,7 +159,10 @@ fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
         for (k, m) in means(row).into_iter().enumerate() {
             let Some(m) = m else { continue };
             let x0 = x + 0.1 + 0.2 * k as f64;
-            chart.draw_series(std::iter::once(Rectangle::new([(x0, 1.0), (x0 + 0.2, m.max(1.0))], colours[k].filled())))?;
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x0, 1.0), (x0 + 0.2, m.max(1.0))],
+                colours[k].filled(),
+            )))?;
         }
         chart.draw_series(std::iter::once(Text::new(row.group.clone(), (x + 0.1, 1.2), ("sans-serif", 11))))?;
     }

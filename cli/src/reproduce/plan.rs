@@ -10,8 +10,8 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::layout::{self, Layout};
-use crate::cmd_shared::grid::GridSpec;
 use super::names::{BaselineSetting, Classical, MapRole};
+use crate::cmd_shared::grid::GridSpec;
 
 pub use adversar::experiment::general::{
     GENERAL_OBSERVATION, GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, QUICK_GENERAL_STEPS, QUICK_STEPS,
@@ -150,7 +150,8 @@ impl SharedPlan {
             SharedGrid::Quick => (1, vec![16, 20, 32], vec![1, 2, 3, 4], 3),
             SharedGrid::Full => (2, vec![16, 20, 32], vec![1, 2, 3, 4], 4),
         };
-        let grid_spec = GridSpec { maps, sizes, families, searchers, instantiations, cap: cap.min(SHARED_CAP), seed: 0 };
+        let grid_spec =
+            GridSpec { maps, sizes, families, searchers, instantiations, cap: cap.min(SHARED_CAP), seed: 0 };
         Self { train, kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
     }
 }

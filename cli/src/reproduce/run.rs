@@ -15,11 +15,11 @@ use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar};
 
 use super::general::evaluate_general;
-use super::shared;
 use super::layout::{self, MapEval, Timing};
 use super::names::Classical;
 use super::piece::Piece;
 use super::plan::{BASELINE_SETTINGS, BASELINES, Plan, PlanMap, RunId, general_training};
+use super::shared;
 use crate::checkpoint;
 use crate::cmd_train::{MetricsFormat, Outcome, Run, drive, stop_flag};
 use crate::policy_dir;

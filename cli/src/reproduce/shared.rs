@@ -11,8 +11,8 @@ use indicatif::ProgressBar;
 
 use super::layout::{self, Timing};
 use super::plan::{Plan, SharedPlan};
-use crate::cmd_shared::grid::{Grid, Loaded, Results, Row, Which};
 use crate::checkpoint;
+use crate::cmd_shared::grid::{Grid, Loaded, Results, Row, Which};
 use crate::cmd_shared::{drive, evaluate};
 
 /// The plan's shared part, which the caller has checked is there.
@@ -68,7 +68,12 @@ pub fn evaluate_seed(plan: &Plan, seed: u64) -> Result<()> {
         return Ok(());
     }
     let loaded = Loaded::read(&dir)?;
-    let rows = grid(plan)?.play(Which { policies: &[(index(plan, seed), &loaded)], planners: false, greedy: false, quiet: true })?;
+    let rows = grid(plan)?.play(Which {
+        policies: &[(index(plan, seed), &loaded)],
+        planners: false,
+        greedy: false,
+        quiet: true,
+    })?;
     layout::write_json(&layout::eval_file(&dir), &rows)
 }
 
