@@ -80,21 +80,8 @@ impl Trainer {
 
     /// A trainer continuing from [`Trainer::checkpoint`]'s files.
     pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
-        let file = |name: &str| {
-            files
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, b)| b.as_slice())
-                .ok_or_else(|| Error::Weights(format!("checkpoint has no `{name}`")))
-        };
-        let state: TrainerState =
-            serde_json::from_slice(file(TRAINER)?).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
-        if state.version != CHECKPOINT_VERSION {
-            return Err(Error::Weights(format!(
-                "{TRAINER}: checkpoint version {} but this build reads {CHECKPOINT_VERSION}",
-                state.version
-            )));
-        }
+        let file = |name: &str| checkpoint_file(files, name);
+        let state: TrainerState = read_state(files, TRAINER, |s: &TrainerState| s.version, CHECKPOINT_VERSION)?;
         let map_text = state.scenario.map_inline.clone().unwrap_or_default();
         let map = Map::parse(&map_text).map_err(Error::Map)?;
         let scenario = state.scenario.build("checkpoint", map)?;
@@ -120,4 +107,29 @@ impl Trainer {
         t.rng = state.rng.restore();
         Ok(t)
     }
+}
+
+/// The bytes of the checkpoint file `name`.
+pub(super) fn checkpoint_file<'a>(files: &'a [(String, Vec<u8>)], name: &str) -> Result<&'a [u8]> {
+    files
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, b)| b.as_slice())
+        .ok_or_else(|| Error::Weights(format!("checkpoint has no `{name}`")))
+}
+
+/// The JSON state in checkpoint file `name`, refused unless `version_of` it is `version`.
+pub(super) fn read_state<T: serde::de::DeserializeOwned>(
+    files: &[(String, Vec<u8>)],
+    name: &str,
+    version_of: impl Fn(&T) -> u32,
+    version: u32,
+) -> Result<T> {
+    let state: T =
+        serde_json::from_slice(checkpoint_file(files, name)?).map_err(|e| Error::Weights(format!("{name}: {e}")))?;
+    let found = version_of(&state);
+    if found != version {
+        return Err(Error::Weights(format!("{name}: checkpoint version {found} but this build reads {version}")));
+    }
+    Ok(state)
 }

@@ -10,6 +10,7 @@ use crate::baseline::PolicyMemory;
 use crate::env::{Env, EnvSnapshot, RngState};
 use crate::map::Map;
 use crate::scenario::ScenarioFile;
+use crate::train::checkpoint::{checkpoint_file, read_state};
 use crate::train::config::TrainConfig;
 use crate::train::distribution::Distribution;
 use crate::train::teacher::{Kickstart, Labels};
@@ -96,21 +97,8 @@ impl SharedTrainer {
 
     /// A trainer continuing from [`SharedTrainer::checkpoint`]'s files.
     pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
-        let file = |name: &str| {
-            files
-                .iter()
-                .find(|(n, _)| n == name)
-                .map(|(_, b)| b.as_slice())
-                .ok_or_else(|| Error::Weights(format!("checkpoint has no `{name}`")))
-        };
-        let state: TrainerState =
-            serde_json::from_slice(file(TRAINER)?).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
-        if state.version != SHARED_CHECKPOINT_VERSION {
-            return Err(Error::Weights(format!(
-                "{TRAINER}: checkpoint version {} but this build reads {SHARED_CHECKPOINT_VERSION}",
-                state.version
-            )));
-        }
+        let file = |name: &str| checkpoint_file(files, name);
+        let state: TrainerState = read_state(files, TRAINER, |s: &TrainerState| s.version, SHARED_CHECKPOINT_VERSION)?;
         if state.slots.len() != state.cfg.n_envs {
             return Err(Error::Weights(format!(
                 "{TRAINER}: {} slots, but its settings have {}",
