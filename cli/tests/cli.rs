@@ -239,6 +239,12 @@ fn bench_env_times_a_peer_in_the_same_run_and_says_when_there_is_none() {
     assert_eq!(doc["peer_measured"], true);
     let ratio = doc["peers"][0]["ours_over_peer"].as_f64().unwrap();
     assert!((ratio - ours / 1000.0).abs() < 1e-9 * ratio, "{doc}");
+    let modes: Vec<&str> =
+        doc["results"].as_array().unwrap().iter().map(|r| r["observation"].as_str().unwrap()).collect();
+    assert_eq!(modes, ["reference", "local", "memory", "channels"]);
+    let searches = doc["breadth_first_search"].as_array().unwrap();
+    assert_eq!(searches.len(), 2, "Map A and a generated 32x32 map: {doc}");
+    assert!(searches.iter().all(|s| s["speedup"].as_f64().unwrap() > 0.0));
 
     let out = adversar().args(["bench", "env", "--steps", "2000"]).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);

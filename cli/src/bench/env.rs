@@ -1,5 +1,6 @@
-//! `adversar bench env`: environment steps per second in every observation mode, and with
-//! `--peer`, another environment timed in the same run (the authors' Python one, for example).
+//! `adversar bench env`: environment steps per second in every observation mode, the breadth-first
+//! search under the channels observation and the planners against the straightforward one, and
+//! with `--peer`, another environment timed in the same run (the authors' Python one, for example).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -53,18 +54,21 @@ pub fn run(args: &EnvArgs) -> Result<()> {
     let map = crate::load::map(&args.map)?;
     let mut rows = Vec::new();
     let mut peers = Vec::new();
-    for (mode, name) in [(ObsMode::Reference, "reference"), (ObsMode::Local, "local"), (ObsMode::Memory, "memory")] {
+    let modes = [
+        (ObsMode::Reference, "reference"),
+        (ObsMode::Local, "local"),
+        (ObsMode::Memory, "memory"),
+        (ObsMode::Channels, "channels"),
+    ];
+    for (mode, name) in modes {
         let mut scenario = Scenario::paper("bench", map.clone(), 1, RewardStructure::Baseline)?;
         scenario.env.observation = mode;
-        let seconds = time_steps(&scenario, args.steps)?;
-        let sps = args.steps as f64 / seconds;
-        rows.push(Row {
-            observation: name,
-            steps: args.steps,
-            seconds,
-            steps_per_s: sps,
-            meets_target: sps >= TARGET_STEPS_PER_S,
-        });
+        // The channels observation runs breadth-first searches over the map for every agent and
+        // step: a tenth of the steps keeps its row as long as the others.
+        let steps = if mode == ObsMode::Channels { args.steps / 10 } else { args.steps };
+        let seconds = time_steps(&scenario, steps)?;
+        let sps = steps as f64 / seconds;
+        rows.push(Row { observation: name, steps, seconds, steps_per_s: sps, meets_target: sps >= TARGET_STEPS_PER_S });
         if mode == ObsMode::Reference {
             for command in &args.peer {
                 let theirs = super::peer::rate(command, "steps_per_s")?;
@@ -72,9 +76,15 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             }
         }
     }
+    let search = time_searches(&map)?;
     if args.json {
-        let doc =
-            serde_json::json!({ "bench": "env", "results": rows, "peer_measured": !peers.is_empty(), "peers": peers });
+        let doc = serde_json::json!({
+            "bench": "env",
+            "results": rows,
+            "peer_measured": !peers.is_empty(),
+            "peers": peers,
+            "breadth_first_search": search,
+        });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
     }
@@ -100,6 +110,12 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             p.command, p.steps_per_s, p.ours_over_peer
         );
     }
+    for s in &search {
+        println!(
+            "breadth-first search on {}: {:.1} us flat-index (the one everything runs), {:.1} us queue of positions, {:.2}x",
+            s.map, s.flat_us, s.positions_us, s.speedup
+        );
+    }
     let sps = |name: &str| rows.iter().find(|r| r.observation == name).map_or(f64::NAN, |r| r.steps_per_s);
     // The memory observation's budget: at most 2x the cost of the local one, same run.
     let slowdown = sps("local") / sps("memory");
@@ -115,4 +131,71 @@ fn time_steps(scenario: &Scenario, steps: u64) -> Result<f64> {
     let start = Instant::now();
     std::hint::black_box(adversar::workload::random_steps(scenario, steps)?);
     Ok(start.elapsed().as_secs_f64())
+}
+
+/// One map's breadth-first searches: ours against the straightforward one, same run.
+#[derive(Debug, Serialize)]
+struct SearchRow {
+    map: String,
+    /// Mean microseconds of `adversar::map::bfs` from one free cell.
+    flat_us: f64,
+    /// The same for [`bfs_by_positions`].
+    positions_us: f64,
+    /// `positions_us / flat_us`.
+    speedup: f64,
+}
+
+/// A search from every free cell of `--map` and of a generated 32x32 map (each four times), ours
+/// and the straightforward one interleaved; both must give the same distances.
+fn time_searches(map: &adversar::Map) -> Result<Vec<SearchRow>> {
+    use adversar::map::{Family, GenerateConfig, generate};
+    let cfg =
+        GenerateConfig { rows: 32, cols: 32, agents: 4, targets: 2, family: Family::Rooms, ..GenerateConfig::paper() };
+    let large = generate(&cfg, &mut adversar::rng::stream(3, 0))?;
+    let mut rows = Vec::new();
+    for (name, map) in [("--map".to_owned(), map), ("rooms 32x32".to_owned(), &large)] {
+        let cells: Vec<adversar::Pos> = map.free_cells().collect();
+        let (mut flat, mut positions) = (0.0, 0.0);
+        for _ in 0..4 {
+            let start = Instant::now();
+            for &c in &cells {
+                std::hint::black_box(adversar::map::bfs(map, [c]));
+            }
+            flat += start.elapsed().as_secs_f64();
+            let start = Instant::now();
+            for &c in &cells {
+                std::hint::black_box(bfs_by_positions(map, c));
+            }
+            positions += start.elapsed().as_secs_f64();
+        }
+        for &c in cells.iter().step_by(7) {
+            anyhow::ensure!(adversar::map::bfs(map, [c]).as_slice() == bfs_by_positions(map, c), "the searches differ");
+        }
+        let n = (4 * cells.len()).max(1) as f64;
+        rows.push(SearchRow {
+            map: name,
+            flat_us: flat / n * 1e6,
+            positions_us: positions / n * 1e6,
+            speedup: positions / flat,
+        });
+    }
+    Ok(rows)
+}
+
+/// The search the environment and the planners ran before `adversar::map::bfs` took flat indices:
+/// a queue of positions, each cell's neighbours through `Map::neighbours`.
+fn bfs_by_positions(map: &adversar::Map, source: adversar::Pos) -> Vec<u32> {
+    let mut dist = vec![u32::MAX; map.len()];
+    let mut queue = std::collections::VecDeque::from([source]);
+    dist[map.index(source)] = 0;
+    while let Some(p) = queue.pop_front() {
+        let d = dist[map.index(p)] + 1;
+        for q in map.neighbours(p) {
+            if dist[map.index(q)] == u32::MAX {
+                dist[map.index(q)] = d;
+                queue.push_back(q);
+            }
+        }
+    }
+    dist
 }

@@ -1,12 +1,10 @@
 //! Path planning shared by the classical policies: a breadth-first tree from one agent's cell,
 //! the first step toward any goal in it, and the action that makes that step.
 
-use std::collections::VecDeque;
-
 use rand::Rng as _;
 
 use crate::env::{Action, DOWN, Env, LEFT, RIGHT, STAY, UP, target_cell};
-use crate::map::{Map, Pos};
+use crate::map::{Map, Pos, search};
 use crate::rng::Rng;
 
 /// The four moves in BFS and tie-breaking order: up, down, left, right.
@@ -42,23 +40,11 @@ impl PathTree {
 
     /// The tree from `source` that never enters a cell of `blocked`.
     pub(crate) fn avoiding(map: &Map, source: Pos, blocked: &[Pos]) -> Self {
-        let mut tree = Self { source, dist: vec![NONE; map.len()], parent: vec![NONE; map.len()], order: Vec::new() };
-        let mut queue = VecDeque::new();
-        tree.dist[map.index(source)] = 0;
-        queue.push_back(source);
-        while let Some(p) = queue.pop_front() {
-            tree.order.push(p);
-            let d = tree.dist[map.index(p)] + 1;
-            for q in map.neighbours(p) {
-                let i = map.index(q);
-                if tree.dist[i] == NONE && !blocked.contains(&q) {
-                    tree.dist[i] = d;
-                    tree.parent[i] = map.index(p) as u32;
-                    queue.push_back(q);
-                }
-            }
-        }
-        tree
+        let blocked: Vec<usize> = blocked.iter().map(|&b| map.index(b)).collect();
+        let mut parent = vec![NONE; map.len()];
+        let (dist, order) = search(map, [source], |j| blocked.contains(&j), |j, from| parent[j] = from as u32);
+        let order = order.into_iter().map(|i| map.pos(i as usize)).collect();
+        Self { source, dist, parent, order }
     }
 
     /// Steps from the source to `p`, or `None` when unreachable.

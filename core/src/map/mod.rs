@@ -12,6 +12,7 @@ mod path;
 
 pub use generate::{Family, GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
+pub(crate) use path::search;
 pub use path::{Distances, bfs};
 
 /// The largest grid side we accept.
