@@ -145,7 +145,13 @@ fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
         .draw_series(LineSeries::new(oracle, BLACK.stroke_width(1)))?
         .label("oracle")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], BLACK));
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    // Flow times fall with the team: the upper right is where no line runs.
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
     let sets = &shared.tables.by_set;
     let mut chart = ChartBuilder::on(&right)
         .caption("Mean flow time by held-out set (colours as on the left)", ("sans-serif", 16))
