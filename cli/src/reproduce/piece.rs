@@ -1,6 +1,7 @@
 //! The plan cut into pieces that run on their own: one seed's classical baselines, one case run,
-//! one map-general policy, one shared searcher, the planners on the shared grid. A local run and a Slurm array task carry a piece out through the same
-//! functions; a piece is done when its result file is in the output folder.
+//! one map-general policy, one shared searcher, the planners on the shared grid. A local run and a
+//! Slurm array task carry a piece out through the same functions; a piece is done when its result
+//! file is in the output folder.
 
 use std::fmt;
 use std::path::PathBuf;
