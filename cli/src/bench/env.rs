@@ -183,7 +183,9 @@ fn time_searches(map: &adversar::Map) -> Result<Vec<SearchRow>> {
 }
 
 /// The search the environment and the planners ran before `adversar::map::bfs` took flat indices:
-/// a queue of positions, each cell's neighbours through `Map::neighbours`.
+/// a queue of positions, each cell's neighbours through `Map::neighbours`. The old `bfs` exactly,
+/// distances only; the reference in `map/path.rs`'s test also keeps parents and order (the old
+/// planner tree), which would make this baseline slower than what was replaced.
 fn bfs_by_positions(map: &adversar::Map, source: adversar::Pos) -> Vec<u32> {
     let mut dist = vec![u32::MAX; map.len()];
     let mut queue = std::collections::VecDeque::from([source]);

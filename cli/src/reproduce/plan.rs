@@ -143,8 +143,7 @@ impl SharedPlan {
             play_steps: 20_000,
             falsified: false,
         };
-        let all = |v: &[&str]| v.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
-        let families = all(&["bars", "rooms", "maze", "caves"]);
+        let families = adversar::map::Family::ALL.iter().map(|f| f.name().to_owned()).collect();
         let (maps, sizes, searchers, instantiations) = match grid {
             SharedGrid::Small => (1, vec![16], vec![1, 3], 2),
             SharedGrid::Quick => (1, vec![16, 20, 32], vec![1, 2, 3, 4], 3),
