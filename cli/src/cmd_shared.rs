@@ -67,6 +67,24 @@ pub struct TrainArgs {
     /// the teacher believes the lies).
     #[arg(long)]
     teach_falsified: bool,
+    /// A planner that kickstarts the adversary the same way (`shadow`): it labels every adversary
+    /// step with its move, plays a falling share of the early episodes' adversaries, and the
+    /// adversary's policy step imitates its labels.
+    #[arg(long)]
+    adversary_teacher: Option<String>,
+    /// The adversary's imitation weight at the start (with `--adversary-teacher`).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    adversary_imitation: f64,
+    /// Steps over which the adversary's imitation weight falls linearly to 0 (default: the whole run).
+    #[arg(long)]
+    adversary_imitation_steps: Option<u64>,
+    /// Steps over which the share of episodes whose adversaries the teacher plays falls from 1 to 0.
+    #[arg(long, default_value_t = 0)]
+    adversary_teacher_plays: u64,
+    /// The adversary's episode ends for good when every target is found (its reward stops there),
+    /// instead of as a time limit: its value then counts how long the search lasts.
+    #[arg(long)]
+    adversary_ends_at_flow_time: bool,
     /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
     /// starting afresh; the other settings come from the checkpoint.
     #[arg(long)]
@@ -137,6 +155,19 @@ fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
             falsified: args.teach_falsified,
         };
         trainer = trainer.kickstarted(kickstart).context("--teacher")?;
+    }
+    if let Some(teacher) = &args.adversary_teacher {
+        let kickstart = Kickstart {
+            teacher: teacher.clone(),
+            weight: args.adversary_imitation,
+            decay_steps: args.adversary_imitation_steps.unwrap_or(args.steps),
+            play_steps: args.adversary_teacher_plays,
+            falsified: true,
+        };
+        trainer = trainer.kickstarted_adversary(kickstart).context("--adversary-teacher")?;
+    }
+    if args.adversary_ends_at_flow_time {
+        trainer = trainer.adversary_ends_at_flow_time()?;
     }
     Ok(trainer)
 }

@@ -385,11 +385,12 @@ fn shared_train_refuses_a_negative_entropy_coefficient_before_training() {
 }
 
 #[test]
-fn shared_train_refuses_a_teacher_that_is_not_a_searcher_before_training() {
+fn shared_train_refuses_a_teacher_that_is_not_of_its_side_before_training() {
     let out = std::env::temp_dir().join(format!("adversar-cli-test-{}-teacher", std::process::id()));
     for (flags, says) in [
         (&["--teacher", "shadow"][..], "unknown teacher \"shadow\"; one of frontier, nearest, nearest-trusting"),
         (&["--teacher", "frontier", "--imitation", "-1"][..], "imitation weight"),
+        (&["--adversary-teacher", "frontier"][..], "unknown teacher \"frontier\"; one of shadow"),
     ] {
         let run = adversar()
             .args(["shared", "train", "--steps", "100", "--quiet"])
@@ -399,7 +400,7 @@ fn shared_train_refuses_a_teacher_that_is_not_a_searcher_before_training() {
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&run.stderr);
-        assert!(!run.status.success() && err.contains("--teacher") && err.contains(says), "{err}");
+        assert!(!run.status.success() && err.contains(flags[0]) && err.contains(says), "{err}");
         assert!(!out.join("policy.safetensors").exists());
     }
     let _ = std::fs::remove_dir_all(&out);

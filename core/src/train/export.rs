@@ -84,6 +84,12 @@ pub struct SharedSpec {
     /// The teacher that kickstarted it, if one did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kickstart: Option<super::Kickstart>,
+    /// The teacher that kickstarted its adversary, if one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adversary_kickstart: Option<super::Kickstart>,
+    /// Whether the adversary's episode ended for good at the flow time (else as a time limit).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub adversary_terminal: bool,
 }
 
 impl Trainer {

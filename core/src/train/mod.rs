@@ -21,7 +21,7 @@ pub use distribution::Distribution;
 pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SHARED_CHECK_SEED, SharedSpec, shared_check_map};
 pub use relabel::Intrinsic;
 pub use shared::{SharedReport, SharedTrainer};
-pub use teacher::{Kickstart, TEACHERS};
+pub use teacher::{ADVERSARY_TEACHERS, Kickstart, TEACHERS};
 pub use trainer::{Episode, StepReport, Trainer};
 
 #[cfg(test)]

@@ -14,10 +14,14 @@
 //!
 //! An episode ends for training when every target is found or at its length, both as a time limit
 //! (bootstrapped): the coverage reward would go on after the flow time, which is what is measured.
+//! With [`SharedTrainer::adversary_ends_at_flow_time`] the adversary's episode instead ends for
+//! good when every target is found (its reward stops there), so its value is worth more the
+//! longer the search lasts.
 //!
 //! With a [`Kickstart`] a planner teaches the searcher (`teacher.rs`): it labels every searcher
 //! step, plays a falling share of the episodes, and the searcher's policy step imitates its labels.
-//! Without one, nothing of the teacher runs and training is exactly as before.
+//! A second one may teach the adversary the same way (the shadowing adversary). Without them,
+//! nothing of a teacher runs and training is exactly as before.
 
 mod checkpoint;
 
@@ -45,6 +49,10 @@ struct Slot {
     teacher: Option<Box<dyn Policy>>,
     /// Whether the teacher plays the searchers this episode.
     taught: bool,
+    /// The adversary's teacher for this episode, when kickstarting the adversary.
+    adversary_teacher: Option<Box<dyn Policy>>,
+    /// Whether the adversary's teacher plays the adversaries this episode.
+    adversary_taught: bool,
 }
 
 impl std::fmt::Debug for Slot {
@@ -55,6 +63,8 @@ impl std::fmt::Debug for Slot {
             .field("adv_return", &self.adv_return)
             .field("teacher", &self.teacher.as_ref().map(|t| t.name().to_owned()))
             .field("taught", &self.taught)
+            .field("adversary_teacher", &self.adversary_teacher.as_ref().map(|t| t.name().to_owned()))
+            .field("adversary_taught", &self.adversary_taught)
             .finish_non_exhaustive()
     }
 }
@@ -90,6 +100,10 @@ pub struct SharedTrainer {
     episodes: u64,
     /// The teacher's settings, its labels beside the searcher's buffer, and its own stream.
     kickstart: Option<(Kickstart, Labels, Rng)>,
+    /// The same for the adversary's teacher, its labels beside the adversary's buffer.
+    adversary_kickstart: Option<(Kickstart, Labels, Rng)>,
+    /// Whether an adversary's transition at the flow time is terminal.
+    adversary_terminal: bool,
 }
 
 /// The shape of a shared network: one agent, its observation as the critic's state, one head.
@@ -135,7 +149,22 @@ impl SharedTrainer {
             since_update: 0,
             episodes: 0,
             kickstart: None,
+            adversary_kickstart: None,
+            adversary_terminal: false,
         })
+    }
+
+    /// The same trainer with the adversary's episode ending for good when every target is found
+    /// (before any step).
+    pub fn adversary_ends_at_flow_time(mut self) -> Result<Self> {
+        if self.global_step > 0 {
+            return Err(Error::Config {
+                field: "adversary terminal",
+                reason: "must be set before training starts".into(),
+            });
+        }
+        self.adversary_terminal = true;
+        Ok(self)
     }
 
     /// The same trainer with `kickstart`'s teacher (before any step).
@@ -146,10 +175,28 @@ impl SharedTrainer {
         }
         let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - 3));
         for slot in &mut self.slots {
-            Self::teach(slot, &kickstart, 0, &mut rng);
+            (slot.teacher, slot.taught) = Self::teach(&slot.env, &kickstart, 0, &mut rng);
         }
         let labels = Labels::new(self.cfg.sac.buffer_size);
         self.kickstart = Some((kickstart, labels, rng));
+        Ok(self)
+    }
+
+    /// The same trainer with `kickstart`'s teacher for the adversary (before any step).
+    pub fn kickstarted_adversary(mut self, kickstart: Kickstart) -> Result<Self> {
+        kickstart.validate_adversary()?;
+        if self.global_step > 0 {
+            return Err(Error::Config {
+                field: "adversary teacher",
+                reason: "must be set before training starts".into(),
+            });
+        }
+        let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - 4));
+        for slot in &mut self.slots {
+            (slot.adversary_teacher, slot.adversary_taught) = Self::teach(&slot.env, &kickstart, 0, &mut rng);
+        }
+        let labels = Labels::new(self.cfg.sac.buffer_size);
+        self.adversary_kickstart = Some((kickstart, labels, rng));
         Ok(self)
     }
 
@@ -157,16 +204,24 @@ impl SharedTrainer {
         use rand::Rng as _;
         let scenario = dist.draw(draws)?;
         let env = Env::new(&scenario, draws.random::<u64>());
-        Ok(Slot { scenario, env, coop_return: 0.0, adv_return: 0.0, teacher: None, taught: false })
+        Ok(Slot {
+            scenario,
+            env,
+            coop_return: 0.0,
+            adv_return: 0.0,
+            teacher: None,
+            taught: false,
+            adversary_teacher: None,
+            adversary_taught: false,
+        })
     }
 
-    /// Gives a slot's new episode its teacher, and draws whether the teacher plays it.
-    fn teach(slot: &mut Slot, kickstart: &Kickstart, step: u64, rng: &mut Rng) {
+    /// A new episode's teacher, and whether it plays the episode (drawn).
+    fn teach(env: &Env, kickstart: &Kickstart, step: u64, rng: &mut Rng) -> (Option<Box<dyn Policy>>, bool) {
         use rand::Rng as _;
         let mut teacher = crate::baseline::by_name(&kickstart.teacher).expect("a validated teacher");
-        teacher.reset(&slot.env);
-        slot.teacher = Some(teacher);
-        slot.taught = rng.random::<f64>() < kickstart.plays_at(step);
+        teacher.reset(env);
+        (Some(teacher), rng.random::<f64>() < kickstart.plays_at(step))
     }
 
     /// Environment steps so far, summed over slots.
@@ -199,18 +254,25 @@ impl SharedTrainer {
             let roles = env.roles().to_vec();
             let obs = env.observations().to_vec();
             let mut actions = vec![0u32; roles.len()];
-            // The teacher's move for every searcher (its label), when kickstarting.
+            // The teachers' moves for every searcher and adversary (their labels), when kickstarting.
             let mut taught = vec![0u8; roles.len()];
-            if let (Some(teacher), Some((_, _, rng))) = (slot.teacher.as_mut(), self.kickstart.as_mut()) {
-                let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == Role::Cooperative).collect();
-                teacher.act(env, &ids, rng, &mut taught);
+            let sides = [
+                (Role::Cooperative, slot.teacher.as_mut(), self.kickstart.as_mut()),
+                (Role::Adversary, slot.adversary_teacher.as_mut(), self.adversary_kickstart.as_mut()),
+            ];
+            for (role, teacher, kickstart) in sides {
+                if let (Some(teacher), Some((_, _, rng))) = (teacher, kickstart) {
+                    let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
+                    teacher.act(env, &ids, rng, &mut taught);
+                }
             }
             for (role, team) in [(Role::Cooperative, &self.searcher), (Role::Adversary, &self.adversary)] {
                 let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
                 if ids.is_empty() {
                     continue;
                 }
-                if role == Role::Cooperative && slot.taught {
+                let played = if role == Role::Cooperative { slot.taught } else { slot.adversary_taught };
+                if played {
                     for &i in &ids {
                         actions[i] = u32::from(taught[i]);
                     }
@@ -237,7 +299,7 @@ impl SharedTrainer {
                     adv_reward: info.adv_reward,
                     next_state: next,
                     next_obs: next,
-                    done: false,
+                    done: role == Role::Adversary && self.adversary_terminal && info.all_found_at.is_some(),
                     next_pos: &[[p.row, p.col]],
                     env: k as u16,
                 };
@@ -249,7 +311,12 @@ impl SharedTrainer {
                             labels.push(if lied_to { UNLABELLED } else { taught[i] });
                         }
                     }
-                    Role::Adversary => self.adversary_buffer.push(&transition)?,
+                    Role::Adversary => {
+                        self.adversary_buffer.push(&transition)?;
+                        if let Some((_, labels, _)) = self.adversary_kickstart.as_mut() {
+                            labels.push(taught[i]);
+                        }
+                    }
                 }
             }
             slot.coop_return += info.coop_reward;
@@ -267,8 +334,13 @@ impl SharedTrainer {
                 report.episodes.push((episode, searchers, adversaries));
                 self.episodes += 1;
                 self.slots[k] = Self::fresh_slot(&self.dist, &mut self.draws)?;
+                let slot = &mut self.slots[k];
                 if let Some((kickstart, _, rng)) = self.kickstart.as_mut() {
-                    Self::teach(&mut self.slots[k], kickstart, self.global_step, rng);
+                    (slot.teacher, slot.taught) = Self::teach(&slot.env, kickstart, self.global_step, rng);
+                }
+                if let Some((kickstart, _, rng)) = self.adversary_kickstart.as_mut() {
+                    let (teacher, taught) = Self::teach(&slot.env, kickstart, self.global_step, rng);
+                    (slot.adversary_teacher, slot.adversary_taught) = (teacher, taught);
                 }
             }
         }
@@ -306,10 +378,27 @@ impl SharedTrainer {
             }
         }
         let mut adv = Vec::new();
+        let adv_weight = self.adversary_kickstart.as_ref().map_or(0.0, |(k, _, _)| k.weight_at(self.global_step));
         if self.adversary_buffer.len() >= b {
             for _ in 0..self.cfg.adv_updates {
-                let batch = self.adversary_buffer.sample(b, RewardOf::Adversary, &mut self.rng)?;
-                adv.push(self.adversary.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+                if let (Some((_, labels, _)), true) = (self.adversary_kickstart.as_ref(), adv_weight > 0.0) {
+                    use rand::Rng as _;
+                    let len = self.adversary_buffer.len();
+                    let idx: Vec<usize> = (0..b).map(|_| self.rng.random_range(0..len)).collect();
+                    let batch = self.adversary_buffer.gather(&idx, RewardOf::Adversary);
+                    let labels = labels.gather(&idx);
+                    let imitation = Imitation { labels: &labels, weight: adv_weight };
+                    adv.push(self.adversary.update_imitating(
+                        &batch,
+                        None,
+                        self.global_step,
+                        imitation,
+                        &mut self.rng,
+                    )?);
+                } else {
+                    let batch = self.adversary_buffer.sample(b, RewardOf::Adversary, &mut self.rng)?;
+                    adv.push(self.adversary.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
+                }
             }
         }
         Ok((super::trainer::mean_losses(&coop), (!adv.is_empty()).then(|| super::trainer::mean_losses(&adv))))
@@ -349,6 +438,8 @@ impl SharedTrainer {
                 distribution: self.dist.clone(),
                 episodes: self.episodes,
                 kickstart: self.kickstart.as_ref().map(|(k, _, _)| k.clone()),
+                adversary_kickstart: self.adversary_kickstart.as_ref().map(|(k, _, _)| k.clone()),
+                adversary_terminal: self.adversary_terminal,
             }),
             evaluation: None,
         };

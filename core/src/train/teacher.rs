@@ -4,6 +4,11 @@
 //! falls to zero (Schmitt et al. 2018's kickstarting, with DAgger's labels on the learner's own
 //! states). The critic learns from every transition either way: SAC is off-policy.
 //!
+//! The shared adversary can be kickstarted the same way, by the shadowing adversary: it labels
+//! every adversary step with the move that follows the nearest searcher, and the adversary's policy
+//! step imitates it, so the learned adversary starts from a blocker worth fearing and its reward
+//! (the team's Eq. 6, negated) decides what it keeps.
+//!
 //! Steps where the teacher's knowledge can be false (episodes whose adversaries falsify) carry no
 //! label unless `falsified` says so: a planner that believes the lies may not be worth imitating
 //! there, and then the reward alone teaches what to do.
@@ -29,19 +34,31 @@ pub struct Kickstart {
     pub falsified: bool,
 }
 
-/// The planners a teacher can be.
+/// The planners a searcher's teacher can be.
 pub const TEACHERS: [&str; 3] = ["frontier", "nearest", "nearest-trusting"];
+
+/// The planners an adversary's teacher can be.
+pub const ADVERSARY_TEACHERS: [&str; 1] = ["shadow"];
 
 /// The label of a step the teacher did not label.
 pub const UNLABELLED: u8 = u8::MAX;
 
 impl Kickstart {
-    /// Refuses an unknown teacher or a weight that is negative or not finite.
+    /// Refuses an unknown searcher's teacher or a weight that is negative or not finite.
     pub fn validate(&self) -> Result<()> {
-        if !TEACHERS.contains(&self.teacher.as_str()) {
+        self.validate_among(&TEACHERS, "teacher")
+    }
+
+    /// [`Kickstart::validate`] for an adversary's teacher.
+    pub fn validate_adversary(&self) -> Result<()> {
+        self.validate_among(&ADVERSARY_TEACHERS, "adversary teacher")
+    }
+
+    fn validate_among(&self, teachers: &[&str], field: &'static str) -> Result<()> {
+        if !teachers.contains(&self.teacher.as_str()) {
             return Err(Error::Config {
-                field: "teacher",
-                reason: format!("unknown teacher {:?}; one of {}", self.teacher, TEACHERS.join(", ")),
+                field,
+                reason: format!("unknown teacher {:?}; one of {}", self.teacher, teachers.join(", ")),
             });
         }
         if !self.weight.is_finite() || self.weight < 0.0 {
@@ -128,6 +145,9 @@ mod tests {
         assert_eq!(never.plays_at(0), 0.0);
         let err = Kickstart { teacher: "shadow".into(), ..k.clone() }.validate().unwrap_err().to_string();
         assert!(err.contains("shadow") && err.contains("frontier"), "{err}");
+        Kickstart { teacher: "shadow".into(), ..k.clone() }.validate_adversary().unwrap();
+        let err = k.validate_adversary().unwrap_err().to_string();
+        assert!(err.contains("adversary teacher") && err.contains("shadow"), "{err}");
         assert!(Kickstart { weight: -1.0, ..k.clone() }.validate().is_err());
         assert!(Kickstart { weight: f64::NAN, ..k }.validate().is_err());
     }

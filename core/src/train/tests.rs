@@ -174,12 +174,30 @@ fn shared_run(seed: u64) -> SharedTrainer {
 }
 
 fn shared_run_taught(seed: u64, kickstart: Option<Kickstart>) -> SharedTrainer {
-    // 200 steps per slot: past the longest episode of a 14x14 map, so every slot redraws.
-    let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+    shared_run_both(seed, kickstart, None)
+}
+
+/// A shared trainer, its searcher and its adversary each kickstarted or not.
+fn shared_trainer(
+    cfg: TrainConfig,
+    seed: u64,
+    kickstart: Option<Kickstart>,
+    adversary: Option<Kickstart>,
+) -> SharedTrainer {
     let mut t = SharedTrainer::new(cfg, small_distribution(), seed).unwrap();
     if let Some(k) = kickstart {
         t = t.kickstarted(k).unwrap();
     }
+    if let Some(k) = adversary {
+        t = t.kickstarted_adversary(k).unwrap();
+    }
+    t
+}
+
+fn shared_run_both(seed: u64, kickstart: Option<Kickstart>, adversary: Option<Kickstart>) -> SharedTrainer {
+    // 200 steps per slot: past the longest episode of a 14x14 map, so every slot redraws.
+    let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+    let mut t = shared_trainer(cfg, seed, kickstart, adversary);
     while !t.is_done() {
         t.step().unwrap();
     }
@@ -230,21 +248,63 @@ fn a_teacher_that_neither_plays_nor_weighs_changes_nothing_and_one_that_does_is_
     assert_eq!(manifest.shared.unwrap().kickstart, Some(active));
     let wrong = Kickstart { teacher: "shadow".into(), weight: 1.0, decay_steps: 1, play_steps: 0, falsified: false };
     let cfg = TrainConfig { n_envs: 2, total_steps: 10, ..tiny() };
-    let e = SharedTrainer::new(cfg, small_distribution(), 1).unwrap().kickstarted(wrong).unwrap_err();
+    let e = SharedTrainer::new(cfg.clone(), small_distribution(), 1).unwrap().kickstarted(wrong).unwrap_err();
     assert!(e.to_string().contains("teacher"), "{e}");
+    let frontier =
+        Kickstart { teacher: "frontier".into(), weight: 1.0, decay_steps: 1, play_steps: 0, falsified: false };
+    let e = SharedTrainer::new(cfg, small_distribution(), 1).unwrap().kickstarted_adversary(frontier).unwrap_err();
+    assert!(e.to_string().contains("adversary teacher"), "{e}");
+}
+
+#[test]
+fn a_shadowing_teacher_kickstarts_the_adversary_alone_and_is_recorded() {
+    let shadow =
+        Kickstart { teacher: "shadow".into(), weight: 5.0, decay_steps: 1600, play_steps: 400, falsified: false };
+    let plain = shared_run(4);
+    let taught = shared_run_both(4, None, Some(shadow.clone()));
+    let (bytes, manifest) = taught.export("test").unwrap();
+    assert_ne!(bytes, plain.export("test").unwrap().0);
+    let again = shared_run_both(4, None, Some(shadow.clone())).export("test").unwrap().0;
+    assert_eq!(bytes, again, "one seed, one run");
+    let spec = manifest.shared.unwrap();
+    assert_eq!((spec.kickstart, spec.adversary_kickstart), (None, Some(shadow)));
+    // The teacher draws from its own stream only: idle, it leaves the run as it was.
+    let idle = Kickstart { teacher: "shadow".into(), weight: 0.0, decay_steps: 800, play_steps: 0, falsified: false };
+    let idle_run = shared_run_both(4, None, Some(idle)).export("test").unwrap().0;
+    assert_eq!(idle_run, plain.export("test").unwrap().0, "a teacher that neither plays nor weighs changes nothing");
+}
+
+#[test]
+fn an_adversary_whose_episode_ends_at_the_flow_time_trains_otherwise_and_resumes_bit_for_bit() {
+    let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+    let run = |stop_at: u64| {
+        let mut t = shared_trainer(cfg.clone(), 4, None, None).adversary_ends_at_flow_time().unwrap();
+        while t.global_step() < stop_at && !t.is_done() {
+            t.step().unwrap();
+        }
+        t
+    };
+    let mut whole = run(u64::MAX);
+    let (bytes, manifest) = whole.export("test").unwrap();
+    assert!(manifest.shared.unwrap().adversary_terminal);
+    assert_ne!(bytes, shared_run(4).export("test").unwrap().0, "the adversary's targets changed");
+    let mut resumed = SharedTrainer::resume(&run(300).checkpoint().unwrap()).unwrap();
+    while !resumed.is_done() {
+        resumed.step().unwrap();
+    }
+    assert_eq!(resumed.export("test").unwrap().0, bytes);
+    assert!(whole.step().is_ok() && whole.adversary_ends_at_flow_time().is_err(), "only before training");
 }
 
 #[test]
 fn a_shared_run_resumed_from_a_checkpoint_ends_bit_for_bit_as_one_that_never_stopped() {
     let active =
         Kickstart { teacher: "frontier".into(), weight: 5.0, decay_steps: 1600, play_steps: 400, falsified: false };
-    for kickstart in [None, Some(active)] {
-        let whole = shared_run_taught(4, kickstart.clone()).export("test").unwrap().0;
+    let shadow = Kickstart { teacher: "shadow".into(), ..active.clone() };
+    for (kickstart, adversary) in [(None, None), (Some(active.clone()), None), (Some(active), Some(shadow))] {
+        let whole = shared_run_both(4, kickstart.clone(), adversary.clone()).export("test").unwrap().0;
         let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
-        let mut t = SharedTrainer::new(cfg, small_distribution(), 4).unwrap();
-        if let Some(k) = kickstart.clone() {
-            t = t.kickstarted(k).unwrap();
-        }
+        let mut t = shared_trainer(cfg, 4, kickstart.clone(), adversary.clone());
         // Stopped mid-episode and between update cycles (every 40 steps).
         while t.global_step() < 300 {
             t.step().unwrap();
@@ -256,7 +316,7 @@ fn a_shared_run_resumed_from_a_checkpoint_ends_bit_for_bit_as_one_that_never_sto
         while !resumed.is_done() {
             resumed.step().unwrap();
         }
-        assert_eq!(resumed.export("test").unwrap().0, whole, "kickstart {kickstart:?}");
+        assert_eq!(resumed.export("test").unwrap().0, whole, "kickstart {kickstart:?}, adversary {adversary:?}");
     }
     let files = shared_run(1).checkpoint().unwrap();
     let without_searcher: Vec<_> = files.iter().filter(|(n, _)| n != "searcher.safetensors").cloned().collect();

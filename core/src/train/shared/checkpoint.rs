@@ -1,6 +1,6 @@
 //! Checkpoints of the shared trainer as named byte blobs, as the case trainer's: the counters,
 //! streams, every slot's scenario, episode and teacher memory as JSON, both learners' full state
-//! and both replay buffers as safetensors, the teacher's labels as bytes. Restoring one continues
+//! and both replay buffers as safetensors, the teachers' labels as bytes. Restoring one continues
 //! the run bit for bit.
 
 use serde::{Deserialize, Serialize};
@@ -24,6 +24,7 @@ const ADVERSARY: &str = "adversary.safetensors";
 const SEARCHER_BUFFER: &str = "searcher_buffer.safetensors";
 const ADVERSARY_BUFFER: &str = "adversary_buffer.safetensors";
 const LABELS: &str = "labels.bin";
+const ADVERSARY_LABELS: &str = "adversary_labels.bin";
 
 #[derive(Debug, Serialize, Deserialize)]
 struct SlotState {
@@ -35,6 +36,11 @@ struct SlotState {
     /// The teacher's memory of this episode, when kickstarting.
     teacher: Option<PolicyMemory>,
     taught: bool,
+    /// The adversary's teacher's memory, when kickstarting the adversary.
+    #[serde(default)]
+    adversary_teacher: Option<PolicyMemory>,
+    #[serde(default)]
+    adversary_taught: bool,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -51,6 +57,11 @@ struct TrainerState {
     slots: Vec<SlotState>,
     /// The kickstart and its stream (its labels are in [`LABELS`]).
     kickstart: Option<(Kickstart, RngState)>,
+    /// The adversary's kickstart and its stream (its labels are in [`ADVERSARY_LABELS`]).
+    #[serde(default)]
+    adversary_kickstart: Option<(Kickstart, RngState)>,
+    #[serde(default)]
+    adversary_terminal: bool,
 }
 
 impl SharedTrainer {
@@ -66,6 +77,8 @@ impl SharedTrainer {
                 adv_return: s.adv_return,
                 teacher: s.teacher.as_ref().map(|t| t.memory()),
                 taught: s.taught,
+                adversary_teacher: s.adversary_teacher.as_ref().map(|t| t.memory()),
+                adversary_taught: s.adversary_taught,
             })
             .collect();
         let state = TrainerState {
@@ -80,6 +93,8 @@ impl SharedTrainer {
             rng: RngState::of(&self.rng),
             slots,
             kickstart: self.kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
+            adversary_kickstart: self.adversary_kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
+            adversary_terminal: self.adversary_terminal,
         };
         let json = serde_json::to_vec(&state).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
         let mut files = vec![
@@ -91,6 +106,9 @@ impl SharedTrainer {
         ];
         if let Some((_, labels, _)) = &self.kickstart {
             files.push((LABELS.to_owned(), labels.to_bytes()));
+        }
+        if let Some((_, labels, _)) = &self.adversary_kickstart {
+            files.push((ADVERSARY_LABELS.to_owned(), labels.to_bytes()));
         }
         Ok(files)
     }
@@ -113,13 +131,17 @@ impl SharedTrainer {
         t.adversary.load_state_safetensors(file(ADVERSARY)?)?;
         t.searcher_buffer.load_safetensors(file(SEARCHER_BUFFER)?)?;
         t.adversary_buffer.load_safetensors(file(ADVERSARY_BUFFER)?)?;
-        let kickstart = match state.kickstart {
-            Some((kickstart, rng)) => {
-                let labels = Labels::from_bytes(file(LABELS)?, state.cfg.sac.buffer_size)?;
-                Some((kickstart, labels, rng.restore()))
+        let capacity = state.cfg.sac.buffer_size;
+        let taught = |kickstart: Option<(Kickstart, RngState)>, name: &str| -> Result<_> {
+            match kickstart {
+                Some((kickstart, rng)) => {
+                    Ok(Some((kickstart, Labels::from_bytes(file(name)?, capacity)?, rng.restore())))
+                }
+                None => Ok(None),
             }
-            None => None,
         };
+        let kickstart = taught(state.kickstart, LABELS)?;
+        let adversary_kickstart = taught(state.adversary_kickstart, ADVERSARY_LABELS)?;
         t.slots = state
             .slots
             .into_iter()
@@ -130,16 +152,8 @@ impl SharedTrainer {
                 let scenario = s.scenario.build(&format!("slot {k}"), map)?;
                 let mut env = Env::new(&scenario, 0);
                 env.restore(&s.env)?;
-                let teacher = match (s.teacher, &kickstart) {
-                    (Some(memory), Some((k, _, _))) => {
-                        let mut teacher = crate::baseline::by_name(&k.teacher)
-                            .ok_or_else(|| Error::Weights(format!("no planner `{}` to teach", k.teacher)))?;
-                        teacher.reset(&env);
-                        teacher.restore_memory(&memory)?;
-                        Some(teacher)
-                    }
-                    _ => None,
-                };
+                let teacher = restore_teacher(s.teacher, &kickstart, &env)?;
+                let adversary_teacher = restore_teacher(s.adversary_teacher, &adversary_kickstart, &env)?;
                 Ok(Slot {
                     scenario,
                     env,
@@ -147,10 +161,14 @@ impl SharedTrainer {
                     adv_return: s.adv_return,
                     teacher,
                     taught: s.taught,
+                    adversary_teacher,
+                    adversary_taught: s.adversary_taught,
                 })
             })
             .collect::<Result<Vec<_>>>()?;
         t.kickstart = kickstart;
+        t.adversary_kickstart = adversary_kickstart;
+        t.adversary_terminal = state.adversary_terminal;
         t.global_step = state.global_step;
         t.since_update = state.since_update;
         t.episodes = state.episodes;
@@ -158,4 +176,18 @@ impl SharedTrainer {
         t.rng = state.rng.restore();
         Ok(t)
     }
+}
+
+/// A slot's teacher with its memory of the episode, when its side is kickstarted.
+fn restore_teacher<L, R>(
+    memory: Option<PolicyMemory>,
+    kickstart: &Option<(Kickstart, L, R)>,
+    env: &Env,
+) -> Result<Option<Box<dyn crate::baseline::Policy>>> {
+    let (Some(memory), Some((k, _, _))) = (memory, kickstart) else { return Ok(None) };
+    let mut teacher = crate::baseline::by_name(&k.teacher)
+        .ok_or_else(|| Error::Weights(format!("no planner `{}` to teach", k.teacher)))?;
+    teacher.reset(env);
+    teacher.restore_memory(&memory)?;
+    Ok(Some(teacher))
 }
