@@ -146,25 +146,21 @@ fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     let mut cfg = train_config(args.steps, args.envs);
     cfg.sac.alpha = args.alpha;
     let mut trainer = SharedTrainer::new(cfg, Distribution::any_team(), args.seed)?;
+    let kickstart = |teacher: &String, weight, decay_steps: Option<u64>, play_steps, falsified| Kickstart {
+        teacher: teacher.clone(),
+        weight,
+        decay_steps: decay_steps.unwrap_or(args.steps),
+        play_steps,
+        falsified,
+    };
     if let Some(teacher) = &args.teacher {
-        let kickstart = Kickstart {
-            teacher: teacher.clone(),
-            weight: args.imitation,
-            decay_steps: args.imitation_steps.unwrap_or(args.steps),
-            play_steps: args.teacher_plays,
-            falsified: args.teach_falsified,
-        };
-        trainer = trainer.kickstarted(kickstart).context("--teacher")?;
+        let k = kickstart(teacher, args.imitation, args.imitation_steps, args.teacher_plays, args.teach_falsified);
+        trainer = trainer.kickstarted(k).context("--teacher")?;
     }
     if let Some(teacher) = &args.adversary_teacher {
-        let kickstart = Kickstart {
-            teacher: teacher.clone(),
-            weight: args.adversary_imitation,
-            decay_steps: args.adversary_imitation_steps.unwrap_or(args.steps),
-            play_steps: args.adversary_teacher_plays,
-            falsified: true,
-        };
-        trainer = trainer.kickstarted_adversary(kickstart).context("--adversary-teacher")?;
+        let (weight, decay) = (args.adversary_imitation, args.adversary_imitation_steps);
+        let k = kickstart(teacher, weight, decay, args.adversary_teacher_plays, true);
+        trainer = trainer.kickstarted_adversary(k).context("--adversary-teacher")?;
     }
     if args.adversary_ends_at_flow_time {
         trainer = trainer.adversary_ends_at_flow_time()?;

@@ -170,14 +170,9 @@ impl SharedTrainer {
     /// The same trainer with `kickstart`'s teacher (before any step).
     pub fn kickstarted(mut self, kickstart: Kickstart) -> Result<Self> {
         kickstart.validate()?;
-        if self.global_step > 0 {
-            return Err(Error::Config { field: "teacher", reason: "must be set before training starts".into() });
-        }
-        let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - 3));
-        for slot in &mut self.slots {
-            (slot.teacher, slot.taught) = Self::teach(&slot.env, &kickstart, 0, &mut rng);
-        }
-        let labels = Labels::new(self.cfg.sac.buffer_size);
+        let (labels, rng) = self.start_teaching(&kickstart, "teacher", 3, |slot, (teacher, taught)| {
+            (slot.teacher, slot.taught) = (teacher, taught);
+        })?;
         self.kickstart = Some((kickstart, labels, rng));
         Ok(self)
     }
@@ -185,19 +180,30 @@ impl SharedTrainer {
     /// The same trainer with `kickstart`'s teacher for the adversary (before any step).
     pub fn kickstarted_adversary(mut self, kickstart: Kickstart) -> Result<Self> {
         kickstart.validate_adversary()?;
-        if self.global_step > 0 {
-            return Err(Error::Config {
-                field: "adversary teacher",
-                reason: "must be set before training starts".into(),
-            });
-        }
-        let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - 4));
-        for slot in &mut self.slots {
-            (slot.adversary_teacher, slot.adversary_taught) = Self::teach(&slot.env, &kickstart, 0, &mut rng);
-        }
-        let labels = Labels::new(self.cfg.sac.buffer_size);
+        let (labels, rng) = self.start_teaching(&kickstart, "adversary teacher", 4, |slot, (teacher, taught)| {
+            (slot.adversary_teacher, slot.adversary_taught) = (teacher, taught);
+        })?;
         self.adversary_kickstart = Some((kickstart, labels, rng));
         Ok(self)
+    }
+
+    /// A side's teacher for every slot's first episode (`give` puts it on the side), drawn from
+    /// stream `u64::MAX - stream`; its empty labels and its stream.
+    fn start_teaching(
+        &mut self,
+        kickstart: &Kickstart,
+        field: &'static str,
+        stream: u64,
+        give: impl Fn(&mut Slot, (Option<Box<dyn Policy>>, bool)),
+    ) -> Result<(Labels, Rng)> {
+        if self.global_step > 0 {
+            return Err(Error::Config { field, reason: "must be set before training starts".into() });
+        }
+        let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - stream));
+        for slot in &mut self.slots {
+            give(slot, Self::teach(&slot.env, kickstart, 0, &mut rng));
+        }
+        Ok((Labels::new(self.cfg.sac.buffer_size), rng))
     }
 
     fn fresh_slot(dist: &Distribution, draws: &mut Rng) -> Result<Slot> {
@@ -359,46 +365,25 @@ impl SharedTrainer {
     /// `coop_updates` searcher updates, then `adv_updates` adversary updates once its buffer holds a
     /// batch (Algorithm 1's alternation); the mean losses of each.
     fn update_cycle(&mut self) -> Result<(Losses, Option<Losses>)> {
-        let b = self.cfg.sac.batch_size;
+        let (b, step) = (self.cfg.sac.batch_size, self.global_step);
         let mut coop = Vec::with_capacity(self.cfg.coop_updates);
-        let weight = self.kickstart.as_ref().map_or(0.0, |(k, _, _)| k.weight_at(self.global_step));
         for _ in 0..self.cfg.coop_updates {
-            if let (Some((_, labels, _)), true) = (self.kickstart.as_ref(), weight > 0.0) {
-                use rand::Rng as _;
-                // The draws `ReplayBuffer::sample` makes, kept to read the same rows' labels.
-                let len = self.searcher_buffer.len();
-                let idx: Vec<usize> = (0..b).map(|_| self.rng.random_range(0..len)).collect();
-                let batch = self.searcher_buffer.gather(&idx, RewardOf::Coop);
-                let labels = labels.gather(&idx);
-                let imitation = Imitation { labels: &labels, weight };
-                coop.push(self.searcher.update_imitating(&batch, None, self.global_step, imitation, &mut self.rng)?);
-            } else {
-                let batch = self.searcher_buffer.sample(b, RewardOf::Coop, &mut self.rng)?;
-                coop.push(self.searcher.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
-            }
+            let (buffer, kickstart) = (&self.searcher_buffer, self.kickstart.as_ref());
+            coop.push(update_side(&mut self.searcher, buffer, RewardOf::Coop, kickstart, b, step, &mut self.rng)?);
         }
         let mut adv = Vec::new();
-        let adv_weight = self.adversary_kickstart.as_ref().map_or(0.0, |(k, _, _)| k.weight_at(self.global_step));
         if self.adversary_buffer.len() >= b {
             for _ in 0..self.cfg.adv_updates {
-                if let (Some((_, labels, _)), true) = (self.adversary_kickstart.as_ref(), adv_weight > 0.0) {
-                    use rand::Rng as _;
-                    let len = self.adversary_buffer.len();
-                    let idx: Vec<usize> = (0..b).map(|_| self.rng.random_range(0..len)).collect();
-                    let batch = self.adversary_buffer.gather(&idx, RewardOf::Adversary);
-                    let labels = labels.gather(&idx);
-                    let imitation = Imitation { labels: &labels, weight: adv_weight };
-                    adv.push(self.adversary.update_imitating(
-                        &batch,
-                        None,
-                        self.global_step,
-                        imitation,
-                        &mut self.rng,
-                    )?);
-                } else {
-                    let batch = self.adversary_buffer.sample(b, RewardOf::Adversary, &mut self.rng)?;
-                    adv.push(self.adversary.update(&batch, None, 0.0, self.global_step, &mut self.rng)?);
-                }
+                let (buffer, kickstart) = (&self.adversary_buffer, self.adversary_kickstart.as_ref());
+                adv.push(update_side(
+                    &mut self.adversary,
+                    buffer,
+                    RewardOf::Adversary,
+                    kickstart,
+                    b,
+                    step,
+                    &mut self.rng,
+                )?);
             }
         }
         Ok((super::trainer::mean_losses(&coop), (!adv.is_empty()).then(|| super::trainer::mean_losses(&adv))))
@@ -444,5 +429,31 @@ impl SharedTrainer {
             evaluation: None,
         };
         Ok((bytes, manifest))
+    }
+}
+
+/// One update of a side's learner on a batch of its buffer, imitating its teacher's labels while
+/// the teacher's weight is above 0.
+fn update_side(
+    team: &mut Team,
+    buffer: &ReplayBuffer,
+    reward: RewardOf,
+    kickstart: Option<&(Kickstart, Labels, Rng)>,
+    b: usize,
+    step: u64,
+    rng: &mut Rng,
+) -> Result<Losses> {
+    let weight = kickstart.map_or(0.0, |(k, _, _)| k.weight_at(step));
+    match kickstart {
+        Some((_, labels, _)) if weight > 0.0 => {
+            use rand::Rng as _;
+            // The draws `ReplayBuffer::sample` makes, kept to read the same rows' labels.
+            let len = buffer.len();
+            let idx: Vec<usize> = (0..b).map(|_| rng.random_range(0..len)).collect();
+            let batch = buffer.gather(&idx, reward);
+            let labels = labels.gather(&idx);
+            team.update_imitating(&batch, None, step, Imitation { labels: &labels, weight }, rng)
+        }
+        _ => team.update(&buffer.sample(b, reward, rng)?, None, 0.0, step, rng),
     }
 }
