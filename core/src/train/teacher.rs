@@ -6,8 +6,8 @@
 //!
 //! The shared adversary can be kickstarted the same way, by the shadowing adversary: it labels
 //! every adversary step with the move that follows the nearest searcher, and the adversary's policy
-//! step imitates it, so the learned adversary starts from a blocker worth fearing and its reward
-//! (the team's Eq. 6, negated) decides what it keeps.
+//! step imitates it beside its own reward (Eq. 6). Measured on held-out maps, this alone did not make
+//! it slow the planners as much as shadow does (`results/adversary-kick/`).
 //!
 //! Steps where the teacher's knowledge can be false (episodes whose adversaries falsify) carry no
 //! label unless `falsified` says so: a planner that believes the lies may not be worth imitating
@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
 
-/// How a teacher kickstarts the shared searcher; the manifest records it.
+/// How a teacher kickstarts the shared searcher or the shared adversary; the manifest records it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Kickstart {
     /// The planner that teaches: `frontier`, `nearest` or `nearest-trusting`.
