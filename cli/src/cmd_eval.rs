@@ -189,6 +189,22 @@ fn table(name: &str, reports: &[EvalReport], cfg: &EvalConfig) -> String {
             with(adversar::diagnose::FailureMode::StalledInPocket)
         ));
     }
+    let played = |r: &EvalReport| {
+        r.diagnoses
+            .iter()
+            .fold((0u64, 0u64), |(m, s), d| (m + u64::from(d.adversary_moves), s + u64::from(d.shadow_moves)))
+    };
+    if reports.iter().any(|r| played(r).0 > 0) {
+        out.push_str("\nthe adversary's moves that the shadowing adversary would have made in the same place:\n");
+        for r in reports {
+            let (all, shadow) = played(r);
+            out.push_str(&format!(
+                "  {:<20} {:.1}% of {all}\n",
+                r.cooperative,
+                100.0 * shadow as f64 / all.max(1) as f64
+            ));
+        }
+    }
     out.push_str(
         "\n* the reference code's counter (SPEC 3.6) sums steps over all instantiations; shown so the\n  paper's numbers can be read both ways. Flow time here is per instantiation (DECISIONS).\n",
     );

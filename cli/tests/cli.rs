@@ -333,7 +333,18 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
     for who in ["shared", "nearest", "nearest-trusting", "frontier"] {
         assert!(rows.iter().filter(|r| r["searcher"] == who).count() >= 4 * 7, "{who}");
     }
+    // The learned adversary's cells count its moves and those shadow would have made too.
+    let cells = results["cells"].as_array().unwrap();
+    for r in rows {
+        let learned = cells[r["cell"].as_u64().unwrap() as usize]["opposition"] == "learned";
+        let moves = &r["adversary_moves"];
+        assert_eq!(learned, moves.is_array(), "{r}");
+        if learned {
+            assert!(moves[0].as_u64().unwrap() >= moves[1].as_u64().unwrap() && moves[0].as_u64().unwrap() > 0, "{r}");
+        }
+    }
     let md = std::fs::read_to_string(table.join("RESULTS.md")).unwrap();
+    assert!(md.contains("'s adversary makes the shadowing adversary's move on "), "{md}");
     for set in
         ["| bars-12 |", "| rooms-12 |", "| maze-12 |", "| caves-12 |", "| 3 searchers |", "| 2 x falsifying r4 |"]
     {

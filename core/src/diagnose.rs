@@ -1,11 +1,15 @@
 //! What held a team up in one episode, read off its steps: the longest stretch in which no searcher
 //! reached a cell the team had not visited (oscillating in a visited pocket), and the longest in
 //! which a searcher stood still beside an adversary (held at a dead end's mouth, or trapped in one).
+//! Beside them, how much of what the adversaries chose the shadowing adversary would have chosen
+//! too: what a learned adversary plays, in one number.
 
 use serde::{Deserialize, Serialize};
 
-use crate::env::Env;
+use crate::baseline::{Policy, Shadow};
+use crate::env::{Action, Env};
 use crate::map::Pos;
+use crate::rng::{self, Rng};
 
 /// Steps without a new cell from which an episode counts as stalled in a visited pocket.
 pub const STALL_STEPS: u32 = 200;
@@ -20,6 +24,12 @@ pub struct Diagnosis {
     /// The longest run of steps in which some searcher stayed where it was with an adversary on
     /// a neighbouring cell.
     pub longest_held: u32,
+    /// Moves the adversaries chose (one per adversary per step).
+    #[serde(default)]
+    pub adversary_moves: u32,
+    /// Of those, the moves the shadowing adversary would have chosen in the same place.
+    #[serde(default)]
+    pub shadow_moves: u32,
 }
 
 /// The failure mode a [`Diagnosis`] shows, if any.
@@ -54,6 +64,10 @@ pub struct Tracker {
     stall: u32,
     held: u32,
     diagnosis: Diagnosis,
+    /// Shadow's moves, and the stream of its rare random fallback (apart from every other stream,
+    /// so following an episode changes nothing in it).
+    shadow: Vec<Action>,
+    shadow_rng: Rng,
 }
 
 impl Tracker {
@@ -71,6 +85,21 @@ impl Tracker {
             stall: 0,
             held: 0,
             diagnosis: Diagnosis::default(),
+            shadow: vec![0; env.roles().len()],
+            shadow_rng: rng::stream(0, 0),
+        }
+    }
+
+    /// Reads the moves chosen for the coming step (`actions`, every agent's), before `env` takes
+    /// it: which of the adversaries' are shadow's.
+    pub fn moves(&mut self, env: &Env, actions: &[Action]) {
+        if self.adversaries.is_empty() {
+            return;
+        }
+        Shadow.act(env, &self.adversaries, &mut self.shadow_rng, &mut self.shadow);
+        for &i in &self.adversaries {
+            self.diagnosis.adversary_moves += 1;
+            self.diagnosis.shadow_moves += u32::from(actions[i] == self.shadow[i]);
         }
     }
 
@@ -110,7 +139,7 @@ mod tests {
 
     #[test]
     fn the_hold_comes_before_the_stall_and_short_ones_are_no_failure() {
-        let d = |longest_stall, longest_held| Diagnosis { longest_stall, longest_held };
+        let d = |longest_stall, longest_held| Diagnosis { longest_stall, longest_held, ..Diagnosis::default() };
         assert_eq!(d(10, 3).mode(), None);
         assert_eq!(d(STALL_STEPS, 3).mode(), Some(FailureMode::StalledInPocket));
         assert_eq!(d(STALL_STEPS, HELD_STEPS).mode(), Some(FailureMode::HeldByAdversary));

@@ -173,6 +173,7 @@ fn play(
     while env.info().t < cap {
         coop.act(env, coop_ids, coop_rng, &mut actions);
         adversary.act(env, adv_ids, adv_rng, &mut actions);
+        tracker.moves(env, &actions);
         before.copy_from_slice(env.positions());
         let step = env.step(&actions)?;
         let (terminated, truncated, found) = (step.terminated, step.truncated, step.info.all_found_at);
@@ -347,6 +348,30 @@ mod tests {
         assert_eq!(r.mean_successes, Some(r.mean_all));
         let json = serde_json::to_string(&r).unwrap();
         assert_eq!(serde_json::from_str::<EvalReport>(&json).unwrap(), r);
+    }
+
+    #[test]
+    fn the_diagnosis_counts_the_adversaries_moves_shadow_would_make() {
+        let s = scenario(MAPS[1], TargetMode::Random, 0.1);
+        let cfg = EvalConfig { envs: 3, cap: 400, seed: 2, record: None };
+        let moves = |adv: &str| {
+            let r = run(&s, "nearest", adv, &cfg);
+            r.diagnoses.iter().fold((0, 0), |(m, s), d| (m + d.adversary_moves, s + d.shadow_moves))
+        };
+        // One move per step played: agent 3 is the one adversary (A and B are targets).
+        assert_eq!(s.adversaries(), vec![2]);
+        let steps = |adv: &str| run(&s, "nearest", adv, &cfg).capped().iter().map(|&t| t as u32).sum::<u32>();
+        let (all, shadows) = moves("shadow");
+        assert_eq!(all, steps("shadow"));
+        assert_eq!(shadows, all, "shadow makes its own moves (a path exists to a searcher throughout)");
+        let (all, shadows) = moves("random");
+        assert_eq!(all, steps("random"));
+        assert!(shadows < all / 2, "a random adversary seldom makes shadow's move: {shadows} of {all}");
+        assert_eq!(moves("none").0, steps("none"));
+        // Without adversaries there is nothing to count.
+        let alone = Scenario::new("t", s.map.clone(), vec![Role::Cooperative; 3], s.env.clone(), 0).unwrap();
+        let r = run(&alone, "nearest", "none", &cfg);
+        assert!(r.diagnoses.iter().all(|d| d.adversary_moves == 0 && d.shadow_moves == 0));
     }
 
     #[test]

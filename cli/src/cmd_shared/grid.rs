@@ -76,6 +76,10 @@ pub struct Row {
     pub flow_times: Vec<Option<u32>>,
     /// The oracle's bound per instantiation.
     pub oracle: Vec<Option<u32>>,
+    /// In a cell of the learned adversary: its moves, and how many of them the shadowing adversary
+    /// would have made in the same place (over every instantiation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adversary_moves: Option<[u64; 2]>,
 }
 
 /// `results.json`: the grid's cells and every row played in them.
@@ -247,12 +251,18 @@ impl Grid {
                                 .with_context(|| {
                                     format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
                                 })?;
+                            let adversary_moves = (cell.opposition == Opposition::Learned).then(|| {
+                                report.diagnoses.iter().fold([0, 0], |[m, s], d| {
+                                    [m + u64::from(d.adversary_moves), s + u64::from(d.shadow_moves)]
+                                })
+                            });
                             Ok(Row {
                                 cell: c,
                                 searcher: searcher.name().to_owned(),
                                 policy: policy.map(|(p, _)| p),
                                 flow_times: report.flow_times,
                                 oracle: report.oracle,
+                                adversary_moves,
                             })
                         })();
                         match result {

@@ -259,6 +259,7 @@ pub fn body(results: &Results, by: &str) -> String {
     for line in &results.skipped {
         let _ = writeln!(out, "- {line}");
     }
+    adversary_moves(&mut out, results);
     table(&mut out, results, "set", &set_groups(results));
     table(&mut out, results, "team", &team_groups(results));
     table(&mut out, results, "adversaries", &opposition_groups());
@@ -276,4 +277,24 @@ pub fn body(results: &Results, by: &str) -> String {
         table(&mut out, results, &format!("{set} by opposition"), &groups);
     }
     out
+}
+
+/// What each policy's learned adversary plays, in one number: the share of its moves in the
+/// `learned` cells (against every searcher) that the shadowing adversary would have made.
+fn adversary_moves(out: &mut String, results: &Results) {
+    for (p, (dir, _, _)) in results.policies.iter().enumerate() {
+        let [all, shadow] = results
+            .rows
+            .iter()
+            .filter(|r| r.policy == Some(p))
+            .filter_map(|r| r.adversary_moves)
+            .fold([0, 0], |[m, s], [rm, rs]| [m + rm, s + rs]);
+        if all > 0 {
+            let share = 100.0 * shadow as f64 / all as f64;
+            let _ = writeln!(
+                out,
+                "- policy `{dir}`'s adversary makes the shadowing adversary's move on {share:.1}% of its {all} moves"
+            );
+        }
+    }
 }
