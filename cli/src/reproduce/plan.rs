@@ -116,13 +116,16 @@ pub enum SharedGrid {
 }
 
 /// The shared searcher's part of the plan: one searcher and one adversary network per seed,
-/// trained over the any-team distribution, kickstarted by frontier, then played on the grid.
+/// trained over the any-team distribution, the searcher kickstarted by frontier and the adversary
+/// by shadow, then played on the grid.
 #[derive(Debug, Clone)]
 pub struct SharedPlan {
     /// Training settings of each seed.
     pub train: TrainConfig,
-    /// The kickstart.
+    /// The searcher's kickstart.
     pub kickstart: Kickstart,
+    /// The adversary's kickstart.
+    pub adversary_kickstart: Kickstart,
     /// The held-out grid.
     pub grid: GridSpec,
     /// Whether the grid includes the reference maps (when they are found).
@@ -131,8 +134,11 @@ pub struct SharedPlan {
 
 impl SharedPlan {
     /// `pretrained/shared`'s recipe (alpha 0.1, 16 slots, frontier's labels at a constant weight 1,
-    /// frontier playing a share of the episodes falling to 0 at 20,000 steps) over `steps`, played
-    /// on `grid` with instantiations capped at `cap`.
+    /// frontier playing a share of the episodes falling to 0 at 20,000 steps; shadow's labels at a
+    /// constant weight 20 for the adversary, shadow playing a share falling to 0 at 20,000 steps)
+    /// over `steps`, played on `grid` with instantiations capped at `cap`. The adversary's weight
+    /// is 20 because its soft Q-values run to the tens and hundreds: at weight 1 the labels did not
+    /// move it (`results/adversary-kick`).
     pub fn new(steps: u64, grid: SharedGrid, cap: u32) -> Self {
         let mut train = crate::cmd_shared::train_config(steps, 16);
         train.sac.alpha = 0.1;
@@ -143,6 +149,14 @@ impl SharedPlan {
             play_steps: 20_000,
             falsified: false,
         };
+        // Shadow does not read the board, so falsifying episodes are labelled too.
+        let adversary_kickstart = Kickstart {
+            teacher: "shadow".into(),
+            weight: 20.0,
+            play_steps: 20_000,
+            falsified: true,
+            ..kickstart.clone()
+        };
         let families = adversar::map::Family::ALL.iter().map(|f| f.name().to_owned()).collect();
         let (maps, sizes, searchers, instantiations) = match grid {
             SharedGrid::Small => (1, vec![16], vec![1, 3], 2),
@@ -151,7 +165,7 @@ impl SharedPlan {
         };
         let grid_spec =
             GridSpec { maps, sizes, families, searchers, instantiations, cap: cap.min(SHARED_CAP), seed: 0 };
-        Self { train, kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
+        Self { train, kickstart, adversary_kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
     }
 }
 

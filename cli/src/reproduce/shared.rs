@@ -1,7 +1,8 @@
 //! The shared searcher's part of the reproduction: each seed's searcher and adversary trained by
-//! `shared train`'s loop with `pretrained/shared`'s recipe, each seed's rows of the held-out grid
-//! (its searcher everywhere, the planners against its learned adversary), the planners' rows in
-//! the other cells, and the grid's table collected from them.
+//! `shared train`'s loop with `pretrained/shared`'s recipe (frontier teaching the searcher, shadow
+//! the adversary), each seed's rows of the held-out grid (its searcher everywhere, the planners
+//! against its learned adversary), the planners' rows in the other cells, and the grid's table
+//! collected from them.
 
 use std::sync::atomic::AtomicBool;
 
@@ -44,7 +45,8 @@ pub fn train(plan: &Plan, seed: u64, bar: &ProgressBar, stop: &AtomicBool) -> Re
         ),
         None => (
             SharedTrainer::new(shared.train.clone(), Distribution::any_team(), seed)?
-                .kickstarted(shared.kickstart.clone())?,
+                .kickstarted(shared.kickstart.clone())?
+                .kickstarted_adversary(shared.adversary_kickstart.clone())?,
             false,
         ),
     };

@@ -369,13 +369,22 @@ impl Env {
         self.out.obs = obs;
     }
 
-    /// Every agent's territory among the agents it hears (its own side's when roles are known,
-    /// everyone's when not) over the cells it believes unvisited.
+    /// Every searcher's territory among the agents it hears (its own side's when roles are known,
+    /// everyone's when not) over the cells it believes unvisited; every adversary's pursuit of the
+    /// nearest searcher, which is what the shadowing adversary plays by and the territory of an
+    /// agent that claims nothing is not.
     fn find_territories(&mut self) {
         let Setup { map, roles, cfg, .. } = &self.setup;
         let positions = &self.ep.positions;
         let len = territory::TERRITORY_LEN;
+        let searchers = positions.iter().zip(roles).filter(|(_, r)| **r == Role::Cooperative).map(|(p, _)| *p);
+        let to_searchers = roles.contains(&Role::Adversary).then(|| bfs(map, searchers));
         for i in 0..positions.len() {
+            let out = &mut self.out.territories[i * len..(i + 1) * len];
+            if let (Role::Adversary, Some(to_searchers)) = (roles[i], &to_searchers) {
+                territory::pursuit(map, positions[i], to_searchers, out);
+                continue;
+            }
             let others: Vec<Pos> = (0..positions.len())
                 .filter(|&j| {
                     j != i
@@ -385,7 +394,6 @@ impl Env {
                 .map(|j| positions[j])
                 .collect();
             let memory = &self.ep.beliefs.told(i, roles[i]).memory;
-            let out = &mut self.out.territories[i * len..(i + 1) * len];
             territory::territory(map, positions[i], &others, |p| !memory.is_visited(p), out);
         }
     }

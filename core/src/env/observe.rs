@@ -21,12 +21,12 @@
 //!
 //! Channels mode (ours, for one network that plays any team): four windows (walls; the team's
 //! visits as the agent was told them; the visits it trusts; the other agents, roles unknown), the
-//! memory summary of what it was told and of what it trusts, its territory (`territory`: the
-//! unvisited cells it is nearest to among the agents it hears, and the way to the nearest), the
-//! shares of targets told and trusted found, and the position: 224 values for any team, map and
-//! target count. A lie shows as
-//! a difference between the told and the trusted channels. Its state is every agent's
-//! observation, concatenated.
+//! memory summary of what it was told and of what it trusts, its territory (`territory`: for a
+//! searcher the unvisited cells it is nearest to among the agents it hears, and the way to the
+//! nearest; for an adversary the way to the nearest searcher), the shares of targets told and
+//! trusted found, and the position: 224 values for any team, map and target count. A lie shows as
+//! a difference between the told and the trusted channels. Its state is every agent's observation,
+//! concatenated.
 
 use super::Env;
 use super::memory::SUMMARY_LEN;

@@ -1,10 +1,12 @@
-//! An agent's territory, a feature of the channels observation: the unvisited cells it is nearer to
-//! (by path, ties its own) than every other agent it hears, and which moves lead towards the nearest
-//! of them. Frontier planners coordinate by giving each searcher its own frontier; this gives a
-//! learned searcher the same split, computed from what it knows (who it hears, what it was told).
+//! A searcher's territory, a feature of the channels observation: the unvisited cells it is nearer
+//! to (by path, ties its own) than every other agent it hears, and which moves lead towards the
+//! nearest of them. Frontier planners coordinate by giving each searcher its own frontier; this gives
+//! a learned searcher the same split, computed from what it knows (who it hears, what it was told).
+//! In the same slots an adversary reads its pursuit: the way to the nearest searcher, which the
+//! shadowing adversary follows and a learned one cannot see in its window.
 
 use super::motion::{Action, DOWN, LEFT, RIGHT, UP, target_cell};
-use crate::map::{Map, Pos, bfs};
+use crate::map::{Distances, Map, Pos, bfs};
 
 /// Values of one agent's territory: 4 towards-bits, the distance to the nearest owned unvisited
 /// cell over `rows + cols`, and the share of the unvisited cells it owns.
@@ -46,6 +48,22 @@ pub fn territory(map: &Map, me: Pos, others: &[Pos], unvisited: impl Fn(Pos) -> 
     out[5] = owned as f32 / total.max(1) as f32;
 }
 
+/// Writes an adversary's pursuit into `out` ([`TERRITORY_LEN`] values): the 4 towards-bits of the
+/// moves that lead one step closer to the nearest searcher (stepping into a searcher's cell counts),
+/// the distance to it over `rows + cols`, and 1 when a searcher is reachable. `to_searchers` is the
+/// distance of every cell to the nearest searcher. All zero when none is reachable.
+pub fn pursuit(map: &Map, me: Pos, to_searchers: &Distances, out: &mut [f32]) {
+    out.fill(0.0);
+    let Some(d) = to_searchers.get(map, me) else { return };
+    const MOVES: [Action; 4] = [UP, DOWN, LEFT, RIGHT];
+    for (o, a) in out.iter_mut().zip(MOVES) {
+        let next = target_cell(map, me, a);
+        *o = f32::from(u8::from(to_searchers.get(map, next).is_some_and(|n| n < d)));
+    }
+    out[4] = (d as f32 / (map.rows() + map.cols()) as f32).min(1.0);
+    out[5] = 1.0;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -72,6 +90,26 @@ mod tests {
         assert_eq!(out[5], 1.0);
         // Nothing left unvisited: all zero.
         territory(&map, a, &[b], |_| false, &mut out);
+        assert_eq!(out, [0.0; TERRITORY_LEN]);
+    }
+
+    #[test]
+    fn an_adversary_pursues_the_nearest_searcher() {
+        // The adversary 3 at row 1, column 2; searcher 1 two steps down through the gap at column 2,
+        // searcher 2 at the far end of the bottom corridor.
+        let map = Map::parse("##########\n# 3      #\n#  ##### #\n# 1     2#\n##########\n").unwrap();
+        let me = Pos::new(1, 2);
+        let mut out = [0.0; TERRITORY_LEN];
+        pursuit(&map, me, &bfs(&map, [Pos::new(3, 2), Pos::new(3, 8)]), &mut out);
+        // Only down leads closer; left and right are one step longer, up is a wall.
+        assert_eq!(&out[..4], &[0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(out[4], 2.0 / 15.0);
+        assert_eq!(out[5], 1.0);
+        // Beside a searcher, stepping into its cell is the way.
+        pursuit(&map, Pos::new(3, 3), &bfs(&map, [Pos::new(3, 2)]), &mut out);
+        assert_eq!(&out[..4], &[0.0, 0.0, 1.0, 0.0]);
+        // No searcher: all zero.
+        pursuit(&map, me, &bfs(&map, []), &mut out);
         assert_eq!(out, [0.0; TERRITORY_LEN]);
     }
 }

@@ -90,6 +90,11 @@ pub struct SharedSpec {
     /// Whether the adversary's episode ended for good at the flow time (else as a time limit).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub adversary_terminal: bool,
+    /// Whether its adversary read its pursuit of the nearest searcher in the channels observation's
+    /// territory slots (every policy trained since; before, an adversary read a territory there, and
+    /// such an adversary is refused since the slots no longer hold what it learned from).
+    #[serde(default)]
+    pub adversary_pursues: bool,
 }
 
 impl Trainer {
@@ -149,9 +154,16 @@ impl PolicyManifest {
                 scenario.name
             )))
         };
-        if self.shared.is_some() {
+        if let Some(shared) = &self.shared {
             // One network per side reads the channels observation: only the mode and the actions
             // can differ, never the team.
+            if role == Role::Adversary && !shared.adversary_pursues {
+                return Err(Error::Weights(format!(
+                    "policy `{name}`'s adversary was trained when the channels observation gave adversaries a \
+                     territory where it now gives the way to the nearest searcher; train it again (its \
+                     searcher still plays)"
+                )));
+            }
             if scenario.env.observation != ObsMode::Channels {
                 return mismatch("observation mode", "Channels".into(), format!("{:?}", scenario.env.observation));
             }

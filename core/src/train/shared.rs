@@ -425,6 +425,7 @@ impl SharedTrainer {
                 kickstart: self.kickstart.as_ref().map(|(k, _, _)| k.clone()),
                 adversary_kickstart: self.adversary_kickstart.as_ref().map(|(k, _, _)| k.clone()),
                 adversary_terminal: self.adversary_terminal,
+                adversary_pursues: true,
             }),
             evaluation: None,
         };

@@ -6,8 +6,9 @@
 //!
 //! The shared adversary can be kickstarted the same way, by the shadowing adversary: it labels
 //! every adversary step with the move that follows the nearest searcher, and the adversary's policy
-//! step imitates it beside its own reward (Eq. 6). Measured on held-out maps, this alone did not make
-//! it slow the planners as much as shadow does (`results/adversary-kick/`).
+//! step imitates it beside its own reward (Eq. 6). With the way to the nearest searcher in its
+//! observation and the labels weighing 20, the adversary plays shadow's move
+//! (`results/adversary-pursuit/`); without either, it did not (`results/adversary-kick/`).
 //!
 //! Steps where the teacher's knowledge can be false (episodes whose adversaries falsify) carry no
 //! label unless `falsified` says so: a planner that believes the lies may not be worth imitating

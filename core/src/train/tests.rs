@@ -232,6 +232,15 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     other.env.observation = ObsMode::Memory;
     let e = manifest.check_fits(&other, Role::Cooperative, "p").unwrap_err().to_string();
     assert!(e.contains("observation mode Channels"), "{e}");
+    // An adversary trained before adversaries read their pursuit is refused; its searcher plays.
+    let adversaries = crate::experiment::scenario("t", &map, 2, 1, crate::experiment::Opposition::Learned).unwrap();
+    assert!(manifest.shared.as_ref().unwrap().adversary_pursues);
+    assert!(manifest.check_fits(&adversaries, Role::Adversary, "p").is_ok());
+    let mut older = manifest.clone();
+    older.shared.as_mut().unwrap().adversary_pursues = false;
+    let e = older.check_fits(&adversaries, Role::Adversary, "p").unwrap_err().to_string();
+    assert!(e.contains("nearest searcher") && e.contains("train it again"), "{e}");
+    assert!(older.check_fits(&adversaries, Role::Cooperative, "p").is_ok());
 }
 
 #[test]

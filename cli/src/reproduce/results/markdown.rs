@@ -217,8 +217,8 @@ fn shared(s: &mut String, sh: &super::schema::Shared, seeds: usize) {
     let _ = writeln!(
         s,
         "One searcher network and one adversary network for each of the {seeds} seed(s), trained for {} environment steps \
-         over generated maps, teams of 1-4 searchers with 0-2 adversaries, radii and falsification, kickstarted by \
-         frontier (`pretrained/shared`'s recipe). Played on maps training never saw: {} generated map(s) per \
+         over generated maps, teams of 1-4 searchers with 0-2 adversaries, radii and falsification, the searcher \
+         kickstarted by frontier and the adversary by shadow (`pretrained/shared`'s recipe). Played on maps training never saw: {} generated map(s) per \
          family ({}) at sides {:?}, teams of {:?} searchers against no adversary and one or two shadowing, learned \
          and falsifying (radius 4) ones, {} instantiations per cell, cap {} (an unfinished instantiation counts as \
          the cap). Every searcher meets the same instantiations in a cell. The tables per set and opposition are \

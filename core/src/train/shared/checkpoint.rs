@@ -16,8 +16,9 @@ use crate::train::distribution::Distribution;
 use crate::train::teacher::{Kickstart, Labels};
 use crate::{Error, Result};
 
-/// Version of the shared checkpoint layout.
-pub const SHARED_CHECKPOINT_VERSION: u32 = 1;
+/// Version of the shared checkpoint layout: 2 since adversaries read their pursuit where they read
+/// a territory before, so a buffer of version 1 holds observations the adversary no longer gets.
+pub const SHARED_CHECKPOINT_VERSION: u32 = 2;
 const TRAINER: &str = "shared_trainer.json";
 const SEARCHER: &str = "searcher.safetensors";
 const ADVERSARY: &str = "adversary.safetensors";
