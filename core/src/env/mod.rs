@@ -370,9 +370,9 @@ impl Env {
     }
 
     /// Every searcher's territory among the agents it hears (its own side's when roles are known,
-    /// everyone's when not) over the cells it believes unvisited; every adversary's pursuit of the
-    /// nearest searcher, which is what the shadowing adversary plays by and the territory of an
-    /// agent that claims nothing is not.
+    /// everyone's when not) over the cells it believes unvisited, and every adversary's pursuit of
+    /// the nearest searcher: an adversary claims no cells, so a territory would tell it nothing,
+    /// while the way to the searchers is what the shadowing adversary plays by.
     fn find_territories(&mut self) {
         let Setup { map, roles, cfg, .. } = &self.setup;
         let positions = &self.ep.positions;
