@@ -189,15 +189,10 @@ fn table(name: &str, reports: &[EvalReport], cfg: &EvalConfig) -> String {
             with(adversar::diagnose::FailureMode::StalledInPocket)
         ));
     }
-    let played = |r: &EvalReport| {
-        r.diagnoses
-            .iter()
-            .fold((0u64, 0u64), |(m, s), d| (m + u64::from(d.adversary_moves), s + u64::from(d.shadow_moves)))
-    };
-    if reports.iter().any(|r| played(r).0 > 0) {
+    if reports.iter().any(|r| r.adversary_moves()[0] > 0) {
         out.push_str("\nthe adversary's moves that the shadowing adversary would have made in the same place:\n");
         for r in reports {
-            let (all, shadow) = played(r);
+            let [all, shadow] = r.adversary_moves();
             out.push_str(&format!(
                 "  {:<20} {:.1}% of {all}\n",
                 r.cooperative,

@@ -64,6 +64,9 @@ pub struct Tracker {
     stall: u32,
     held: u32,
     diagnosis: Diagnosis,
+    /// Whether the adversaries are shadow itself, whose every move is then shadow's without
+    /// asking it twice.
+    shadowing: bool,
     /// Shadow's moves, and the stream of its rare random fallback (apart from every other stream,
     /// so following an episode changes nothing in it).
     shadow: Vec<Action>,
@@ -71,8 +74,10 @@ pub struct Tracker {
 }
 
 impl Tracker {
-    /// Starts at `env`'s reset: the searchers' start cells are visited.
-    pub fn new(env: &Env, coop: &[usize], adversaries: &[usize]) -> Self {
+    /// Starts at `env`'s reset: the searchers' start cells are visited. `shadowing`: the
+    /// adversaries are played by shadow, so their moves count as shadow's without playing it again
+    /// beside them (its random fallback, with no searcher reachable, draws from its own stream).
+    pub fn new(env: &Env, coop: &[usize], adversaries: &[usize], shadowing: bool) -> Self {
         let map = env.map();
         let mut visited = vec![false; map.rows() * map.cols()];
         for &i in coop {
@@ -85,6 +90,7 @@ impl Tracker {
             stall: 0,
             held: 0,
             diagnosis: Diagnosis::default(),
+            shadowing,
             shadow: vec![0; env.roles().len()],
             shadow_rng: rng::stream(0, 0),
         }
@@ -93,12 +99,17 @@ impl Tracker {
     /// Reads the moves chosen for the coming step (`actions`, every agent's), before `env` takes
     /// it: which of the adversaries' are shadow's.
     pub fn moves(&mut self, env: &Env, actions: &[Action]) {
-        if self.adversaries.is_empty() {
+        let n = self.adversaries.len() as u32;
+        self.diagnosis.adversary_moves += n;
+        if self.shadowing {
+            self.diagnosis.shadow_moves += n;
+            return;
+        }
+        if n == 0 {
             return;
         }
         Shadow.act(env, &self.adversaries, &mut self.shadow_rng, &mut self.shadow);
         for &i in &self.adversaries {
-            self.diagnosis.adversary_moves += 1;
             self.diagnosis.shadow_moves += u32::from(actions[i] == self.shadow[i]);
         }
     }

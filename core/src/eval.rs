@@ -85,6 +85,14 @@ pub struct EvalReport {
 }
 
 impl EvalReport {
+    /// The adversaries' moves over every instantiation, and how many of them the shadowing
+    /// adversary would have made: `[all, shadow's]`.
+    pub fn adversary_moves(&self) -> [u64; 2] {
+        self.diagnoses
+            .iter()
+            .fold([0, 0], |[m, s], d| [m + u64::from(d.adversary_moves), s + u64::from(d.shadow_moves)])
+    }
+
     /// Every instantiation's flow time, an unfinished one counted as the cap (the values
     /// `mean_all` averages).
     pub fn capped(&self) -> Vec<f64> {
@@ -142,7 +150,7 @@ pub fn evaluate(
         let mut rngs = (rng::stream(cfg.seed ^ COOP_STREAM, e as u64), rng::stream(cfg.seed ^ ADV_STREAM, e as u64));
         let mut record = (cfg.record == Some(e))
             .then(|| Recorder::start(&scenario, &env, env_seed, coop.name(), adversary.name()).instantiation(e));
-        let mut tracker = Tracker::new(&env, &coop_ids, &adv_ids);
+        let mut tracker = Tracker::new(&env, &coop_ids, &adv_ids, adversary.name() == "shadow");
         let flow =
             play(&mut env, (coop, &coop_ids), (adversary, &adv_ids), &mut rngs, cfg.cap, &mut record, &mut tracker)?;
         flow_times.push(flow);
@@ -355,8 +363,8 @@ mod tests {
         let s = scenario(MAPS[1], TargetMode::Random, 0.1);
         let cfg = EvalConfig { envs: 3, cap: 400, seed: 2, record: None };
         let moves = |adv: &str| {
-            let r = run(&s, "nearest", adv, &cfg);
-            r.diagnoses.iter().fold((0, 0), |(m, s), d| (m + d.adversary_moves, s + d.shadow_moves))
+            let [all, shadows] = run(&s, "nearest", adv, &cfg).adversary_moves();
+            (all as u32, shadows as u32)
         };
         // One move per step played: agent 3 is the one adversary (A and B are targets).
         assert_eq!(s.adversaries(), vec![2]);

@@ -251,11 +251,8 @@ impl Grid {
                                 .with_context(|| {
                                     format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
                                 })?;
-                            let adversary_moves = (cell.opposition == Opposition::Learned).then(|| {
-                                report.diagnoses.iter().fold([0, 0], |[m, s], d| {
-                                    [m + u64::from(d.adversary_moves), s + u64::from(d.shadow_moves)]
-                                })
-                            });
+                            let adversary_moves =
+                                (cell.opposition == Opposition::Learned).then(|| report.adversary_moves());
                             Ok(Row {
                                 cell: c,
                                 searcher: searcher.name().to_owned(),

@@ -153,9 +153,9 @@ impl SharedPlan {
         let adversary_kickstart = Kickstart {
             teacher: "shadow".into(),
             weight: 20.0,
+            decay_steps: 1_000_000_000,
             play_steps: 20_000,
             falsified: true,
-            ..kickstart.clone()
         };
         let families = adversar::map::Family::ALL.iter().map(|f| f.name().to_owned()).collect();
         let (maps, sizes, searchers, instantiations) = match grid {
