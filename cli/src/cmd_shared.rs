@@ -5,6 +5,7 @@
 
 pub(crate) mod evaluate;
 pub(crate) mod grid;
+pub(crate) mod paired;
 pub(crate) mod report;
 
 use std::collections::BTreeMap;

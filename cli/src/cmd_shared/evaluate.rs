@@ -67,6 +67,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         instantiations: args.instantiations,
         cap: args.cap,
         seed: args.seed,
+        paired_maps: true,
     };
     let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
     let grid = Grid::new(&spec, Some(&reference))?;

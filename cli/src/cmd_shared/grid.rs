@@ -3,7 +3,8 @@
 //! cells (a map, a team of 1-4 searchers, no, one or two adversaries of each opposition), and the
 //! rows each searcher leaves in a cell. Every cell's instantiations depend on the cell's seed
 //! alone, so rows played in separate processes (one per training seed, one for the planners) join
-//! into one table.
+//! into one table; every cell of a map has the map's seed, so teams and oppositions on it are
+//! compared on the same instantiations.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -44,6 +45,11 @@ pub struct GridSpec {
     pub cap: u32,
     /// Evaluation seed.
     pub seed: u64,
+    /// Every cell of a map plays the map's seed (always true when written by this version). A grid
+    /// recorded without it gave each cell a seed of its own; its rows cannot join new ones, so a
+    /// `reproduce` folder holding one is refused by its plan check.
+    #[serde(default)]
+    pub paired_maps: bool,
 }
 
 /// One cell of the grid: a map of a set, a team and an opposition.
@@ -59,7 +65,7 @@ pub struct Cell {
     pub adversaries: usize,
     /// What the adversaries do.
     pub opposition: Opposition,
-    /// The cell's evaluation seed, the same for every searcher.
+    /// The cell's evaluation seed: its map's, the same for every searcher, team and opposition.
     pub seed: u64,
 }
 
@@ -336,22 +342,59 @@ fn reference_set(dir: &Path, skipped: &mut Vec<String>) -> Result<Vec<(String, M
 /// One row to play: its cell, its searcher, and the policy (index and networks) it plays with.
 type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>);
 
-/// Every (set, map, team, opposition) cell, with its evaluation seed.
+/// Every (set, map, team, opposition) cell, with its evaluation seed: the map's, so that two
+/// cells of a map differ only in their team and opposition. Their instantiations are the same
+/// where the start cells are (every opposition of one team size); where the team size differs, the
+/// targets are drawn from the same stream among candidates that leave out the other start cells.
 fn cells(spec: &GridSpec, sets: &[(String, Vec<(String, Map)>)]) -> Vec<Cell> {
     let mut cells = Vec::new();
+    let mut map_index = 0;
     for (set, maps) in sets {
         for (name, _) in maps {
+            let seed = rng::stream_seed(spec.seed, map_index);
+            map_index += 1;
             for &searchers in &spec.searchers {
                 let mut teams = vec![(0, Opposition::None)];
                 for adversaries in [1, 2] {
                     teams.extend(Opposition::WITH_ADVERSARIES.iter().map(|&o| (adversaries, o)));
                 }
                 for (adversaries, opposition) in teams {
-                    let seed = rng::stream_seed(spec.seed, cells.len() as u64);
                     cells.push(Cell { set: set.clone(), map: name.clone(), searchers, adversaries, opposition, seed });
                 }
             }
         }
     }
     cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_cell_of_a_map_plays_the_maps_seed_and_maps_differ() {
+        let map = Map::parse("#####\n#1 A#\n#2  #\n#####\n").unwrap();
+        let two = vec![("a".to_owned(), map.clone()), ("b".to_owned(), map.clone())];
+        let sets = vec![("s".to_owned(), two), ("t".to_owned(), vec![("c".to_owned(), map)])];
+        let spec = GridSpec {
+            maps: 1,
+            sizes: vec![16],
+            families: Vec::new(),
+            searchers: vec![1, 2],
+            instantiations: 1,
+            cap: 10,
+            seed: 5,
+            paired_maps: true,
+        };
+        let cells = cells(&spec, &sets);
+        assert_eq!(cells.len(), 3 * 2 * 7, "maps x teams x (none + 2 x 3 oppositions)");
+        let seeds = |name: &str| {
+            let mut s: Vec<u64> = cells.iter().filter(|c| c.map == name).map(|c| c.seed).collect();
+            s.dedup();
+            s
+        };
+        let (a, b, c) = (seeds("a"), seeds("b"), seeds("c"));
+        assert_eq!((a.len(), b.len(), c.len()), (1, 1, 1), "one seed per map");
+        assert!(a[0] != b[0] && b[0] != c[0] && a[0] != c[0], "each map its own seed");
+    }
 }

@@ -1,6 +1,7 @@
 //! `RESULTS.md` of `adversar shared evaluate`: every searcher's mean flow time with its spread over
-//! the training seeds, per set, per team size and per opposition, beside the oracle, and whether the
-//! shared searcher finished everything at or below frontier's mean.
+//! the training seeds, per set, per team size and per opposition, beside the oracle, whether the
+//! shared searcher finished everything at or below frontier's mean, and the paired judgments of
+//! `paired` (the learned adversary against shadow, flow time against team size).
 
 use std::fmt::Write as _;
 
@@ -9,6 +10,7 @@ use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
 use super::grid::{Cell, Results};
+use super::paired::{self, AdversaryRow, ScalingRow};
 
 /// A row of a table: its name and which cells it covers.
 type Group = (String, Box<dyn Fn(&Cell) -> bool>);
@@ -22,17 +24,17 @@ fn group(name: impl Into<String>, keep: impl Fn(&Cell) -> bool + 'static) -> Gro
 const SEARCHERS: [&str; 4] = ["shared", "nearest", "nearest-trusting", "frontier"];
 
 /// One searcher's figures over a group of cells.
-struct Figures {
+pub(super) struct Figures {
     /// The mean flow time over the group for each training seed's networks (an unfinished
     /// instantiation counted as the cap).
-    per_seed: Vec<f64>,
+    pub(super) per_seed: Vec<f64>,
     /// Instantiations finished, and played.
     finished: (usize, usize),
 }
 
 /// `searcher`'s figures over the cells `keep` selects: for each policy index, its rows (or the
 /// classical rows that no policy played in).
-fn figures(results: &Results, searcher: &str, keep: &dyn Fn(&Cell) -> bool) -> Figures {
+pub(super) fn figures(results: &Results, searcher: &str, keep: &dyn Fn(&Cell) -> bool) -> Figures {
     let n_policies = results.policies.len();
     let mut per_seed = Vec::with_capacity(n_policies);
     let mut finished = (0, 0);
@@ -77,7 +79,7 @@ fn oracle(results: &Results, keep: &dyn Fn(&Cell) -> bool) -> Option<f64> {
     (n > 0).then(|| sum / n as f64)
 }
 
-fn mean(f: &Figures) -> f64 {
+pub(super) fn mean(f: &Figures) -> f64 {
     f.per_seed.iter().sum::<f64>() / f.per_seed.len().max(1) as f64
 }
 
@@ -127,7 +129,7 @@ fn summary(results: &Results, groups: &[Group]) -> Vec<SummaryRow> {
     rows
 }
 
-fn spread_cell(s: Option<&Spread>) -> String {
+pub(super) fn spread_cell(s: Option<&Spread>) -> String {
     match s {
         Some(s) if s.n > 1 => format!("{:.1} ± {:.1}", s.mean, s.std),
         Some(s) => format!("{:.1}", s.mean),
@@ -182,10 +184,16 @@ pub struct Tables {
     pub by_team: Vec<SummaryRow>,
     /// A row per number and kind of adversaries.
     pub by_opposition: Vec<SummaryRow>,
+    /// The learned adversary against the shadowing one, per set and adversary count.
+    #[serde(default)]
+    pub adversaries: Vec<AdversaryRow>,
+    /// Flow time against team size, per set.
+    #[serde(default)]
+    pub scaling: Vec<ScalingRow>,
 }
 
 /// Every set, in the order the cells first name them.
-fn sets(results: &Results) -> Vec<String> {
+pub(super) fn sets(results: &Results) -> Vec<String> {
     let mut sets: Vec<String> = Vec::new();
     for c in &results.cells {
         if !sets.contains(&c.set) {
@@ -229,6 +237,8 @@ pub fn tables(results: &Results) -> Tables {
         by_set: summary(results, &set_groups(results)),
         by_team: summary(results, &team_groups(results)),
         by_opposition: summary(results, &opposition_groups()),
+        adversaries: paired::adversary_rows(results),
+        scaling: paired::scaling_rows(results),
     }
 }
 
@@ -263,6 +273,8 @@ pub fn body(results: &Results, by: &str) -> String {
     table(&mut out, results, "set", &set_groups(results));
     table(&mut out, results, "team", &team_groups(results));
     table(&mut out, results, "adversaries", &opposition_groups());
+    paired::render_scaling(&mut out, &paired::scaling_rows(results));
+    paired::render_adversaries(&mut out, &paired::adversary_rows(results));
     let sets = sets(results);
     for set in &sets {
         let groups: Vec<Group> = Opposition::WITH_ADVERSARIES

@@ -163,8 +163,16 @@ impl SharedPlan {
             SharedGrid::Quick => (1, vec![16, 20, 32], vec![1, 2, 3, 4], 3),
             SharedGrid::Full => (2, vec![16, 20, 32], vec![1, 2, 3, 4], 4),
         };
-        let grid_spec =
-            GridSpec { maps, sizes, families, searchers, instantiations, cap: cap.min(SHARED_CAP), seed: 0 };
+        let grid_spec = GridSpec {
+            maps,
+            sizes,
+            families,
+            searchers,
+            instantiations,
+            cap: cap.min(SHARED_CAP),
+            seed: 0,
+            paired_maps: true,
+        };
         Self { train, kickstart, adversary_kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
     }
 }

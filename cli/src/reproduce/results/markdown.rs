@@ -240,4 +240,6 @@ fn shared(s: &mut String, sh: &super::schema::Shared, seeds: usize) {
     crate::cmd_shared::report::render(s, "set", &sh.tables.by_set);
     crate::cmd_shared::report::render(s, "team", &sh.tables.by_team);
     crate::cmd_shared::report::render(s, "adversaries", &sh.tables.by_opposition);
+    crate::cmd_shared::paired::render_scaling(s, &sh.tables.scaling);
+    crate::cmd_shared::paired::render_adversaries(s, &sh.tables.adversaries);
 }
