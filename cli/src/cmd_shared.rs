@@ -86,6 +86,10 @@ pub struct TrainArgs {
     /// instead of as a time limit: its value then counts how long the search lasts.
     #[arg(long)]
     adversary_ends_at_flow_time: bool,
+    /// A searcher's territory (its channels observation) plans its way round the agents right
+    /// beside it, as frontier does, so that an agent in its way points it to a way round.
+    #[arg(long)]
+    plan_around: bool,
     /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
     /// starting afresh; the other settings come from the checkpoint.
     #[arg(long)]
@@ -146,7 +150,8 @@ fn train(args: &TrainArgs) -> Result<()> {
 fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     let mut cfg = train_config(args.steps, args.envs);
     cfg.sac.alpha = args.alpha;
-    let mut trainer = SharedTrainer::new(cfg, Distribution::any_team(), args.seed)?;
+    let dist = Distribution { plan_around: args.plan_around, ..Distribution::any_team() };
+    let mut trainer = SharedTrainer::new(cfg, dist, args.seed)?;
     let kickstart = |teacher: &String, weight, decay_steps: Option<u64>, play_steps, falsified| Kickstart {
         teacher: teacher.clone(),
         weight,

@@ -108,6 +108,11 @@ pub struct EnvConfig {
     /// Whether a message carries its sender's role, so a receiver can tell teammates from adversaries.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub roles_known: bool,
+    /// Whether a searcher's territory in the channels observation plans its way round the agents
+    /// right beside it, as frontier does (`env::territory`); a shared policy records which it
+    /// learned with, and playing it sets this to match.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub plan_around: bool,
 }
 
 /// The `[env]` table as written: every field optional.
@@ -125,6 +130,7 @@ struct EnvFile {
     comm_radius: Option<u16>,
     falsify: Option<bool>,
     roles_known: Option<bool>,
+    plan_around: Option<bool>,
 }
 
 impl From<EnvFile> for EnvConfig {
@@ -142,6 +148,7 @@ impl From<EnvFile> for EnvConfig {
             comm_radius: f.comm_radius,
             falsify: f.falsify.unwrap_or(paper.falsify),
             roles_known: f.roles_known.unwrap_or(paper.roles_known),
+            plan_around: f.plan_around.unwrap_or(paper.plan_around),
         }
     }
 }
@@ -171,6 +178,7 @@ impl EnvConfig {
             comm_radius: None,
             falsify: false,
             roles_known: false,
+            plan_around: false,
         }
     }
 
@@ -292,6 +300,7 @@ impl Scenario {
 /// comm_radius = 4              # absent: unlimited (the paper's shared knowledge)
 /// falsify = false              # adversaries also claim the cells they stand on as visited
 /// roles_known = false          # messages carry their sender's role
+/// plan_around = false          # a searcher's territory plans round the agents beside it (channels)
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -369,6 +378,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ("env.comm_radius", "a whole number of cells, 0 or more (leave it out for unlimited)"),
     ("env.falsify", "true or false"),
     ("env.roles_known", "true or false"),
+    ("env.plan_around", "true or false"),
 ];
 
 /// The first field of `value` (the file read as plain data) that does not have the type its
@@ -402,7 +412,9 @@ fn field_error(value: &serde_json::Value) -> Option<Error> {
                         "observation" => fits::<ObsMode>(ev),
                         "episode_length" => fits::<u32>(ev),
                         "random_transition" => fits::<f32>(ev),
-                        "spoofing" | "stay_action" | "stop_when_found" | "falsify" | "roles_known" => fits::<bool>(ev),
+                        "spoofing" | "stay_action" | "stop_when_found" | "falsify" | "roles_known" | "plan_around" => {
+                            fits::<bool>(ev)
+                        }
                         "comm_radius" => fits::<u16>(ev),
                         _ => {
                             let known: Vec<&str> =

@@ -393,8 +393,13 @@ impl Env {
                 })
                 .map(|j| positions[j])
                 .collect();
+            let beside: Vec<Pos> = if cfg.plan_around {
+                positions.iter().copied().filter(|q| q.manhattan(positions[i]) == 1).collect()
+            } else {
+                Vec::new()
+            };
             let memory = &self.ep.beliefs.told(i, roles[i]).memory;
-            territory::territory(map, positions[i], &others, |p| !memory.is_visited(p), out);
+            territory::territory(map, positions[i], &others, &beside, |p| !memory.is_visited(p), out);
         }
     }
 

@@ -6,7 +6,7 @@
 //! shadowing adversary follows and a learned one cannot see in its window.
 
 use super::motion::{Action, DOWN, LEFT, RIGHT, UP, target_cell};
-use crate::map::{Distances, Map, Pos, bfs};
+use crate::map::{Distances, Map, Pos, bfs, bfs_avoiding};
 
 /// Values of one agent's territory: 4 towards-bits, the distance to the nearest owned unvisited
 /// cell over `rows + cols`, and the share of the unvisited cells it owns.
@@ -15,12 +15,20 @@ pub const TERRITORY_LEN: usize = 6;
 /// Writes agent `me`'s territory into `out` ([`TERRITORY_LEN`] values): `others` are the cells of
 /// the agents it hears, `unvisited(p)` whether it believes `p` unvisited. All zero when it owns no
 /// unvisited cell it can reach.
-pub fn territory(map: &Map, me: Pos, others: &[Pos], unvisited: impl Fn(Pos) -> bool, out: &mut [f32]) {
+///
+/// `beside` are the cells of the agents right beside it, planned around as frontier plans around
+/// them: the nearest owned cell and the moves towards it are found on the map without those cells,
+/// so that an agent in the way (an adversary holding a corridor) turns the moves to a way round it
+/// where there is one. Where no owned cell can be reached round them, or `beside` is empty, the
+/// plain shortest way is given. Ownership is always by the plain distances.
+pub fn territory(map: &Map, me: Pos, others: &[Pos], beside: &[Pos], unvisited: impl Fn(Pos) -> bool, out: &mut [f32]) {
     out.fill(0.0);
     let mine = bfs(map, [me]);
     let theirs = bfs(map, others.iter().copied());
+    let around = (!beside.is_empty()).then(|| bfs_avoiding(map, [me], beside));
     let (mut owned, mut total) = (0usize, 0usize);
     let mut nearest: Option<(u32, Pos)> = None;
+    let mut nearest_around: Option<(u32, Pos)> = None;
     for p in map.free_cells() {
         let Some(d) = mine.get(map, p) else { continue };
         if !unvisited(p) {
@@ -34,10 +42,19 @@ pub fn territory(map: &Map, me: Pos, others: &[Pos], unvisited: impl Fn(Pos) -> 
         if nearest.is_none_or(|(best, _)| d < best) {
             nearest = Some((d, p));
         }
+        if let Some(da) = around.as_ref().and_then(|a| a.get(map, p))
+            && nearest_around.is_none_or(|(best, _)| da < best)
+        {
+            nearest_around = Some((da, p));
+        }
     }
-    let Some((d, target)) = nearest else { return };
+    let (blocked, (d, target)) = match (nearest_around, nearest) {
+        (Some(way), _) => (beside, way),
+        (None, Some(way)) => (&[][..], way),
+        (None, None) => return,
+    };
     if d > 0 {
-        let back = bfs(map, [target]);
+        let back = bfs_avoiding(map, [target], blocked);
         const MOVES: [Action; 4] = [UP, DOWN, LEFT, RIGHT];
         for (o, a) in out.iter_mut().zip(MOVES) {
             let q = target_cell(map, me, a);
@@ -76,21 +93,39 @@ mod tests {
         let (a, b) = (Pos::new(1, 3), Pos::new(1, 6));
         let unvisited = |p: Pos| p != a && p != b;
         let mut out = [0.0; TERRITORY_LEN];
-        territory(&map, a, &[b], unvisited, &mut out);
+        territory(&map, a, &[b], &[], unvisited, &mut out);
         // A owns columns 1, 2 and 4, B columns 5, 7 and 8. A's nearest are columns 2 and 4, one step
         // each; the first in row-major order wins, so only the move left leads towards it.
         assert_eq!(&out[..4], &[0.0, 0.0, 1.0, 0.0]);
         assert_eq!(out[4], 1.0 / 13.0);
         assert_eq!(out[5], 3.0 / 6.0);
-        territory(&map, b, &[a], unvisited, &mut out);
+        territory(&map, b, &[a], &[], unvisited, &mut out);
         assert_eq!(&out[..4], &[0.0, 0.0, 1.0, 0.0], "column 5, to B's left");
         assert_eq!(out[5], 3.0 / 6.0);
         // Alone, A owns all six and still goes for the nearest.
-        territory(&map, a, &[], unvisited, &mut out);
+        territory(&map, a, &[], &[], unvisited, &mut out);
         assert_eq!(out[5], 1.0);
         // Nothing left unvisited: all zero.
-        territory(&map, a, &[b], |_| false, &mut out);
+        territory(&map, a, &[b], &[], |_| false, &mut out);
         assert_eq!(out, [0.0; TERRITORY_LEN]);
+    }
+
+    #[test]
+    fn an_agent_beside_turns_the_moves_to_the_way_round_it_where_there_is_one() {
+        // A loop round a block of wall; the searcher at row 3, column 1, an adversary right beside it
+        // on the short way to the one unvisited cell (row 3, column 4).
+        let map = Map::parse("#######\n#     #\n# ### #\n#1A   #\n#######\n").unwrap();
+        let (me, adversary, goal) = (Pos::new(3, 1), Pos::new(3, 2), Pos::new(3, 4));
+        let mut out = [0.0; TERRITORY_LEN];
+        territory(&map, me, &[], &[], |p| p == goal, &mut out);
+        assert_eq!(&out[..5], &[0.0, 0.0, 0.0, 1.0, 3.0 / 12.0], "plainly: right, through the adversary");
+        territory(&map, me, &[], &[adversary], |p| p == goal, &mut out);
+        assert_eq!(&out[..5], &[1.0, 0.0, 0.0, 0.0, 9.0 / 12.0], "round it: up, over the top, 9 steps");
+        assert_eq!(out[5], 1.0);
+        // In a dead end there is no way round: the plain way again.
+        let corridor = Map::parse("#####\n#1A #\n#####\n").unwrap();
+        territory(&corridor, Pos::new(1, 1), &[], &[Pos::new(1, 2)], |p| p == Pos::new(1, 3), &mut out);
+        assert_eq!(&out[..5], &[0.0, 0.0, 0.0, 1.0, 2.0 / 8.0]);
     }
 
     #[test]

@@ -213,3 +213,24 @@ fn channels_observation_tells_a_lie_apart_from_what_is_trusted() {
     assert_eq!(trusted[at(0)], 1.0, "its own cell");
     assert!(told.iter().zip(trusted).all(|(t, u)| t >= u), "everything trusted was told");
 }
+
+#[test]
+fn planning_around_changes_only_the_territory_of_a_searcher_with_an_agent_in_its_way() {
+    // Roles known, so the adversary claims no territory. The searcher's nearest unvisited cell is
+    // the adversary's, right beside it; round the adversary the nearest is the cell below.
+    let text = "#########\n#12     #\n# ##### #\n#       #\n#########\n";
+    let observe = |plan_around: bool| {
+        let mut s = scenario(text, &[C, A], RewardStructure::Coverage);
+        s.env.observation = ObsMode::Channels;
+        s.env.plan_around = plan_around;
+        s.env.roles_known = true;
+        Env::new(&s, 0).observations().to_vec()
+    };
+    let (plain, around) = (observe(false), observe(true));
+    let territory = 196 + 18..196 + 24;
+    assert_eq!(&plain[territory.clone()][..4], &[0.0, 0.0, 0.0, 1.0], "right, into the adversary");
+    assert_eq!(&around[territory.clone()][..4], &[0.0, 1.0, 0.0, 0.0], "down, round it");
+    let d = CHANNELS_DIM;
+    let differ: Vec<usize> = (0..plain.len()).filter(|&k| plain[k] != around[k]).collect();
+    assert_eq!(differ, vec![196 + 18 + 1, 196 + 18 + 3], "the searcher's two bits, nothing of the adversary's {d}");
+}

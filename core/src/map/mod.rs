@@ -13,7 +13,7 @@ mod path;
 pub use generate::{Family, GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
 pub(crate) use path::search;
-pub use path::{Distances, bfs};
+pub use path::{Distances, bfs, bfs_avoiding};
 
 /// The largest grid side we accept.
 pub const MAX_SIDE: usize = 64;

@@ -27,6 +27,13 @@ pub fn bfs(map: &Map, sources: impl IntoIterator<Item = Pos>) -> Distances {
     Distances { dist }
 }
 
+/// Multi-source BFS as [`bfs`], never entering a cell of `blocked`.
+pub fn bfs_avoiding(map: &Map, sources: impl IntoIterator<Item = Pos>, blocked: &[Pos]) -> Distances {
+    let blocked: Vec<usize> = blocked.iter().map(|&b| map.index(b)).collect();
+    let (dist, _) = search(map, sources, |j| blocked.contains(&j), |_, _| {});
+    Distances { dist }
+}
+
 /// Breadth-first search over the free cells from `sources`, never entering a cell `blocked`
 /// accepts (flat index): each cell's distance (`u32::MAX` where unreached) and the cells in the
 /// order they were reached, as flat indices. A cell's neighbours are taken up, down, left, right,

@@ -29,6 +29,10 @@ pub struct Distribution {
     pub falsify: f64,
     /// Moves replaced by a random one (the paper's random transitions).
     pub random_transition: f32,
+    /// Whether a searcher's territory plans its way round the agents beside it
+    /// (`EnvConfig::plan_around`); a policy trained before it was recorded did not.
+    #[serde(default)]
+    pub plan_around: bool,
 }
 
 impl Distribution {
@@ -45,6 +49,7 @@ impl Distribution {
             radii: vec![None, Some(2), Some(4), Some(8)],
             falsify: 1.0 / 3.0,
             random_transition: 0.1,
+            plan_around: false,
         }
     }
 
@@ -106,6 +111,7 @@ impl Distribution {
         env.comm_radius = radius;
         env.falsify = falsify;
         env.roles_known = !falsify;
+        env.plan_around = self.plan_around;
         Scenario::new(&format!("{}-{side}", family.name()), map, roles, env, 0)
     }
 }
@@ -142,6 +148,10 @@ mod tests {
         let b = dist.draw(&mut Rng::seed_from_u64(9)).unwrap();
         assert_eq!(a.map, b.map);
         assert_eq!(a.roles, b.roles);
+        assert!(!a.env.plan_around);
+        let around = Distribution { plan_around: true, ..Distribution::any_team() };
+        let c = around.draw(&mut Rng::seed_from_u64(9)).unwrap();
+        assert!(c.env.plan_around && c.map == a.map, "the same draws, planning round agents");
     }
 
     #[test]

@@ -167,6 +167,13 @@ impl PolicyManifest {
             if scenario.env.observation != ObsMode::Channels {
                 return mismatch("observation mode", "Channels".into(), format!("{:?}", scenario.env.observation));
             }
+            if role == Role::Cooperative && scenario.env.plan_around != shared.distribution.plan_around {
+                return mismatch(
+                    "its territory planned round the agents beside it",
+                    format!("(plan_around) {}", shared.distribution.plan_around),
+                    format!("plan_around {}", scenario.env.plan_around),
+                );
+            }
             if self.n_actions != scenario.env.n_actions() {
                 return mismatch("action count", self.n_actions.to_string(), scenario.env.n_actions().to_string());
             }

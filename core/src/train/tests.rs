@@ -241,6 +241,15 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     let e = older.check_fits(&adversaries, Role::Adversary, "p").unwrap_err().to_string();
     assert!(e.contains("nearest searcher") && e.contains("train it again"), "{e}");
     assert!(older.check_fits(&adversaries, Role::Cooperative, "p").is_ok());
+    // A searcher that learned its territory planned round the agents beside it plays only where the
+    // scenario plans so too; fitting the scenario to it sets that, and the adversary does not care.
+    let mut around = manifest.clone();
+    around.shared.as_mut().unwrap().distribution.plan_around = true;
+    let e = around.check_fits(&adversaries, Role::Cooperative, "p").unwrap_err().to_string();
+    assert!(e.contains("planned round the agents beside it") && e.contains("plan_around false"), "{e}");
+    assert!(around.check_fits(&adversaries, Role::Adversary, "p").is_ok());
+    let fitted = crate::experiment::fit_policy(&adversaries, &around, "p", Role::Cooperative).unwrap().scenario;
+    assert!(fitted.env.plan_around && around.check_fits(&fitted, Role::Cooperative, "p").is_ok());
 }
 
 #[test]
