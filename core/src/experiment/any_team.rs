@@ -152,6 +152,12 @@ pub fn play(
 ) -> Result<EvalReport> {
     let need =
         || policy.ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() });
+    // A learned searcher plays with its territory as it learned it.
+    let mut fitted = scenario.clone();
+    if let (Searcher::Learned, Some(shared)) = (searcher, policy.and_then(|p| p.manifest.shared.as_ref())) {
+        fitted.env.plan_around = shared.distribution.plan_around;
+    }
+    let scenario = &fitted;
     let mut coop: Box<dyn Policy> = match searcher {
         Searcher::Learned => Box::new(need()?.load(Role::Cooperative, scenario)?),
         Searcher::Classical(name) => classical(name)?,

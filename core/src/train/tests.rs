@@ -250,6 +250,12 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     assert!(around.check_fits(&adversaries, Role::Adversary, "p").is_ok());
     let fitted = crate::experiment::fit_policy(&adversaries, &around, "p", Role::Cooperative).unwrap().scenario;
     assert!(fitted.env.plan_around && around.check_fits(&fitted, Role::Cooperative, "p").is_ok());
+    let policy = crate::experiment::SharedPolicy { manifest: &around, weights: &bytes_a, greedy: false };
+    let cfg = crate::eval::EvalConfig { envs: 1, cap: 50, seed: 1, record: None };
+    let learned = crate::experiment::Opposition::Learned;
+    let played =
+        crate::experiment::play(&adversaries, crate::experiment::Searcher::Learned, learned, Some(policy), &cfg);
+    assert!(played.is_ok(), "a grid cell plays it as it learned: {:?}", played.err());
 }
 
 #[test]
