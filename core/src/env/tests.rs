@@ -230,7 +230,6 @@ fn planning_around_changes_only_the_territory_of_a_searcher_with_an_agent_in_its
     let territory = 196 + 18..196 + 24;
     assert_eq!(&plain[territory.clone()][..4], &[0.0, 0.0, 0.0, 1.0], "right, into the adversary");
     assert_eq!(&around[territory.clone()][..4], &[0.0, 1.0, 0.0, 0.0], "down, round it");
-    let d = CHANNELS_DIM;
     let differ: Vec<usize> = (0..plain.len()).filter(|&k| plain[k] != around[k]).collect();
-    assert_eq!(differ, vec![196 + 18 + 1, 196 + 18 + 3], "the searcher's two bits, nothing of the adversary's {d}");
+    assert_eq!(differ, vec![196 + 18 + 1, 196 + 18 + 3], "the searcher's two bits and nothing of the adversary's");
 }
