@@ -152,11 +152,14 @@ pub fn play(
 ) -> Result<EvalReport> {
     let need =
         || policy.ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() });
-    // A learned searcher plays with its territory as it learned it.
-    let mut fitted = scenario.clone();
-    if let (Searcher::Learned, Some(shared)) = (searcher, policy.and_then(|p| p.manifest.shared.as_ref())) {
-        fitted.env.plan_around = shared.distribution.plan_around;
-    }
+    // A learned searcher plays the scenario fitted to it (its territory as it learned it); a
+    // manifest that is not a shared policy's is left for `load` to refuse.
+    let fitted = match (searcher, policy) {
+        (Searcher::Learned, Some(p)) if p.manifest.shared.is_some() => {
+            super::fit_policy(scenario, p.manifest, "shared", Role::Cooperative)?.scenario
+        }
+        _ => scenario.clone(),
+    };
     let scenario = &fitted;
     let mut coop: Box<dyn Policy> = match searcher {
         Searcher::Learned => Box::new(need()?.load(Role::Cooperative, scenario)?),
