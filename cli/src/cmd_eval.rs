@@ -22,8 +22,9 @@ pub struct EvalArgs {
     /// folder holding `manifest.json` and `policy.safetensors`.
     #[arg(long, default_value = "random,nearest,frontier")]
     policy: String,
-    /// The adversaries' policy: `shadow`, `random`, `none`, `learned` (the adversary of the first
-    /// policy folder in `--policy`, played against every policy), or a policy folder.
+    /// The adversaries' policy: `shadow`, `trap` (holds doorways and dead ends), `random`, `none`,
+    /// `learned` (the adversary of the first policy folder in `--policy`, played against every
+    /// policy), or a policy folder.
     #[arg(long, default_value = "shadow")]
     adversary: String,
     /// With a map file: how many of the last start digits are adversaries (default: the first

@@ -1,4 +1,4 @@
-"""The core's classical policies (nearest unvisited, frontier, shadow, random, none) and trained
+"""The core's classical policies (nearest unvisited, frontier, shadow, trap, random, none) and trained
 policy folders as opponents or baselines for agents of a `parallel_env`."""
 
 from __future__ import annotations

@@ -407,8 +407,8 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);
     assert.ok(withAdversary.includes('pretrained:case_iv'), withAdversary.join(', '));
     assert.deepEqual(adversaries, withAdversary);
-    assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 4)),
-      ['shadow', 'falsifying', 'random', 'none']);
+    assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 5)),
+      ['shadow', 'trap', 'falsifying', 'random', 'none']);
   });
 
   await t.test('where only the roles differ, a policy brings its roles', async () => {

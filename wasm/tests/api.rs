@@ -126,7 +126,7 @@ fn policy_names_cover_both_sides() {
     }
     let names: Names = serde_wasm_bindgen::from_value(policy_names().unwrap()).unwrap();
     assert_eq!(names.cooperative, ["nearest", "nearest-trusting", "frontier", "random"]);
-    assert_eq!(names.adversary, ["shadow", "falsifying", "random", "none"]);
+    assert_eq!(names.adversary, ["shadow", "trap", "falsifying", "random", "none"]);
 }
 
 #[wasm_bindgen_test]

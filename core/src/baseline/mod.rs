@@ -1,6 +1,6 @@
 //! Classical policies that need no learning, the references beside every learned result
 //! (DECISIONS "Evaluation"): a random walk, each agent to its nearest unvisited cell, a coordinated
-//! frontier planner, and two adversaries, random and shadowing.
+//! frontier planner, and three adversaries: random, shadowing and trapping.
 //!
 //! A policy sees the environment read-only and writes one action per agent it controls. The
 //! cooperative policies know the map, the agents' cells and the visit memories, never where the
@@ -11,11 +11,13 @@ mod nearest;
 mod plan;
 mod random;
 mod shadow;
+mod trap;
 
 pub use frontier::Frontier;
 pub use nearest::NearestUnvisited;
 pub use random::{Random, Still};
 pub use shadow::Shadow;
+pub use trap::Trap;
 
 use serde::{Deserialize, Serialize};
 
@@ -80,13 +82,13 @@ impl PolicyMemory {
 }
 
 /// The names [`by_name`] accepts.
-pub const NAMES: [&str; 6] = ["random", "nearest", "nearest-trusting", "frontier", "shadow", "none"];
+pub const NAMES: [&str; 7] = ["random", "nearest", "nearest-trusting", "frontier", "shadow", "trap", "none"];
 
 /// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory, or its
 /// copy of the team's knowledge where the scenario keeps copies), `nearest-trusting` (the same,
 /// believing only its own and its known teammates' reports),
-/// `frontier` (coordinated frontier planner), `shadow` (follow the nearest cooperative agent) or
-/// `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
+/// `frontier` (coordinated frontier planner), `shadow` (follow the nearest cooperative agent),
+/// `trap` (hold the doorway that keeps the most unvisited ground from the searchers) or `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
     thread_safe_by_name(name).map(|p| -> Box<dyn Policy> { p })
 }
@@ -100,6 +102,7 @@ pub fn thread_safe_by_name(name: &str) -> Option<Box<dyn Policy + Send + Sync>> 
         "nearest-trusting" => Box::new(NearestUnvisited::trusting()),
         "frontier" => Box::new(Frontier::default()),
         "shadow" => Box::new(Shadow),
+        "trap" => Box::new(Trap),
         "none" => Box::new(Still),
         _ => return None,
     })

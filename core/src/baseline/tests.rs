@@ -224,3 +224,27 @@ fn a_memory_another_policy_saved_is_refused() {
     let uneven = PolicyMemory { still: vec![0; 2], ..saved };
     assert!(NearestUnvisited::default().restore_memory(&uneven).is_err());
 }
+
+#[test]
+fn a_trap_holding_the_door_slows_frontier_more_than_a_shadow() {
+    // Two searchers and the adversary start in the left room, the adversary beside the door; both
+    // targets lie behind it.
+    const DOOR: &str = "\
+###########
+#1   #    #
+#    #    #
+#   3     #
+#    #  A #
+#2   #   B#
+###########
+";
+    let s = scenario(DOOR, &[C, C, A], 0.1);
+    let mean = |adv: &str| -> f64 {
+        let runs: Vec<u32> = (0..16)
+            .map(|seed| flow_time(&s, &mut Frontier::default(), &mut *by_name(adv).unwrap(), seed, 5000))
+            .collect();
+        f64::from(runs.iter().sum::<u32>()) / runs.len() as f64
+    };
+    let (shadow, trap) = (mean("shadow"), mean("trap"));
+    assert!(trap > 1.3 * shadow, "trap {trap:.1} against shadow {shadow:.1}");
+}

@@ -30,7 +30,7 @@ pub use vec::VecEnv;
 
 use rand::{Rng as _, SeedableRng};
 
-use crate::map::{Map, Pos, bfs};
+use crate::map::{Cuts, Map, Pos, bfs};
 use crate::reward;
 use crate::rng::Rng;
 use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, TargetMode};
@@ -100,6 +100,8 @@ struct Setup {
     /// The walls, 1.0 or 0.0, on the grid padded for the observation's window.
     padded_walls: Vec<f32>,
     padded_len: usize,
+    /// The map's cut cells, which the trapping adversary holds.
+    cuts: Cuts,
 }
 
 /// What an episode changes.
@@ -176,6 +178,7 @@ impl Env {
             obs_dim,
             padded_len: padded.len(),
             padded_walls: padded,
+            cuts: Cuts::new(&map),
             roles: scenario.roles.clone(),
             cfg: scenario.env.clone(),
             map,
@@ -521,6 +524,11 @@ impl Env {
     /// The step at which each target was found by a cooperative agent.
     pub fn found_at(&self) -> &[Option<u32>] {
         &self.ep.found_at
+    }
+
+    /// The map's cut cells: where an agent standing splits the free cells into parts.
+    pub fn cuts(&self) -> &Cuts {
+        &self.setup.cuts
     }
 
     /// The team board: targets reported found, truthfully or spoofed.

@@ -5,11 +5,13 @@
 //! Our own rule: the outermost ring must be walls, so a row never ends in floor that trailing
 //! whitespace stripping could lose, and reading what we write gives the same map back.
 
+mod cuts;
 mod families;
 mod generate;
 mod parse;
 mod path;
 
+pub use cuts::{Cuts, holds};
 pub use generate::{Family, GenerateConfig, generate};
 pub use parse::{MapError, MapErrorKind};
 pub(crate) use path::search;
