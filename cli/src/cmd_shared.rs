@@ -68,7 +68,8 @@ pub struct TrainArgs {
     /// the teacher believes the lies).
     #[arg(long)]
     teach_falsified: bool,
-    /// A planner that kickstarts the adversary the same way (`shadow`): it labels every adversary
+    /// A planner that kickstarts the adversary the same way (`shadow`, or `trap` with `--trap-aim`,
+    /// whose observation then shows where the trap would go): it labels every adversary
     /// step with its move, plays a falling share of the early episodes' adversaries, and the
     /// adversary's policy step imitates its labels.
     #[arg(long)]
@@ -90,6 +91,11 @@ pub struct TrainArgs {
     /// beside it, as frontier does, so that an agent in its way points it to a way round.
     #[arg(long)]
     plan_around: bool,
+    /// An adversary's pursuit (its channels observation) leads where the trapping adversary would
+    /// go (a searcher in a corridor, else the doorway worth holding) instead of to the nearest
+    /// searcher.
+    #[arg(long)]
+    trap_aim: bool,
     /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
     /// starting afresh; the other settings come from the checkpoint.
     #[arg(long)]
@@ -150,7 +156,7 @@ fn train(args: &TrainArgs) -> Result<()> {
 fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     let mut cfg = train_config(args.steps, args.envs);
     cfg.sac.alpha = args.alpha;
-    let dist = Distribution { plan_around: args.plan_around, ..Distribution::any_team() };
+    let dist = Distribution { plan_around: args.plan_around, trap_aim: args.trap_aim, ..Distribution::any_team() };
     let mut trainer = SharedTrainer::new(cfg, dist, args.seed)?;
     let kickstart = |teacher: &String, weight, decay_steps: Option<u64>, play_steps, falsified| Kickstart {
         teacher: teacher.clone(),

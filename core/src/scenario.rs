@@ -113,6 +113,12 @@ pub struct EnvConfig {
     /// learned with, and playing it sets this to match.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub plan_around: bool,
+    /// Whether an adversary's pursuit in the channels observation leads where the trapping
+    /// adversary aims (`map::holds`: a searcher in a corridor, else a doorway worth holding) instead
+    /// of to the nearest searcher; a shared policy records which its adversary learned with, and
+    /// playing it sets this to match.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub trap_aim: bool,
 }
 
 /// The `[env]` table as written: every field optional.
@@ -131,6 +137,7 @@ struct EnvFile {
     falsify: Option<bool>,
     roles_known: Option<bool>,
     plan_around: Option<bool>,
+    trap_aim: Option<bool>,
 }
 
 impl From<EnvFile> for EnvConfig {
@@ -149,6 +156,7 @@ impl From<EnvFile> for EnvConfig {
             falsify: f.falsify.unwrap_or(paper.falsify),
             roles_known: f.roles_known.unwrap_or(paper.roles_known),
             plan_around: f.plan_around.unwrap_or(paper.plan_around),
+            trap_aim: f.trap_aim.unwrap_or(paper.trap_aim),
         }
     }
 }
@@ -179,6 +187,7 @@ impl EnvConfig {
             falsify: false,
             roles_known: false,
             plan_around: false,
+            trap_aim: false,
         }
     }
 
@@ -301,6 +310,7 @@ impl Scenario {
 /// falsify = false              # adversaries also claim the cells they stand on as visited
 /// roles_known = false          # messages carry their sender's role
 /// plan_around = false          # a searcher's territory plans round the agents beside it (channels)
+/// trap_aim = false             # an adversary's pursuit leads where the trapping adversary aims (channels)
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -379,6 +389,7 @@ const EXPECTED: &[(&str, &str)] = &[
     ("env.falsify", "true or false"),
     ("env.roles_known", "true or false"),
     ("env.plan_around", "true or false"),
+    ("env.trap_aim", "true or false"),
 ];
 
 /// The first field of `value` (the file read as plain data) that does not have the type its
@@ -412,9 +423,8 @@ fn field_error(value: &serde_json::Value) -> Option<Error> {
                         "observation" => fits::<ObsMode>(ev),
                         "episode_length" => fits::<u32>(ev),
                         "random_transition" => fits::<f32>(ev),
-                        "spoofing" | "stay_action" | "stop_when_found" | "falsify" | "roles_known" | "plan_around" => {
-                            fits::<bool>(ev)
-                        }
+                        "spoofing" | "stay_action" | "stop_when_found" | "falsify" | "roles_known" | "plan_around"
+                        | "trap_aim" => fits::<bool>(ev),
                         "comm_radius" => fits::<u16>(ev),
                         _ => {
                             let known: Vec<&str> =

@@ -30,7 +30,7 @@ pub use vec::VecEnv;
 
 use rand::{Rng as _, SeedableRng};
 
-use crate::map::{Cuts, Map, Pos, bfs};
+use crate::map::{Cuts, Map, Pos, bfs, holds};
 use crate::reward;
 use crate::rng::Rng;
 use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, TargetMode};
@@ -375,17 +375,31 @@ impl Env {
     /// Every searcher's territory among the agents it hears (its own side's when roles are known,
     /// everyone's when not) over the cells it believes unvisited, and every adversary's pursuit of
     /// the nearest searcher: an adversary claims no cells, so a territory would tell it nothing,
-    /// while the way to the searchers is what the shadowing adversary plays by.
+    /// while the way to the searchers is what the shadowing adversary plays by. With `trap_aim` an
+    /// adversary's pursuit leads where the trapping adversary would go instead, where it has an aim.
     fn find_territories(&mut self) {
         let Setup { map, roles, cfg, .. } = &self.setup;
         let positions = &self.ep.positions;
         let len = territory::TERRITORY_LEN;
-        let searchers = positions.iter().zip(roles).filter(|(_, r)| **r == Role::Cooperative).map(|(p, _)| *p);
-        let to_searchers = roles.contains(&Role::Adversary).then(|| bfs(map, searchers));
+        let searchers: Vec<Pos> =
+            positions.iter().zip(roles).filter(|(_, r)| **r == Role::Cooperative).map(|(p, _)| *p).collect();
+        let to_searchers = roles.contains(&Role::Adversary).then(|| bfs(map, searchers.iter().copied()));
+        // With `trap_aim`, where each adversary (in index order) would go as the trapping adversary.
+        let mut aims = if cfg.trap_aim && to_searchers.is_some() {
+            let holders: Vec<Pos> =
+                (0..positions.len()).filter(|&i| roles[i] == Role::Adversary).map(|i| positions[i]).collect();
+            holds(map, &self.setup.cuts, &self.ep.team_visits, &searchers, &holders)
+        } else {
+            Vec::new()
+        }
+        .into_iter();
         for i in 0..positions.len() {
             let out = &mut self.out.territories[i * len..(i + 1) * len];
             if let (Role::Adversary, Some(to_searchers)) = (roles[i], &to_searchers) {
-                territory::pursuit(map, positions[i], to_searchers, out);
+                match aims.next().flatten() {
+                    Some(goal) => territory::aim(map, positions[i], goal, out),
+                    None => territory::pursuit(map, positions[i], to_searchers, out),
+                }
                 continue;
             }
             let others: Vec<Pos> = (0..positions.len())

@@ -3,7 +3,8 @@
 //! nearest of them. Frontier planners coordinate by giving each searcher its own frontier; this gives
 //! a learned searcher the same split, computed from what it knows (who it hears, what it was told).
 //! In the same slots an adversary reads its pursuit: the way to the nearest searcher, which the
-//! shadowing adversary follows and a learned one cannot see in its window.
+//! shadowing adversary follows and a learned one cannot see in its window, or, where the scenario
+//! asks (`trap_aim`), the way to where the trapping adversary would go.
 
 use super::motion::{Action, DOWN, LEFT, RIGHT, UP, target_cell};
 use crate::map::{Distances, Map, Pos, bfs, bfs_avoiding};
@@ -79,6 +80,14 @@ pub fn pursuit(map: &Map, me: Pos, to_searchers: &Distances, out: &mut [f32]) {
     }
     out[4] = (d as f32 / (map.rows() + map.cols()) as f32).min(1.0);
     out[5] = 1.0;
+}
+
+/// Writes an adversary's aim into `out` ([`TERRITORY_LEN`] values), in the pursuit's slots: the
+/// 4 towards-bits of the moves that lead one step closer to `goal` (the cell the trapping adversary
+/// would go to: a searcher's, or a cut cell to hold), the distance to it over `rows + cols`, and 1.
+/// On the goal itself no move leads closer and the distance is 0: it is to be held.
+pub fn aim(map: &Map, me: Pos, goal: Pos, out: &mut [f32]) {
+    pursuit(map, me, &bfs(map, [goal]), out);
 }
 
 #[cfg(test)]

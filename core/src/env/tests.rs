@@ -233,3 +233,34 @@ fn planning_around_changes_only_the_territory_of_a_searcher_with_an_agent_in_its
     let differ: Vec<usize> = (0..plain.len()).filter(|&k| plain[k] != around[k]).collect();
     assert_eq!(differ, vec![196 + 18 + 1, 196 + 18 + 3], "the searcher's two bits and nothing of the adversary's");
 }
+
+#[test]
+fn with_trap_aim_an_adversarys_pursuit_leads_to_the_door_the_trapping_adversary_holds() {
+    // Two rooms joined by a corridor: the searcher in the left one, the adversary in the right one.
+    // Every corridor cell keeps one less per step of walk from the searcher than it is worth, so the
+    // trap takes the nearest, the right room's door (2,6), two steps away; the searcher is eight.
+    let text = "#########\n#1 ###  #\n#       #\n#A ### 2#\n#########\n";
+    let mut s = scenario(text, &[C, A], RewardStructure::Coverage);
+    s.env.observation = ObsMode::Channels;
+    let observe = |trap_aim: bool| {
+        let mut s = s.clone();
+        s.env.trap_aim = trap_aim;
+        let env = Env::new(&s, 0);
+        let d = env.obs_dim();
+        (env.observations()[d + 196 + 18..d + 196 + 24].to_vec(), env)
+    };
+    let ((plain, _), (aimed, env)) = (observe(false), observe(true));
+    let span = 14.0;
+    assert_eq!(plain, [1.0, 0.0, 1.0, 0.0, 8.0 / span, 1.0], "up or left, towards the searcher");
+    assert_eq!(aimed, [1.0, 0.0, 1.0, 0.0, 2.0 / span, 1.0], "up or left, towards the door");
+    let mut actions = [STAY; 2];
+    crate::baseline::Policy::act(&mut crate::baseline::Trap, &env, &[1], &mut crate::rng::stream(0, 0), &mut actions);
+    assert_eq!(aimed[usize::from(actions[1])], 1.0, "the trap's own move is one the aim shows");
+    // On the door, it is to be held: no move leads closer.
+    let mut s = s.clone();
+    s.env.trap_aim = true;
+    s.map = Map::parse("#########\n#1 ###  #\n#     2 #\n#A ###  #\n#########\n").unwrap();
+    let env = Env::new(&s, 0);
+    let d = env.obs_dim();
+    assert_eq!(&env.observations()[d + 196 + 18..d + 196 + 24], &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+}

@@ -152,14 +152,17 @@ pub fn play(
 ) -> Result<EvalReport> {
     let need =
         || policy.ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() });
-    // A learned searcher plays the scenario fitted to it (its territory as it learned it); a
-    // manifest that is not a shared policy's is left for `load` to refuse.
-    let fitted = match (searcher, policy) {
-        (Searcher::Learned, Some(p)) if p.manifest.shared.is_some() => {
-            super::fit_policy(scenario, p.manifest, "shared", Role::Cooperative)?.scenario
+    // A learned player plays the scenario fitted to it (its territory or its pursuit as it learned
+    // them); a manifest that is not a shared policy's is left for `load` to refuse.
+    let mut fitted = scenario.clone();
+    if let Some(p) = policy.filter(|p| p.manifest.shared.is_some()) {
+        if matches!(searcher, Searcher::Learned) {
+            fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Cooperative)?.scenario;
         }
-        _ => scenario.clone(),
-    };
+        if matches!(opposition, Opposition::Learned) {
+            fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Adversary)?.scenario;
+        }
+    }
     let scenario = &fitted;
     let mut coop: Box<dyn Policy> = match searcher {
         Searcher::Learned => Box::new(need()?.load(Role::Cooperative, scenario)?),

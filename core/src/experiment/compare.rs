@@ -124,7 +124,7 @@ pub fn compare(
     }
     let mut played = Vec::with_capacity(teams.len());
     for player in teams {
-        let scenario = match player {
+        let mut scenario = match player {
             Player::Learned { name, manifest, .. } => {
                 let Fitted { scenario, notes: changed } = fit_policy(&base, manifest, name, Role::Cooperative)?;
                 notes.extend(changed);
@@ -133,7 +133,9 @@ pub fn compare(
             Player::Classical(_) => base.clone(),
         };
         if let Player::Learned { name, manifest, .. } = adversary {
-            fit_policy(&scenario, manifest, name, Role::Adversary)?;
+            // What the adversary's fit changes is its own (its pursuit); anything else it would
+            // change is refused.
+            scenario = fit_policy(&scenario, manifest, name, Role::Adversary)?.scenario;
         }
         let coop = player.policy(&scenario, Role::Cooperative)?;
         let adv = adversary.policy(&scenario, Role::Adversary)?;

@@ -66,8 +66,10 @@ pub fn fit_policy(scenario: &Scenario, manifest: &PolicyManifest, name: &str, ro
         scenario.env.observation = manifest.observation;
     }
     scenario.env.stay_action = manifest.n_actions == 5;
-    if let (Some(shared), Role::Cooperative) = (&manifest.shared, role) {
-        scenario.env.plan_around = shared.distribution.plan_around;
+    match (&manifest.shared, role) {
+        (Some(shared), Role::Cooperative) => scenario.env.plan_around = shared.distribution.plan_around,
+        (Some(shared), Role::Adversary) => scenario.env.trap_aim = shared.distribution.trap_aim,
+        (None, _) => {}
     }
     check_agents(manifest, name, role, &scenario)?;
     manifest.check_fits(&scenario, role, name)?;

@@ -137,8 +137,8 @@ impl Cuts {
 /// Where each agent of `holders` (in order) goes, the trapping adversary's aim: the cell of the
 /// nearest searcher it can reach while that searcher stands on a cut cell (in a corridor, following
 /// it keeps it from everything behind), else the cut cell to hold whose [`Cuts::worth`] less the
-/// searchers' count times the steps to it is greatest and positive (ties: first in row-major order;
-/// none an earlier holder chose); `None` for an agent with neither.
+/// searchers' count times the steps to it is greatest and positive (ties: the nearest, then the
+/// first in row-major order; none an earlier holder chose); `None` for an agent with neither.
 ///
 /// A cell is unvisited where `team_visits` (per cell, row-major: the cooperative team's true
 /// visits) is zero: a holder knows what the team has covered, never where the targets are.
@@ -164,9 +164,9 @@ pub fn holds(map: &Map, cuts: &Cuts, team_visits: &[u32], searchers: &[Pos], hol
             }
             let best = (0..map.len())
                 .filter(|&c| worth[c] > 0 && dist[c] != u32::MAX && !taken.contains(&c))
-                .map(|c| (c, worth[c] as i64 - per_step * i64::from(dist[c])))
-                .filter(|&(_, v)| v > 0)
-                .fold(None, |best: Option<(usize, i64)>, (c, v)| match best {
+                .map(|c| (c, (worth[c] as i64 - per_step * i64::from(dist[c]), std::cmp::Reverse(dist[c]))))
+                .filter(|&(_, (v, _))| v > 0)
+                .fold(None, |best: Option<(usize, (i64, std::cmp::Reverse<u32>))>, (c, v)| match best {
                     Some((_, b)) if b >= v => best,
                     _ => Some((c, v)),
                 });
@@ -234,10 +234,10 @@ mod tests {
         let cuts = Cuts::new(&map);
         let unvisited = vec![0; map.len()];
         // From the right room's corner (1,7) the doors and the corridor are 6 to 2 steps away and
-        // worth 9 to 5: one less per step each, all come to 3, and the first in row-major order wins.
-        // From (3,6) the others come to 4, (2,2) being taken, and again the first wins.
+        // worth 9 to 5: one less per step each, all come to 3, and the nearest wins. From (3,6) the
+        // others come to 4, (2,6) being taken, and again the nearest wins.
         let held = holds(&map, &cuts, &unvisited, &[Pos::new(1, 1)], &[Pos::new(1, 7), Pos::new(3, 6)]);
-        assert_eq!(held, [Some(Pos::new(2, 2)), Some(Pos::new(2, 3))]);
+        assert_eq!(held, [Some(Pos::new(2, 6)), Some(Pos::new(2, 5))]);
         // With every cell visited there is nothing to hold.
         let all = vec![1; map.len()];
         assert_eq!(holds(&map, &cuts, &all, &[Pos::new(1, 1)], &[Pos::new(1, 7)]), [None]);
@@ -253,9 +253,10 @@ mod tests {
         let cuts = Cuts::new(&map);
         let held = holds(&map, &cuts, &vec![0; map.len()], &[Pos::new(2, 4), Pos::new(1, 1)], &[Pos::new(1, 7)]);
         assert_eq!(held, [Some(Pos::new(2, 4))], "the nearest searcher stands in the corridor");
-        let held = holds(&map, &cuts, &vec![0; map.len()], &[Pos::new(2, 1), Pos::new(1, 1)], &[Pos::new(2, 5)]);
-        // In a room they are not followed. (2,2) and (2,3) both come to 2 x 9 - 2 x 3 = 2 x 8 - 2 x 2.
-        assert_eq!(held, [Some(Pos::new(2, 2))], "the room's door is held");
+        let held = holds(&map, &cuts, &vec![0; map.len()], &[Pos::new(2, 1), Pos::new(1, 1)], &[Pos::new(2, 6)]);
+        // In a room they are not followed. Every corridor cell comes to 10 (2 x 9 - 2 x 4 at the door
+        // (2,2), 2 x 5 at (2,6) where it stands): it holds where it is.
+        assert_eq!(held, [Some(Pos::new(2, 6))], "a doorway is held");
     }
 
     #[test]

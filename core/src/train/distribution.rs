@@ -33,6 +33,10 @@ pub struct Distribution {
     /// (`EnvConfig::plan_around`); a policy trained before it was recorded did not.
     #[serde(default)]
     pub plan_around: bool,
+    /// Whether an adversary's pursuit leads where the trapping adversary aims
+    /// (`EnvConfig::trap_aim`); a policy trained before it was recorded did not.
+    #[serde(default)]
+    pub trap_aim: bool,
 }
 
 impl Distribution {
@@ -50,6 +54,7 @@ impl Distribution {
             falsify: 1.0 / 3.0,
             random_transition: 0.1,
             plan_around: false,
+            trap_aim: false,
         }
     }
 
@@ -112,6 +117,7 @@ impl Distribution {
         env.falsify = falsify;
         env.roles_known = !falsify;
         env.plan_around = self.plan_around;
+        env.trap_aim = self.trap_aim;
         Scenario::new(&format!("{}-{side}", family.name()), map, roles, env, 0)
     }
 }

@@ -174,6 +174,13 @@ impl PolicyManifest {
                     format!("plan_around {}", scenario.env.plan_around),
                 );
             }
+            if role == Role::Adversary && scenario.env.trap_aim != shared.distribution.trap_aim {
+                return mismatch(
+                    "its pursuit leading where the trapping adversary aims",
+                    format!("(trap_aim) {}", shared.distribution.trap_aim),
+                    format!("trap_aim {}", scenario.env.trap_aim),
+                );
+            }
             if self.n_actions != scenario.env.n_actions() {
                 return mismatch("action count", self.n_actions.to_string(), scenario.env.n_actions().to_string());
             }

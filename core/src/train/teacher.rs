@@ -39,7 +39,7 @@ pub struct Kickstart {
 pub const TEACHERS: [&str; 3] = ["frontier", "nearest", "nearest-trusting"];
 
 /// The planners an adversary's teacher can be.
-pub const ADVERSARY_TEACHERS: [&str; 1] = ["shadow"];
+pub const ADVERSARY_TEACHERS: [&str; 2] = ["shadow", "trap"];
 
 /// The label of a step the teacher did not label.
 pub const UNLABELLED: u8 = u8::MAX;
