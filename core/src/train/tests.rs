@@ -256,6 +256,27 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     let played =
         crate::experiment::play(&adversaries, crate::experiment::Searcher::Learned, learned, Some(policy), &cfg);
     assert!(played.is_ok(), "a grid cell plays it as it learned: {:?}", played.err());
+    // An adversary that learned with the trapping adversary's aim plays only where the scenario
+    // gives it; fitting the scenario to it sets that, and the searcher does not care.
+    let mut trap = manifest.clone();
+    trap.shared.as_mut().unwrap().distribution.trap_aim = true;
+    let e = trap.check_fits(&adversaries, Role::Adversary, "p").unwrap_err().to_string();
+    assert!(e.contains("where the trapping adversary aims") && e.contains("trap_aim false"), "{e}");
+    assert!(trap.check_fits(&adversaries, Role::Cooperative, "p").is_ok());
+    let fitted = crate::experiment::fit_policy(&adversaries, &trap, "p", Role::Adversary).unwrap().scenario;
+    assert!(fitted.env.trap_aim && trap.check_fits(&fitted, Role::Adversary, "p").is_ok());
+    let policy = crate::experiment::SharedPolicy { manifest: &trap, weights: &bytes_a, greedy: false };
+    let played =
+        crate::experiment::play(&adversaries, crate::experiment::Searcher::Learned, learned, Some(policy), &cfg);
+    assert!(played.is_ok(), "a grid cell plays its adversary as it learned: {:?}", played.err());
+    let shadowed = crate::experiment::play(
+        &adversaries,
+        crate::experiment::Searcher::Classical("frontier"),
+        learned,
+        Some(policy),
+        &cfg,
+    );
+    assert!(shadowed.is_ok(), "and against a planner: {:?}", shadowed.err());
 }
 
 #[test]
