@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::train::{Case, Kickstart, Preset, TrainConfig};
+use adversar::train::{Case, Distribution, Kickstart, Preset, TrainConfig};
 use adversar::{Map, ObsMode, RewardStructure, Scenario};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -117,11 +117,13 @@ pub enum SharedGrid {
 
 /// The shared searcher's part of the plan: one searcher and one adversary network per seed,
 /// trained over the any-team distribution, the searcher kickstarted by frontier and the adversary
-/// by shadow, then played on the grid.
+/// by the trapping adversary, then played on the grid.
 #[derive(Debug, Clone)]
 pub struct SharedPlan {
     /// Training settings of each seed.
     pub train: TrainConfig,
+    /// What each seed's episodes are drawn from.
+    pub distribution: Distribution,
     /// The searcher's kickstart.
     pub kickstart: Kickstart,
     /// The adversary's kickstart.
@@ -134,11 +136,13 @@ pub struct SharedPlan {
 
 impl SharedPlan {
     /// `pretrained/shared`'s recipe (alpha 0.1, 16 slots, frontier's labels at a constant weight 1,
-    /// frontier playing a share of the episodes falling to 0 at 20,000 steps; shadow's labels at a
-    /// constant weight 20 for the adversary, shadow playing a share falling to 0 at 20,000 steps)
-    /// over `steps`, played on `grid` with instantiations capped at `cap`. The adversary's weight
-    /// is 20 because its soft Q-values run to the tens and hundreds: at weight 1 the labels did not
-    /// move it (`results/adversary-kick`).
+    /// frontier playing a share of the episodes falling to 0 at 20,000 steps; the trapping
+    /// adversary's labels at a constant weight 20 for the adversary, whose pursuit shows where the
+    /// trap would go (`trap_aim`), the trap playing a share falling to 0 at 20,000 steps) over
+    /// `steps`, played on `grid` with instantiations capped at `cap`. The adversary's weight is 20
+    /// because its soft Q-values run to the tens and hundreds: at weight 1 the labels did not move
+    /// it (`results/adversary-kick`). Taught by the trap instead of shadow, the adversary slows the
+    /// planners more and the searcher that trains against it plays better (`results/trap-adversary`).
     pub fn new(steps: u64, grid: SharedGrid, cap: u32) -> Self {
         let mut train = crate::cmd_shared::train_config(steps, 16);
         train.sac.alpha = 0.1;
@@ -149,9 +153,9 @@ impl SharedPlan {
             play_steps: 20_000,
             falsified: false,
         };
-        // Shadow does not read the board, so falsifying episodes are labelled too.
+        // The trap does not read the board, so falsifying episodes are labelled too.
         let adversary_kickstart = Kickstart {
-            teacher: "shadow".into(),
+            teacher: "trap".into(),
             weight: 20.0,
             decay_steps: 1_000_000_000,
             play_steps: 20_000,
@@ -173,7 +177,15 @@ impl SharedPlan {
             seed: 0,
             paired_maps: true,
         };
-        Self { train, kickstart, adversary_kickstart, grid: grid_spec, reference: grid != SharedGrid::Small }
+        let distribution = Distribution { trap_aim: true, ..Distribution::any_team() };
+        Self {
+            train,
+            distribution,
+            kickstart,
+            adversary_kickstart,
+            grid: grid_spec,
+            reference: grid != SharedGrid::Small,
+        }
     }
 }
 
@@ -287,6 +299,11 @@ impl Plan {
             cap: self.cap,
             shared_steps: self.shared.as_ref().map(|s| s.train.total_steps),
             shared_grid: self.shared.as_ref().map(|s| s.grid.clone()),
+            shared_recipe: self.shared.as_ref().map(|s| SharedRecipe {
+                distribution: s.distribution.clone(),
+                kickstart: s.kickstart.clone(),
+                adversary_kickstart: s.adversary_kickstart.clone(),
+            }),
         }
     }
 
@@ -309,6 +326,15 @@ impl Plan {
             let fields = now.as_object_mut().context("settings are an object")?;
             for (key, value) in fields.iter_mut() {
                 let old = then.get(key).unwrap_or(&serde_json::Value::Null);
+                // Shared runs made before the recipe was recorded were made with another one.
+                if key == "shared_recipe" && old.is_null() && !then["shared_steps"].is_null() {
+                    anyhow::bail!(
+                        "{}: its shared searchers were trained before the folder recorded their recipe (the \
+                         adversary was taught by shadow then), so pass another --out, or remove runs/shared_seed_* \
+                         and shared/ and set `shared_recipe` to keep the rest",
+                        path.display()
+                    );
+                }
                 // A part left out once (the map-general policy) may be added later, and kept.
                 if value.is_null() {
                     *value = old.clone();
@@ -351,6 +377,20 @@ pub struct Settings {
     /// The shared searcher's held-out grid, if it is played.
     #[serde(default)]
     pub shared_grid: Option<GridSpec>,
+    /// What the shared searchers were trained with, if they are trained.
+    #[serde(default)]
+    pub shared_recipe: Option<SharedRecipe>,
+}
+
+/// The shared searcher's recipe as `plan.json` records it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SharedRecipe {
+    /// What its episodes are drawn from.
+    pub distribution: Distribution,
+    /// The searcher's kickstart.
+    pub kickstart: Kickstart,
+    /// The adversary's kickstart.
+    pub adversary_kickstart: Kickstart,
 }
 
 /// Our `maps/` or the reference maps named in DECISIONS "Evaluation".

@@ -1,12 +1,12 @@
 //! The shared searcher's part of the reproduction: each seed's searcher and adversary trained by
-//! `shared train`'s loop with `pretrained/shared`'s recipe (frontier teaching the searcher, shadow
+//! `shared train`'s loop with `pretrained/shared`'s recipe (frontier teaching the searcher, the trap
 //! the adversary), each seed's rows of the held-out grid (its searcher everywhere, the planners
 //! against its learned adversary), the planners' rows in the other cells, and the grid's table
 //! collected from them.
 
 use std::sync::atomic::AtomicBool;
 
-use adversar::train::{Distribution, SharedTrainer};
+use adversar::train::SharedTrainer;
 use anyhow::{Context, Result};
 use indicatif::ProgressBar;
 
@@ -44,7 +44,7 @@ pub fn train(plan: &Plan, seed: u64, bar: &ProgressBar, stop: &AtomicBool) -> Re
             true,
         ),
         None => (
-            SharedTrainer::new(shared.train.clone(), Distribution::any_team(), seed)?
+            SharedTrainer::new(shared.train.clone(), shared.distribution.clone(), seed)?
                 .kickstarted(shared.kickstart.clone())?
                 .kickstarted_adversary(shared.adversary_kickstart.clone())?,
             false,

@@ -13,6 +13,10 @@ fn plan(seeds: u64, cases: &str) -> Plan {
 }
 
 fn plan_with(seeds: u64, cases: &str, shared: Option<crate::reproduce::plan::SharedGrid>) -> Plan {
+    plan_in(seeds, cases, shared, std::path::Path::new("/shared/runs/quick"))
+}
+
+fn plan_in(seeds: u64, cases: &str, shared: Option<crate::reproduce::plan::SharedGrid>, out: &std::path::Path) -> Plan {
     let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let cases = cases.split(',').map(|c| adversar::train::Case::parse(c).unwrap()).collect();
     Plan::new(
@@ -24,7 +28,7 @@ fn plan_with(seeds: u64, cases: &str, shared: Option<crate::reproduce::plan::Sha
             observation: adversar::ObsMode::Reference,
             maps_from: None,
             general: true,
-            out: std::path::Path::new("/shared/runs/quick"),
+            out,
             cap: 500,
             reference_maps: None,
             shared,
@@ -123,6 +127,29 @@ fn the_shared_searcher_is_a_piece_per_seed_and_one_for_the_planners_before_colle
     assert_eq!(settings.shared_steps, Some(400), "--steps sets the shared searcher's steps too");
     let grid = settings.shared_grid.unwrap();
     assert_eq!((grid.cap, grid.sizes, grid.searchers), (500, vec![16], vec![1, 3]), "the small grid at the plan's cap");
+    let recipe = settings.shared_recipe.unwrap();
+    assert_eq!(recipe.adversary_kickstart.teacher, "trap");
+    assert!(recipe.distribution.trap_aim, "the adversary sees where the trap would go");
+}
+
+#[test]
+fn a_folder_whose_shared_runs_had_another_recipe_or_none_recorded_is_refused() {
+    let out = std::env::temp_dir().join(format!("adversar-recipe-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let plan = plan_in(1, "iv", Some(crate::reproduce::plan::SharedGrid::Small), &out);
+    plan.claim_out().unwrap();
+    plan.check_out().expect("the same plan is its own");
+    let file = out.join("plan.json");
+    let mut json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    json["shared_recipe"]["adversary_kickstart"]["teacher"] = "shadow".into();
+    std::fs::write(&file, json.to_string()).unwrap();
+    let e = plan.check_out().unwrap_err().to_string();
+    assert!(e.contains("`shared_recipe`") && e.contains("shadow"), "{e}");
+    json.as_object_mut().unwrap().remove("shared_recipe");
+    std::fs::write(&file, json.to_string()).unwrap();
+    let e = plan.check_out().unwrap_err().to_string();
+    assert!(e.contains("before the folder recorded their recipe"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
 }
 
 #[test]
