@@ -2,7 +2,7 @@
 # The trapping adversary against shadow, played by nearest and frontier on generated maps from
 # seeds no training ever drew: 2 maps of each family at 16, 20 and 32, 4 start digits and 2 targets,
 # 12 instantiations each, capped at 3000 steps; one and two adversaries (the last start digits).
-# Usage: results/trap-adversary/run.sh [ADVERSAR]   (from the repository root; writes planners/)
+# Usage: results/trap-adversary/planners.sh [ADVERSAR]   (from the repository root; writes planners/)
 set -euo pipefail
 exe=${1:-target/release/adversar}
 here=results/trap-adversary
@@ -28,4 +28,4 @@ for adversary in shadow trap; do
   done
 done
 rm -r "$maps"
-python3 $here/compare.py $here/planners
+python3 $here/planners_table.py $here/planners
