@@ -229,7 +229,7 @@ impl PolicyManifest {
     /// policies), with the policy's observation mode: where a short check of a shipped policy runs.
     ///
     /// A shared policy draws a new map every episode, so its check runs on one fixed generated map
-    /// instead ([`shared_check_map`]).
+    /// instead ([`shared_check_map`]), with the settings its networks learned to read.
     pub fn own_inference(&self, case: super::Case) -> Result<Scenario> {
         let map = if self.shared.is_some() {
             shared_check_map()?
@@ -239,6 +239,11 @@ impl PolicyManifest {
         let mut base =
             Scenario::paper(self.scenario.name.as_deref().unwrap_or("own"), map, 0, crate::RewardStructure::Baseline)?;
         base.env.observation = self.observation;
+        if let Some(shared) = &self.shared {
+            // What its two networks learned to read: a searcher's territory and an adversary's pursuit.
+            base.env.plan_around = shared.distribution.plan_around;
+            base.env.trap_aim = shared.distribution.trap_aim;
+        }
         case.inference(&base)
     }
 }

@@ -277,6 +277,10 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
         &cfg,
     );
     assert!(shadowed.is_ok(), "and against a planner: {:?}", shadowed.err());
+    // A shipped policy's short check plays its adversary as it learned too.
+    let bytes = PolicyBytes { manifest: &trap, weights: &bytes_a, name: "p" };
+    let check = Check::measure(Case::Iv, CheckAdversary::Own, bytes, None);
+    assert!(check.is_ok(), "the check: {:?}", check.err());
 }
 
 #[test]
