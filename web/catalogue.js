@@ -110,7 +110,7 @@ export const offered = (key, value) => policyOptions(SIDES[key]).some((o) => o.v
  * map-general policies that can play the drawn map, a shared one (any team) first, then the best
  * measured mean. Shared policies come first because the means of the two kinds are taken on
  * different grids and cannot be compared; on Map A itself (`adversar eval`, 48 instantiations
- * against shadow) the shipped shared searcher takes 53.5 steps, the map-general team 138.0.
+ * against shadow) the shipped shared searcher takes 58.9 steps, the map-general team 138.0.
  */
 export function bestLearned() {
   const candidates = learnedEntries()
