@@ -30,7 +30,8 @@ def play(env, policies, cap=600):
 @pytest.mark.parametrize("searchers, adversaries", [(1, 0), (3, 1), (4, 2)])
 def test_the_shared_searcher_plays_any_team(searchers, adversaries):
     text = adversar.generate_map(11, rows=14, cols=14, agents=searchers + adversaries, targets=1)
-    env = adversar.parallel_env(map=text, adversaries=adversaries, observation="channels", stop_when_found=True)
+    # Its adversary learned with the trapping adversary's aim in its pursuit slots.
+    env = adversar.parallel_env(map=text, adversaries=adversaries, observation="channels", stop_when_found=True, trap_aim=True)
     agents = env.possible_agents
     coop = adversar.LearnedPolicy(SHARED, env, agents[:searchers], "cooperative", seed=0, stream=1)
     policies = [coop]
@@ -50,3 +51,5 @@ def test_a_policy_that_cannot_play_the_environment_is_refused_with_the_reason():
     channels = adversar.parallel_env(map=text, adversaries=1, observation="channels")
     with pytest.raises(adversar.AdversarError, match="is not on the adversary side"):
         adversar.LearnedPolicy(SHARED, channels, channels.possible_agents[:1], "adversary")
+    with pytest.raises(adversar.AdversarError, match="trap_aim"):
+        adversar.LearnedPolicy(SHARED, channels, channels.possible_agents[-1:], "adversary")
