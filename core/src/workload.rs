@@ -120,14 +120,43 @@ impl UpdateProducts {
     pub fn new(cfg: &SacConfig) -> Result<Self> {
         let mut update = UpdateWorkload::new(cfg, 0)?;
         update.update()?;
-        let (done, mut shapes) = crate::sac::kernels::recording::shapes_of(|| update.update());
+        let (done, shapes) = crate::sac::kernels::recording::shapes_of(|| update.update());
         done?;
+        Ok(Self::of_shapes(shapes))
+    }
+
+    /// The products of one update of each team a trainer holds, apart: the cooperative team's,
+    /// and the adversary's where there is one (its update also reads the cooperative policy).
+    pub fn of_teams(cfg: &SacConfig, coop: &TeamShape, adv: Option<&TeamShape>) -> Result<(Self, Option<Self>)> {
+        let mut rng = stream(5, 0);
+        let mut coop_team = Team::new(cfg, coop, &mut rng)?;
+        let mut adv_team = adv.map(|a| Team::new(cfg, a, &mut rng)).transpose()?;
+        let batch = random_batch(coop, cfg.batch_size, &mut rng);
+        let mut coop_update = |rng: &mut Rng| {
+            let other = adv_team.as_ref().map(|team| OtherTeam { team, head: 0 });
+            coop_team.update(&batch, other, 0.1, 0, rng).map(|_| ())
+        };
+        coop_update(&mut rng)?;
+        let (done, coop_shapes) = crate::sac::kernels::recording::shapes_of(|| coop_update(&mut rng));
+        done?;
+        let Some(adv_team) = adv_team.as_mut() else { return Ok((Self::of_shapes(coop_shapes), None)) };
+        let mut adv_update = |rng: &mut Rng| {
+            adv_team.update(&batch, Some(OtherTeam { team: &coop_team, head: 0 }), 0.0, 0, rng).map(|_| ())
+        };
+        adv_update(&mut rng)?;
+        let (done, adv_shapes) = crate::sac::kernels::recording::shapes_of(|| adv_update(&mut rng));
+        done?;
+        Ok((Self::of_shapes(coop_shapes), Some(Self::of_shapes(adv_shapes))))
+    }
+
+    /// Fixed operands for `shapes`, the most arithmetic first.
+    fn of_shapes(mut shapes: Vec<(usize, usize, usize)>) -> Self {
         shapes.sort_by_key(|&(m, k, n)| std::cmp::Reverse(m * k * n));
         let mut rng = stream(4, 0);
         let mut uniform = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
         let lhs = uniform(shapes.iter().map(|&(m, k, _)| m * k).max().unwrap_or(0));
         let rhs = uniform(shapes.iter().map(|&(_, k, n)| k * n).max().unwrap_or(0));
-        Ok(Self { shapes, lhs, rhs })
+        Self { shapes, lhs, rhs }
     }
 
     /// Number of products.
@@ -244,5 +273,27 @@ mod tests {
         assert_eq!(products.flops(), sum);
         assert!(products.shapes.windows(2).all(|w| w[0].0 * w[0].1 * w[0].2 >= w[1].0 * w[1].1 * w[1].2));
         assert!(products.run().is_finite());
+    }
+
+    /// Each team's products recorded apart: the cooperative team's 12 critic nets and the
+    /// adversary's one each multiply `[B, C] @ [C, C]` four times per update (the recording is
+    /// process-wide, so other tests may add products, never remove any).
+    #[cfg(feature = "bench")]
+    #[test]
+    fn each_teams_products_are_recorded_apart() {
+        let mut cfg = SacConfig::quick();
+        cfg.batch_size = 16;
+        let (b, c) = (cfg.batch_size, cfg.critic_hidden);
+        let (coop_shape, adv_shape) = reference_shapes();
+        let (coop, adv) = UpdateProducts::of_teams(&cfg, &coop_shape, Some(&adv_shape)).unwrap();
+        let adv = adv.unwrap();
+        let per_net = |p: &UpdateProducts| p.shapes.iter().filter(|&&(m, k, n)| m <= b && (k, n) == (c, c)).count();
+        assert!(per_net(&coop) >= 4 * 12, "{} cooperative products of [B, C] @ [C, C]", per_net(&coop));
+        assert!(per_net(&adv) >= 4, "{} adversary products of [B, C] @ [C, C]", per_net(&adv));
+        assert!(coop.flops() > adv.flops() && adv.run().is_finite());
+        // Without adversaries the cooperative team is every agent.
+        let whole = TeamShape { n_agents: 2, ..coop_shape };
+        let (alone, none) = UpdateProducts::of_teams(&cfg, &whole, None).unwrap();
+        assert!(none.is_none() && per_net(&alone) >= 4 * 12);
     }
 }

@@ -65,9 +65,10 @@ struct Timings {
     products: usize,
 }
 
+/// Median wall-clock milliseconds per call, after a warm-up.
 // The clock rule in clippy.toml is for the core; front ends own time.
 #[allow(clippy::disallowed_methods)]
-fn median_ms(f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+pub(super) fn median_ms(f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
     Ok(median_wall_and_cpu_ms(f)?.0)
 }
 

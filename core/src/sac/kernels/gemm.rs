@@ -260,9 +260,13 @@ pub(crate) mod recording {
 
     static ON: AtomicBool = AtomicBool::new(false);
     static SHAPES: Mutex<Vec<(usize, usize, usize)>> = Mutex::new(Vec::new());
+    /// Held for a whole recording, so that two at once (tests run in parallel) do not clear
+    /// or end each other's.
+    static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
     /// Runs `f` and returns its result with the shapes of the products run meanwhile.
     pub(crate) fn shapes_of<R>(f: impl FnOnce() -> R) -> (R, Vec<(usize, usize, usize)>) {
+        let _one = lock(&ONE_AT_A_TIME);
         lock(&SHAPES).clear();
         ON.store(true, Ordering::SeqCst);
         let out = f();
