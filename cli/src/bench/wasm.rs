@@ -383,10 +383,19 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
                 match (f.training_steps_per_s, &f.error) {
                     (Some(rate), _) => {
                         let secs = default_steps / rate;
+                        // Timed over fewer steps, the time is this rate's, not a whole run's.
+                        let how = if f64::from(args.train_steps) == default_steps {
+                            "took".to_string()
+                        } else {
+                            format!(
+                                "would take at this rate (timed over {} steps; --train-steps 30000 times a whole run)",
+                                args.train_steps
+                            )
+                        };
                         println!(
                             "page training in headless Chromium {} ({build}, {} thread(s), a module worker as on the \
                              page): {rate:.1} steps/s, {:.2}x native at 1 thread ({:.1}), {:.2}x native at {threads} \
-                             threads ({native_all:.1}); Train here's 30,000 steps in {secs:.0} s, target <= 120 s: {}",
+                             threads ({native_all:.1}); Train here's 30,000 steps {how} {secs:.0} s, target <= 120 s: {}",
                             c.browser,
                             f.threads.unwrap_or(1),
                             rate / native.training_steps_per_s,
