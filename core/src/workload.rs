@@ -290,7 +290,8 @@ mod tests {
         let per_net = |p: &UpdateProducts| p.shapes.iter().filter(|&&(m, k, n)| m <= b && (k, n) == (c, c)).count();
         assert!(per_net(&coop) >= 4 * 12, "{} cooperative products of [B, C] @ [C, C]", per_net(&coop));
         assert!(per_net(&adv) >= 4, "{} adversary products of [B, C] @ [C, C]", per_net(&adv));
-        assert!(coop.flops() > adv.flops() && adv.run().is_finite());
+        // Only lower bounds: products other tests run meanwhile may land in either recording.
+        assert!(adv.run().is_finite());
         // Without adversaries the cooperative team is every agent.
         let whole = TeamShape { n_agents: 2, ..coop_shape };
         let (alone, none) = UpdateProducts::of_teams(&cfg, &whole, None).unwrap();
