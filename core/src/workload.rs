@@ -119,10 +119,7 @@ impl UpdateProducts {
     /// The products of one full update at `cfg`'s sizes (recorded after one update to warm up).
     pub fn new(cfg: &SacConfig) -> Result<Self> {
         let mut update = UpdateWorkload::new(cfg, 0)?;
-        update.update()?;
-        let (done, shapes) = crate::sac::kernels::recording::shapes_of(|| update.update());
-        done?;
-        Ok(Self::of_shapes(shapes))
+        Ok(Self::of_shapes(recorded(|| update.update())?))
     }
 
     /// The products of one update of each team a trainer holds, apart: the cooperative team's,
@@ -136,16 +133,12 @@ impl UpdateProducts {
             let other = adv_team.as_ref().map(|team| OtherTeam { team, head: 0 });
             coop_team.update(&batch, other, 0.1, 0, rng).map(|_| ())
         };
-        coop_update(&mut rng)?;
-        let (done, coop_shapes) = crate::sac::kernels::recording::shapes_of(|| coop_update(&mut rng));
-        done?;
+        let coop_shapes = recorded(|| coop_update(&mut rng))?;
         let Some(adv_team) = adv_team.as_mut() else { return Ok((Self::of_shapes(coop_shapes), None)) };
         let mut adv_update = |rng: &mut Rng| {
             adv_team.update(&batch, Some(OtherTeam { team: &coop_team, head: 0 }), 0.0, 0, rng).map(|_| ())
         };
-        adv_update(&mut rng)?;
-        let (done, adv_shapes) = crate::sac::kernels::recording::shapes_of(|| adv_update(&mut rng));
-        done?;
+        let adv_shapes = recorded(|| adv_update(&mut rng))?;
         Ok((Self::of_shapes(coop_shapes), Some(Self::of_shapes(adv_shapes))))
     }
 
@@ -185,6 +178,15 @@ impl UpdateProducts {
         });
         sums.iter().map(|s| *lock(s)).sum()
     }
+}
+
+/// The shapes of the products `f` runs, recorded on its second call (the first warms up).
+#[cfg(feature = "bench")]
+fn recorded(mut f: impl FnMut() -> Result<()>) -> Result<Vec<(usize, usize, usize)>> {
+    f()?;
+    let (done, shapes) = crate::sac::kernels::recording::shapes_of(f);
+    done?;
+    Ok(shapes)
 }
 
 /// The reference setting's two teams: 2 cooperative agents with 3 heads and intrinsic critics,
