@@ -15,6 +15,7 @@ export const TRAINED = 'trained';
 const LABELS = {
   random: 'random walk', nearest: 'nearest unvisited', frontier: 'frontier', shadow: 'shadow', none: 'none (stands still)',
   'nearest-trusting': 'nearest unvisited, trusting only itself',
+  lure: 'frontier, getting past a blocker (presses into it, or draws it onto a junction)',
   trap: 'trap (holds the doorway that keeps the most unvisited ground)',
   falsifying: 'falsifying (shadows and claims the cells it stands on as visited)',
 };

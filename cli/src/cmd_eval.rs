@@ -18,7 +18,7 @@ pub struct EvalArgs {
     /// Scenario file (`.toml`/`.json`) or map file (`.txt`, paper settings, baseline rewards).
     #[arg(long)]
     scenario: PathBuf,
-    /// Cooperative policies, comma-separated: `random`, `nearest`, `frontier`, or a trained policy
+    /// Cooperative policies, comma-separated: `random`, `nearest`, `frontier`, `lure`, or a trained policy
     /// folder holding `manifest.json` and `policy.safetensors`.
     #[arg(long, default_value = "random,nearest,frontier")]
     policy: String,

@@ -1,5 +1,5 @@
-"""The core's classical policies (nearest unvisited, frontier, shadow, trap, random, none) and trained
-policy folders as opponents or baselines for agents of a `parallel_env`."""
+"""The core's classical policies (nearest unvisited, frontier, lure, shadow, trap, random, none) and
+trained policy folders as opponents or baselines for agents of a `parallel_env`."""
 
 from __future__ import annotations
 

@@ -156,7 +156,7 @@ def test_a_vector_environment_pickled_mid_run_steps_on_as_the_original(observati
     assert twin._env != vec._env
 
 
-@pytest.mark.parametrize("name", ["nearest", "nearest-trusting", "frontier", "random", "shadow", "trap"])
+@pytest.mark.parametrize("name", ["nearest", "nearest-trusting", "frontier", "lure", "random", "shadow", "trap"])
 def test_a_baseline_policy_pickled_with_its_environment_acts_as_the_original(name):
     # Random transitions get agents stuck now and then, so the policies' memory of that matters too.
     env = adversar.parallel_env(map="map_b", adversaries=1, seed=5, random_transition=0.3, comm_radius=4, episode_length=150)

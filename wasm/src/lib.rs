@@ -55,7 +55,7 @@ pub fn policy_names() -> Result<JsValue, JsValue> {
     }
     // Every baseline can drive either side; these are the orders the page offers them in.
     to_js(&Names {
-        cooperative: vec!["nearest", "nearest-trusting", "frontier", "random"],
+        cooperative: vec!["nearest", "nearest-trusting", "frontier", "lure", "random"],
         adversary: vec!["shadow", "trap", sim::FALSIFYING, "random", "none"],
     })
 }

@@ -125,7 +125,7 @@ fn policy_names_cover_both_sides() {
         adversary: Vec<String>,
     }
     let names: Names = serde_wasm_bindgen::from_value(policy_names().unwrap()).unwrap();
-    assert_eq!(names.cooperative, ["nearest", "nearest-trusting", "frontier", "random"]);
+    assert_eq!(names.cooperative, ["nearest", "nearest-trusting", "frontier", "lure", "random"]);
     assert_eq!(names.adversary, ["shadow", "trap", "falsifying", "random", "none"]);
 }
 

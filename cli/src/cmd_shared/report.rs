@@ -21,7 +21,7 @@ fn group(name: impl Into<String>, keep: impl Fn(&Cell) -> bool + 'static) -> Gro
 }
 
 /// The searchers of the tables, in column order.
-const SEARCHERS: [&str; 4] = ["shared", "nearest", "nearest-trusting", "frontier"];
+const SEARCHERS: [&str; 5] = ["shared", "nearest", "nearest-trusting", "frontier", "lure"];
 
 /// One searcher's figures over a group of cells.
 pub(super) struct Figures {
@@ -94,8 +94,9 @@ pub struct SummaryRow {
     pub shared: Option<Spread>,
     /// The shared searcher's instantiations finished, and played.
     pub shared_finished: (usize, usize),
-    /// Each planner's (`nearest`, `nearest-trusting`, `frontier`) mean over the seeds, with its
-    /// spread across them, and its unfinished instantiations.
+    /// Each planner's (`nearest`, `nearest-trusting`, `frontier`, `lure`) mean over the seeds, with
+    /// its spread across them, and its unfinished instantiations (no spread: a table made before
+    /// the planner was played).
     pub planners: Vec<(String, Option<Spread>, usize)>,
     /// The oracle's mean bound.
     pub oracle: Option<f64>,
@@ -147,9 +148,9 @@ pub fn render(out: &mut String, title: &str, rows: &[SummaryRow]) {
     let _ = writeln!(out, "\n### {title}\n");
     let _ = writeln!(
         out,
-        "| {title} | shared (mean ± std over seeds) | shared finished | nearest | nearest-trusting | frontier | oracle | shared <= frontier, all finished |"
+        "| {title} | shared (mean ± std over seeds) | shared finished | nearest | nearest-trusting | frontier | lure | oracle | shared <= frontier, all finished |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
     for row in rows {
         let planners: Vec<String> = row
             .planners
@@ -159,16 +160,18 @@ pub fn render(out: &mut String, title: &str, rows: &[SummaryRow]) {
                 format!("{}{note}", spread_cell(s.as_ref()))
             })
             .collect();
+        let planner = |k: usize| planners.get(k).map_or("-", String::as_str);
         let _ = writeln!(
             out,
-            "| {} | {} | {}/{} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {}/{} | {} | {} | {} | {} | {} | {} |",
             row.group,
             spread_cell(row.shared.as_ref()),
             row.shared_finished.0,
             row.shared_finished.1,
-            planners[0],
-            planners[1],
-            planners[2],
+            planner(0),
+            planner(1),
+            planner(2),
+            planner(3),
             row.oracle.map_or("-".into(), |o| format!("{o:.1}")),
             if row.at_or_below_frontier { "yes" } else { "**no**" },
         );

@@ -101,9 +101,15 @@ fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
     let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(480);
-    let colours = [RGBColor(200, 60, 60), RGBColor(120, 120, 120), RGBColor(150, 110, 40), RGBColor(40, 90, 200)];
-    let names = ["shared", "nearest", "nearest-trusting", "frontier"];
-    // Each row's four means (shared, then the planners) and the oracle.
+    let colours = [
+        RGBColor(200, 60, 60),
+        RGBColor(120, 120, 120),
+        RGBColor(150, 110, 40),
+        RGBColor(40, 90, 200),
+        RGBColor(40, 150, 90),
+    ];
+    let names = ["shared", "nearest", "nearest-trusting", "frontier", "lure"];
+    // Each row's five means (shared, then the planners) and the oracle.
     let means = |row: &SummaryRow| -> Vec<Option<f64>> {
         std::iter::once(row.shared.map(|s| s.mean)).chain(row.planners.iter().map(|p| p.1.map(|s| s.mean))).collect()
     };
@@ -164,9 +170,10 @@ fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
         let x = i as f64;
         for (k, m) in means(row).into_iter().enumerate() {
             let Some(m) = m else { continue };
-            let x0 = x + 0.1 + 0.2 * k as f64;
+            let width = 0.8 / names.len() as f64;
+            let x0 = x + 0.1 + width * k as f64;
             chart.draw_series(std::iter::once(Rectangle::new(
-                [(x0, 1.0), (x0 + 0.2, m.max(1.0))],
+                [(x0, 1.0), (x0 + width, m.max(1.0))],
                 colours[k].filled(),
             )))?;
         }

@@ -1,6 +1,7 @@
 //! A coordinated frontier planner with a shared map: the team pools what it has seen and each agent
 //! claims a different frontier cell.
 
+use super::lure::lure_move;
 use super::plan::{PathTree, StuckGuard, random_action};
 use super::{Policy, PolicyMemory};
 use crate::Result;
@@ -22,12 +23,23 @@ use crate::rng::Rng;
 /// Where the scenario keeps copies of the team's knowledge, each agent's shared map is its own copy,
 /// and claims are only respected among agents that hear each other: each group of linked agents
 /// allocates its members over its frontier as above.
+///
+/// The luring variant ([`Frontier::luring`], `lure`) plans the same until the agents beside a
+/// searcher cut it off from the whole frontier. Where frontier then walks at random, it leads the
+/// agent in its way onto a junction and presses into it there, so that agent's first stray move
+/// lets it through ([`super::lure`]); pressing is exempt from the deadlock guard.
 #[derive(Debug, Clone, Default)]
 pub struct Frontier {
+    lure: bool,
     stuck: StuckGuard,
 }
 
 impl Frontier {
+    /// The variant that leads a blocker onto a junction instead of walking at random.
+    pub fn luring() -> Self {
+        Self { lure: true, ..Self::default() }
+    }
+
     /// The current frontier: free cells the team has not visited, next to one it has.
     pub fn frontier(env: &Env) -> Vec<Pos> {
         let map = env.map();
@@ -46,7 +58,7 @@ impl Frontier {
 
 impl Policy for Frontier {
     fn name(&self) -> &str {
-        "frontier"
+        if self.lure { "lure" } else { "frontier" }
     }
 
     fn reset(&mut self, env: &Env) {
@@ -55,21 +67,27 @@ impl Policy for Frontier {
 
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
         let map = env.map();
+        let copies = env.config().keeps_copies();
+        let shared = if copies { Vec::new() } else { Self::frontier(env) };
+        let frontier_of = |i: usize| if copies { Self::frontier_of(env, i) } else { shared.clone() };
         let mut planners = Vec::with_capacity(agents.len());
         for &i in agents {
             let p = env.positions()[i];
             if self.stuck.is_stuck(i, p) {
-                out[i] = random_action(env, rng);
+                // A luring agent cut off stands pressing into its blocker on purpose.
+                let cut_off = |frontier: &[Pos]| {
+                    let tree = PathTree::for_agent(env, i);
+                    frontier.iter().all(|&c| tree.dist(map, c).is_none())
+                };
+                let frontier = if self.lure { frontier_of(i) } else { Vec::new() };
+                let lured = self.lure.then(|| lure_move(env, i, &frontier)).flatten().filter(|_| cut_off(&frontier));
+                out[i] = lured.unwrap_or_else(|| random_action(env, rng));
             } else {
                 planners.push((i, PathTree::for_agent(env, i)));
             }
         }
         // Agents that hear each other share a frontier and split it; without copies all do.
-        let frontiers: Vec<Vec<Pos>> = if env.config().keeps_copies() {
-            planners.iter().map(|(i, _)| Self::frontier_of(env, *i)).collect()
-        } else {
-            vec![Self::frontier(env); planners.len()]
-        };
+        let frontiers: Vec<Vec<Pos>> = planners.iter().map(|(i, _)| frontier_of(*i)).collect();
         let links = env.links();
         let hears = |a: usize, b: usize| a == b || links.contains(&(a.min(b), a.max(b)));
         let mut goal: Vec<Option<Pos>> = vec![None; planners.len()];
@@ -104,7 +122,12 @@ impl Policy for Frontier {
             let target = goal[a].or_else(|| {
                 frontiers[a].iter().copied().filter(|&c| tree.dist(map, c).is_some()).min_by_key(|&c| tree.dist(map, c))
             });
-            out[*i] = target.and_then(|g| tree.first_move(map, g)).unwrap_or_else(|| random_action(env, rng));
+            let planned = match target {
+                Some(g) => tree.first_move(map, g),
+                None if self.lure => lure_move(env, *i, &frontiers[a]),
+                None => None,
+            };
+            out[*i] = planned.unwrap_or_else(|| random_action(env, rng));
         }
     }
 

@@ -1,12 +1,14 @@
 //! Classical policies that need no learning, the references beside every learned result
 //! (DECISIONS "Evaluation"): a random walk, each agent to its nearest unvisited cell, a coordinated
-//! frontier planner, and three adversaries: random, shadowing and trapping.
+//! frontier planner and its variant that gets past a blocker, and three adversaries: random,
+//! shadowing and trapping.
 //!
 //! A policy sees the environment read-only and writes one action per agent it controls. The
 //! cooperative policies know the map, the agents' cells and the visit memories, never where the
 //! targets are: only the oracle ([`crate::oracle`]) knows that.
 
 mod frontier;
+mod lure;
 mod nearest;
 mod plan;
 mod random;
@@ -82,12 +84,13 @@ impl PolicyMemory {
 }
 
 /// The names [`by_name`] accepts.
-pub const NAMES: [&str; 7] = ["random", "nearest", "nearest-trusting", "frontier", "shadow", "trap", "none"];
+pub const NAMES: [&str; 8] = ["random", "nearest", "nearest-trusting", "frontier", "lure", "shadow", "trap", "none"];
 
 /// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory, or its
 /// copy of the team's knowledge where the scenario keeps copies), `nearest-trusting` (the same,
 /// believing only its own and its known teammates' reports),
-/// `frontier` (coordinated frontier planner), `shadow` (follow the nearest cooperative agent),
+/// `frontier` (coordinated frontier planner), `lure` (frontier, leading an agent that cuts it off
+/// onto a junction where its stray moves open the way), `shadow` (follow the nearest cooperative agent),
 /// `trap` (hold the doorway that keeps the most unvisited ground from the searchers) or `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
     thread_safe_by_name(name).map(|p| -> Box<dyn Policy> { p })
@@ -101,6 +104,7 @@ pub fn thread_safe_by_name(name: &str) -> Option<Box<dyn Policy + Send + Sync>> 
         "nearest" => Box::new(NearestUnvisited::default()),
         "nearest-trusting" => Box::new(NearestUnvisited::trusting()),
         "frontier" => Box::new(Frontier::default()),
+        "lure" => Box::new(Frontier::luring()),
         "shadow" => Box::new(Shadow),
         "trap" => Box::new(Trap),
         "none" => Box::new(Still),

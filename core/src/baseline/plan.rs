@@ -58,6 +58,13 @@ impl PathTree {
         self.order.iter().skip(1).copied().find(|&p| pred(p))
     }
 
+    /// The cell before `p` on the tree's shortest path to it; `None` for the source and for cells
+    /// the tree does not reach.
+    pub(crate) fn parent(&self, map: &Map, p: Pos) -> Option<Pos> {
+        let parent = *self.parent.get(map.index(p))?;
+        (parent != NONE).then(|| map.pos(parent as usize))
+    }
+
     /// The move from the source along the tree's shortest path to `goal`; `None` when the goal is
     /// the source itself or unreachable.
     pub(crate) fn first_move(&self, map: &Map, goal: Pos) -> Option<Action> {

@@ -248,3 +248,55 @@ fn a_trap_holding_the_door_slows_frontier_more_than_a_shadow() {
     let (shadow, trap) = (mean("shadow"), mean("trap"));
     assert!(trap > 1.3 * shadow, "trap {trap:.1} against shadow {shadow:.1}");
 }
+
+/// Agent 0's action from `lure_move` on `text` (agent 0 a searcher, agent 1 an adversary) with
+/// `frontier` as its frontier.
+fn lure_action(text: &str, frontier: &[crate::map::Pos]) -> Option<Action> {
+    let s = scenario(text, &[C, A], 0.1);
+    super::lure::lure_move(&Env::new(&s, 0), 0, frontier)
+}
+
+#[test]
+fn a_searcher_cut_off_presses_into_the_blocker_or_draws_it_onto_a_junction() {
+    use crate::env::{RIGHT, UP};
+    use crate::map::Pos;
+    // In a dead end there is nowhere to draw the blocker to: press, and each stray back moves the
+    // pair one cell on.
+    assert_eq!(lure_action("#########\n#12     #\n#########\n", &[Pos::new(1, 7)]), Some(RIGHT));
+    // A junction one step behind, five corridor cells ahead: stepping up draws the blocker onto
+    // the junction, where one stray aside (1 in 50 steps at these settings) lets the searcher by,
+    // against five strays back (250 steps) pressing.
+    let behind = "#########\n## ######\n# 12    #\n#########\n";
+    assert_eq!(lure_action(behind, &[Pos::new(2, 7)]), Some(UP));
+    // The blocker already on a junction: press.
+    let on_junction = "##########\n#### #####\n#  12    #\n##########\n";
+    assert_eq!(lure_action(on_junction, &[Pos::new(2, 8)]), Some(RIGHT));
+    // Nobody beside: nothing to get past.
+    assert_eq!(lure_action("#########\n#1  2   #\n#########\n", &[Pos::new(1, 7)]), None);
+    // Without random transitions no blocker ever strays.
+    let mut still = scenario("#########\n#12     #\n#########\n", &[C, A], 0.0);
+    still.env.random_transition = 0.0;
+    assert_eq!(super::lure::lure_move(&Env::new(&still, 0), 0, &[Pos::new(1, 7)]), None);
+}
+
+#[test]
+fn luring_gets_one_searcher_past_a_shadow_in_mazes_where_frontier_is_held() {
+    use crate::map::{Family, GenerateConfig, generate};
+    // One searcher and a shadow beside it in generated mazes: frontier walks at random when the
+    // shadow cuts it off, and the shadow follows it into dead ends it cannot leave.
+    let cfg = GenerateConfig { rows: 14, cols: 14, agents: 2, targets: 2, bars: 0, family: Family::Maze };
+    let (mut frontier, mut lure) = (0, 0);
+    for k in 0..6 {
+        let map = generate(&cfg, &mut rng::stream(5, k)).unwrap();
+        let mut env = EnvConfig::paper(RewardStructure::Baseline);
+        env.targets = TargetMode::Random;
+        env.episode_length = 100_000;
+        let s = Scenario::new("maze", map, vec![C, A], env, 0).unwrap();
+        for seed in 0..4 {
+            frontier += u32::from(flow_time(&s, &mut Frontier::default(), &mut Shadow, seed, 3000) < 3000);
+            lure += u32::from(flow_time(&s, &mut Frontier::luring(), &mut Shadow, seed, 3000) < 3000);
+        }
+    }
+    // Measured: lure 23, frontier 4.
+    assert!(lure >= 20 && lure >= frontier + 12, "finished of 24: lure {lure}, frontier {frontier}");
+}

@@ -57,8 +57,12 @@ pub enum Searcher {
 
 impl Searcher {
     /// The classical searchers a learned one is compared with.
-    pub const CLASSICAL: [Searcher; 3] =
-        [Searcher::Classical("nearest"), Searcher::Classical("nearest-trusting"), Searcher::Classical("frontier")];
+    pub const CLASSICAL: [Searcher; 4] = [
+        Searcher::Classical("nearest"),
+        Searcher::Classical("nearest-trusting"),
+        Searcher::Classical("frontier"),
+        Searcher::Classical("lure"),
+    ];
 
     /// The name tables use.
     pub fn name(self) -> &'static str {

@@ -36,7 +36,7 @@ pub struct Kickstart {
 }
 
 /// The planners a searcher's teacher can be.
-pub const TEACHERS: [&str; 3] = ["frontier", "nearest", "nearest-trusting"];
+pub const TEACHERS: [&str; 4] = ["frontier", "lure", "nearest", "nearest-trusting"];
 
 /// The planners an adversary's teacher can be.
 pub const ADVERSARY_TEACHERS: [&str; 2] = ["shadow", "trap"];
