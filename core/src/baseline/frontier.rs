@@ -25,9 +25,9 @@ use crate::rng::Rng;
 /// allocates its members over its frontier as above.
 ///
 /// The luring variant ([`Frontier::luring`], `lure`) plans the same until the agents beside a
-/// searcher cut it off from the whole frontier. Where frontier then walks at random, it leads the
-/// agent in its way onto a junction and presses into it there, so that agent's first stray move
-/// lets it through ([`super::lure`]); pressing is exempt from the deadlock guard.
+/// searcher cut it off from the whole frontier. Where frontier then walks at random, it presses into
+/// the agent in its way, or first draws it onto a junction, whichever that agent's random strays are
+/// expected to clear sooner ([`super::lure`]); pressing is exempt from the deadlock guard.
 #[derive(Debug, Clone, Default)]
 pub struct Frontier {
     lure: bool,
@@ -35,7 +35,7 @@ pub struct Frontier {
 }
 
 impl Frontier {
-    /// The variant that leads a blocker onto a junction instead of walking at random.
+    /// The variant that gets past a blocker instead of walking at random where it is cut off.
     pub fn luring() -> Self {
         Self { lure: true, ..Self::default() }
     }
