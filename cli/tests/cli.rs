@@ -399,7 +399,7 @@ fn shared_train_refuses_a_negative_entropy_coefficient_before_training() {
 fn shared_train_refuses_a_teacher_that_is_not_of_its_side_before_training() {
     let out = std::env::temp_dir().join(format!("adversar-cli-test-{}-teacher", std::process::id()));
     for (flags, says) in [
-        (&["--teacher", "shadow"][..], "unknown teacher \"shadow\"; one of frontier, nearest, nearest-trusting"),
+        (&["--teacher", "shadow"][..], "unknown teacher \"shadow\"; one of frontier, lure, nearest, nearest-trusting"),
         (&["--teacher", "frontier", "--imitation", "-1"][..], "imitation weight"),
         (&["--adversary-teacher", "frontier"][..], "unknown teacher \"frontier\"; one of shadow"),
     ] {
