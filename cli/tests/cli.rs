@@ -330,7 +330,7 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
     // Four families at one size, one map each, one team size, seven oppositions.
     assert_eq!(results["cells"].as_array().unwrap().len(), 4 * 7);
     let rows = results["rows"].as_array().unwrap();
-    for who in ["shared", "nearest", "nearest-trusting", "frontier"] {
+    for who in ["shared", "nearest", "nearest-trusting", "frontier", "lure"] {
         assert!(rows.iter().filter(|r| r["searcher"] == who).count() >= 4 * 7, "{who}");
     }
     // The learned adversary's cells count its moves and those shadow would have made too.

@@ -76,7 +76,7 @@ fn tiny_reproduction_writes_results_figures_and_resumes() {
         // One map, teams of 1 and 3, seven oppositions, two instantiations.
         assert_eq!(row["shared_finished"][1], 2 * 7 * 2, "{row}");
         let planners: Vec<&str> = row["planners"].as_array().unwrap().iter().map(|p| p[0].as_str().unwrap()).collect();
-        assert_eq!(planners, ["nearest", "nearest-trusting", "frontier"]);
+        assert_eq!(planners, ["nearest", "nearest-trusting", "frontier", "lure"]);
         assert!(row["oracle"].as_f64().unwrap() >= 1.0);
     }
     let teams: Vec<&str> =
