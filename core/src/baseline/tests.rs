@@ -264,8 +264,8 @@ fn a_searcher_cut_off_presses_into_the_blocker_or_draws_it_onto_a_junction() {
     // pair one cell on.
     assert_eq!(lure_action("#########\n#12     #\n#########\n", &[Pos::new(1, 7)]), Some(RIGHT));
     // A junction one step behind, five corridor cells ahead: stepping up draws the blocker onto
-    // the junction, where one stray aside (1 in 50 steps at these settings) lets the searcher by,
-    // against five strays back (250 steps) pressing.
+    // the junction, where one stray aside (1 in 40 steps at these settings) lets the searcher by,
+    // against five strays back (200 steps) pressing.
     let behind = "#########\n## ######\n# 12    #\n#########\n";
     assert_eq!(lure_action(behind, &[Pos::new(2, 7)]), Some(UP));
     // The blocker already on a junction: press.
