@@ -75,12 +75,13 @@ impl Policy for Frontier {
             let p = env.positions()[i];
             if self.stuck.is_stuck(i, p) {
                 // A luring agent cut off stands pressing into its blocker on purpose.
-                let cut_off = |frontier: &[Pos]| {
-                    let tree = PathTree::for_agent(env, i);
-                    frontier.iter().all(|&c| tree.dist(map, c).is_none())
+                let lured = if self.lure {
+                    let (frontier, tree) = (frontier_of(i), PathTree::for_agent(env, i));
+                    let cut_off = frontier.iter().all(|&c| tree.dist(map, c).is_none());
+                    if cut_off { lure_move(env, i, &frontier) } else { None }
+                } else {
+                    None
                 };
-                let frontier = if self.lure { frontier_of(i) } else { Vec::new() };
-                let lured = self.lure.then(|| lure_move(env, i, &frontier)).flatten().filter(|_| cut_off(&frontier));
                 out[i] = lured.unwrap_or_else(|| random_action(env, rng));
             } else {
                 planners.push((i, PathTree::for_agent(env, i)));

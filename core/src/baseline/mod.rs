@@ -89,8 +89,9 @@ pub const NAMES: [&str; 8] = ["random", "nearest", "nearest-trusting", "frontier
 /// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory, or its
 /// copy of the team's knowledge where the scenario keeps copies), `nearest-trusting` (the same,
 /// believing only its own and its known teammates' reports),
-/// `frontier` (coordinated frontier planner), `lure` (frontier, leading an agent that cuts it off
-/// onto a junction where its stray moves open the way), `shadow` (follow the nearest cooperative agent),
+/// `frontier` (coordinated frontier planner), `lure` (frontier that, cut off by an agent beside it,
+/// presses into it or first draws it onto a junction, so its stray moves open the way), `shadow`
+/// (follow the nearest cooperative agent),
 /// `trap` (hold the doorway that keeps the most unvisited ground from the searchers) or `none` (stand still: the closest an env can come to having no adversary, see [`Still`]).
 pub fn by_name(name: &str) -> Option<Box<dyn Policy>> {
     thread_safe_by_name(name).map(|p| -> Box<dyn Policy> { p })
