@@ -4,6 +4,7 @@
 //! held-out grid of `cmd_shared/grid.rs`, which `reproduce` plays too).
 
 pub(crate) mod evaluate;
+mod figures;
 pub(crate) mod grid;
 pub(crate) mod paired;
 pub(crate) mod report;
@@ -26,8 +27,8 @@ use crate::checkpoint;
 pub enum SharedCommand {
     /// Train one searcher network and one adversary network over the any-team distribution.
     Train(TrainArgs),
-    /// Evaluate shared policies on held-out sets beside nearest, nearest-trusting, frontier and the
-    /// oracle: results.json and RESULTS.md.
+    /// Evaluate shared policies on held-out sets beside every planner of the grid and the oracle:
+    /// results.json and RESULTS.md.
     Evaluate(evaluate::EvaluateArgs),
 }
 
@@ -52,7 +53,7 @@ pub struct TrainArgs {
     alpha: f64,
     /// A planner that kickstarts the searcher: it labels every searcher step with its move (none
     /// where adversaries falsify), plays a falling share of the early episodes, and the policy
-    /// step imitates its labels (`frontier`, `nearest` or `nearest-trusting`).
+    /// step imitates its labels (a searcher planner; another name is refused with the list).
     #[arg(long)]
     teacher: Option<String>,
     /// The imitation weight at the start (with `--teacher`).

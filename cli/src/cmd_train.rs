@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use adversar::RewardStructure;
 use adversar::train::{Case, Preset, TrainConfig, Trainer};
+use adversar::{ObsMode, RewardStructure};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -43,7 +43,7 @@ pub struct TrainArgs {
     /// What the agents observe, instead of the scenario's: the paper's `reference`, `local` (own
     /// visits) or `memory` (the team's visits and where the unvisited cells lie).
     #[arg(long, value_enum)]
-    observation: Option<crate::reproduce::ObservationArg>,
+    observation: Option<ObservationArg>,
     /// Adversaries among the last start digits when `--scenario` is a map and no case is given.
     #[arg(long, default_value_t = 0)]
     adversaries: usize,
@@ -69,6 +69,32 @@ impl From<PresetArg> for Preset {
         match p {
             PresetArg::Paper => Preset::Paper,
             PresetArg::Quick => Preset::Quick,
+        }
+    }
+}
+
+/// The observation of the case policies, as `--observation` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObservationArg {
+    /// SPEC 1.7: walls, board, own position, nearby agents (the paper's; no memory).
+    Reference,
+    /// An egocentric window of walls and the agent's own visits, board, nearby agents.
+    Local,
+    /// The team's memory: a window of walls and the team's visits, the moves towards the nearest
+    /// unvisited cell and the share of unvisited cells per direction, board, nearby agents.
+    Memory,
+    /// The same length for any team: windows of walls, of told and trusted visits and of the other
+    /// agents, the two memory summaries, the board shares.
+    Channels,
+}
+
+impl From<ObservationArg> for ObsMode {
+    fn from(o: ObservationArg) -> Self {
+        match o {
+            ObservationArg::Reference => ObsMode::Reference,
+            ObservationArg::Local => ObsMode::Local,
+            ObservationArg::Memory => ObsMode::Memory,
+            ObservationArg::Channels => ObsMode::Channels,
         }
     }
 }

@@ -1,6 +1,6 @@
-//! The one error type of the core, with structured variants, and its `Result` alias.
-
-use crate::map::MapError;
+//! The one error type of the core, with structured variants, and its `Result` alias; and the
+//! problems of a map, which [`Error::Map`] lists (their text is written beside the map's limits, in
+//! `map`).
 
 /// Everything that can go wrong inside the core.
 #[derive(Debug, thiserror::Error)]
@@ -63,5 +63,77 @@ fn format_map_errors(errors: &[MapError]) -> String {
 impl From<candle_core::Error> for Error {
     fn from(e: candle_core::Error) -> Self {
         Error::Tensor(e.to_string())
+    }
+}
+
+/// One problem with a map, at a cell when it has one (rows and columns count from 0).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MapError {
+    /// Row of the bad cell, if the problem has a place.
+    pub row: Option<usize>,
+    /// Column of the bad cell, if the problem has a place.
+    pub col: Option<usize>,
+    /// What is wrong.
+    pub kind: MapErrorKind,
+}
+
+/// What is wrong with a map.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MapErrorKind {
+    /// The text has no rows.
+    Empty,
+    /// More than 64 rows or columns.
+    TooLarge {
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+    },
+    /// A character the format does not know (doors included: DECISIONS "Maps").
+    UnknownChar(char),
+    /// A row whose length differs from the first row's.
+    Ragged {
+        /// Cells in this row.
+        len: usize,
+        /// Cells in the first row.
+        expected: usize,
+    },
+    /// A cell of the outer ring that is not a wall.
+    MissingBorder,
+    /// A start digit used twice.
+    DuplicateAgent(u8),
+    /// A start digit missing while a higher one is present.
+    AgentGap(u8),
+    /// The digit `0`, which names no agent.
+    ZeroAgent,
+    /// No start digit at all.
+    NoAgents,
+    /// A target letter used twice.
+    DuplicateTarget(char),
+    /// A target letter missing while a later one is present.
+    TargetGap(char),
+    /// A letter past `H`.
+    TooManyTargets(char),
+    /// A target on a wall or outside the grid (maps built in code).
+    TargetBlocked,
+    /// A start on a wall or outside the grid (maps built in code).
+    StartBlocked,
+    /// Two things on one cell (maps built in code).
+    Overlap,
+    /// A target that no agent can walk to.
+    Unreachable,
+    /// The input is binary data (a NUL byte or bytes that are not UTF-8), not map text.
+    NotText,
+}
+
+impl MapError {
+    /// An error at a cell.
+    pub fn at(row: usize, col: usize, kind: MapErrorKind) -> Self {
+        Self { row: Some(row), col: Some(col), kind }
+    }
+
+    /// An error without a place.
+    pub fn whole(kind: MapErrorKind) -> Self {
+        Self { row: None, col: None, kind }
     }
 }

@@ -1,9 +1,7 @@
 //! Aggregation across training seeds for the reproduction's tables: the mean of per-seed results
-//! and their spread (sample standard deviation, smallest and largest), and the paper's numbers.
+//! and their spread (sample standard deviation, smallest and largest).
 
 use serde::{Deserialize, Serialize};
-
-use crate::train::Case;
 
 /// Mean and spread of one number measured once per seed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -40,23 +38,6 @@ impl Spread {
     }
 }
 
-/// The paper's mean flow time (Table "Mean flow-time during inference") for a case on Map A or B;
-/// `None` stands for ">18000", and the paper reports nothing for the training map.
-pub fn paper_flow_time(case: Case, map_b: bool) -> Option<f64> {
-    match (case, map_b) {
-        (Case::I, false) => Some(1625.0),
-        (Case::I, true) => Some(1302.0),
-        (Case::Ii | Case::Iii, _) => None,
-        (Case::Iv, false) => Some(290.0),
-        (Case::Iv, true) => Some(789.0),
-    }
-}
-
-/// The paper's number as the paper writes it.
-pub fn paper_form(case: Case, map_b: bool) -> String {
-    paper_flow_time(case, map_b).map_or(">18000".into(), |v| format!("{v:.0}"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -68,13 +49,5 @@ mod tests {
         assert_eq!(Spread::of(&[5.0]).unwrap().std, 0.0, "one seed has no spread");
         assert!(Spread::of(&[]).is_none());
         assert!(s.admits(6.5, 1.0) && !s.admits(1.0, 0.5));
-    }
-
-    #[test]
-    fn paper_table() {
-        assert_eq!(paper_form(Case::Iv, false), "290");
-        assert_eq!(paper_form(Case::Iv, true), "789");
-        assert_eq!(paper_form(Case::Ii, false), ">18000");
-        assert_eq!(paper_flow_time(Case::I, true), Some(1302.0));
     }
 }

@@ -1,5 +1,6 @@
 //! Shared helpers for the integration tests: where the reference material and our maps live, and reading them.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use adversar::reference::{REFERENCE_MAPS_VAR, missing_reference_maps, reference_maps_dir as locate};
@@ -53,4 +54,43 @@ pub fn read_text(path: &Path) -> String {
 /// The text of `name` in the reference maps directory.
 pub fn reference_map_text(name: &str) -> String {
     read_text(&reference_maps_dir().join(name))
+}
+
+/// The crates ARCHITECTURE.md maps module by module, with their root files.
+pub const CRATES: [(&str, &str); 4] = [
+    ("core", "core/src/lib.rs"),
+    ("cli", "cli/src/main.rs"),
+    ("wasm", "wasm/src/lib.rs"),
+    ("python", "python/src/lib.rs"),
+];
+
+/// A module's path inside its crate, `[]` for the crate root.
+pub type ModulePath = Vec<String>;
+
+/// Every module of the crate whose root file is `root`, with the file that holds it (inline `mod`
+/// blocks are part of their file's module).
+pub fn modules(root: &Path) -> BTreeMap<ModulePath, PathBuf> {
+    fn walk(dir: &Path, prefix: &ModulePath, out: &mut BTreeMap<ModulePath, PathBuf>) {
+        let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        entries.sort();
+        for path in entries {
+            let name = path.file_stem().and_then(|n| n.to_str()).unwrap_or("").to_owned();
+            if path.is_dir() {
+                let mut inner = prefix.clone();
+                inner.push(name.clone());
+                if path.join("mod.rs").is_file() {
+                    out.insert(inner.clone(), path.join("mod.rs"));
+                }
+                walk(&path, &inner, out);
+            } else if path.extension().is_some_and(|e| e == "rs") && !matches!(name.as_str(), "mod" | "lib" | "main") {
+                let mut module = prefix.clone();
+                module.push(name);
+                out.insert(module, path);
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    out.insert(Vec::new(), root.to_path_buf());
+    walk(root.parent().unwrap(), &Vec::new(), &mut out);
+    out
 }

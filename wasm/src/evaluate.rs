@@ -10,7 +10,8 @@ use wasm_bindgen::prelude::*;
 use crate::dto::EvaluationResult;
 use crate::error::{Failure, into_js_error, to_js};
 use crate::policy::PolicyFile;
-use crate::sim::{FALSIFYING, comm_radius, page_scenario, parse_scenario, unknown_policy};
+use crate::scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
+use crate::sim::FALSIFYING;
 
 /// The most instantiations one evaluation plays.
 pub const MAX_INSTANTIATIONS: u32 = 1_000;

@@ -99,7 +99,7 @@ impl PolicyFile {
     fn check(&self, side: &str, map_text: &str, roles: &[String]) -> Result<(), Failure> {
         let role = crate::dto::role_from_name(side)
             .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
-        self.fit(&crate::sim::page_scenario(map_text, roles)?, role).map(drop)
+        self.fit(&crate::scene::page_scenario(map_text, roles)?, role).map(drop)
     }
 
     /// `role`'s team of this file, ready to play `scenario` (fitted to it by

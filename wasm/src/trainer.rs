@@ -14,7 +14,7 @@ use wasm_bindgen::prelude::*;
 use crate::dto::{TrainEpisode, TrainProgress};
 use crate::error::{Failure, into_js_error, to_js};
 use crate::policy::PolicyFile;
-use crate::sim::parse_scenario;
+use crate::scene::parse_scenario;
 
 /// The name an exported policy carries.
 const TRAINED_NAME: &str = "trained here";

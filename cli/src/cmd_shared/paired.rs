@@ -8,8 +8,8 @@ use adversar::experiment::Opposition;
 use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
+use super::figures::{figures, mean, sets, spread_cell};
 use super::grid::{Cell, Results};
-use super::report::{figures, mean, sets, spread_cell};
 
 /// The planners an adversary is judged against.
 const PLANNERS: [&str; 2] = ["frontier", "nearest"];

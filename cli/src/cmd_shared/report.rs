@@ -5,10 +5,11 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::Opposition;
+use adversar::experiment::{Opposition, Searcher};
 use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
+use super::figures::{Figures, figures, mean, oracle, sets, spread_cell};
 use super::grid::{Cell, Results};
 use super::paired::{self, AdversaryRow, ScalingRow};
 
@@ -20,67 +21,9 @@ fn group(name: impl Into<String>, keep: impl Fn(&Cell) -> bool + 'static) -> Gro
     (name.into(), Box::new(keep))
 }
 
-/// The searchers of the tables, in column order.
-const SEARCHERS: [&str; 5] = ["shared", "nearest", "nearest-trusting", "frontier", "lure"];
-
-/// One searcher's figures over a group of cells.
-pub(super) struct Figures {
-    /// The mean flow time over the group for each training seed's networks (an unfinished
-    /// instantiation counted as the cap).
-    pub(super) per_seed: Vec<f64>,
-    /// Instantiations finished, and played.
-    finished: (usize, usize),
-}
-
-/// `searcher`'s figures over the cells `keep` selects: for each policy index, its rows (or the
-/// classical rows that no policy played in).
-pub(super) fn figures(results: &Results, searcher: &str, keep: &dyn Fn(&Cell) -> bool) -> Figures {
-    let n_policies = results.policies.len();
-    let mut per_seed = Vec::with_capacity(n_policies);
-    let mut finished = (0, 0);
-    for p in 0..n_policies {
-        let (mut sum, mut n) = (0.0, 0usize);
-        for row in &results.rows {
-            let cell = &results.cells[row.cell];
-            if row.searcher != searcher || !keep(cell) || row.policy.is_some_and(|q| q != p) {
-                continue;
-            }
-            for t in &row.flow_times {
-                sum += f64::from(t.unwrap_or(results.cap));
-                n += 1;
-            }
-            // A row no policy played in counts once, not once per seed.
-            if row.policy == Some(p) || p == 0 {
-                finished.0 += row.flow_times.iter().flatten().count();
-                finished.1 += row.flow_times.len();
-            }
-        }
-        if n > 0 {
-            per_seed.push(sum / n as f64);
-        }
-    }
-    Figures { per_seed, finished }
-}
-
-/// The oracle's mean bound over the cells `keep` selects.
-fn oracle(results: &Results, keep: &dyn Fn(&Cell) -> bool) -> Option<f64> {
-    let mut seen = vec![false; results.cells.len()];
-    let (mut sum, mut n) = (0.0, 0usize);
-    for row in &results.rows {
-        if seen[row.cell] || !keep(&results.cells[row.cell]) {
-            continue;
-        }
-        seen[row.cell] = true;
-        for b in row.oracle.iter().flatten() {
-            sum += f64::from(*b);
-            n += 1;
-        }
-    }
-    (n > 0).then(|| sum / n as f64)
-}
-
-pub(super) fn mean(f: &Figures) -> f64 {
-    f.per_seed.iter().sum::<f64>() / f.per_seed.len().max(1) as f64
+/// The searchers of the tables, in column order (the learned one first).
+fn searchers() -> [&'static str; 5] {
+    Searcher::IN_TABLES.map(Searcher::name)
 }
 
 /// One row of a table: a group of cells, every searcher's figures over it and the verdict.
@@ -108,7 +51,9 @@ pub struct SummaryRow {
 fn summary(results: &Results, groups: &[Group]) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for (name, keep) in groups {
-        let figs: Vec<Figures> = SEARCHERS.iter().map(|s| figures(results, s, keep.as_ref())).collect();
+        let names = searchers();
+        let figs: Vec<Figures> = names.iter().map(|s| figures(results, s, keep.as_ref())).collect();
+        let frontier = names.iter().position(|s| *s == "frontier").expect("frontier is a column of the tables");
         if figs[0].finished.1 == 0 {
             continue;
         }
@@ -118,24 +63,16 @@ fn summary(results: &Results, groups: &[Group]) -> Vec<SummaryRow> {
             shared_per_seed: figs[0].per_seed.clone(),
             shared: Spread::of(&figs[0].per_seed),
             shared_finished: figs[0].finished,
-            planners: SEARCHERS[1..]
+            planners: names[1..]
                 .iter()
                 .zip(&figs[1..])
                 .map(|(s, f)| ((*s).to_owned(), Spread::of(&f.per_seed), f.finished.1 - f.finished.0))
                 .collect(),
             oracle: oracle(results, keep.as_ref()),
-            at_or_below_frontier: all_finished && mean(&figs[0]) <= mean(&figs[3]),
+            at_or_below_frontier: all_finished && mean(&figs[0]) <= mean(&figs[frontier]),
         });
     }
     rows
-}
-
-pub(super) fn spread_cell(s: Option<&Spread>) -> String {
-    match s {
-        Some(s) if s.n > 1 => format!("{:.1} ± {:.1}", s.mean, s.std),
-        Some(s) => format!("{:.1}", s.mean),
-        None => "-".into(),
-    }
 }
 
 /// One table: a row per group, the searchers' figures, the oracle and the verdict.
@@ -193,17 +130,6 @@ pub struct Tables {
     /// Flow time against team size, per set.
     #[serde(default)]
     pub scaling: Vec<ScalingRow>,
-}
-
-/// Every set, in the order the cells first name them.
-pub(super) fn sets(results: &Results) -> Vec<String> {
-    let mut sets: Vec<String> = Vec::new();
-    for c in &results.cells {
-        if !sets.contains(&c.set) {
-            sets.push(c.set.clone());
-        }
-    }
-    sets
 }
 
 fn set_groups(results: &Results) -> Vec<Group> {

@@ -108,7 +108,7 @@ fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
         RGBColor(40, 90, 200),
         RGBColor(40, 150, 90),
     ];
-    let names = ["shared", "nearest", "nearest-trusting", "frontier", "lure"];
+    let names = adversar::experiment::Searcher::IN_TABLES.map(adversar::experiment::Searcher::name);
     // Each row's five means (shared, then the planners) and the oracle.
     let means = |row: &SummaryRow| -> Vec<Option<f64>> {
         std::iter::once(row.shared.map(|s| s.mean)).chain(row.planners.iter().map(|p| p.1.map(|s| s.mean))).collect()

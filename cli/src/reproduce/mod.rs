@@ -18,13 +18,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use adversar::ObsMode;
 use adversar::train::Case;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::MultiProgress;
 
-use crate::cmd_train::PresetArg;
+use crate::cmd_train::{ObservationArg, PresetArg};
 use piece::{COLLECT, Piece};
 
 /// Options of `adversar reproduce`.
@@ -122,32 +121,6 @@ impl ReproduceArgs {
             args.extend(["--shared-grid".into(), name(grid.to_possible_value())]);
         }
         Ok(args)
-    }
-}
-
-/// The observation of the case policies, as `--observation` names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ObservationArg {
-    /// SPEC 1.7: walls, board, own position, nearby agents (the paper's; no memory).
-    Reference,
-    /// An egocentric window of walls and the agent's own visits, board, nearby agents.
-    Local,
-    /// The team's memory: a window of walls and the team's visits, the moves towards the nearest
-    /// unvisited cell and the share of unvisited cells per direction, board, nearby agents.
-    Memory,
-    /// The same length for any team: windows of walls, of told and trusted visits and of the other
-    /// agents, the two memory summaries, the board shares.
-    Channels,
-}
-
-impl From<ObservationArg> for ObsMode {
-    fn from(o: ObservationArg) -> Self {
-        match o {
-            ObservationArg::Reference => ObsMode::Reference,
-            ObservationArg::Local => ObsMode::Local,
-            ObservationArg::Memory => ObsMode::Memory,
-            ObservationArg::Channels => ObsMode::Channels,
-        }
     }
 }
 

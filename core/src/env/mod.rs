@@ -8,6 +8,7 @@
 //! rewards of the scenario's structure are computed; the episode terminates when every target is
 //! found (when `stop_when_found`) and is truncated at `episode_length`.
 
+mod beliefs;
 pub mod comms;
 mod knowledge;
 mod memory;
@@ -19,8 +20,9 @@ mod text;
 mod trace;
 mod vec;
 
+pub use beliefs::Beliefs;
 pub use comms::Copies;
-pub use knowledge::{Beliefs, Knowledge};
+pub use knowledge::Knowledge;
 pub use memory::TeamMemory;
 pub use motion::{Action, DOWN, LEFT, RIGHT, STAY, UP, resolve_collisions, target_cell};
 pub use observe::{CHANNELS_DIM, LOCAL_RADIUS, SIGHT, obs_dim, state_dim};

@@ -64,6 +64,10 @@ impl Searcher {
         Searcher::Classical("lure"),
     ];
 
+    /// Every searcher of the grid's tables, in column order: the learned one, then the planners.
+    pub const IN_TABLES: [Searcher; 5] =
+        [Searcher::Learned, Self::CLASSICAL[0], Self::CLASSICAL[1], Self::CLASSICAL[2], Self::CLASSICAL[3]];
+
     /// The name tables use.
     pub fn name(self) -> &'static str {
         match self {

@@ -11,9 +11,9 @@ mod generate;
 mod parse;
 mod path;
 
+pub use crate::error::{MapError, MapErrorKind};
 pub use cuts::{Cuts, holds};
 pub use generate::{Family, GenerateConfig, generate};
-pub use parse::{MapError, MapErrorKind};
 pub(crate) use path::search;
 pub use path::{Distances, bfs, bfs_avoiding};
 

@@ -2,83 +2,15 @@
 
 use std::fmt;
 
+use crate::error::{MapError, MapErrorKind};
+
 use super::{
     Cell, FIRST_AGENT, FIRST_TARGET, FLOOR, FLOOR_READ, LAST_AGENT, MAX_AGENTS, MAX_SIDE, MAX_TARGETS, Map, Pos, WALL,
     agent_char, bfs, target_char,
 };
 
-/// One problem with a map, at a cell when it has one (rows and columns count from 0).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct MapError {
-    /// Row of the bad cell, if the problem has a place.
-    pub row: Option<usize>,
-    /// Column of the bad cell, if the problem has a place.
-    pub col: Option<usize>,
-    /// What is wrong.
-    pub kind: MapErrorKind,
-}
-
-/// What is wrong with a map.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum MapErrorKind {
-    /// The text has no rows.
-    Empty,
-    /// More than 64 rows or columns.
-    TooLarge {
-        /// Rows found.
-        rows: usize,
-        /// Columns found.
-        cols: usize,
-    },
-    /// A character the format does not know (doors included: DECISIONS "Maps").
-    UnknownChar(char),
-    /// A row whose length differs from the first row's.
-    Ragged {
-        /// Cells in this row.
-        len: usize,
-        /// Cells in the first row.
-        expected: usize,
-    },
-    /// A cell of the outer ring that is not a wall.
-    MissingBorder,
-    /// A start digit used twice.
-    DuplicateAgent(u8),
-    /// A start digit missing while a higher one is present.
-    AgentGap(u8),
-    /// The digit `0`, which names no agent.
-    ZeroAgent,
-    /// No start digit at all.
-    NoAgents,
-    /// A target letter used twice.
-    DuplicateTarget(char),
-    /// A target letter missing while a later one is present.
-    TargetGap(char),
-    /// A letter past `H`.
-    TooManyTargets(char),
-    /// A target on a wall or outside the grid (maps built in code).
-    TargetBlocked,
-    /// A start on a wall or outside the grid (maps built in code).
-    StartBlocked,
-    /// Two things on one cell (maps built in code).
-    Overlap,
-    /// A target that no agent can walk to.
-    Unreachable,
-    /// The input is binary data (a NUL byte or bytes that are not UTF-8), not map text.
-    NotText,
-}
-
-impl MapError {
-    /// An error at a cell.
-    pub fn at(row: usize, col: usize, kind: MapErrorKind) -> Self {
-        Self { row: Some(row), col: Some(col), kind }
-    }
-
-    /// An error without a place.
-    pub fn whole(kind: MapErrorKind) -> Self {
-        Self { row: None, col: None, kind }
-    }
-}
-
+/// The problem in plain words, with its row and column when it has them (here, beside the limits
+/// it names).
 impl fmt::Display for MapError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let (Some(r), Some(c)) = (self.row, self.col) {

@@ -8,8 +8,8 @@
 use candle_core::{Device, Tensor};
 
 use super::buffer::Batch;
+use super::categorical::sample_categorical;
 use super::config::{SacConfig, TeamShape};
-use super::team::sample_categorical;
 use crate::{Error, Result};
 
 /// Every agent's action for every sample, `[heads, N, B]`: one set that serves every head

@@ -26,6 +26,7 @@
 
 pub mod adam;
 pub mod buffer;
+pub mod categorical;
 pub mod config;
 pub mod critic;
 pub mod init;

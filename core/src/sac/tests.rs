@@ -110,7 +110,7 @@ fn log_softmax64(z: &[f64]) -> Vec<f64> {
 
 fn sample64(p: &[f64], u: f32) -> u32 {
     let p32: Vec<f32> = p.iter().map(|&x| x as f32).collect();
-    team::sample_categorical(&p32, u)
+    categorical::sample_categorical(&p32, u)
 }
 
 /// A critic's weights in f64.
@@ -418,7 +418,7 @@ fn acting_is_seeded_and_greedy_takes_the_argmax() {
     };
     assert_eq!(sample(3), sample(3));
     let greedy = coop.act(&obs, 1, true, &mut Rng::seed_from_u64(0)).unwrap();
-    assert_eq!(greedy, probs.chunks(3).map(team::argmax).collect::<Vec<_>>());
+    assert_eq!(greedy, probs.chunks(3).map(categorical::argmax).collect::<Vec<_>>());
     assert!(coop.act(&obs, 2, false, &mut Rng::seed_from_u64(0)).is_err());
 }
 

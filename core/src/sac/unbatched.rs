@@ -8,10 +8,11 @@ use candle_nn::ops::{log_softmax, softmax};
 
 use super::adam::{Adam, clip_grad_norm, grads_of, track};
 use super::buffer::Batch;
+use super::categorical::sample_categorical;
 use super::config::{SacConfig, TeamShape};
 use super::init::scale_grad;
 use super::layout::rewards_and_discounts;
-use super::team::{Team, sample_categorical};
+use super::team::Team;
 use super::update::{Draws, Losses, huber};
 use crate::{Error, Result};
 

@@ -34,6 +34,23 @@ impl Case {
         }
     }
 
+    /// The paper's mean flow time (Table "Mean flow-time during inference") for this case on Map A
+    /// or B; `None` stands for ">18000", and the paper reports nothing for the training map.
+    pub fn paper_flow_time(self, map_b: bool) -> Option<f64> {
+        match (self, map_b) {
+            (Case::I, false) => Some(1625.0),
+            (Case::I, true) => Some(1302.0),
+            (Case::Ii | Case::Iii, _) => None,
+            (Case::Iv, false) => Some(290.0),
+            (Case::Iv, true) => Some(789.0),
+        }
+    }
+
+    /// The paper's number as the paper writes it.
+    pub fn paper_form(self, map_b: bool) -> String {
+        self.paper_flow_time(map_b).map_or(">18000".into(), |v| format!("{v:.0}"))
+    }
+
     /// The Roman numeral.
     pub fn name(self) -> &'static str {
         match self {
@@ -122,6 +139,14 @@ fn with_agents(base: &Scenario, n: usize, adversaries: usize) -> Result<Scenario
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn paper_table() {
+        assert_eq!(Case::Iv.paper_form(false), "290");
+        assert_eq!(Case::Iv.paper_form(true), "789");
+        assert_eq!(Case::Ii.paper_form(false), ">18000");
+        assert_eq!(Case::I.paper_flow_time(true), Some(1302.0));
+    }
 
     #[test]
     fn case_iv_trains_before_case_ii_whose_inference_plays_its_adversary() {

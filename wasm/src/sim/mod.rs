@@ -19,16 +19,13 @@ use crate::policy::PolicyFile;
 use crate::timeline::{Next, Timeline};
 
 mod replay;
-mod scene;
 
-pub(crate) use scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
+use crate::scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
 
 /// How many recent cells of each agent a frame carries.
 const TRAIL: usize = 32;
 /// The longest episode cap `setEpisodeLength` takes.
 pub const MAX_EPISODE_LENGTH: u32 = 1_000_000;
-/// The largest communication radius `setCommRadius` takes (more than any map's side).
-pub const MAX_COMM_RADIUS: u16 = 1_000;
 /// The adversary choice that shadows a searcher and falsifies visits: it claims every cell it
 /// stands on as visited.
 pub const FALSIFYING: &str = "falsifying";

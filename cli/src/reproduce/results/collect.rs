@@ -2,12 +2,11 @@
 //! seed's baselines) into [`Results`], rows joined on the typed names of `names`.
 
 use adversar::eval::{EvalReport, INSTANTIATIONS};
-use adversar::summary::{Spread, paper_flow_time, paper_form};
 use anyhow::{Context, Result};
 
 use super::general::general;
 use super::machine::Machine;
-use super::schema::{MapName, PaperNumber, RESULTS_FORMAT, Results, Row, SeedResult, Shared, TimingSummary};
+use super::schema::{MapName, PaperNumber, RESULTS_FORMAT, Results, Row, Shared, TimingSummary, row};
 use crate::reproduce::layout::{self, MapEval};
 use crate::reproduce::names::{BaselineSetting, Classical, MapRole};
 use crate::reproduce::plan::{BASELINE_SETTINGS, BASELINES, Plan, RunId};
@@ -40,8 +39,8 @@ pub fn collect(plan: &Plan, wall_seconds: f64) -> Result<Results> {
         }
         for (map, reports) in plan.maps.iter().zip(per_map) {
             let paper = (map.role != MapRole::Training).then(|| PaperNumber {
-                form: paper_form(case, map.is_map_b()),
-                value: paper_flow_time(case, map.is_map_b()),
+                form: case.paper_form(map.is_map_b()),
+                value: case.paper_flow_time(map.is_map_b()),
             });
             cases.push(row(case.name(), case.setting(), map.role.name(), &reports, paper, plan.cap));
         }
@@ -139,45 +138,4 @@ fn baselines(plan: &Plan) -> Result<Vec<Row>> {
         }
     }
     Ok(rows)
-}
-
-/// One policy's row: each seed's evaluation and their spread.
-pub(super) fn row(
-    who: &str,
-    setting: &str,
-    map_role: &str,
-    reports: &[(u64, EvalReport)],
-    paper: Option<PaperNumber>,
-    cap: u32,
-) -> Row {
-    let per_seed: Vec<SeedResult> = reports
-        .iter()
-        .map(|(seed, r)| SeedResult {
-            seed: *seed,
-            successes: r.successes,
-            mean_all: r.mean_all,
-            mean_successes: r.mean_successes,
-            paper_form: r.paper_form.clone(),
-            mean_reference_summed_counter: r.mean_reference_summed_counter,
-            mean_oracle: r.mean_oracle,
-        })
-        .collect();
-    let means: Vec<f64> = per_seed.iter().map(|s| s.mean_all).collect();
-    let flow_time =
-        Spread::of(&means).unwrap_or(Spread { n: 0, mean: f64::NAN, std: 0.0, min: f64::NAN, max: f64::NAN });
-    let successes = reports.iter().map(|(_, r)| r.successes).sum();
-    let instantiations = reports.iter().map(|(_, r)| r.flow_times.len()).sum();
-    let oracle: Vec<f64> = per_seed.iter().filter_map(|s| s.mean_oracle).collect();
-    Row {
-        who: who.into(),
-        setting: setting.into(),
-        map_role: map_role.into(),
-        per_seed,
-        flow_time,
-        successes,
-        instantiations,
-        paper_form: adversar::eval::paper_form(successes, instantiations, flow_time.mean, cap),
-        oracle: Spread::of(&oracle),
-        paper,
-    }
 }

@@ -7,8 +7,7 @@ use adversar::eval::EvalReport;
 use adversar::summary::Spread;
 use anyhow::{Context, Result};
 
-use super::collect::row;
-use super::schema::{General, GeneralSeed, Row, Summary};
+use super::schema::{General, GeneralSeed, Row, Summary, row};
 use crate::reproduce::layout::{self, MapEval};
 use crate::reproduce::names::{Classical, Opponent, Player, TestSet};
 use crate::reproduce::plan::{GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, Plan};

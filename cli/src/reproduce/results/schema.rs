@@ -2,6 +2,7 @@
 //! with the paper's numbers beside ours. A file format: every field is documented and stays.
 
 use adversar::ObsMode;
+use adversar::eval::EvalReport;
 use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
@@ -226,4 +227,45 @@ pub struct Summary {
     /// [`adversar::diagnose::STALL_STEPS`] steps or more, and how many of them did not finish.
     #[serde(default)]
     pub stalled_in_pocket: (usize, usize),
+}
+
+/// One policy's row: each seed's evaluation and their spread.
+pub(super) fn row(
+    who: &str,
+    setting: &str,
+    map_role: &str,
+    reports: &[(u64, EvalReport)],
+    paper: Option<PaperNumber>,
+    cap: u32,
+) -> Row {
+    let per_seed: Vec<SeedResult> = reports
+        .iter()
+        .map(|(seed, r)| SeedResult {
+            seed: *seed,
+            successes: r.successes,
+            mean_all: r.mean_all,
+            mean_successes: r.mean_successes,
+            paper_form: r.paper_form.clone(),
+            mean_reference_summed_counter: r.mean_reference_summed_counter,
+            mean_oracle: r.mean_oracle,
+        })
+        .collect();
+    let means: Vec<f64> = per_seed.iter().map(|s| s.mean_all).collect();
+    let flow_time =
+        Spread::of(&means).unwrap_or(Spread { n: 0, mean: f64::NAN, std: 0.0, min: f64::NAN, max: f64::NAN });
+    let successes = reports.iter().map(|(_, r)| r.successes).sum();
+    let instantiations = reports.iter().map(|(_, r)| r.flow_times.len()).sum();
+    let oracle: Vec<f64> = per_seed.iter().filter_map(|s| s.mean_oracle).collect();
+    Row {
+        who: who.into(),
+        setting: setting.into(),
+        map_role: map_role.into(),
+        per_seed,
+        flow_time,
+        successes,
+        instantiations,
+        paper_form: adversar::eval::paper_form(successes, instantiations, flow_time.mean, cap),
+        oracle: Spread::of(&oracle),
+        paper,
+    }
 }

@@ -17,8 +17,9 @@ use std::sync::Mutex;
 
 use candle_core::{CpuStorage, CustomOp3, Layout, Shape, Tensor};
 
-use super::gemm::{View, fresh_blocks, matmul, matmul_new};
+use super::gemm::{fresh_blocks, matmul, matmul_new};
 use super::tasks::{block_lens, block_rows, blocks_per_item, cpu_f32, for_each_task, into_inner, lock, read_f32};
+use super::view::View;
 use crate::Result;
 
 /// For every net and sample, the rows of the net's `[D + 1, C]` weight `W1` that its input

@@ -20,7 +20,7 @@
 //! `v128` with relaxed madd; [`Scalar`] (plain `mul_add`) lets the native tests check the packing,
 //! the edges and the strided writes against the definition.
 
-use super::gemm::View;
+use super::view::View;
 
 /// Rows of the left operand per tile.
 const MR: usize = 4;

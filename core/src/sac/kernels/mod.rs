@@ -12,15 +12,17 @@ mod fused;
 mod gemm;
 mod policy_nets;
 mod tasks;
+mod view;
 
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
 pub(crate) use encoder::encoder;
+pub(crate) use gemm::matmul_new;
 #[cfg(feature = "bench")]
 pub(crate) use gemm::recording;
-pub(crate) use gemm::{View, matmul_new};
 pub(crate) use policy_nets::{PolicyDims, policy_nets};
 pub use tasks::{TaskPool, lend_task_pool};
 pub(crate) use tasks::{cpu_f32, for_each_task, lock};
+pub(crate) use view::View;
 
 /// A variable of `shape` holding a fixed smooth pattern (`sin` of the index, shifted by `seed`),
 /// for the kernels' tests.
