@@ -81,7 +81,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             Some(f) => Ok(f.player()),
             None if baseline::by_name(spec).is_some() => Ok(Player::Classical(spec)),
             None => Err(anyhow!(
-                "--policy: `{spec}` is neither a classical policy (random, nearest, frontier) nor a policy folder"
+                "--policy: `{spec}` is neither a classical policy ({}) nor a policy folder",
+                baseline::SEARCHERS.join(", ")
             )),
         })
         .collect::<Result<Vec<_>>>()?;

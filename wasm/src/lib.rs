@@ -13,6 +13,7 @@ mod evaluate;
 mod policy;
 #[cfg(target_feature = "atomics")]
 mod pool;
+mod scene;
 mod sim;
 mod timeline;
 mod trainer;
@@ -42,7 +43,7 @@ pub fn validate_map(text: &str) -> Result<JsValue, JsValue> {
 /// editor places and counts characters by these, and `validateMap` judges the result.
 #[wasm_bindgen(js_name = mapRules)]
 pub fn map_rules() -> Result<JsValue, JsValue> {
-    to_js(&MapRules::of_core(sim::MAX_EPISODE_LENGTH, sim::MAX_COMM_RADIUS))
+    to_js(&MapRules::of_core(sim::MAX_EPISODE_LENGTH, scene::MAX_COMM_RADIUS))
 }
 
 /// The policy names the page may offer: `{ cooperative: [...], adversary: [...] }`.
@@ -53,11 +54,11 @@ pub fn policy_names() -> Result<JsValue, JsValue> {
         cooperative: Vec<&'static str>,
         adversary: Vec<&'static str>,
     }
-    // Every baseline can drive either side; these are the orders the page offers them in.
-    to_js(&Names {
-        cooperative: vec!["nearest", "nearest-trusting", "frontier", "lure", "random"],
-        adversary: vec!["shadow", "trap", sim::FALSIFYING, "random", "none"],
-    })
+    // The core's lists in their order, with the page's falsifying adversary after the trap.
+    let mut adversary = adversar::baseline::ADVERSARIES.to_vec();
+    let after_trap = adversary.iter().position(|n| *n == "trap").map_or(adversary.len(), |i| i + 1);
+    adversary.insert(after_trap, sim::FALSIFYING);
+    to_js(&Names { cooperative: adversar::baseline::SEARCHERS.to_vec(), adversary })
 }
 
 /// The facade's version, for the page's footer and for checking a stale bundle.

@@ -74,7 +74,7 @@ pub struct Cell {
 pub struct Row {
     /// Index into the cells.
     pub cell: usize,
-    /// `shared`, `nearest`, `nearest-trusting` or `frontier`.
+    /// `shared`, or the name of a planner of `experiment::Searcher::CLASSICAL`.
     pub searcher: String,
     /// The policy (training seed index) whose networks played, if any did.
     pub policy: Option<usize>,

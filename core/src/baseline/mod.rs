@@ -81,10 +81,47 @@ impl PolicyMemory {
     pub(crate) fn mismatch(name: &str) -> Error {
         Error::Config { field: "policy memory", reason: format!("not one that policy `{name}` saves") }
     }
+
+    /// Refuses a memory that cannot be of an episode of `env` (one restored from bytes a person or
+    /// another program wrote): each non-empty list needs one entry per agent, each cell must lie
+    /// on the map. The error names the field.
+    pub fn check_fits(&self, env: &crate::env::Env) -> Result<()> {
+        let n = env.roles().len();
+        let (rows, cols) = (env.map().rows(), env.map().cols());
+        let cells = [("goals", &self.goals), ("last", &self.last)];
+        for (field, len) in cells.iter().map(|(f, v)| (*f, v.len())).chain([("still", self.still.len())]) {
+            if len != 0 && len != n {
+                return Err(Error::Config {
+                    field: "policy memory",
+                    reason: format!("`{field}` has {len} entries, the environment has {n} agents"),
+                });
+            }
+        }
+        for (field, list) in cells {
+            if let Some((i, (r, c))) = list
+                .iter()
+                .enumerate()
+                .find_map(|(i, p)| p.filter(|&(r, c)| usize::from(r) >= rows || usize::from(c) >= cols).map(|p| (i, p)))
+            {
+                return Err(Error::Config {
+                    field: "policy memory",
+                    reason: format!("`{field}[{i}]` is row {r}, column {c}, outside the {rows}x{cols} map"),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The names [`by_name`] accepts.
 pub const NAMES: [&str; 8] = ["random", "nearest", "nearest-trusting", "frontier", "lure", "shadow", "trap", "none"];
+
+/// The planners that search, in the order every front end offers them (any planner can drive
+/// either side; these are the ones made for the searchers, and `random`).
+pub const SEARCHERS: [&str; 5] = ["nearest", "nearest-trusting", "frontier", "lure", "random"];
+
+/// The planners that play an adversary, in the order every front end offers them.
+pub const ADVERSARIES: [&str; 4] = ["shadow", "trap", "random", "none"];
 
 /// A classical policy by name: `random`, `nearest` (nearest unvisited cell, own memory, or its
 /// copy of the team's knowledge where the scenario keeps copies), `nearest-trusting` (the same,

@@ -300,3 +300,13 @@ fn luring_gets_one_searcher_past_a_shadow_in_mazes_where_frontier_is_held() {
     // Measured: lure 23, frontier 4.
     assert!(lure >= 20 && lure >= frontier + 12, "finished of 24: lure {lure}, frontier {frontier}");
 }
+
+#[test]
+fn every_planner_is_offered_to_a_side_and_every_offered_name_plays() {
+    for name in NAMES {
+        assert!(SEARCHERS.contains(&name) || ADVERSARIES.contains(&name), "`{name}` is offered to neither side");
+    }
+    for name in SEARCHERS.iter().chain(&ADVERSARIES) {
+        assert!(by_name(name).is_some(), "`{name}` is offered but names no policy");
+    }
+}
