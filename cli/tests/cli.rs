@@ -343,13 +343,20 @@ fn a_shared_searcher_trains_plays_any_team_and_is_tabled_beside_the_planners() {
             assert!(moves[0].as_u64().unwrap() >= moves[1].as_u64().unwrap() && moves[0].as_u64().unwrap() > 0, "{r}");
         }
     }
+    // RESULTS.md is made from results.json: a row for every set and team size the cells hold,
+    // and the learned adversary's share of shadow's moves summed from the rows.
     let md = std::fs::read_to_string(table.join("RESULTS.md")).unwrap();
-    assert!(md.contains("'s adversary makes the shadowing adversary's move on "), "{md}");
-    for set in
-        ["| bars-12 |", "| rooms-12 |", "| maze-12 |", "| caves-12 |", "| 3 searchers |", "| 2 x falsifying r4 |"]
-    {
-        assert!(md.contains(set), "{set} missing from\n{md}");
+    let mut groups: Vec<String> = cells.iter().map(|c| format!("| {} |", c["set"].as_str().unwrap())).collect();
+    groups.extend(cells.iter().map(|c| format!("| {} searchers |", c["searchers"])));
+    for group in &groups {
+        assert!(md.lines().any(|l| l.starts_with(group.as_str())), "no row {group} in\n{md}");
     }
+    let [all, shadow] = rows.iter().filter(|r| r["adversary_moves"].is_array()).fold([0, 0], |[a, s], r| {
+        let moves = &r["adversary_moves"];
+        [a + moves[0].as_u64().unwrap(), s + moves[1].as_u64().unwrap()]
+    });
+    let share = format!("{:.1}% of its {all} moves", 100.0 * shadow as f64 / all as f64);
+    assert!(md.contains(&share), "the adversary's share {share} is not in\n{md}");
     // `--families` keeps the named families' sets alone; an unknown family is named.
     let rooms = dir.join("rooms");
     let only = |families: &str| {

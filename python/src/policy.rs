@@ -25,6 +25,9 @@ pub struct Baseline {
     stream: u64,
     rng: Rng,
     out: Vec<u8>,
+    /// Whether the memory came from `__setstate__` and has not yet been checked against an
+    /// environment (the first `act` checks it).
+    unchecked: bool,
 }
 
 #[pymethods]
@@ -35,7 +38,7 @@ impl Baseline {
         let policy = baseline::thread_safe_by_name(name).ok_or_else(|| {
             Failure::Input(format!("policy `{name}`: the classical policies are {}", baseline::NAMES.join(", ")))
         })?;
-        Ok(Self { policy, agents, seed, stream, rng: rng::stream(seed, stream), out: Vec::new() })
+        Ok(Self { policy, agents, seed, stream, rng: rng::stream(seed, stream), out: Vec::new(), unchecked: false })
     }
 
     /// Pickle's recipe: the class, the construction arguments, and the stream and memory as state bytes.
@@ -51,6 +54,7 @@ impl Baseline {
         let BaselineState { rng, memory } = state::decode(state)?;
         self.policy.restore_memory(&memory)?;
         self.rng = rng.restore();
+        self.unchecked = true;
         Ok(())
     }
 
@@ -64,6 +68,7 @@ impl Baseline {
 
     /// Forgets the previous episode; call after every reset of `env`.
     fn reset(&mut self, env: PyRef<'_, Env>) {
+        self.unchecked = false;
         self.policy.reset(env.core());
     }
 
@@ -73,6 +78,10 @@ impl Baseline {
         let n = core.roles().len();
         if let Some(&bad) = self.agents.iter().find(|&&i| i >= n) {
             return Err(Failure::Input(format!("agent {bad}: the environment has {n} agents")));
+        }
+        if self.unchecked {
+            self.policy.memory().check_fits(core)?;
+            self.unchecked = false;
         }
         self.out.clear();
         self.out.resize(n, 0);

@@ -135,6 +135,29 @@ def test_a_state_from_another_scenario_is_refused():
         env._env.__setstate__(b"not json")
 
 
+@pytest.mark.parametrize("field, edit", [
+    ("`last` has 1 entries, the environment has 3 agents", lambda m: m.update(last=m["last"][:1], still=m["still"][:1])),
+    ("`last[0]` is row 99", lambda m: m["last"].__setitem__(0, [99, 1])),
+    ("`goals` has 2 entries", lambda m: m.update(goals=m["goals"][:2])),
+])
+def test_a_baseline_state_that_does_not_fit_the_environment_is_a_value_error_naming_the_field(field, edit):
+    import json
+
+    env = adversar.parallel_env(map="map_a", adversaries=1, seed=1)
+    env.reset(seed=1)
+    policy = adversar.BaselinePolicy("nearest", env, env.possible_agents[:2], seed=0, stream=1)
+    policy.reset(env)
+    env.step({**policy.act(env), env.possible_agents[2]: 0})
+    _, _, state = policy._policy.__reduce__()
+    tagged = json.loads(state)
+    edit(tagged["state"]["memory"])
+    policy._policy.__setstate__(json.dumps(tagged).encode())
+    with pytest.raises(ValueError, match="policy memory") as refused:
+        policy.act(env)
+    assert field in str(refused.value)
+    assert isinstance(refused.value, adversar.AdversarError)
+
+
 @pytest.mark.parametrize("observation", OBSERVATIONS)
 def test_a_vector_environment_pickled_mid_run_steps_on_as_the_original(observation):
     vec = adversar.VecEnv(4, map=MAPS["generated"], observation=observation, seed=3, episode_length=50, targets={"mode": "random"})

@@ -10,7 +10,8 @@
 mod reference_maps {
     use adversar::baseline::{Policy, by_name};
     use adversar::eval::{EvalConfig, EvalReport, evaluate};
-    use adversar::{Map, RewardStructure, Scenario, TargetMode};
+    use adversar::map::bfs;
+    use adversar::{Map, Pos, RewardStructure, Scenario, TargetMode};
 
     fn map_a() -> Map {
         let path = adversar_tests::reference_maps_dir().join("map354_2_multi.txt");
@@ -47,11 +48,12 @@ mod reference_maps {
                 }
                 means.push((coop, r.successes, r.mean_all));
             }
-            // The planners finish every instantiation, far below the cap and the random walk.
+            // The planners finish every instantiation within a few hundred steps (measured: 56-221
+            // on this map), under a third of the random walk's mean (789-1248).
             let random = means[0].2;
             for &(coop, successes, mean) in &means[1..] {
                 assert_eq!(successes, 12, "{coop} {targets:?}");
-                assert!(mean < 1000.0 && mean < random, "{coop} {targets:?}: {mean} vs random {random}");
+                assert!(mean < 300.0 && mean * 3.0 < random, "{coop} {targets:?}: {mean} vs random {random}");
             }
         }
     }
@@ -64,6 +66,15 @@ mod reference_maps {
         let bound = r.oracle[0].unwrap();
         assert_eq!(r.oracle, vec![Some(bound); 2]);
         assert_eq!(r.mean_oracle, Some(bound as f64));
-        assert!(bound >= 15, "B alone is 15 rows up from the starts: {bound}");
+        // The bound by hand: two searchers and two targets, so one searcher walks to both (in its
+        // better order) or each walks to one; the flow time is the longer walk, the best split wins.
+        let map = &s.map;
+        let from = |p: Pos| bfs(map, [p]);
+        let d = |a: Pos, b: Pos| from(a).get(map, b).unwrap();
+        let (s1, s2) = (map.starts()[0], map.starts()[1]);
+        let (a, b) = (map.targets()[0], map.targets()[1]);
+        let both = |s: Pos| (d(s, a) + d(a, b)).min(d(s, b) + d(b, a));
+        let split = d(s1, a).max(d(s2, b)).min(d(s1, b).max(d(s2, a)));
+        assert_eq!(bound, both(s1).min(both(s2)).min(split), "the oracle is not the best assignment's walk");
     }
 }

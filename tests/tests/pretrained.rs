@@ -9,7 +9,7 @@ use std::path::Path;
 
 use adversar::baseline::Shadow;
 use adversar::eval::{EvalConfig, evaluate};
-use adversar::train::{Case, Check, CheckAdversary, LearnedPolicy, PolicyBytes, PolicyManifest};
+use adversar::train::{CHECK_SEEDS, Case, Check, CheckAdversary, LearnedPolicy, PolicyBytes, PolicyManifest};
 use adversar::{Map, RewardStructure, Role, Scenario};
 use adversar_tests::{maps_dir, read_text, workspace_root};
 
@@ -89,8 +89,17 @@ fn every_pretrained_policy_reproduces_its_manifest_check() {
         let policy = PolicyBytes { manifest: &manifest, weights: &weights, name: &name };
         let sibling = sibling.as_ref().map(|(m, w)| PolicyBytes { manifest: m, weights: w, name: "case_iv" });
         let now = check.replay(check.seed, policy, sibling).unwrap();
-        assert!(check.spread.admits(check.mean_all, 0.0), "{name}: the recorded check lies outside its own spread");
         assert_eq!(now, check.mean_all, "{name}: the check replays to another mean flow time than it recorded");
+        // The recorded spread is the check at every seed of CHECK_SEEDS: another seed, replayed
+        // now, lies within it, and the spread counts every seed.
+        let other = CHECK_SEEDS.into_iter().find(|s| *s != check.seed).unwrap();
+        let at_other = check.replay(other, policy, sibling).unwrap();
+        assert_eq!(check.spread.n, CHECK_SEEDS.len(), "{name}: the spread is not over every check seed");
+        assert!(
+            check.spread.admits(at_other, 0.0),
+            "{name}: the check at seed {other} ({at_other}) lies outside the recorded spread {:?}",
+            check.spread
+        );
         let stem = folder.file_name().unwrap().to_string_lossy().into_owned();
         let excused = NEVER_FINISH.iter().find(|(n, _)| *n == stem);
         if check.spread.min >= f64::from(check.cap) {

@@ -405,3 +405,34 @@ fn a_learned_policy_shows_the_probabilities_it_draws_from() {
     assert!(coop.action_probs(&env, 2).is_none(), "agent 3 is the adversary, not this team's");
     assert!(crate::baseline::by_name("frontier").unwrap().action_probs(&env, 0).is_none());
 }
+
+#[test]
+fn a_checkpoint_edited_to_name_an_unknown_teacher_is_refused_with_the_reason() {
+    let frontier =
+        Kickstart { teacher: "frontier".into(), weight: 1.0, decay_steps: 1600, play_steps: 0, falsified: false };
+    let trap = Kickstart { teacher: "trap".into(), ..frontier.clone() };
+    let cfg = TrainConfig { n_envs: 2, total_steps: 800, ..tiny() };
+    let mut t = shared_trainer(cfg, 3, Some(frontier), Some(trap));
+    for _ in 0..20 {
+        t.step().unwrap();
+    }
+    let files = t.checkpoint().unwrap();
+    for (from, to, side) in [("\"frontier\"", "\"frontlier\"", "searcher"), ("\"trap\"", "\"trapp\"", "adversary")] {
+        let edited: Vec<(String, Vec<u8>)> = files
+            .iter()
+            .map(|(name, bytes)| {
+                let bytes = if name == "shared_trainer.json" {
+                    let text = String::from_utf8(bytes.clone()).unwrap();
+                    assert!(text.contains(from), "the checkpoint names its {side}'s teacher");
+                    text.replace(from, to).into_bytes()
+                } else {
+                    bytes.clone()
+                };
+                (name.clone(), bytes)
+            })
+            .collect();
+        let e = SharedTrainer::resume(&edited).unwrap_err().to_string();
+        assert!(e.contains(&format!("the {side}'s kickstart")) && e.contains(&format!("unknown teacher {to}")), "{e}");
+    }
+    SharedTrainer::resume(&files).unwrap();
+}

@@ -141,6 +141,13 @@ impl SharedTrainer {
                 None => Ok(None),
             }
         };
+        // A checkpoint is a file a person may edit: its teachers are validated as a fresh run's are.
+        if let Some((k, _)) = &state.kickstart {
+            k.validate().map_err(|e| Error::Weights(format!("{TRAINER}: the searcher's kickstart: {e}")))?;
+        }
+        if let Some((k, _)) = &state.adversary_kickstart {
+            k.validate_adversary().map_err(|e| Error::Weights(format!("{TRAINER}: the adversary's kickstart: {e}")))?;
+        }
         let kickstart = taught(state.kickstart, LABELS)?;
         let adversary_kickstart = taught(state.adversary_kickstart, ADVERSARY_LABELS)?;
         t.slots = state
