@@ -8,6 +8,11 @@
 # test.sh builds it): serving needs no more, and it compiles in half the time of a release build.
 # For training and evaluation from the command line, README's `cargo run --release` builds the
 # release CLI.
+#
+# It is the very build test.sh makes, so that whichever of the two runs second compiles only what it
+# adds: the CLI with the wasm facade beside it (natively), whose dependencies resolve to the
+# features of test.sh's whole-workspace build (cli/Cargo.toml's unified block, kept by
+# tests/tests/tidy.rs), compiled through the same clippy wrapper, which fingerprints our crates.
 set -euo pipefail
 cd "$(dirname "$0")"
 rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
@@ -25,7 +30,12 @@ bundle_log="$(mktemp /tmp/adversar-bundle.XXXXXX)"
 ) >"$bundle_log" 2>&1 &
 bundle_pid=$!
 trap 'kill "$bundle_pid" 2>/dev/null || true; rm -f "$bundle_log"' EXIT
-cargo build --locked -p adversar-cli
+rustup component add clippy >/dev/null 2>&1 || true
+if clippy_driver="$(rustup which clippy-driver 2>/dev/null || command -v clippy-driver)"; then
+  export RUSTC_WORKSPACE_WRAPPER="$clippy_driver"
+  export CLIPPY_ARGS="-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__"
+fi
+cargo build --locked -p adversar-cli -p adversar-wasm
 if ! wait "$bundle_pid"; then
   cat "$bundle_log"
   echo "a wasm bundle's build failed (above); adversar serve tries it again" >&2

@@ -113,6 +113,13 @@ scripts/lint-gate.sh
 step "lint and build (native: every target of every workspace member, clippy -D warnings)"
 cargo build --workspace --all-targets --locked
 
+step "one build for both commands: run.sh's cargo build, after this one, compiles nothing"
+if compiled="$(cargo build --locked -p adversar-cli -p adversar-wasm 2>&1 | grep -E '^ *Compiling ')"; then
+  echo "run.sh's build compiles again after test.sh's (tests/tests/tidy.rs names the features that differ):" >&2
+  echo "$compiled" >&2
+  exit 1
+fi
+
 step "wait for the system packages (installing in the background since the start)"
 wait_for "install: Node, Chromium, Slurm, munge, the Python venv, npm packages" "$install_pid" "$logs/install"
 

@@ -74,3 +74,27 @@ fn main() -> std::process::ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+
+    /// `docs/cli.md` is the reference of every subcommand and flag, generated from the clap
+    /// definitions above by clap-markdown; this fails while it is stale, and with
+    /// `ADVERSAR_BLESS=1` it writes the current one instead.
+    #[test]
+    fn docs_cli_md_is_generated_from_the_current_definitions() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/cli.md");
+        let options = clap_markdown::MarkdownOptions::new().show_footer(false).show_table_of_contents(true);
+        let current = clap_markdown::help_markdown_custom::<Cli>(&options);
+        if std::env::var_os("ADVERSAR_BLESS").is_some() {
+            std::fs::write(&path, &current).expect("docs/cli.md is writable");
+            return;
+        }
+        let written = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            written == current,
+            "docs/cli.md is stale: regenerate it with `ADVERSAR_BLESS=1 cargo test -p adversar-cli docs_cli`"
+        );
+    }
+}

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar_tests::{read_text, workspace_root};
+use adversar_tests::{CRATES, ModulePath, modules, read_text, workspace_root};
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
@@ -144,45 +144,156 @@ fn source_files(root: &Path, dir: &Path, out: &mut Vec<String>) {
     }
 }
 
-/// The backticked words of `text` that look like paths (`core/src/env/mod.rs`, `sac/`, `run.sh`).
-fn backticked_paths(text: &str) -> Vec<String> {
+/// The backticked words of `text` (inline code spans, fenced blocks left out).
+fn backticked(text: &str) -> Vec<String> {
     let mut out = Vec::new();
-    for (i, piece) in text.split('`').enumerate() {
-        if i % 2 == 1 && !piece.contains(' ') && (piece.contains('/') || piece.contains('.')) {
-            out.push(piece.trim_start_matches("./").to_owned());
+    for (i, block) in text.split("```").enumerate() {
+        if i % 2 == 1 {
+            continue;
+        }
+        for (j, piece) in block.split('`').enumerate() {
+            if j % 2 == 1 && !piece.contains(' ') {
+                out.push(piece.to_owned());
+            }
         }
     }
     out
 }
 
-/// Whether `name` names `file` and no other of `files`: it is `file`'s path or a tail of it that
-/// starts at a folder boundary (`sac/update.rs` for `core/src/sac/update.rs`), and a folder
-/// (`sac/kernels/`) names its `mod.rs`.
-fn names(name: &str, file: &str, files: &[String]) -> bool {
-    let target = match name.strip_suffix('/') {
-        Some(folder) => format!("{folder}/mod.rs"),
-        None => name.to_owned(),
-    };
-    let tail = |f: &str| f == target || f.ends_with(&format!("/{target}"));
-    tail(file) && files.iter().filter(|f| tail(f)).count() == 1
+/// Whether `word` occurs in `text` as a whole identifier.
+fn has_word(text: &str, word: &str) -> bool {
+    text.match_indices(word).any(|(at, _)| {
+        let ident = |c: char| c.is_alphanumeric() || c == '_';
+        !text[..at].chars().next_back().is_some_and(ident) && !text[at + word.len()..].chars().next().is_some_and(ident)
+    })
 }
 
-/// ARCHITECTURE.md's code map names every source file, each unambiguously, so that a file added
-/// without its line fails here rather than going unmentioned.
+/// ARCHITECTURE.md's code map is by crate and module: every module path it names exists (written
+/// `core::env::comms`, every segment a module, or `env::comms` and `baseline::by_name` inside some
+/// crate, the last segment a module or an item its file names), every repository path it names
+/// (from the root: a folder ending in `/`, or a file with an extension) exists, and it names every
+/// top-level module of every crate as `crate::module`.
 #[test]
-fn the_code_map_names_every_source_file() {
+fn the_code_map_names_modules_that_exist_and_every_top_level_module() {
     let root = workspace_root();
-    let mut files = Vec::new();
-    source_files(&root, &root, &mut files);
-    files.sort();
-    let map = backticked_paths(&read_text(&root.join("ARCHITECTURE.md")));
-    let unnamed: Vec<&String> = files.iter().filter(|f| !map.iter().any(|n| names(n, f, &files))).collect();
-    assert!(
-        unnamed.is_empty(),
-        "ARCHITECTURE.md does not name these {} source files (a backticked path, or a tail of it that names only that file):\n{}",
-        unnamed.len(),
-        unnamed.iter().map(|f| f.as_str()).collect::<Vec<_>>().join("\n")
-    );
+    let text = read_text(&root.join("ARCHITECTURE.md"));
+    let words = backticked(&text);
+    let crates: Vec<(&str, std::collections::BTreeMap<ModulePath, PathBuf>)> =
+        CRATES.iter().map(|(name, file)| (*name, modules(&root.join(file)))).collect();
+    let mut wrong = Vec::new();
+    for word in &words {
+        let word = word.trim_end_matches("()");
+        let segments: Vec<&str> = word.split("::").collect();
+        let snake =
+            |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+        if segments.len() < 2
+            || !segments.iter().all(|s| snake(s) || s.chars().all(|c| c.is_ascii_uppercase() || c == '_'))
+        {
+            let file_like = word.ends_with('/') || word.rsplit('/').next().is_some_and(|last| last.contains('.'));
+            if word.contains('/')
+                && file_like
+                && !word.starts_with("../")
+                && !word.starts_with("//")
+                && !word.contains('*')
+            {
+                let path = word.trim_end_matches('/');
+                if !root.join(path).exists() {
+                    wrong.push(format!("`{word}`: no such path in the repository"));
+                }
+            }
+            continue;
+        }
+        let module = |s: &[&str]| s.iter().map(|x| (*x).to_owned()).collect::<ModulePath>();
+        if let Some((_, tree)) = crates.iter().find(|(name, _)| *name == segments[0]) {
+            if !tree.contains_key(&module(&segments[1..])) {
+                wrong.push(format!("`{word}`: {} has no such module", segments[0]));
+            }
+            continue;
+        }
+        // Inside some crate: a module path anywhere below a crate root, or a module and an item.
+        let is_module = |path: &[&str]| {
+            crates.iter().any(|(_, tree)| {
+                tree.keys().any(|m| m.len() >= path.len() && m[m.len() - path.len()..] == module(path))
+            })
+        };
+        let item_of = |path: &[&str], item: &str| {
+            crates.iter().any(|(_, tree)| {
+                tree.iter().any(|(m, file)| {
+                    m.len() >= path.len()
+                        && m[m.len() - path.len()..] == module(path)
+                        && has_word(&read_text(file), item)
+                })
+            })
+        };
+        let (last, head) = segments.split_last().unwrap();
+        let known_first = crates.iter().any(|(_, tree)| tree.keys().any(|m| m.contains(&segments[0].to_owned())));
+        if known_first && !is_module(&segments) && !item_of(head, last) {
+            wrong.push(format!("`{word}`: no module, nor a module and an item its file names"));
+        }
+    }
+    for (name, tree) in &crates {
+        for top in tree.keys().filter(|m| m.len() == 1) {
+            let named = format!("{name}::{}", top[0]);
+            if !words.contains(&named) {
+                wrong.push(format!("`{named}` is a top-level module the code map does not name"));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "ARCHITECTURE.md's code map is not true:\n{}", wrong.join("\n"));
+}
+
+/// The front door stays a front door: README.md in at most 150 lines, ARCHITECTURE.md in at most
+/// 3,500 words, no line of either over 500 characters, and neither dated nor pinned to a commit
+/// (figures and their history live in `docs/` and RESULTS.md).
+#[test]
+fn readme_and_architecture_stay_short_and_undated() {
+    let root = workspace_root();
+    let readme = read_text(&root.join("README.md"));
+    let architecture = read_text(&root.join("ARCHITECTURE.md"));
+    let mut wrong = Vec::new();
+    let lines = readme.lines().count();
+    if lines > 150 {
+        wrong.push(format!("README.md has {lines} lines (at most 150)"));
+    }
+    let words = architecture.split_whitespace().count();
+    if words > 3_500 {
+        wrong.push(format!("ARCHITECTURE.md has {words} words (at most 3,500)"));
+    }
+    for (name, text) in [("README.md", &readme), ("ARCHITECTURE.md", &architecture)] {
+        for (n, line) in text.lines().enumerate() {
+            let chars = line.chars().count();
+            if chars > 500 {
+                wrong.push(format!("{name}:{}: {chars} characters (at most 500)", n + 1));
+            }
+            let bytes = line.as_bytes();
+            let dated = (0..bytes.len().saturating_sub(9)).any(|i| {
+                let d = |k: usize| bytes[i + k].is_ascii_digit();
+                bytes[i] == b'2'
+                    && d(1)
+                    && d(2)
+                    && d(3)
+                    && bytes[i + 4] == b'-'
+                    && d(5)
+                    && d(6)
+                    && bytes[i + 7] == b'-'
+                    && d(8)
+                    && d(9)
+            });
+            let hashed = line.split(|c: char| !c.is_ascii_alphanumeric()).any(|w| {
+                (7..=40).contains(&w.len())
+                    && w.chars().all(|c| c.is_ascii_hexdigit() && !c.is_ascii_uppercase())
+                    && w.chars().any(|c| c.is_ascii_digit())
+                    && w.chars().any(|c| c.is_ascii_lowercase())
+            });
+            if dated {
+                wrong.push(format!("{name}:{}: a date", n + 1));
+            }
+            if hashed {
+                wrong.push(format!("{name}:{}: what looks like a commit hash", n + 1));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "the front door:\n{}", wrong.join("\n"));
 }
 
 /// Comments speak of the code, never of the tracker: no source file mentions an issue number.
@@ -228,20 +339,25 @@ fn resolved_features(args: &[&str]) -> std::collections::BTreeMap<String, String
         .collect()
 }
 
+/// The dependencies that `args` resolve to other features than the workspace build's (every target
+/// of every member, as `./test.sh` builds), one line each.
+fn resolved_apart(args: &[&str]) -> Vec<String> {
+    let workspace = resolved_features(&["--workspace"]);
+    resolved_features(args)
+        .iter()
+        .filter_map(|(package, features)| {
+            let all = workspace.get(package)?;
+            (all != features).then(|| format!("{package}: workspace [{all}], alone [{features}]"))
+        })
+        .collect()
+}
+
 /// `maturin develop` builds the Python extension alone; it reuses the workspace build's
 /// dependencies only when each shared dependency resolves to the same features both ways
 /// (`python/Cargo.toml` names the crates whose features the rest of the workspace turns on).
 #[test]
 fn the_python_extension_resolves_its_dependencies_as_the_workspace_build_does() {
-    let workspace = resolved_features(&["--workspace"]);
-    let python = resolved_features(&["-p", "adversar-python", "--edges", "normal,build"]);
-    let differ: Vec<String> = python
-        .iter()
-        .filter_map(|(package, features)| {
-            let all = workspace.get(package)?;
-            (all != features).then(|| format!("{package}: workspace [{all}], python alone [{features}]"))
-        })
-        .collect();
+    let differ = resolved_apart(&["-p", "adversar-python", "--edges", "normal,build"]);
     assert!(
         differ.is_empty(),
         "these dependencies of the Python extension resolve to other features when it is built alone, so \
@@ -249,4 +365,26 @@ fn the_python_extension_resolves_its_dependencies_as_the_workspace_build_does() 
          workspace's features to the unified block of python/Cargo.toml:\n{}",
         differ.join("\n")
     );
+}
+
+/// `./run.sh` builds the CLI and the wasm facade (natively) alone, with the lint wrapper `./test.sh`
+/// sets; it reuses the test build, and the test build reuses it, only when every shared dependency
+/// resolves to the same features both ways (`cli/Cargo.toml` names the crates whose features the
+/// rest of the workspace turns on).
+#[test]
+fn the_page_build_resolves_its_dependencies_as_the_test_build_does() {
+    let differ = resolved_apart(&["-p", "adversar-cli", "-p", "adversar-wasm", "--edges", "normal,build"]);
+    assert!(
+        differ.is_empty(),
+        "these dependencies resolve to other features in `./run.sh`'s build than in `./test.sh`'s, so each \
+         command would compile them (and everything above them) again after the other; add each with the \
+         workspace's features to the unified block of cli/Cargo.toml:\n{}",
+        differ.join("\n")
+    );
+    let run = read_text(&workspace_root().join("run.sh"));
+    assert!(
+        run.contains("cargo build --locked -p adversar-cli -p adversar-wasm"),
+        "run.sh no longer builds the packages this test resolves"
+    );
+    assert!(run.contains("RUSTC_WORKSPACE_WRAPPER"), "run.sh builds without test.sh's lint wrapper");
 }
