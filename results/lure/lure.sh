@@ -20,4 +20,6 @@ train 2
 seeds=(--policy $out/runs/seed_0 --policy $out/runs/seed_1 --policy $out/runs/seed_2)
 ADVERSAR_REFERENCE_MAPS=/nonexistent $A shared evaluate "${seeds[@]}" --maps 1 --instantiations 3 --out $out/eval
 $A shared evaluate "${seeds[@]}" --maps 0 --instantiations 3 --out $out/eval-reference
-python3 $out/table.py $out/maze/results.json $out/eval/results.json $out/eval-reference/results.json > $out/tables.md
+# The grids are committed gzip-compressed (results.json.gz); table.py reads either.
+gzip -9nf $out/maze/results.json $out/eval/results.json $out/eval-reference/results.json
+python3 $out/table.py $out/maze/results.json.gz $out/eval/results.json.gz $out/eval-reference/results.json.gz > $out/tables.md

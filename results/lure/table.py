@@ -1,12 +1,15 @@
 """Per held-out set: each searcher's mean flow time (an unfinished instantiation counted as the cap),
 as `adversar shared evaluate`'s RESULTS.md counts it, with the lure planner beside frontier.
 
-    python3 results/lure/table.py results/lure/eval/results.json [more results.json ...]
+    python3 results/lure/table.py results/lure/eval/results.json.gz [more results.json(.gz) ...]
+
+A path ending in `.gz` is read through gzip (the committed grids are compressed).
 
 The shared searcher's and, in the learned cells, the planners' means are taken per training seed
 and given as mean ± standard deviation over the seeds; unfinished instantiations are summed.
 """
 
+import gzip
 import json
 import statistics
 import sys
@@ -16,7 +19,7 @@ SEARCHERS = ["shared", "nearest", "nearest-trusting", "frontier", "lure"]
 
 
 def table(path):
-    d = json.load(open(path))
+    d = json.load(gzip.open(path, "rt") if path.endswith(".gz") else open(path))
     cap, cells, seeds = d["cap"], d["cells"], len(d["policies"])
     # (group, searcher, seed) -> [sum, n]; a row no policy played in counts for every seed.
     sums = defaultdict(lambda: [0.0, 0])

@@ -1,9 +1,10 @@
-"""Two sets of shared policies on the same grid cells: `seeds_cmp.py A.json 0,1,2 B.json 0,1,2` prints, per
+"""Two sets of shared policies on the same grid cells: `seeds_cmp.py A.json.gz 0,1,2 B.json.gz 0,1,2` prints, per
 set, opposition and team size, each set's mean flow time (mean and std over its policies) beside frontier's
-and nearest's, leaving out the cells where a learned adversary plays (they differ between the two)."""
-import json,sys,collections,statistics as st
+and nearest's, leaving out the cells where a learned adversary plays (they differ between the two). A path
+ending in `.gz` is read through gzip (the committed grids are compressed)."""
+import gzip,json,sys,collections,statistics as st
 def load(path, pols):
-    r=json.load(open(path)); cells=r['cells']; acc=collections.defaultdict(list)
+    r=json.load(gzip.open(path,'rt') if path.endswith('.gz') else open(path)); cells=r['cells']; acc=collections.defaultdict(list)
     for row in r['rows']:
         c=cells[row['cell']]
         if c['opposition']=='learned': continue
