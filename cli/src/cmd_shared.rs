@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use adversar::train::{Distribution, Kickstart, SharedTrainer, TrainConfig};
+use adversar::train::{Kickstart, SharedRecipe, SharedTrainer};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -32,58 +32,70 @@ pub enum SharedCommand {
     Evaluate(evaluate::EvaluateArgs),
 }
 
-/// `adversar shared train`.
+/// Which recipe `shared train` starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RecipeArg {
+    /// `pretrained/shared`'s: alpha 0.1, 16 slots, frontier teaching the searcher and the trap
+    /// teaching the adversary (whose pursuit shows where the trap would go), 100,000 steps.
+    Shipped,
+    /// The learner alone: the quick preset's settings (alpha 0.01), no teacher, 200,000 steps.
+    Bare,
+}
+
+/// `adversar shared train`: a recipe, and any of its settings changed by a flag.
 #[derive(Debug, Args)]
 pub struct TrainArgs {
-    /// Environment steps, summed over the slots.
-    #[arg(long, default_value_t = 200_000)]
-    steps: u64,
-    /// Environment slots stepped together.
-    #[arg(long, default_value_t = 16)]
-    envs: usize,
+    /// The recipe the other flags change.
+    #[arg(long, value_enum, default_value_t = RecipeArg::Shipped)]
+    recipe: RecipeArg,
+    /// Environment steps, summed over the slots (default: the recipe's).
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Environment slots stepped together (default: the recipe's, 16).
+    #[arg(long)]
+    envs: Option<usize>,
     /// Master seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Output folder: `metrics.jsonl`, then `policy.safetensors` and `manifest.json`.
     #[arg(long)]
     out: PathBuf,
-    /// The entropy coefficient of both learners (the paper's 0.01, `1 / reward_scale`); the
-    /// manifest records it.
-    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
-    alpha: f64,
-    /// A planner that kickstarts the searcher: it labels every searcher step with its move (none
-    /// where adversaries falsify), plays a falling share of the early episodes, and the policy
-    /// step imitates its labels (a searcher planner; another name is refused with the list).
+    /// The entropy coefficient of both learners (default: the recipe's); the manifest records it.
+    #[arg(long, allow_negative_numbers = true)]
+    alpha: Option<f64>,
+    /// A planner that kickstarts the searcher, or `none`: it labels every searcher step with its
+    /// move (none where adversaries falsify), plays a falling share of the early episodes, and the
+    /// policy step imitates its labels (a searcher planner; another name is refused with the list).
     #[arg(long)]
     teacher: Option<String>,
-    /// The imitation weight at the start (with `--teacher`).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    imitation: f64,
-    /// Steps over which the imitation weight falls linearly to 0 (default: the whole run).
+    /// The imitation weight at the start.
+    #[arg(long, allow_negative_numbers = true)]
+    imitation: Option<f64>,
+    /// Steps over which the imitation weight falls linearly to 0.
     #[arg(long)]
     imitation_steps: Option<u64>,
     /// Steps over which the share of episodes the teacher plays falls from 1 to 0.
-    #[arg(long, default_value_t = 0)]
-    teacher_plays: u64,
+    #[arg(long)]
+    teacher_plays: Option<u64>,
     /// Label the steps of episodes whose adversaries falsify too (by default they carry no label:
     /// the teacher believes the lies).
     #[arg(long)]
     teach_falsified: bool,
-    /// A planner that kickstarts the adversary the same way (`shadow`, or `trap` with `--trap-aim`,
-    /// whose observation then shows where the trap would go): it labels every adversary
-    /// step with its move, plays a falling share of the early episodes' adversaries, and the
-    /// adversary's policy step imitates its labels.
+    /// A planner that kickstarts the adversary the same way, or `none` (`shadow`, or `trap`, whose
+    /// aim the adversary's observation then shows): it labels every adversary step with its move,
+    /// plays a falling share of the early episodes' adversaries, and the adversary's policy step
+    /// imitates its labels.
     #[arg(long)]
     adversary_teacher: Option<String>,
-    /// The adversary's imitation weight at the start (with `--adversary-teacher`).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    adversary_imitation: f64,
-    /// Steps over which the adversary's imitation weight falls linearly to 0 (default: the whole run).
+    /// The adversary's imitation weight at the start.
+    #[arg(long, allow_negative_numbers = true)]
+    adversary_imitation: Option<f64>,
+    /// Steps over which the adversary's imitation weight falls linearly to 0.
     #[arg(long)]
     adversary_imitation_steps: Option<u64>,
     /// Steps over which the share of episodes whose adversaries the teacher plays falls from 1 to 0.
-    #[arg(long, default_value_t = 0)]
-    adversary_teacher_plays: u64,
+    #[arg(long)]
+    adversary_teacher_plays: Option<u64>,
     /// The adversary's episode ends for good when every target is found (its reward stops there),
     /// instead of as a time limit: its value then counts how long the search lasts.
     #[arg(long)]
@@ -94,7 +106,7 @@ pub struct TrainArgs {
     plan_around: bool,
     /// An adversary's pursuit (its channels observation) leads where the trapping adversary would
     /// go (a searcher in a corridor, else the doorway worth holding) instead of to the nearest
-    /// searcher.
+    /// searcher (the shipped recipe has it).
     #[arg(long)]
     trap_aim: bool,
     /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
@@ -106,12 +118,82 @@ pub struct TrainArgs {
     quiet: bool,
 }
 
-/// The training settings of the shared searcher: the quick preset's learner with `envs` slots.
-pub fn train_config(steps: u64, envs: usize) -> TrainConfig {
-    let mut cfg = TrainConfig::quick();
-    cfg.total_steps = steps;
-    cfg.n_envs = envs;
-    cfg
+/// The steps `shared train --recipe bare` trains for.
+const BARE_STEPS: u64 = 200_000;
+
+impl TrainArgs {
+    /// The recipe the flags ask for: the chosen one, each given flag changing its setting.
+    fn recipe(&self) -> SharedRecipe {
+        let mut recipe = match self.recipe {
+            RecipeArg::Shipped => SharedRecipe::shipped(self.steps.unwrap_or(SharedRecipe::SHIPPED_STEPS)),
+            RecipeArg::Bare => SharedRecipe::bare(self.steps.unwrap_or(BARE_STEPS), SharedRecipe::SLOTS),
+        };
+        let steps = recipe.train.total_steps;
+        if let Some(envs) = self.envs {
+            recipe.train.n_envs = envs;
+        }
+        if let Some(alpha) = self.alpha {
+            recipe.train.sac.alpha = alpha;
+        }
+        recipe.distribution.plan_around |= self.plan_around;
+        recipe.distribution.trap_aim |= self.trap_aim;
+        let side = |kickstart: &mut Option<Kickstart>, teacher: &Option<String>, settings: Settings| {
+            match teacher.as_deref() {
+                Some("none") => *kickstart = None,
+                Some(name) => {
+                    let fresh = Kickstart {
+                        teacher: name.to_owned(),
+                        weight: 1.0,
+                        decay_steps: steps,
+                        play_steps: 0,
+                        falsified: settings.falsified_by_default,
+                    };
+                    kickstart.get_or_insert(fresh).teacher = name.to_owned();
+                }
+                None => {}
+            }
+            if let Some(k) = kickstart {
+                k.weight = settings.weight.unwrap_or(k.weight);
+                k.decay_steps = settings.decay_steps.unwrap_or(k.decay_steps);
+                k.play_steps = settings.play_steps.unwrap_or(k.play_steps);
+                k.falsified |= settings.falsified;
+            }
+        };
+        side(
+            &mut recipe.kickstart,
+            &self.teacher,
+            Settings {
+                weight: self.imitation,
+                decay_steps: self.imitation_steps,
+                play_steps: self.teacher_plays,
+                falsified: self.teach_falsified,
+                falsified_by_default: false,
+            },
+        );
+        side(
+            &mut recipe.adversary_kickstart,
+            &self.adversary_teacher,
+            Settings {
+                weight: self.adversary_imitation,
+                decay_steps: self.adversary_imitation_steps,
+                play_steps: self.adversary_teacher_plays,
+                falsified: false,
+                falsified_by_default: true,
+            },
+        );
+        recipe
+    }
+}
+
+/// A side's kickstart settings given on the command line.
+struct Settings {
+    weight: Option<f64>,
+    decay_steps: Option<u64>,
+    play_steps: Option<u64>,
+    falsified: bool,
+    /// Whether a teacher named here labels falsified episodes (the adversary's, which does not
+    /// read the board).
+    falsified_by_default: bool,
 }
 
 /// Runs a subcommand.
@@ -155,24 +237,12 @@ fn train(args: &TrainArgs) -> Result<()> {
 
 /// A new trainer of `args`' settings.
 fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
-    let mut cfg = train_config(args.steps, args.envs);
-    cfg.sac.alpha = args.alpha;
-    let dist = Distribution { plan_around: args.plan_around, trap_aim: args.trap_aim, ..Distribution::any_team() };
-    let mut trainer = SharedTrainer::new(cfg, dist, args.seed)?;
-    let kickstart = |teacher: &String, weight, decay_steps: Option<u64>, play_steps, falsified| Kickstart {
-        teacher: teacher.clone(),
-        weight,
-        decay_steps: decay_steps.unwrap_or(args.steps),
-        play_steps,
-        falsified,
-    };
-    if let Some(teacher) = &args.teacher {
-        let k = kickstart(teacher, args.imitation, args.imitation_steps, args.teacher_plays, args.teach_falsified);
+    let recipe = args.recipe();
+    let mut trainer = SharedTrainer::new(recipe.train.clone(), recipe.distribution.clone(), args.seed)?;
+    if let Some(k) = recipe.kickstart {
         trainer = trainer.kickstarted(k).context("--teacher")?;
     }
-    if let Some(teacher) = &args.adversary_teacher {
-        let (weight, decay) = (args.adversary_imitation, args.adversary_imitation_steps);
-        let k = kickstart(teacher, weight, decay, args.adversary_teacher_plays, true);
+    if let Some(k) = recipe.adversary_kickstart {
         trainer = trainer.kickstarted_adversary(k).context("--adversary-teacher")?;
     }
     if args.adversary_ends_at_flow_time {
@@ -262,10 +332,43 @@ pub fn drive(
 
 #[cfg(test)]
 mod tests {
+    use adversar::train::{Distribution, TrainConfig};
+
     use super::*;
 
+    /// `shared train`'s flags over a bare command line.
+    fn parsed(flags: &[&str]) -> TrainArgs {
+        #[derive(clap::Parser)]
+        struct Line {
+            #[command(flatten)]
+            args: TrainArgs,
+        }
+        let line = ["shared-train", "--out", "o"].iter().chain(flags);
+        <Line as clap::Parser>::try_parse_from(line).unwrap().args
+    }
+
+    #[test]
+    fn shared_train_with_no_flags_trains_the_shipped_recipe_and_each_flag_changes_one_setting() {
+        assert_eq!(parsed(&[]).recipe(), SharedRecipe::shipped(SharedRecipe::SHIPPED_STEPS));
+        let plan = crate::reproduce::plan::SharedPlan::new(500, crate::reproduce::plan::SharedGrid::Small, 300);
+        assert_eq!(plan.recipe(), SharedRecipe::shipped(500), "reproduce trains the same recipe");
+        assert_eq!(parsed(&["--recipe", "bare"]).recipe(), SharedRecipe::bare(BARE_STEPS, SharedRecipe::SLOTS));
+        let changed =
+            parsed(&["--alpha", "0.2", "--teacher", "lure", "--teacher-plays", "7", "--adversary-teacher", "none"]);
+        let recipe = changed.recipe();
+        let k = recipe.kickstart.unwrap();
+        assert_eq!((recipe.train.sac.alpha, k.teacher.as_str(), k.play_steps, k.weight), (0.2, "lure", 7, 1.0));
+        assert!(recipe.adversary_kickstart.is_none());
+        let taught = parsed(&["--recipe", "bare", "--teacher", "frontier", "--steps", "900"]).recipe();
+        assert_eq!(
+            taught.kickstart.unwrap().decay_steps,
+            900,
+            "a teacher added to the bare recipe decays over the run"
+        );
+    }
+
     fn tiny() -> TrainConfig {
-        let mut cfg = train_config(160, 2);
+        let mut cfg = SharedRecipe::bare(160, 2).train;
         (cfg.steps_per_update, cfg.sac.batch_size, cfg.sac.buffer_size, cfg.checkpoint_interval) = (40, 32, 400, 60);
         cfg
     }

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::train::{Case, Distribution, Kickstart, Preset, TrainConfig};
+use adversar::train::{Case, Distribution, Kickstart, Preset, SharedRecipe, TrainConfig};
 use adversar::{Map, ObsMode, RewardStructure, Scenario};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -99,7 +99,7 @@ pub struct Plan {
 }
 
 /// Environment steps of each shared searcher (`pretrained/shared`'s recipe).
-pub const SHARED_STEPS: u64 = 100_000;
+pub const SHARED_STEPS: u64 = SharedRecipe::SHIPPED_STEPS;
 /// The longest an instantiation of the shared grid plays: a blocked cell plays all of it.
 pub const SHARED_CAP: u32 = 3000;
 
@@ -135,32 +135,24 @@ pub struct SharedPlan {
 }
 
 impl SharedPlan {
-    /// `pretrained/shared`'s recipe (alpha 0.1, 16 slots, frontier's labels at a constant weight 1,
-    /// frontier playing a share of the episodes falling to 0 at 20,000 steps; the trapping
-    /// adversary's labels at a constant weight 20 for the adversary, whose pursuit shows where the
-    /// trap would go (`trap_aim`), the trap playing a share falling to 0 at 20,000 steps) over
-    /// `steps`, played on `grid` with instantiations capped at `cap`. The adversary's weight is 20
-    /// because its soft Q-values run to the tens and hundreds: at weight 1 the labels did not move
-    /// it (`results/adversary-kick`). Taught by the trap instead of shadow, the adversary slows the
-    /// planners more and the searcher that trains against it plays better (`results/trap-adversary`).
+    /// The recipe each seed trains with.
+    pub fn recipe(&self) -> SharedRecipe {
+        SharedRecipe {
+            train: self.train.clone(),
+            distribution: self.distribution.clone(),
+            kickstart: Some(self.kickstart.clone()),
+            adversary_kickstart: Some(self.adversary_kickstart.clone()),
+        }
+    }
+
+    /// `pretrained/shared`'s recipe (`SharedRecipe::shipped`) over `steps`, played on `grid` with
+    /// instantiations capped at `cap`.
     pub fn new(steps: u64, grid: SharedGrid, cap: u32) -> Self {
-        let mut train = crate::cmd_shared::train_config(steps, 16);
-        train.sac.alpha = 0.1;
-        let kickstart = Kickstart {
-            teacher: "frontier".into(),
-            weight: 1.0,
-            decay_steps: 1_000_000_000,
-            play_steps: 20_000,
-            falsified: false,
+        let recipe = SharedRecipe::shipped(steps);
+        let (Some(kickstart), Some(adversary_kickstart)) = (recipe.kickstart, recipe.adversary_kickstart) else {
+            unreachable!("the shipped recipe teaches both sides")
         };
-        // The trap does not read the board, so falsifying episodes are labelled too.
-        let adversary_kickstart = Kickstart {
-            teacher: "trap".into(),
-            weight: 20.0,
-            decay_steps: 1_000_000_000,
-            play_steps: 20_000,
-            falsified: true,
-        };
+        let train = recipe.train;
         let families = adversar::map::Family::ALL.iter().map(|f| f.name().to_owned()).collect();
         let (maps, sizes, searchers, instantiations) = match grid {
             SharedGrid::Small => (1, vec![16], vec![1, 3], 2),
@@ -177,10 +169,9 @@ impl SharedPlan {
             seed: 0,
             paired_maps: true,
         };
-        let distribution = Distribution { trap_aim: true, ..Distribution::any_team() };
         Self {
             train,
-            distribution,
+            distribution: recipe.distribution,
             kickstart,
             adversary_kickstart,
             grid: grid_spec,
@@ -299,7 +290,7 @@ impl Plan {
             cap: self.cap,
             shared_steps: self.shared.as_ref().map(|s| s.train.total_steps),
             shared_grid: self.shared.as_ref().map(|s| s.grid.clone()),
-            shared_recipe: self.shared.as_ref().map(|s| SharedRecipe {
+            shared_recipe: self.shared.as_ref().map(|s| RecipeRecord {
                 distribution: s.distribution.clone(),
                 kickstart: s.kickstart.clone(),
                 adversary_kickstart: s.adversary_kickstart.clone(),
@@ -379,12 +370,12 @@ pub struct Settings {
     pub shared_grid: Option<GridSpec>,
     /// What the shared searchers were trained with, if they are trained.
     #[serde(default)]
-    pub shared_recipe: Option<SharedRecipe>,
+    pub shared_recipe: Option<RecipeRecord>,
 }
 
-/// The shared searcher's recipe as `plan.json` records it.
+/// The shared searcher's recipe as `plan.json` records it (the parts a resume must not change).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SharedRecipe {
+pub struct RecipeRecord {
     /// What its episodes are drawn from.
     pub distribution: Distribution,
     /// The searcher's kickstart.

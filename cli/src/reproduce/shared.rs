@@ -43,12 +43,7 @@ pub fn train(plan: &Plan, seed: u64, bar: &ProgressBar, stop: &AtomicBool) -> Re
                 .with_context(|| format!("{}: the checkpoint cannot be restored", dir.display()))?,
             true,
         ),
-        None => (
-            SharedTrainer::new(shared.train.clone(), shared.distribution.clone(), seed)?
-                .kickstarted(shared.kickstart.clone())?
-                .kickstarted_adversary(shared.adversary_kickstart.clone())?,
-            false,
-        ),
+        None => (shared.recipe().trainer(seed)?, false),
     };
     let before: f64 = layout::read_partial_timing(&dir).map_or(0.0, |t| t.train_seconds);
     let start = std::time::Instant::now();

@@ -9,6 +9,7 @@ mod checkpoint;
 mod config;
 mod distribution;
 mod export;
+mod recipe;
 mod relabel;
 mod shared;
 mod teacher;
@@ -19,6 +20,7 @@ pub use check::{CHECK_CAP, CHECK_ENVS, CHECK_SEEDS, Check, CheckAdversary, Polic
 pub use config::{Preset, TrainConfig};
 pub use distribution::Distribution;
 pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SHARED_CHECK_SEED, SharedSpec, shared_check_map};
+pub use recipe::SharedRecipe;
 pub use relabel::Intrinsic;
 pub use shared::{SharedReport, SharedTrainer};
 pub use teacher::{ADVERSARY_TEACHERS, Kickstart, TEACHERS};
