@@ -8,19 +8,20 @@ mod figures;
 pub(crate) mod grid;
 pub(crate) mod paired;
 pub(crate) mod report;
+mod validation;
 
-use std::collections::BTreeMap;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use adversar::train::{Kickstart, SharedRecipe, SharedTrainer};
+use adversar::train::{Kickstart, PolicyManifest, SharedRecipe, SharedTrainer};
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::checkpoint;
+use crate::metrics::{Metrics, MetricsFormat};
+use validation::Validator;
 
 /// The `shared` subcommands.
 #[derive(Debug, Subcommand)]
@@ -109,6 +110,10 @@ pub struct TrainArgs {
     /// searcher (the shipped recipe has it).
     #[arg(long)]
     trap_aim: bool,
+    /// Environment steps between two validations on the validation set (default: the recipe's,
+    /// 10,000); the networks best there ship, the last ones go to `last/`. 0: no validation.
+    #[arg(long)]
+    validate_every: Option<u64>,
     /// Continue the checkpoint in `--out` (written every 10,000 steps and on Ctrl-C) instead of
     /// starting afresh; the other settings come from the checkpoint.
     #[arg(long)]
@@ -134,6 +139,9 @@ impl TrainArgs {
         }
         if let Some(alpha) = self.alpha {
             recipe.train.sac.alpha = alpha;
+        }
+        if let Some(every) = self.validate_every {
+            recipe.validate_every = every;
         }
         recipe.distribution.plan_around |= self.plan_around;
         recipe.distribution.trap_aim |= self.trap_aim;
@@ -221,7 +229,9 @@ fn train(args: &TrainArgs) -> Result<()> {
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let Some(seconds) = drive(&mut trainer, &args.out, &bar, &crate::cmd_train::stop_flag(), args.resume)? else {
+    let every = args.recipe().validate_every;
+    let Some(seconds) = drive(&mut trainer, &args.out, &bar, &crate::cmd_train::stop_flag(), args.resume, every)?
+    else {
         bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
         return Ok(());
     };
@@ -251,29 +261,25 @@ fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     Ok(trainer)
 }
 
-/// Trains `trainer` to its last step in `out`: a line of `metrics.jsonl` per episode and per
-/// update (appended to when `resumed`), an atomic checkpoint every `checkpoint_interval` steps,
-/// then `policy.safetensors` and `manifest.json` with the training time, which it returns (the
-/// seconds of this call), and the checkpoint is removed (a buffer's worth of bytes that a finished
-/// run no longer needs). When `stop` is raised first it writes a checkpoint and returns `None`;
-/// [`SharedTrainer::resume`] continues it bit for bit.
+/// Trains `trainer` to its last step in `out`: `metrics.jsonl` in the one schema of
+/// `crate::metrics` (appended to when `resumed`), a validation every `validate_every` steps (none
+/// for 0) with its curve in `validation.svg`, an atomic checkpoint every `checkpoint_interval`
+/// steps, then `policy.safetensors` and `manifest.json`: the networks best on validation when it
+/// ran (the last ones go to `last/`), else the last. It returns the training time of this call in
+/// seconds, and the checkpoint is removed (a buffer's worth of bytes that a finished run no longer
+/// needs). When `stop` is raised first it writes a checkpoint and returns `None`;
+/// [`SharedTrainer::resume`] continues it bit for bit (validation draws nothing from the trainer).
 pub fn drive(
     trainer: &mut SharedTrainer,
     out: &Path,
     bar: &ProgressBar,
     stop: &AtomicBool,
     resumed: bool,
+    validate_every: u64,
 ) -> Result<Option<f64>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let metrics_path = out.join("metrics.jsonl");
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .write(true)
-        .append(resumed)
-        .truncate(!resumed)
-        .open(&metrics_path)
-        .with_context(|| format!("cannot write {}", metrics_path.display()))?;
-    let mut metrics = std::io::BufWriter::new(file);
+    let mut metrics = Metrics::open(&out.join("metrics.jsonl"), MetricsFormat::Jsonl, resumed)?;
+    let mut validator = Validator::new(out, validate_every, resumed)?;
     let interval = trainer.config().checkpoint_interval;
     let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
     let start = Instant::now();
@@ -285,47 +291,69 @@ pub fn drive(
             checkpoint::write(out, &trainer.checkpoint()?)?;
             return Ok(None);
         }
+        let before = trainer.global_step();
         let report = trainer.step()?;
+        let step = report.global_step;
         for (episode, searchers, adversaries) in &report.episodes {
-            let line = serde_json::json!({
-                "global_step": report.global_step,
-                "searchers": searchers,
-                "adversaries": adversaries,
-                "length": episode.length,
-                "flow_time": episode.flow_time,
-                "coop_return": episode.coop_return,
-                "adv_return": episode.adv_return,
-            });
-            writeln!(metrics, "{line}")?;
+            metrics.write(step, "charts/episodic_return", f64::from(episode.coop_return))?;
+            metrics.write(step, "charts/adversary_return", f64::from(episode.adv_return))?;
+            metrics.write(step, "charts/episodic_length", f64::from(episode.length))?;
+            if let Some(f) = episode.flow_time {
+                metrics.write(step, "charts/flow_time", f64::from(f))?;
+            }
+            metrics.write(step, "charts/searchers", *searchers as f64)?;
+            metrics.write(step, "charts/adversaries", *adversaries as f64)?;
             recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
         }
         if let Some((coop, adv)) = report.losses {
-            let named =
-                |m: [(&str, f64); 5]| m.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<BTreeMap<_, _>>();
-            let line = serde_json::json!({
-                "global_step": report.global_step,
-                "searcher": named(coop.metrics()),
-                "adversary": adv.map(|a| named(a.metrics())),
-            });
-            writeln!(metrics, "{line}")?;
+            for (name, v) in coop.metrics() {
+                metrics.write(step, name, v)?;
+            }
+            for (name, v) in adv.map(|a| a.metrics()).into_iter().flatten() {
+                metrics.write(step, &name.replace("losses/", "losses/adv_"), v)?;
+            }
+        }
+        if validator.due(before, step) && !trainer.is_done() {
+            let v = validator.validate(trainer, &mut metrics)?;
+            bar.println(format!("step {step}: validation flow time {:.1}", v.flow_time));
         }
         if recent.len() >= 50 {
             bar.set_message(format!("episode length {:.0}", recent.iter().sum::<f64>() / recent.len() as f64));
             recent.clear();
         }
-        bar.set_position(report.global_step);
-        if report.global_step >= next_checkpoint && !trainer.is_done() {
+        bar.set_position(step);
+        if step >= next_checkpoint && !trainer.is_done() {
             metrics.flush()?;
             checkpoint::write(out, &trainer.checkpoint()?)?;
             next_checkpoint += interval;
         }
     }
+    let last = if validator.best().is_some() { Some(validator.validate(trainer, &mut metrics)?) } else { None };
     metrics.flush()?;
-    let (weights, mut manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
     let seconds = start.elapsed().as_secs_f64();
-    manifest.evaluation = Some(serde_json::json!({ "train_seconds": seconds }));
-    checkpoint::write_atomic(&out.join("policy.safetensors"), &weights)?;
-    checkpoint::write_atomic(&out.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    let (weights, manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
+    match (validator.best(), last) {
+        (Some((best_dir, flow, at)), Some(last)) if at != trainer.global_step() => {
+            // An earlier step was better: it ships, the last networks stay beside it.
+            let step = trainer.global_step();
+            validation::write_policy(
+                &out.join("last"),
+                &weights,
+                manifest,
+                Some((last.flow_time, step)),
+                Some(seconds),
+            )?;
+            let best: PolicyManifest = serde_json::from_slice(&std::fs::read(best_dir.join("manifest.json"))?)?;
+            let best_weights = std::fs::read(best_dir.join("policy.safetensors"))?;
+            validation::write_policy(out, &best_weights, best, Some((flow, at)), Some(seconds))?;
+        }
+        (best, _) => {
+            let v = best.map(|(_, flow, at)| (flow, at));
+            validation::write_policy(out, &weights, manifest, v, Some(seconds))?;
+        }
+    }
+    let _ = std::fs::remove_dir_all(out.join("best"));
+    validation::draw(out)?;
     checkpoint::remove(out)?;
     Ok(Some(seconds))
 }
@@ -374,19 +402,58 @@ mod tests {
     }
 
     #[test]
+    fn a_validated_run_logs_its_curve_in_the_one_schema_and_ships_the_networks_best_on_validation() {
+        let out = std::env::temp_dir().join(format!("adversar-shared-validated-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 4).unwrap();
+        assert!(drive(&mut t, &out, &ProgressBar::hidden(), &AtomicBool::new(false), false, 80).unwrap().is_some());
+        let lines: Vec<serde_json::Value> = std::fs::read_to_string(out.join("metrics.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        for line in &lines {
+            let keys: Vec<&String> = line.as_object().unwrap().keys().collect();
+            assert_eq!(keys, ["global_step", "name", "value"], "{line}");
+        }
+        let curve: Vec<(u64, f64)> = lines
+            .iter()
+            .filter(|l| l["name"] == "eval/flow_time")
+            .map(|l| (l["global_step"].as_u64().unwrap(), l["value"].as_f64().unwrap()))
+            .collect();
+        assert_eq!(
+            curve.iter().map(|c| c.0).collect::<Vec<_>>(),
+            [80, 160],
+            "a validation every 80 steps and at the end"
+        );
+        for family in adversar::map::Family::ALL {
+            let name = format!("eval/flow_time/{}", family.name());
+            assert_eq!(lines.iter().filter(|l| l["name"] == name.as_str()).count(), 2, "{name}");
+        }
+        let (best_step, best) = curve.iter().copied().fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
+        let manifest: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+        let shipped = &manifest["evaluation"]["validation"];
+        assert_eq!((shipped["global_step"].as_u64(), shipped["flow_time"].as_f64()), (Some(best_step), Some(best)));
+        assert_eq!(out.join("last").is_dir(), best_step != 160, "the last networks beside the best ones");
+        assert!(out.join("validation.svg").is_file() && !out.join("best").exists());
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
     fn a_stopped_run_leaves_a_checkpoint_that_resumes_to_the_same_policy_and_a_finished_one_none() {
         let dir = std::env::temp_dir().join(format!("adversar-shared-drive-{}", std::process::id()));
         let (whole, parts) = (dir.join("whole"), dir.join("parts"));
         let bar = ProgressBar::hidden();
         let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 2).unwrap();
-        assert!(drive(&mut t, &whole, &bar, &AtomicBool::new(false), false).unwrap().is_some());
+        assert!(drive(&mut t, &whole, &bar, &AtomicBool::new(false), false, 0).unwrap().is_some());
         assert!(checkpoint::read(&whole).unwrap().is_none(), "a finished run keeps no checkpoint");
 
         let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 2).unwrap();
-        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(true), false).unwrap().is_none(), "stopped");
+        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(true), false, 0).unwrap().is_none(), "stopped");
         let files = checkpoint::read(&parts).unwrap().expect("a checkpoint on stop");
         let mut t = SharedTrainer::resume(&files).unwrap();
-        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(false), true).unwrap().is_some());
+        assert!(drive(&mut t, &parts, &bar, &AtomicBool::new(false), true, 0).unwrap().is_some());
         let weights = |d: &Path| std::fs::read(d.join("policy.safetensors")).unwrap();
         assert_eq!(weights(&whole), weights(&parts));
         let lines = |d: &Path| std::fs::read_to_string(d.join("metrics.jsonl")).unwrap().lines().count();

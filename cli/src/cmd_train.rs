@@ -1,8 +1,6 @@
 //! `adversar train`: Algorithm 1 with a progress bar, CleanRL-style metrics, atomic checkpoints at
 //! intervals and on Ctrl-C, `--resume`, and final weights as safetensors plus a JSON manifest.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -15,6 +13,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::checkpoint;
+use crate::metrics::{Metrics, MetricsFormat};
 
 /// Options of `adversar train`.
 #[derive(Debug, Args)]
@@ -97,15 +96,6 @@ impl From<ObservationArg> for ObsMode {
             ObservationArg::Channels => ObsMode::Channels,
         }
     }
-}
-
-/// How metrics are written.
-#[derive(Debug, Clone, Copy, ValueEnum)]
-pub enum MetricsFormat {
-    /// One JSON object per line.
-    Jsonl,
-    /// `global_step,name,value` rows.
-    Csv,
 }
 
 /// Runs training.
@@ -287,43 +277,4 @@ pub fn save_policy(trainer: &Trainer, dir: &Path, case: Option<Case>) -> Result<
     manifest.case = case.map(|c| c.name().to_owned());
     checkpoint::write_atomic(&dir.join("policy.safetensors"), &weights)?;
     checkpoint::write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())
-}
-
-/// A metrics file: one JSON object or CSV row per value.
-struct Metrics {
-    out: BufWriter<File>,
-    format: MetricsFormat,
-}
-
-impl Metrics {
-    fn open(path: &Path, format: MetricsFormat, append: bool) -> Result<Self> {
-        let exists = path.exists();
-        let file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(append)
-            .write(true)
-            .truncate(!append)
-            .open(path)
-            .with_context(|| format!("cannot open {}", path.display()))?;
-        let mut out = BufWriter::new(file);
-        if matches!(format, MetricsFormat::Csv) && !(append && exists) {
-            writeln!(out, "global_step,name,value")?;
-        }
-        Ok(Self { out, format })
-    }
-
-    fn write(&mut self, step: u64, name: &str, value: f64) -> Result<()> {
-        match self.format {
-            MetricsFormat::Jsonl => {
-                writeln!(self.out, "{}", serde_json::json!({"global_step": step, "name": name, "value": value}))?
-            }
-            MetricsFormat::Csv => writeln!(self.out, "{step},{name},{value}")?,
-        }
-        Ok(())
-    }
-
-    fn flush(&mut self) -> Result<()> {
-        self.out.flush()?;
-        Ok(())
-    }
 }

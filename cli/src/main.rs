@@ -13,6 +13,7 @@ mod cmd_replay;
 mod cmd_shared;
 mod cmd_train;
 mod load;
+mod metrics;
 mod policy_dir;
 mod reproduce;
 mod serve;

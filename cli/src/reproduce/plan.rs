@@ -142,6 +142,7 @@ impl SharedPlan {
             distribution: self.distribution.clone(),
             kickstart: Some(self.kickstart.clone()),
             adversary_kickstart: Some(self.adversary_kickstart.clone()),
+            validate_every: SharedRecipe::VALIDATE_EVERY,
         }
     }
 

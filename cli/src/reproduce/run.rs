@@ -21,7 +21,8 @@ use super::piece::Piece;
 use super::plan::{BASELINE_SETTINGS, BASELINES, Plan, PlanMap, RunId, general_training};
 use super::shared;
 use crate::checkpoint;
-use crate::cmd_train::{MetricsFormat, Outcome, Run, drive, stop_flag};
+use crate::cmd_train::{Outcome, Run, drive, stop_flag};
+use crate::metrics::MetricsFormat;
 use crate::policy_dir;
 
 /// Trains and evaluates everything in the plan that has no result file yet, `jobs` runs at a

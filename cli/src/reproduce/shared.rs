@@ -47,7 +47,7 @@ pub fn train(plan: &Plan, seed: u64, bar: &ProgressBar, stop: &AtomicBool) -> Re
     };
     let before: f64 = layout::read_partial_timing(&dir).map_or(0.0, |t| t.train_seconds);
     let start = std::time::Instant::now();
-    let finished = drive(&mut trainer, &dir, bar, stop, resumed)?.is_some();
+    let finished = drive(&mut trainer, &dir, bar, stop, resumed, shared.recipe().validate_every)?.is_some();
     let train_seconds = before + start.elapsed().as_secs_f64();
     layout::write_timing(&dir, &Timing { steps: trainer.global_step(), train_seconds, resumed }, finished)?;
     Ok(finished)

@@ -9,6 +9,7 @@
 //! - [`grid`]: one row of a grid (a team and an adversary over scenarios and seeds, with spread).
 //! - [`comms`]: the communication grid's adversaries and a scenario at a radius.
 //! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
+//! - [`validation`]: the set a shared searcher is measured on while it trains.
 
 pub mod any_team;
 pub mod comms;
@@ -16,6 +17,7 @@ pub mod compare;
 pub mod fit;
 pub mod general;
 pub mod grid;
+pub mod validation;
 
 pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, refit, scenario};
 pub use comms::{COMMS_ADVERSARIES, CommsAdversary, at_radius};

@@ -19,6 +19,9 @@ pub struct SharedRecipe {
     pub kickstart: Option<Kickstart>,
     /// The adversary's teacher, if any.
     pub adversary_kickstart: Option<Kickstart>,
+    /// Environment steps between two validations (`experiment::validation`); the networks best
+    /// there ship. 0: none, and the last networks ship.
+    pub validate_every: u64,
 }
 
 impl SharedRecipe {
@@ -28,6 +31,8 @@ impl SharedRecipe {
     pub const SHIPPED_ALPHA: f64 = 0.1;
     /// Environment slots stepped together.
     pub const SLOTS: usize = 16;
+    /// Environment steps between two validations.
+    pub const VALIDATE_EVERY: u64 = 10_000;
 
     /// The learner alone over `steps` with `envs` slots: the `quick` preset's settings and the
     /// any-team distribution, no teacher.
@@ -35,7 +40,13 @@ impl SharedRecipe {
         let mut train = TrainConfig::quick();
         train.total_steps = steps;
         train.n_envs = envs;
-        Self { train, distribution: Distribution::any_team(), kickstart: None, adversary_kickstart: None }
+        Self {
+            train,
+            distribution: Distribution::any_team(),
+            kickstart: None,
+            adversary_kickstart: None,
+            validate_every: Self::VALIDATE_EVERY,
+        }
     }
 
     /// `pretrained/shared`'s recipe over `steps`: alpha 0.1 and 16 slots; frontier's labels at a
