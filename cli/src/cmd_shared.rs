@@ -110,6 +110,14 @@ pub struct TrainArgs {
     /// searcher (the shipped recipe has it).
     #[arg(long)]
     trap_aim: bool,
+    /// The critic's target leaves out the next state's entropy bonus (a known repair of discrete
+    /// SAC whose values keep growing; the paper keeps it).
+    #[arg(long)]
+    no_critic_entropy: bool,
+    /// Learn alpha (from `--alpha`) so that the policies' mean entropy tends to this share of
+    /// ln |A|, instead of fixing it (a known repair of discrete SAC; the paper fixes it).
+    #[arg(long)]
+    target_entropy: Option<f64>,
     /// Environment steps between two validations on the validation set (default: the recipe's,
     /// 10,000); the networks best there ship, the last ones go to `last/`. 0: no validation.
     #[arg(long)]
@@ -139,6 +147,10 @@ impl TrainArgs {
         }
         if let Some(alpha) = self.alpha {
             recipe.train.sac.alpha = alpha;
+        }
+        recipe.train.sac.critic_entropy &= !self.no_critic_entropy;
+        if self.target_entropy.is_some() {
+            recipe.train.sac.target_entropy = self.target_entropy;
         }
         if let Some(every) = self.validate_every {
             recipe.validate_every = every;
@@ -387,6 +399,8 @@ mod tests {
         let k = recipe.kickstart.unwrap();
         assert_eq!((recipe.train.sac.alpha, k.teacher.as_str(), k.play_steps, k.weight), (0.2, "lure", 7, 1.0));
         assert!(recipe.adversary_kickstart.is_none());
+        let repaired = parsed(&["--no-critic-entropy", "--target-entropy", "0.5"]).recipe().train.sac;
+        assert!(!repaired.critic_entropy && repaired.target_entropy == Some(0.5));
         let taught = parsed(&["--recipe", "bare", "--teacher", "frontier", "--steps", "900"]).recipe();
         assert_eq!(
             taught.kickstart.unwrap().decay_steps,

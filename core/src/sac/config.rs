@@ -40,6 +40,19 @@ pub struct SacConfig {
     pub batch_size: usize,
     /// Replay buffer capacity in transitions.
     pub buffer_size: usize,
+    /// Whether the critic's target carries the next state's entropy bonus (`- alpha log pi`), as
+    /// SAC and the paper's code do. Off, the target is the plain expected next value: one of the
+    /// known repairs of discrete SAC whose values keep growing.
+    #[serde(default = "yes")]
+    pub critic_entropy: bool,
+    /// When set, alpha is learned (starting from `alpha`) so that the policy's mean entropy tends
+    /// to this share of `ln |A|`, the other known repair (the paper fixes alpha).
+    #[serde(default)]
+    pub target_entropy: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl SacConfig {
@@ -62,6 +75,8 @@ impl SacConfig {
             scale_shared_grads: true,
             batch_size: 1024,
             buffer_size: 1_000_000,
+            critic_entropy: true,
+            target_entropy: None,
         }
     }
 
@@ -89,6 +104,17 @@ impl SacConfig {
             return Err(Error::Config {
                 field: "alpha",
                 reason: format!("must be zero or positive, got {}", self.alpha),
+            });
+        }
+        if let Some(share) = self.target_entropy
+            && !(share.is_finite() && share > 0.0 && share <= 1.0 && self.alpha > 0.0)
+        {
+            return Err(Error::Config {
+                field: "target_entropy",
+                reason: format!(
+                    "must be a share of ln |A| in (0, 1], with alpha above 0 to start from; got {share} and alpha {}",
+                    self.alpha
+                ),
             });
         }
         let unit = [("gamma_e", self.gamma_e), ("gamma_i", self.gamma_i), ("tau", self.tau)];

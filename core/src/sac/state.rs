@@ -96,6 +96,8 @@ impl Team {
         self.q_optimizer.push_state("adam_q", &mut tensors, &mut meta);
         self.policy_optimizer.push_state("adam_pi", &mut tensors, &mut meta);
         meta.insert("n_updates".into(), self.n_updates.to_string());
+        // A learned alpha is state too, written bit for bit.
+        meta.insert("alpha_bits".into(), self.cfg.alpha.to_bits().to_string());
         safetensors::serialize(tensors, Some(meta)).map_err(weights_err)
     }
 
@@ -109,10 +111,18 @@ impl Team {
         q.load_state("adam_q", &tensors, &meta)?;
         pi.load_state("adam_pi", &tensors, &meta)?;
         let n_updates = meta_get(&meta, "n_updates")?;
+        // A state written before alpha could be learned has none: its alpha is the settings'.
+        let alpha = match meta.get("alpha_bits") {
+            Some(_) => Some(f64::from_bits(meta_get(&meta, "alpha_bits")?)),
+            None => None,
+        };
         set_all(&self.named_vars(), &tensors)?;
         self.q_optimizer = q;
         self.policy_optimizer = pi;
         self.n_updates = n_updates;
+        if let Some(alpha) = alpha {
+            self.cfg.alpha = alpha;
+        }
         Ok(())
     }
 

@@ -57,7 +57,8 @@ impl Team {
         })
     }
 
-    /// The entropy coefficient (fixed, as in the paper: SPEC 4.3).
+    /// The entropy coefficient: fixed, as in the paper (SPEC 4.3), unless `cfg.target_entropy`
+    /// has it learned.
     pub fn alpha(&self) -> f64 {
         self.cfg.alpha
     }

@@ -632,3 +632,40 @@ fn imitation_pulls_the_policy_towards_the_labels_and_weight_zero_changes_nothing
     let negative = Imitation { labels: &labels, weight: -1.0 };
     assert!(coop.update_imitating(&batch, other(&adv), 0, negative, &mut Rng::seed_from_u64(8)).is_err());
 }
+
+#[test]
+fn without_the_entropy_term_in_its_target_the_critic_loss_is_the_one_alpha_zero_gives() {
+    let batch = random_batch(31);
+    let draws = Draws::new(&coop_shape(), 1, B, &mut Rng::seed_from_u64(4));
+    let loss = |cfg: &SacConfig| {
+        let (coop, adv) = teams(cfg, 17);
+        let (qf, _) = coop.critic_loss(&batch, Some(OtherTeam { team: &adv, head: 0 }), &draws).unwrap();
+        v64(&qf)[0]
+    };
+    let with = loss(&SacConfig { alpha: 0.3, ..tiny_cfg() });
+    let without = loss(&SacConfig { alpha: 0.3, critic_entropy: false, ..tiny_cfg() });
+    let zero = loss(&SacConfig { alpha: 0.0, ..tiny_cfg() });
+    assert_eq!(without, zero, "alpha enters the critic's loss only through the target's entropy term");
+    assert_ne!(with, without);
+}
+
+#[test]
+fn a_learned_alpha_falls_while_entropy_is_above_its_target_and_is_saved_with_the_learner() {
+    let batch = random_batch(41);
+    let cfg = SacConfig { alpha: 0.1, target_entropy: Some(0.5), ..tiny_cfg() };
+    let (mut coop, adv) = teams(&cfg, 23);
+    let mut rng = Rng::seed_from_u64(2);
+    for _ in 0..5 {
+        let losses = coop.update(&batch, Some(OtherTeam { team: &adv, head: 0 }), 0.0, 0, &mut rng).unwrap();
+        // A fresh policy is near uniform: its entropy is above half of ln 3.
+        assert!(losses.entropy > 0.5 * 3f64.ln(), "{losses:?}");
+    }
+    assert!(coop.alpha() < 0.1, "alpha fell: {}", coop.alpha());
+    let state = coop.state_to_safetensors().unwrap();
+    let (mut other, _) = teams(&cfg, 23);
+    other.load_state_safetensors(&state).unwrap();
+    assert_eq!(other.alpha().to_bits(), coop.alpha().to_bits(), "the learned alpha resumes bit for bit");
+    let refused = SacConfig { alpha: 0.0, target_entropy: Some(0.5), ..tiny_cfg() }.validate().unwrap_err();
+    assert!(refused.to_string().contains("target_entropy"), "{refused}");
+    assert!(SacConfig { target_entropy: Some(1.5), ..tiny_cfg() }.validate().is_err());
+}

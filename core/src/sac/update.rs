@@ -192,7 +192,20 @@ impl Team {
         track(&self.qf_target.vars(), &self.qf.vars(), self.cfg.tau)?;
         track(&self.policy_target.vars(), &self.policy.vars(), self.cfg.tau)?;
         self.n_updates += 1;
-        Ok(Losses { qf_loss, qf_int_loss, policy_loss, entropy, alpha: self.alpha() })
+        let alpha = self.alpha();
+        self.learn_alpha(entropy);
+        Ok(Losses { qf_loss, qf_int_loss, policy_loss, entropy, alpha })
+    }
+
+    /// With a target entropy, one gradient step on `ln alpha` of `-ln alpha (entropy_target -
+    /// entropy)` at the critic's learning rate: alpha falls while the policy's entropy is above the
+    /// target and rises while it is below.
+    fn learn_alpha(&mut self, entropy: f64) {
+        if let Some(share) = self.cfg.target_entropy {
+            let target = share * (self.shape.n_actions as f64).ln();
+            let log_alpha = self.cfg.alpha.ln() - self.cfg.q_lr * (entropy - target);
+            self.cfg.alpha = log_alpha.exp().clamp(1e-6, 1e3);
+        }
     }
 
     /// The extrinsic (MSE) and intrinsic (SmoothL1) critic losses, each summed over heads and
@@ -229,7 +242,11 @@ impl Team {
         let qf_next_target = self.qf_target.forward(&x.next_state, next_actions)?.reshape((k_n, h_n, t_n, b, a_n))?;
         let next_pi = next_pi.transpose(0, 1)?.unsqueeze(0)?; // [1, H, T, B, A]
         let next_log_pi = next_log_pi.transpose(0, 1)?.unsqueeze(0)?;
-        let soft_next = qf_next_target.broadcast_sub(&(next_log_pi * alpha)?)?;
+        let soft_next = if self.cfg.critic_entropy {
+            qf_next_target.broadcast_sub(&(next_log_pi * alpha)?)?
+        } else {
+            qf_next_target
+        };
         let next_v = next_pi.broadcast_mul(&soft_next)?.sum(D::Minus1)?; // [K, H, T, B]
         let (rewards, discounts) = rewards_and_discounts(&self.cfg, sh, batch);
         let rewards = Tensor::from_vec(rewards, (k_n, h_n, t_n, b), next_v.device())?;
