@@ -289,9 +289,20 @@ pub fn drive(
     resumed: bool,
     validate_every: u64,
 ) -> Result<Option<f64>> {
+    drive_validated(trainer, out, bar, stop, resumed, Validator::new(out, validate_every, resumed)?)
+}
+
+/// [`drive`] with `validator`.
+fn drive_validated(
+    trainer: &mut SharedTrainer,
+    out: &Path,
+    bar: &ProgressBar,
+    stop: &AtomicBool,
+    resumed: bool,
+    mut validator: Validator,
+) -> Result<Option<f64>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut metrics = Metrics::open(&out.join("metrics.jsonl"), MetricsFormat::Jsonl, resumed)?;
-    let mut validator = Validator::new(out, validate_every, resumed)?;
     let interval = trainer.config().checkpoint_interval;
     let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
     let start = Instant::now();
@@ -420,7 +431,11 @@ mod tests {
         let out = std::env::temp_dir().join(format!("adversar-shared-validated-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
         let mut t = SharedTrainer::new(tiny(), Distribution::any_team(), 4).unwrap();
-        assert!(drive(&mut t, &out, &ProgressBar::hidden(), &AtomicBool::new(false), false, 80).unwrap().is_some());
+        // A tenth of the validation set, every family and opposition still in it.
+        let cells = adversar::experiment::validation::cells().unwrap().into_iter().step_by(10).collect();
+        let validator = Validator::on(cells, &out, 80, false);
+        let stop = AtomicBool::new(false);
+        assert!(drive_validated(&mut t, &out, &ProgressBar::hidden(), &stop, false, validator).unwrap().is_some());
         let lines: Vec<serde_json::Value> = std::fs::read_to_string(out.join("metrics.jsonl"))
             .unwrap()
             .lines()

@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use adversar::experiment::SharedPolicy;
 use adversar::experiment::validation::{self, Cell, Validation};
+use adversar::experiment::{Searcher, SharedPolicy};
 use adversar::train::{PolicyManifest, SharedTrainer};
 use anyhow::{Context, Result};
 use plotters::prelude::*;
@@ -21,19 +21,26 @@ pub(crate) struct Validator {
     best_dir: PathBuf,
     /// The best mean flow time so far, with its step.
     best: Option<(f64, u64)>,
+    /// Whether the planners' figures are in the metrics.
+    planned: bool,
 }
 
 impl Validator {
     /// A validator for the run in `out` validating every `every` steps (none for 0); on resume it
     /// takes up the best that `out/best/` holds.
     pub(crate) fn new(out: &Path, every: u64, resumed: bool) -> Result<Self> {
+        let cells = if every > 0 { validation::cells()? } else { Vec::new() };
+        Ok(Self::on(cells, out, every, resumed))
+    }
+
+    /// [`Validator::new`] on `cells` instead of the whole validation set.
+    pub(crate) fn on(cells: Vec<Cell>, out: &Path, every: u64, resumed: bool) -> Self {
         let best_dir = out.join("best");
         let best = if resumed { recorded(&best_dir) } else { None };
         if !resumed {
             let _ = std::fs::remove_dir_all(&best_dir);
         }
-        let cells = if every > 0 { validation::cells()? } else { Vec::new() };
-        Ok(Self { cells, every, best_dir, best })
+        Self { cells, every, best_dir, planned: resumed && best.is_some(), best }
     }
 
     /// Whether the step `to` crosses a validation point after `from`.
@@ -46,8 +53,16 @@ impl Validator {
     pub(crate) fn validate(&mut self, trainer: &SharedTrainer, metrics: &mut Metrics) -> Result<Validation> {
         let (weights, manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
         let policy = SharedPolicy { manifest: &manifest, weights: &weights, greedy: false };
-        let v = validation::validate(&self.cells, policy)?;
         let step = trainer.global_step();
+        if !self.planned {
+            // The planners' figures on the same instantiations, once: the lines to beat.
+            for name in ["frontier", "lure"] {
+                let v = validation::validate(&self.cells, Searcher::Classical(name), None)?;
+                metrics.write(step, &format!("eval/planner/{name}"), v.flow_time)?;
+            }
+            self.planned = true;
+        }
+        let v = validation::validate(&self.cells, Searcher::Learned, Some(policy))?;
         metrics.write(step, "eval/flow_time", v.flow_time)?;
         for (family, mean) in &v.by_family {
             metrics.write(step, &format!("eval/flow_time/{family}"), *mean)?;
@@ -104,9 +119,16 @@ pub(crate) fn draw(out: &Path) -> Result<()> {
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for line in text.lines() {
         let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else { continue };
-        let Some(name) = v["name"].as_str().filter(|n| n.starts_with("eval/flow_time")) else { continue };
+        let Some(name) =
+            v["name"].as_str().filter(|n| n.starts_with("eval/flow_time") || n.starts_with("eval/planner/"))
+        else {
+            continue;
+        };
         let (Some(step), Some(value)) = (v["global_step"].as_f64(), v["value"].as_f64()) else { continue };
-        let label = name.strip_prefix("eval/flow_time/").unwrap_or("all").to_owned();
+        let label = match name.strip_prefix("eval/planner/") {
+            Some(planner) => planner.to_owned(),
+            None => name.strip_prefix("eval/flow_time/").unwrap_or("all").to_owned(),
+        };
         match series.iter_mut().find(|(l, _)| *l == label) {
             Some((_, points)) => points.push((step, value)),
             None => series.push((label, vec![(step, value)])),
@@ -120,6 +142,13 @@ pub(crate) fn draw(out: &Path) -> Result<()> {
     root.fill(&WHITE)?;
     let points = series.iter().flat_map(|(_, p)| p.iter());
     let (x_max, y_max) = points.fold((1.0f64, 1.0f64), |(x, y), p| (x.max(p.0), y.max(p.1)));
+    // A planner's figure is measured once: a level line across the run.
+    for (label, points) in &mut series {
+        if label == "frontier" || label == "lure" {
+            let level = points[0].1;
+            *points = vec![(0.0, level), (x_max, level)];
+        }
+    }
     let mut chart = ChartBuilder::on(&root)
         .caption("validation: mean flow time (unfinished at the cap)", ("sans-serif", 18))
         .margin(12)
@@ -129,7 +158,11 @@ pub(crate) fn draw(out: &Path) -> Result<()> {
     chart.configure_mesh().x_desc("environment steps").y_desc("flow time").draw()?;
     for (k, (label, points)) in series.into_iter().enumerate() {
         let colour = if label == "all" { BLACK.to_rgba() } else { Palette99::pick(k).to_rgba() };
-        let width = if label == "all" { 3 } else { 1 };
+        let width = match label.as_str() {
+            "all" => 3,
+            "frontier" | "lure" => 2,
+            _ => 1,
+        };
         chart
             .draw_series(LineSeries::new(points, colour.stroke_width(width)))?
             .label(label)

@@ -23,6 +23,8 @@ pub const OPPOSITIONS: [(Opposition, usize); 3] =
     [(Opposition::None, 0), (Opposition::Shadow, 1), (Opposition::Falsifying, 1)];
 /// Step cap of a validation episode (an unfinished one counts as the cap).
 pub const CAP: u32 = 600;
+/// Instantiations of each cell (targets drawn anew from the cell's seed).
+pub const INSTANTIATIONS: usize = 4;
 /// Start cells a validation map is made with (refitted to each team).
 const AGENTS: usize = 6;
 /// Targets of a validation map.
@@ -81,28 +83,31 @@ pub fn cells() -> Result<Vec<Cell>> {
     Ok(out)
 }
 
-/// `policy`'s searcher (and, against a learned opposition, adversary: none here) on every cell,
-/// one instantiation each.
-pub fn validate(cells: &[Cell], policy: SharedPolicy<'_>) -> Result<Validation> {
+/// `searcher` (the learned one plays `policy`'s searcher network) on every cell, over
+/// [`INSTANTIATIONS`] instantiations each: the same ones for every searcher.
+pub fn validate(cells: &[Cell], searcher: Searcher, policy: Option<SharedPolicy<'_>>) -> Result<Validation> {
     if cells.is_empty() {
         return Err(Error::Config { field: "validation", reason: "the validation set has no cell".into() });
     }
     let mut by_family: Vec<(&'static str, f64, usize)> = Family::ALL.iter().map(|f| (f.name(), 0.0, 0)).collect();
-    let (mut sum, mut finished) = (0.0, 0);
+    let (mut sum, mut finished, mut played) = (0.0, 0, 0);
     for cell in cells {
-        let cfg = EvalConfig { envs: 1, cap: CAP, seed: cell.seed, record: None };
-        let report = play(&cell.scenario, Searcher::Learned, cell.opposition, Some(policy), &cfg)?;
-        let flow = f64::from(report.flow_times[0].unwrap_or(CAP));
-        finished += usize::from(report.flow_times[0].is_some());
-        sum += flow;
+        let cfg = EvalConfig { envs: INSTANTIATIONS, cap: CAP, seed: cell.seed, record: None };
+        let report = play(&cell.scenario, searcher, cell.opposition, policy, &cfg)?;
         let family = Family::ALL.iter().position(|f| *f == cell.family).unwrap_or(0);
-        by_family[family].1 += flow;
-        by_family[family].2 += 1;
+        for flow in &report.flow_times {
+            let steps = f64::from(flow.unwrap_or(CAP));
+            finished += usize::from(flow.is_some());
+            played += 1;
+            sum += steps;
+            by_family[family].1 += steps;
+            by_family[family].2 += 1;
+        }
     }
     Ok(Validation {
-        flow_time: sum / cells.len() as f64,
+        flow_time: sum / played as f64,
         by_family: by_family.into_iter().filter(|(_, _, n)| *n > 0).map(|(name, s, n)| (name, s / n as f64)).collect(),
-        finished: (finished, cells.len()),
+        finished: (finished, played),
     })
 }
 
@@ -142,19 +147,23 @@ mod tests {
             t.step().unwrap();
         }
         let (weights, manifest) = t.export("test").unwrap();
-        let policy = SharedPolicy { manifest: &manifest, weights: &weights, greedy: false };
+        let policy = Some(SharedPolicy { manifest: &manifest, weights: &weights, greedy: false });
         let few: Vec<Cell> =
             cells().unwrap().into_iter().filter(|c| c.scenario.map.rows() == SIDES[0]).step_by(5).collect();
-        let v = validate(&few, policy).unwrap();
-        assert_eq!(v.finished.1, few.len());
+        let v = validate(&few, Searcher::Learned, policy).unwrap();
+        assert_eq!(v.finished.1, few.len() * INSTANTIATIONS);
         assert!(v.flow_time > 0.0 && v.flow_time <= f64::from(CAP));
         let weighted: f64 = v
             .by_family
             .iter()
-            .map(|(name, mean)| mean * few.iter().filter(|c| c.family.name() == *name).count() as f64)
+            .map(|(name, mean)| {
+                mean * (INSTANTIATIONS * few.iter().filter(|c| c.family.name() == *name).count()) as f64
+            })
             .sum();
-        assert!((weighted / few.len() as f64 - v.flow_time).abs() < 1e-9, "{v:?}");
-        assert_eq!(validate(&few, policy).unwrap(), v, "the same policy, the same validation");
-        assert!(validate(&[], policy).is_err());
+        assert!((weighted / (few.len() * INSTANTIATIONS) as f64 - v.flow_time).abs() < 1e-9, "{v:?}");
+        assert_eq!(validate(&few, Searcher::Learned, policy).unwrap(), v, "the same policy, the same validation");
+        assert!(validate(&[], Searcher::Learned, policy).is_err());
+        let frontier = validate(&few, Searcher::Classical("frontier"), None).unwrap();
+        assert!(frontier.finished.0 > 0 && frontier.flow_time < f64::from(CAP), "{frontier:?}");
     }
 }
