@@ -39,34 +39,48 @@ use crate::sac::{Imitation, Losses, ReplayBuffer, RewardOf, Team, TeamShape, Tra
 use crate::scenario::{ObsMode, Role, Scenario};
 use crate::{Error, Result};
 
-/// One environment slot: the episode it plays and its running returns.
+/// The two roles, in the order every per-role array holds them: the searchers' side, then the
+/// adversaries'.
+const ROLES: [Role; 2] = [Role::Cooperative, Role::Adversary];
+
+/// A slot's teacher on one side for its episode, when that side is kickstarted.
+#[derive(Default)]
+struct Teaching {
+    /// The planner, reset for the episode.
+    teacher: Option<Box<dyn Policy>>,
+    /// Whether it plays the side's agents this episode (else it only labels their steps).
+    plays: bool,
+}
+
+impl std::fmt::Debug for Teaching {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Teaching")
+            .field("teacher", &self.teacher.as_ref().map(|t| t.name().to_owned()))
+            .field("plays", &self.plays)
+            .finish()
+    }
+}
+
+/// One environment slot: the episode it plays, its running returns and each side's teaching.
+#[derive(Debug)]
 struct Slot {
     scenario: Scenario,
     env: Env,
     coop_return: f32,
     adv_return: f32,
-    /// The teacher's planner for this episode, when kickstarting.
-    teacher: Option<Box<dyn Policy>>,
-    /// Whether the teacher plays the searchers this episode.
-    taught: bool,
-    /// The adversary's teacher for this episode, when kickstarting the adversary.
-    adversary_teacher: Option<Box<dyn Policy>>,
-    /// Whether the adversary's teacher plays the adversaries this episode.
-    adversary_taught: bool,
+    /// Per side, in [`ROLES`] order.
+    teaching: [Teaching; 2],
 }
 
-impl std::fmt::Debug for Slot {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Slot")
-            .field("scenario", &self.scenario)
-            .field("coop_return", &self.coop_return)
-            .field("adv_return", &self.adv_return)
-            .field("teacher", &self.teacher.as_ref().map(|t| t.name().to_owned()))
-            .field("taught", &self.taught)
-            .field("adversary_teacher", &self.adversary_teacher.as_ref().map(|t| t.name().to_owned()))
-            .field("adversary_taught", &self.adversary_taught)
-            .finish_non_exhaustive()
-    }
+/// One role's learner: its shared network, its replay buffer and, when kickstarted, its teacher's
+/// settings, the labels beside the buffer and the teacher's own stream.
+#[derive(Debug)]
+struct Side {
+    team: Team,
+    buffer: ReplayBuffer,
+    kickstart: Option<(Kickstart, Labels, Rng)>,
+    /// Which reward its transitions are sampled with.
+    reward: RewardOf,
 }
 
 /// What one call of [`SharedTrainer::step`] did.
@@ -86,10 +100,8 @@ pub struct SharedTrainer {
     cfg: TrainConfig,
     dist: Distribution,
     slots: Vec<Slot>,
-    searcher: Team,
-    adversary: Team,
-    searcher_buffer: ReplayBuffer,
-    adversary_buffer: ReplayBuffer,
+    /// The searchers' learner, then the adversaries' ([`ROLES`] order).
+    sides: [Side; 2],
     /// Draws the episodes' scenarios and environment seeds.
     draws: Rng,
     /// Acting and updates.
@@ -98,10 +110,6 @@ pub struct SharedTrainer {
     global_step: u64,
     since_update: u64,
     episodes: u64,
-    /// The teacher's settings, its labels beside the searcher's buffer, and its own stream.
-    kickstart: Option<(Kickstart, Labels, Rng)>,
-    /// The same for the adversary's teacher, its labels beside the adversary's buffer.
-    adversary_kickstart: Option<(Kickstart, Labels, Rng)>,
     /// Whether an adversary's transition at the flow time is terminal.
     adversary_terminal: bool,
 }
@@ -134,22 +142,21 @@ impl SharedTrainer {
         let searcher = Team::new(&cfg.sac, &shared_shape(n_actions), &mut init)?;
         let adversary = Team::new(&cfg.sac, &shared_shape(n_actions), &mut init)?;
         let buffer = || ReplayBuffer::new(cfg.sac.buffer_size, 1, CHANNELS_DIM, CHANNELS_DIM);
+        let sides = [
+            Side { team: searcher, buffer: buffer()?, kickstart: None, reward: RewardOf::Coop },
+            Side { team: adversary, buffer: buffer()?, kickstart: None, reward: RewardOf::Adversary },
+        ];
         Ok(Self {
-            searcher_buffer: buffer()?,
-            adversary_buffer: buffer()?,
             rng: Rng::seed_from_u64(stream_seed(seed, u64::MAX - 1)),
             cfg,
             dist,
             slots,
-            searcher,
-            adversary,
+            sides,
             draws,
             seed,
             global_step: 0,
             since_update: 0,
             episodes: 0,
-            kickstart: None,
-            adversary_kickstart: None,
             adversary_terminal: false,
         })
     }
@@ -170,64 +177,44 @@ impl SharedTrainer {
     /// The same trainer with `kickstart`'s teacher (before any step).
     pub fn kickstarted(mut self, kickstart: Kickstart) -> Result<Self> {
         kickstart.validate()?;
-        let (labels, rng) = self.start_teaching(&kickstart, "teacher", 3, |slot, (teacher, taught)| {
-            (slot.teacher, slot.taught) = (teacher, taught);
-        })?;
-        self.kickstart = Some((kickstart, labels, rng));
+        self.start_teaching(0, kickstart, "teacher", 3)?;
         Ok(self)
     }
 
     /// The same trainer with `kickstart`'s teacher for the adversary (before any step).
     pub fn kickstarted_adversary(mut self, kickstart: Kickstart) -> Result<Self> {
         kickstart.validate_adversary()?;
-        let (labels, rng) = self.start_teaching(&kickstart, "adversary teacher", 4, |slot, (teacher, taught)| {
-            (slot.adversary_teacher, slot.adversary_taught) = (teacher, taught);
-        })?;
-        self.adversary_kickstart = Some((kickstart, labels, rng));
+        self.start_teaching(1, kickstart, "adversary teacher", 4)?;
         Ok(self)
     }
 
-    /// A side's teacher for every slot's first episode (`give` puts it on the side), drawn from
-    /// stream `u64::MAX - stream`; its empty labels and its stream.
-    fn start_teaching(
-        &mut self,
-        kickstart: &Kickstart,
-        field: &'static str,
-        stream: u64,
-        give: impl Fn(&mut Slot, (Option<Box<dyn Policy>>, bool)),
-    ) -> Result<(Labels, Rng)> {
+    /// Side `side`'s teacher for every slot's first episode, drawn from stream `u64::MAX - stream`,
+    /// with its empty labels and its stream.
+    fn start_teaching(&mut self, side: usize, kickstart: Kickstart, field: &'static str, stream: u64) -> Result<()> {
         if self.global_step > 0 {
             return Err(Error::Config { field, reason: "must be set before training starts".into() });
         }
         let mut rng = Rng::seed_from_u64(stream_seed(self.seed, u64::MAX - stream));
         for slot in &mut self.slots {
-            give(slot, Self::teach(&slot.env, kickstart, 0, &mut rng));
+            slot.teaching[side] = Self::teach(&slot.env, &kickstart, 0, &mut rng);
         }
-        Ok((Labels::new(self.cfg.sac.buffer_size), rng))
+        self.sides[side].kickstart = Some((kickstart, Labels::new(self.cfg.sac.buffer_size), rng));
+        Ok(())
     }
 
     fn fresh_slot(dist: &Distribution, draws: &mut Rng) -> Result<Slot> {
         use rand::Rng as _;
         let scenario = dist.draw(draws)?;
         let env = Env::new(&scenario, draws.random::<u64>());
-        Ok(Slot {
-            scenario,
-            env,
-            coop_return: 0.0,
-            adv_return: 0.0,
-            teacher: None,
-            taught: false,
-            adversary_teacher: None,
-            adversary_taught: false,
-        })
+        Ok(Slot { scenario, env, coop_return: 0.0, adv_return: 0.0, teaching: Default::default() })
     }
 
     /// A new episode's teacher, and whether it plays the episode (drawn).
-    fn teach(env: &Env, kickstart: &Kickstart, step: u64, rng: &mut Rng) -> (Option<Box<dyn Policy>>, bool) {
+    fn teach(env: &Env, kickstart: &Kickstart, step: u64, rng: &mut Rng) -> Teaching {
         use rand::Rng as _;
         let mut teacher = crate::baseline::by_name(&kickstart.teacher).expect("a validated teacher");
         teacher.reset(env);
-        (Some(teacher), rng.random::<f64>() < kickstart.plays_at(step))
+        Teaching { teacher: Some(teacher), plays: rng.random::<f64>() < kickstart.plays_at(step) }
     }
 
     /// Environment steps so far, summed over slots.
@@ -253,101 +240,18 @@ impl SharedTrainer {
     /// One step of every slot, then an update cycle if one is due.
     pub fn step(&mut self) -> Result<SharedReport> {
         let mut report = SharedReport::default();
-        let d = CHANNELS_DIM;
         for k in 0..self.slots.len() {
-            let slot = &mut self.slots[k];
-            let env = &mut slot.env;
-            let roles = env.roles().to_vec();
-            let obs = env.observations().to_vec();
-            let mut actions = vec![0u32; roles.len()];
-            // The teachers' moves for every searcher and adversary (their labels), when kickstarting.
-            let mut taught = vec![0u8; roles.len()];
-            let sides = [
-                (Role::Cooperative, slot.teacher.as_mut(), self.kickstart.as_mut()),
-                (Role::Adversary, slot.adversary_teacher.as_mut(), self.adversary_kickstart.as_mut()),
-            ];
-            for (role, teacher, kickstart) in sides {
-                if let (Some(teacher), Some((_, _, rng))) = (teacher, kickstart) {
-                    let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
-                    teacher.act(env, &ids, rng, &mut taught);
-                }
-            }
-            for (role, team) in [(Role::Cooperative, &self.searcher), (Role::Adversary, &self.adversary)] {
-                let ids: Vec<usize> = (0..roles.len()).filter(|&i| roles[i] == role).collect();
-                if ids.is_empty() {
-                    continue;
-                }
-                let played = if role == Role::Cooperative { slot.taught } else { slot.adversary_taught };
-                if played {
-                    for &i in &ids {
-                        actions[i] = u32::from(taught[i]);
-                    }
-                    continue;
-                }
-                let rows: Vec<f32> = ids.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect();
-                for (&i, a) in ids.iter().zip(team.act_shared(&rows, 0, false, &mut self.rng, |_, _| {})?) {
-                    actions[i] = a;
-                }
-            }
+            let obs = self.slots[k].env.observations().to_vec();
+            let (actions, taught) = self.act(k, &obs)?;
             let moves: Vec<u8> = actions.iter().map(|&a| a as u8).collect();
-            let step = env.step(&moves)?;
+            let step = self.slots[k].env.step(&moves)?;
             let (truncated, info) = (step.truncated, step.info.clone());
-            let next_obs = env.observations();
-            for (i, &role) in roles.iter().enumerate() {
-                let (o, next) = (&obs[i * d..(i + 1) * d], &next_obs[i * d..(i + 1) * d]);
-                let p = env.positions()[i];
-                let own = crate::reward::coverage_cooperative([env.team_visits()[env.map().index(p)]]);
-                let transition = Transition {
-                    state: o,
-                    obs: o,
-                    actions: &actions[i..=i],
-                    coop_reward: own,
-                    adv_reward: info.adv_reward,
-                    next_state: next,
-                    next_obs: next,
-                    done: role == Role::Adversary && self.adversary_terminal && info.all_found_at.is_some(),
-                    next_pos: &[[p.row, p.col]],
-                    env: k as u16,
-                };
-                match role {
-                    Role::Cooperative => {
-                        self.searcher_buffer.push(&transition)?;
-                        if let Some((kickstart, labels, _)) = self.kickstart.as_mut() {
-                            let lied_to = env.config().falsify && !kickstart.falsified;
-                            labels.push(if lied_to { UNLABELLED } else { taught[i] });
-                        }
-                    }
-                    Role::Adversary => {
-                        self.adversary_buffer.push(&transition)?;
-                        if let Some((_, labels, _)) = self.adversary_kickstart.as_mut() {
-                            labels.push(taught[i]);
-                        }
-                    }
-                }
-            }
+            self.record(k, &obs, &actions, &taught, &info)?;
+            let slot = &mut self.slots[k];
             slot.coop_return += info.coop_reward;
             slot.adv_return += info.adv_reward;
             if info.all_found_at.is_some() || truncated {
-                let (searchers, adversaries) = (slot.scenario.cooperative().len(), slot.scenario.adversaries().len());
-                let episode = Episode {
-                    env: k,
-                    coop_return: slot.coop_return,
-                    adv_return: slot.adv_return,
-                    length: info.t,
-                    flow_time: info.all_found_at,
-                    head: 0,
-                };
-                report.episodes.push((episode, searchers, adversaries));
-                self.episodes += 1;
-                self.slots[k] = Self::fresh_slot(&self.dist, &mut self.draws)?;
-                let slot = &mut self.slots[k];
-                if let Some((kickstart, _, rng)) = self.kickstart.as_mut() {
-                    (slot.teacher, slot.taught) = Self::teach(&slot.env, kickstart, self.global_step, rng);
-                }
-                if let Some((kickstart, _, rng)) = self.adversary_kickstart.as_mut() {
-                    let (teacher, taught) = Self::teach(&slot.env, kickstart, self.global_step, rng);
-                    (slot.adversary_teacher, slot.adversary_taught) = (teacher, taught);
-                }
+                report.episodes.push(self.renew(k, &info)?);
             }
         }
         let n = self.slots.len() as u64;
@@ -355,35 +259,120 @@ impl SharedTrainer {
         self.since_update += n;
         report.global_step = self.global_step;
         let b = self.cfg.sac.batch_size;
-        if self.since_update >= self.cfg.steps_per_update && self.searcher_buffer.len() >= b {
+        if self.since_update >= self.cfg.steps_per_update && self.sides[0].buffer.len() >= b {
             self.since_update = 0;
             report.losses = Some(self.update_cycle()?);
         }
         Ok(report)
     }
 
+    /// Slot `k`'s actions for its observations `obs`: each side's teacher labels its agents'
+    /// steps (every searcher's, then every adversary's, from the teacher's own stream), and the
+    /// teacher's moves or the side's network (from the acting stream) play them. Returns the
+    /// actions and the labels.
+    fn act(&mut self, k: usize, obs: &[f32]) -> Result<(Vec<u32>, Vec<u8>)> {
+        let d = CHANNELS_DIM;
+        let Self { slots, sides, rng, .. } = self;
+        let slot = &mut slots[k];
+        let roles = slot.env.roles().to_vec();
+        let ids = |role: Role| (0..roles.len()).filter(|&i| roles[i] == role).collect::<Vec<usize>>();
+        let mut taught = vec![0u8; roles.len()];
+        for ((role, teaching), side) in ROLES.iter().zip(&mut slot.teaching).zip(sides.iter_mut()) {
+            if let (Some(teacher), Some((_, _, teacher_rng))) = (teaching.teacher.as_mut(), side.kickstart.as_mut()) {
+                teacher.act(&slot.env, &ids(*role), teacher_rng, &mut taught);
+            }
+        }
+        let mut actions = vec![0u32; roles.len()];
+        for ((role, teaching), side) in ROLES.iter().zip(&slot.teaching).zip(sides.iter()) {
+            let ids = ids(*role);
+            if ids.is_empty() {
+                continue;
+            }
+            if teaching.plays {
+                for &i in &ids {
+                    actions[i] = u32::from(taught[i]);
+                }
+                continue;
+            }
+            let rows: Vec<f32> = ids.iter().flat_map(|&i| obs[i * d..(i + 1) * d].iter().copied()).collect();
+            for (&i, a) in ids.iter().zip(side.team.act_shared(&rows, 0, false, rng, |_, _| {})?) {
+                actions[i] = a;
+            }
+        }
+        Ok((actions, taught))
+    }
+
+    /// Slot `k`'s step as one transition per agent, each into its side's buffer, its label beside it
+    /// when the side is kickstarted (none for a searcher lied to, unless its teacher labels such
+    /// steps). Each agent's reward is its own: a searcher's coverage of its own cell, an adversary's
+    /// the team's adversary reward.
+    fn record(&mut self, k: usize, obs: &[f32], actions: &[u32], taught: &[u8], info: &crate::env::Info) -> Result<()> {
+        let d = CHANNELS_DIM;
+        let env = &self.slots[k].env;
+        let next_obs = env.observations();
+        for (i, &role) in env.roles().iter().enumerate() {
+            let (o, next) = (&obs[i * d..(i + 1) * d], &next_obs[i * d..(i + 1) * d]);
+            let p = env.positions()[i];
+            let own = crate::reward::coverage_cooperative([env.team_visits()[env.map().index(p)]]);
+            let transition = Transition {
+                state: o,
+                obs: o,
+                actions: &actions[i..=i],
+                coop_reward: own,
+                adv_reward: info.adv_reward,
+                next_state: next,
+                next_obs: next,
+                done: role == Role::Adversary && self.adversary_terminal && info.all_found_at.is_some(),
+                next_pos: &[[p.row, p.col]],
+                env: k as u16,
+            };
+            let side = &mut self.sides[usize::from(role == Role::Adversary)];
+            side.buffer.push(&transition)?;
+            if let Some((kickstart, labels, _)) = side.kickstart.as_mut() {
+                let lied_to = role == Role::Cooperative && env.config().falsify && !kickstart.falsified;
+                labels.push(if lied_to { UNLABELLED } else { taught[i] });
+            }
+        }
+        Ok(())
+    }
+
+    /// Slot `k`'s episode as it ended, and a fresh episode in its place (drawn from the
+    /// distribution), with each kickstarted side's teacher for it.
+    fn renew(&mut self, k: usize, info: &crate::env::Info) -> Result<(Episode, usize, usize)> {
+        let slot = &self.slots[k];
+        let (searchers, adversaries) = (slot.scenario.cooperative().len(), slot.scenario.adversaries().len());
+        let episode = Episode {
+            env: k,
+            coop_return: slot.coop_return,
+            adv_return: slot.adv_return,
+            length: info.t,
+            flow_time: info.all_found_at,
+            head: 0,
+        };
+        self.episodes += 1;
+        self.slots[k] = Self::fresh_slot(&self.dist, &mut self.draws)?;
+        let slot = &mut self.slots[k];
+        for (teaching, side) in slot.teaching.iter_mut().zip(&mut self.sides) {
+            if let Some((kickstart, _, rng)) = side.kickstart.as_mut() {
+                *teaching = Self::teach(&slot.env, kickstart, self.global_step, rng);
+            }
+        }
+        Ok((episode, searchers, adversaries))
+    }
+
     /// `coop_updates` searcher updates, then `adv_updates` adversary updates once its buffer holds a
     /// batch (Algorithm 1's alternation); the mean losses of each.
     fn update_cycle(&mut self) -> Result<(Losses, Option<Losses>)> {
         let (b, step) = (self.cfg.sac.batch_size, self.global_step);
+        let [searcher, adversary] = &mut self.sides;
         let mut coop = Vec::with_capacity(self.cfg.coop_updates);
         for _ in 0..self.cfg.coop_updates {
-            let (buffer, kickstart) = (&self.searcher_buffer, self.kickstart.as_ref());
-            coop.push(update_side(&mut self.searcher, buffer, RewardOf::Coop, kickstart, b, step, &mut self.rng)?);
+            coop.push(searcher.update(b, step, &mut self.rng)?);
         }
         let mut adv = Vec::new();
-        if self.adversary_buffer.len() >= b {
+        if adversary.buffer.len() >= b {
             for _ in 0..self.cfg.adv_updates {
-                let (buffer, kickstart) = (&self.adversary_buffer, self.adversary_kickstart.as_ref());
-                adv.push(update_side(
-                    &mut self.adversary,
-                    buffer,
-                    RewardOf::Adversary,
-                    kickstart,
-                    b,
-                    step,
-                    &mut self.rng,
-                )?);
+                adv.push(adversary.update(b, step, &mut self.rng)?);
             }
         }
         Ok((super::trainer::mean_losses(&coop), (!adv.is_empty()).then(|| super::trainer::mean_losses(&adv))))
@@ -392,8 +381,8 @@ impl SharedTrainer {
     /// Both networks as safetensors bytes (`coop.*` the searcher, `adversary.*` the adversary) and
     /// their manifest.
     pub fn export(&self, code_version: &str) -> Result<(Vec<u8>, PolicyManifest)> {
-        let mut tensors = self.searcher.policy_tensors("coop");
-        tensors.extend(self.adversary.policy_tensors("adversary"));
+        let mut tensors = self.sides[0].team.policy_tensors("coop");
+        tensors.extend(self.sides[1].team.policy_tensors("adversary"));
         let bytes = safetensors::serialize(tensors, None).map_err(|e| Error::Weights(e.to_string()))?;
         let first = &self.slots[0].scenario;
         let manifest = PolicyManifest {
@@ -422,8 +411,8 @@ impl SharedTrainer {
             shared: Some(SharedSpec {
                 distribution: self.dist.clone(),
                 episodes: self.episodes,
-                kickstart: self.kickstart.as_ref().map(|(k, _, _)| k.clone()),
-                adversary_kickstart: self.adversary_kickstart.as_ref().map(|(k, _, _)| k.clone()),
+                kickstart: self.sides[0].kickstart.as_ref().map(|(k, _, _)| k.clone()),
+                adversary_kickstart: self.sides[1].kickstart.as_ref().map(|(k, _, _)| k.clone()),
                 adversary_terminal: self.adversary_terminal,
                 adversary_pursues: true,
             }),
@@ -433,28 +422,22 @@ impl SharedTrainer {
     }
 }
 
-/// One update of a side's learner on a batch of its buffer, imitating its teacher's labels while
-/// the teacher's weight is above 0.
-fn update_side(
-    team: &mut Team,
-    buffer: &ReplayBuffer,
-    reward: RewardOf,
-    kickstart: Option<&(Kickstart, Labels, Rng)>,
-    b: usize,
-    step: u64,
-    rng: &mut Rng,
-) -> Result<Losses> {
-    let weight = kickstart.map_or(0.0, |(k, _, _)| k.weight_at(step));
-    match kickstart {
-        Some((_, labels, _)) if weight > 0.0 => {
-            use rand::Rng as _;
-            // The draws `ReplayBuffer::sample` makes, kept to read the same rows' labels.
-            let len = buffer.len();
-            let idx: Vec<usize> = (0..b).map(|_| rng.random_range(0..len)).collect();
-            let batch = buffer.gather(&idx, reward);
-            let labels = labels.gather(&idx);
-            team.update_imitating(&batch, None, step, Imitation { labels: &labels, weight }, rng)
+impl Side {
+    /// One update of the learner on a batch of its buffer, imitating its teacher's labels while
+    /// the teacher's weight is above 0.
+    fn update(&mut self, b: usize, step: u64, rng: &mut Rng) -> Result<Losses> {
+        let weight = self.kickstart.as_ref().map_or(0.0, |(k, _, _)| k.weight_at(step));
+        match &self.kickstart {
+            Some((_, labels, _)) if weight > 0.0 => {
+                use rand::Rng as _;
+                // The draws `ReplayBuffer::sample` makes, kept to read the same rows' labels.
+                let len = self.buffer.len();
+                let idx: Vec<usize> = (0..b).map(|_| rng.random_range(0..len)).collect();
+                let batch = self.buffer.gather(&idx, self.reward);
+                let labels = labels.gather(&idx);
+                self.team.update_imitating(&batch, None, step, Imitation { labels: &labels, weight }, rng)
+            }
+            _ => self.team.update(&self.buffer.sample(b, self.reward, rng)?, None, 0.0, step, rng),
         }
-        _ => team.update(&buffer.sample(b, reward, rng)?, None, 0.0, step, rng),
     }
 }

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{SharedTrainer, Slot};
+use super::{SharedTrainer, Slot, Teaching};
 use crate::baseline::PolicyMemory;
 use crate::env::{Env, EnvSnapshot, RngState};
 use crate::map::Map;
@@ -76,10 +76,10 @@ impl SharedTrainer {
                 env: s.env.snapshot(),
                 coop_return: s.coop_return,
                 adv_return: s.adv_return,
-                teacher: s.teacher.as_ref().map(|t| t.memory()),
-                taught: s.taught,
-                adversary_teacher: s.adversary_teacher.as_ref().map(|t| t.memory()),
-                adversary_taught: s.adversary_taught,
+                teacher: s.teaching[0].teacher.as_ref().map(|t| t.memory()),
+                taught: s.teaching[0].plays,
+                adversary_teacher: s.teaching[1].teacher.as_ref().map(|t| t.memory()),
+                adversary_taught: s.teaching[1].plays,
             })
             .collect();
         let state = TrainerState {
@@ -93,23 +93,22 @@ impl SharedTrainer {
             draws: RngState::of(&self.draws),
             rng: RngState::of(&self.rng),
             slots,
-            kickstart: self.kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
-            adversary_kickstart: self.adversary_kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
+            kickstart: self.sides[0].kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
+            adversary_kickstart: self.sides[1].kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
             adversary_terminal: self.adversary_terminal,
         };
         let json = serde_json::to_vec(&state).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
         let mut files = vec![
             (TRAINER.to_owned(), json),
-            (SEARCHER.to_owned(), self.searcher.state_to_safetensors()?),
-            (ADVERSARY.to_owned(), self.adversary.state_to_safetensors()?),
-            (SEARCHER_BUFFER.to_owned(), self.searcher_buffer.to_safetensors()?),
-            (ADVERSARY_BUFFER.to_owned(), self.adversary_buffer.to_safetensors()?),
+            (SEARCHER.to_owned(), self.sides[0].team.state_to_safetensors()?),
+            (ADVERSARY.to_owned(), self.sides[1].team.state_to_safetensors()?),
+            (SEARCHER_BUFFER.to_owned(), self.sides[0].buffer.to_safetensors()?),
+            (ADVERSARY_BUFFER.to_owned(), self.sides[1].buffer.to_safetensors()?),
         ];
-        if let Some((_, labels, _)) = &self.kickstart {
-            files.push((LABELS.to_owned(), labels.to_bytes()));
-        }
-        if let Some((_, labels, _)) = &self.adversary_kickstart {
-            files.push((ADVERSARY_LABELS.to_owned(), labels.to_bytes()));
+        for (side, name) in self.sides.iter().zip([LABELS, ADVERSARY_LABELS]) {
+            if let Some((_, labels, _)) = &side.kickstart {
+                files.push((name.to_owned(), labels.to_bytes()));
+            }
         }
         Ok(files)
     }
@@ -128,10 +127,10 @@ impl SharedTrainer {
         // A fresh trainer of the same settings has the networks' and buffers' shapes; every value
         // is then replaced.
         let mut t = SharedTrainer::new(state.cfg.clone(), state.dist.clone(), state.seed)?;
-        t.searcher.load_state_safetensors(file(SEARCHER)?)?;
-        t.adversary.load_state_safetensors(file(ADVERSARY)?)?;
-        t.searcher_buffer.load_safetensors(file(SEARCHER_BUFFER)?)?;
-        t.adversary_buffer.load_safetensors(file(ADVERSARY_BUFFER)?)?;
+        t.sides[0].team.load_state_safetensors(file(SEARCHER)?)?;
+        t.sides[1].team.load_state_safetensors(file(ADVERSARY)?)?;
+        t.sides[0].buffer.load_safetensors(file(SEARCHER_BUFFER)?)?;
+        t.sides[1].buffer.load_safetensors(file(ADVERSARY_BUFFER)?)?;
         let capacity = state.cfg.sac.buffer_size;
         let taught = |kickstart: Option<(Kickstart, RngState)>, name: &str| -> Result<_> {
             match kickstart {
@@ -162,20 +161,15 @@ impl SharedTrainer {
                 env.restore(&s.env)?;
                 let teacher = restore_teacher(s.teacher, &kickstart, &env)?;
                 let adversary_teacher = restore_teacher(s.adversary_teacher, &adversary_kickstart, &env)?;
-                Ok(Slot {
-                    scenario,
-                    env,
-                    coop_return: s.coop_return,
-                    adv_return: s.adv_return,
-                    teacher,
-                    taught: s.taught,
-                    adversary_teacher,
-                    adversary_taught: s.adversary_taught,
-                })
+                let teaching = [
+                    Teaching { teacher, plays: s.taught },
+                    Teaching { teacher: adversary_teacher, plays: s.adversary_taught },
+                ];
+                Ok(Slot { scenario, env, coop_return: s.coop_return, adv_return: s.adv_return, teaching })
             })
             .collect::<Result<Vec<_>>>()?;
-        t.kickstart = kickstart;
-        t.adversary_kickstart = adversary_kickstart;
+        t.sides[0].kickstart = kickstart;
+        t.sides[1].kickstart = adversary_kickstart;
         t.adversary_terminal = state.adversary_terminal;
         t.global_step = state.global_step;
         t.since_update = state.since_update;
