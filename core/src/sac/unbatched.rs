@@ -253,7 +253,7 @@ impl UnbatchedTeam {
         let q_vars = self.qf.vars();
         let grads = (qf_loss + qf_int_loss)?.backward()?;
         let mut q_grads = grads_of(&grads, &q_vars)?;
-        clip_grad_norm(&mut q_grads, self.cfg.critic_clip)?;
+        let qf_grad_norm = clip_grad_norm(&mut q_grads, self.cfg.critic_clip)?;
         self.q_optimizer.step(&q_vars, &q_grads)?;
 
         // Policy loss.
@@ -292,10 +292,11 @@ impl UnbatchedTeam {
         }
         let policy_loss_v = f64::from(policy_loss.to_scalar::<f32>()?);
         let grads = policy_loss.backward()?;
+        let mut policy_grad_norm = 0.0f64;
         for (t, pol) in self.policies.iter().enumerate() {
             let vars = pol.vars();
             let mut g = grads_of(&grads, &vars)?;
-            clip_grad_norm(&mut g, self.cfg.policy_clip)?;
+            policy_grad_norm = policy_grad_norm.max(clip_grad_norm(&mut g, self.cfg.policy_clip)?);
             self.policy_optimizers[t].step(&vars, &g)?;
         }
 
@@ -309,6 +310,8 @@ impl UnbatchedTeam {
             policy_loss: policy_loss_v,
             entropy: entropy / (t_n * h_n) as f64,
             alpha,
+            qf_grad_norm,
+            policy_grad_norm,
         })
     }
 }

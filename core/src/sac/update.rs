@@ -39,17 +39,23 @@ pub struct Losses {
     pub entropy: f64,
     /// Entropy coefficient used.
     pub alpha: f64,
+    /// The critic's gradient norm before clipping.
+    pub qf_grad_norm: f64,
+    /// The largest of the agents' policy gradient norms before clipping.
+    pub policy_grad_norm: f64,
 }
 
 impl Losses {
     /// `(metric name, value)` pairs in CleanRL's namespace.
-    pub fn metrics(&self) -> [(&'static str, f64); 5] {
+    pub fn metrics(&self) -> [(&'static str, f64); 7] {
         [
             ("losses/qf_loss", self.qf_loss),
             ("losses/qf_int_loss", self.qf_int_loss),
             ("losses/policy_loss", self.policy_loss),
             ("losses/entropy", self.entropy),
             ("losses/alpha", self.alpha),
+            ("losses/qf_grad_norm", self.qf_grad_norm),
+            ("losses/policy_grad_norm", self.policy_grad_norm),
         ]
     }
 }
@@ -168,7 +174,7 @@ impl Team {
         }
         let q_vars = self.qf.vars();
         let mut q_grads = grads_of(&(qf_loss_t + qf_int_loss_t)?.backward()?, &q_vars)?;
-        clip_grad_norm(&mut q_grads, self.cfg.critic_clip)?;
+        let qf_grad_norm = clip_grad_norm(&mut q_grads, self.cfg.critic_clip)?;
         // Kept so that a non-finite policy loss leaves the critic as it was.
         let last_good = (q_vars.iter().map(|v| copy_var(v)).collect::<Result<Vec<_>>>()?, self.q_optimizer.snapshot());
         self.q_optimizer.step(&q_vars, &q_grads)?;
@@ -185,7 +191,9 @@ impl Team {
         }
         let p_vars = self.policy.vars();
         let mut p_grads = grads_of(&policy_loss_t.backward()?, &p_vars)?;
-        clip_grad_norm_grouped(&mut p_grads, self.shape.n_team(), self.cfg.policy_clip)?;
+        let policy_grad_norm = clip_grad_norm_grouped(&mut p_grads, self.shape.n_team(), self.cfg.policy_clip)?
+            .into_iter()
+            .fold(0.0, f64::max);
         self.policy_optimizer.step(&p_vars, &p_grads)?;
 
         // Soft target updates (SPEC 4.5).
@@ -194,7 +202,7 @@ impl Team {
         self.n_updates += 1;
         let alpha = self.alpha();
         self.learn_alpha(entropy);
-        Ok(Losses { qf_loss, qf_int_loss, policy_loss, entropy, alpha })
+        Ok(Losses { qf_loss, qf_int_loss, policy_loss, entropy, alpha, qf_grad_norm, policy_grad_norm })
     }
 
     /// With a target entropy, one gradient step on `ln alpha` of `-ln alpha (entropy_target -

@@ -363,5 +363,7 @@ pub(super) fn mean_losses(all: &[Losses]) -> Losses {
         policy_loss: sum(|l| l.policy_loss),
         entropy: sum(|l| l.entropy),
         alpha: sum(|l| l.alpha),
+        qf_grad_norm: sum(|l| l.qf_grad_norm),
+        policy_grad_norm: sum(|l| l.policy_grad_norm),
     }
 }
