@@ -6,7 +6,7 @@
 // the modules.
 
 import { mapRules, version } from './pkg/adversar_wasm.js';
-import { loadWasm } from './wasm.js';
+import { loadWasm, wasmBuild } from './wasm.js';
 import { bestLearned } from './catalogue.js';
 import { applyLink, loadShippedMap, mapChanged, syncSize } from './controls.js';
 import { emptyGrid } from './editor.js';
@@ -57,7 +57,7 @@ function restoreLink() {
 async function main() {
   await loadWasm();
   state.rules = mapRules();
-  state.version = version();
+  state.version = `${version()} (${wasmBuild} build)`;
   initView(await loadPlotting());
   const [maps, failed] = await Promise.all([
     fetch('maps/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),

@@ -1,6 +1,7 @@
 // Loads the facade's wasm once per page or worker: the relaxed-SIMD build where this browser
-// validates it (its matrix products fuse multiply and add, `core/src/sac/kernels/fused.rs`), else
-// the 128-bit SIMD build. Both files share one JS glue (`adversar serve` checks that they do).
+// validates it (its matrix products fuse multiply and add, `core/src/sac/kernels/fused.rs`) and the
+// server has it (`./run.sh` serves the page before that build is done), else the 128-bit SIMD
+// build. Both files share one JS glue (`adversar serve` checks that they do).
 
 import init from './pkg/adversar_wasm.js';
 
@@ -16,15 +17,28 @@ const RELAXED_PROBE = new Uint8Array([
 /** Whether this browser runs relaxed SIMD. */
 export const relaxedSimd = WebAssembly.validate(RELAXED_PROBE);
 
-/** Which build was loaded, for the page to say. */
-export const wasmBuild = relaxedSimd ? 'relaxed SIMD' : '128-bit SIMD';
-
-const file = relaxedSimd ? 'adversar_wasm_relaxed_bg.wasm' : 'adversar_wasm_bg.wasm';
+/** Which build was loaded, for the page to say (set once `loadWasm` has loaded it). */
+export let wasmBuild = '128-bit SIMD';
 
 let loading = null;
 
+/** The relaxed-SIMD build's response where this browser runs it and it is served, else null. */
+async function relaxedBuild() {
+  if (!relaxedSimd) return null;
+  const response = await fetch(new URL('./pkg/adversar_wasm_relaxed_bg.wasm', import.meta.url)).catch(() => null);
+  return response?.ok ? response : null;
+}
+
 /** Instantiates the facade once; every later call returns the same promise. */
-export const loadWasm = () => (loading ??= init({ module_or_path: new URL(`./pkg/${file}`, import.meta.url) }));
+export const loadWasm = () =>
+  (loading ??= (async () => {
+    const relaxed = await relaxedBuild();
+    if (relaxed) {
+      wasmBuild = 'relaxed SIMD';
+      return init({ module_or_path: relaxed });
+    }
+    return init({ module_or_path: new URL('./pkg/adversar_wasm_bg.wasm', import.meta.url) });
+  })());
 
 /** At most this many threads train (the worker and its pool's workers). */
 const MAX_THREADS = 8;

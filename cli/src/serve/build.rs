@@ -77,8 +77,13 @@ pub fn pkg_dir(root: &Path) -> PathBuf {
 
 /// True when the bundle exists and is newer than every source it is built from.
 pub fn is_fresh(root: &Path) -> bool {
-    let built = [BUNDLE_WASM, BUNDLE_WASM_RELAXED].map(|f| modified(&pkg_dir(root).join(f)));
-    let Some(built) = built.into_iter().min().flatten() else { return false };
+    built_after_sources(root, &[BUNDLE_WASM, BUNDLE_WASM_RELAXED])
+}
+
+/// True when every one of `files` in `web/pkg` exists and is newer than every source.
+fn built_after_sources(root: &Path, files: &[&str]) -> bool {
+    let built = files.iter().map(|f| modified(&pkg_dir(root).join(f)));
+    let Some(built) = built.min().flatten() else { return false };
     let mut newest = None;
     for source in ["core", "wasm", "Cargo.toml", "Cargo.lock", ".cargo/config.toml"] {
         newest = newest.max(newest_under(&root.join(source)));
@@ -88,16 +93,42 @@ pub fn is_fresh(root: &Path) -> bool {
 
 /// Builds the bundle unless it is fresh; prints what it does, since a cold build takes minutes.
 pub fn ensure_bundle(root: &Path) -> Result<()> {
-    if is_fresh(root) {
-        return Ok(());
+    if ensure_base(root)? {
+        build_rest(root)?;
     }
-    let started = Instant::now();
-    eprintln!(
-        "building the wasm bundle (cargo build --target wasm32-unknown-unknown --profile {PROFILE} -p adversar-wasm, \
-         with 128-bit SIMD and again with relaxed SIMD) ..."
-    );
+    Ok(())
+}
+
+/// Builds the 128-bit SIMD bundle and its JS glue unless they are fresh, and takes a stale
+/// relaxed-SIMD or threaded build away, so the page runs on this one alone until [`build_rest`]
+/// is done. False when the whole bundle is fresh (there is nothing more to build).
+pub fn ensure_base(root: &Path) -> Result<bool> {
+    if is_fresh(root) {
+        return Ok(false);
+    }
     let pkg = pkg_dir(root);
-    bindgen(&cargo_build_wasm(root, Build::Base)?, &pkg, Glue::Web)?;
+    let _ = std::fs::remove_file(pkg.join(BUNDLE_WASM_RELAXED));
+    // A threaded bundle from older sources must not stay behind.
+    let _ = std::fs::remove_dir_all(root.join("web").join(PKG_THREADS));
+    if !built_after_sources(root, &[BUNDLE_WASM]) {
+        let started = Instant::now();
+        eprintln!(
+            "building the page's wasm (cargo build --target wasm32-unknown-unknown --profile {PROFILE} -p adversar-wasm) ..."
+        );
+        bindgen(&cargo_build_wasm(root, Build::Base)?, &pkg, Glue::Web)?;
+        let size = std::fs::metadata(pkg.join(BUNDLE_WASM)).map(|m| m.len()).unwrap_or(0) / 1024;
+        eprintln!("128-bit SIMD build ready in {:.1} s ({size} KiB)", started.elapsed().as_secs_f64());
+    }
+    Ok(true)
+}
+
+/// Builds the relaxed-SIMD bundle beside the base one (checking that both share one JS glue) and,
+/// where rustup's nightly with rust-src is there, the threaded one; each appears in `web/` whole,
+/// renamed into place once written.
+pub fn build_rest(root: &Path) -> Result<()> {
+    let started = Instant::now();
+    eprintln!("building the relaxed-SIMD and threaded wasm builds ...");
+    let pkg = pkg_dir(root);
     let relaxed = target_dir(root).join("relaxed-glue");
     bindgen(&cargo_build_wasm(root, Build::Relaxed)?, &relaxed, Glue::Web)?;
     let glue = |dir: &Path| {
@@ -111,17 +142,21 @@ pub fn ensure_bundle(root: &Path) -> Result<()> {
             pkg.join(GLUE_JS).display()
         );
     }
-    std::fs::copy(relaxed.join(BUNDLE_WASM), pkg.join(BUNDLE_WASM_RELAXED)).context("copying the relaxed-SIMD wasm")?;
+    let partial = pkg.join(format!("{BUNDLE_WASM_RELAXED}.partial"));
+    std::fs::copy(relaxed.join(BUNDLE_WASM), &partial).context("copying the relaxed-SIMD wasm")?;
+    std::fs::rename(&partial, pkg.join(BUNDLE_WASM_RELAXED)).context("placing the relaxed-SIMD wasm")?;
     let threads = root.join("web").join(PKG_THREADS);
-    // A threaded bundle from older sources must not stay behind.
-    let _ = std::fs::remove_dir_all(&threads);
     // The threaded build rides on a nightly toolchain: when it cannot be built, or fails (a
     // nightly's regression), the page still works, on one thread, and says so.
     match nightly_missing(root) {
         Some(why) => eprintln!("no threaded bundle: {why}; the page trains on one thread"),
         None => {
-            if let Err(e) = cargo_build_wasm(root, Build::Threads).and_then(|wasm| bindgen(&wasm, &threads, Glue::Web))
-            {
+            let partial = target_dir(root).join("threads-glue");
+            let _ = std::fs::remove_dir_all(&partial);
+            let built = cargo_build_wasm(root, Build::Threads)
+                .and_then(|wasm| bindgen(&wasm, &partial, Glue::Web))
+                .and_then(|()| std::fs::rename(&partial, &threads).context("placing the threaded build"));
+            if let Err(e) = built {
                 let _ = std::fs::remove_dir_all(&threads);
                 eprintln!("no threaded bundle: its build failed ({e:#}); the page trains on one thread");
             }

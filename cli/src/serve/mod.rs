@@ -37,6 +37,11 @@ pub struct ServeArgs {
     /// Serve the bundle in web/pkg as it is, without rebuilding it when stale.
     #[arg(long)]
     pub no_build: bool,
+    /// Serve as soon as the 128-bit SIMD build is ready, and build the relaxed-SIMD and threaded
+    /// ones in the background (a page loaded before they are done runs the 128-bit one on one
+    /// thread, and says so in its footer and its training line).
+    #[arg(long, conflicts_with = "no_build")]
+    pub serve_while_building: bool,
     /// The checkout holding web/, maps/ and pretrained/ (default: the current folder if it has
     /// web/index.html, else the checkout this binary was built from).
     #[arg(long)]
@@ -46,7 +51,17 @@ pub struct ServeArgs {
 /// Runs the server until the process is stopped.
 pub fn run(args: ServeArgs) -> Result<ExitCode> {
     let root = find_root(args.root)?;
-    if !args.no_build {
+    if args.serve_while_building {
+        if build::ensure_base(&root)? {
+            let rest = root.clone();
+            std::thread::spawn(move || match build::build_rest(&rest) {
+                Ok(()) => {
+                    eprintln!("every wasm build is ready: a page loaded from now on runs the fastest its browser can")
+                }
+                Err(e) => eprintln!("the relaxed-SIMD build failed ({e:#}); the page runs the 128-bit SIMD build"),
+            });
+        }
+    } else if !args.no_build {
         build::ensure_bundle(&root)?;
     } else if !build::pkg_dir(&root).exists() {
         return Err(anyhow!("{} is missing; run without --no-build", build::pkg_dir(&root).display()));
