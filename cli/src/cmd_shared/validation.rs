@@ -155,7 +155,13 @@ pub(crate) fn draw(out: &Path) -> Result<()> {
         .x_label_area_size(35)
         .y_label_area_size(55)
         .build_cartesian_2d(0f64..x_max, 0f64..y_max * 1.05)?;
-    chart.configure_mesh().x_desc("environment steps").y_desc("flow time").draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc("flow time")
+        .x_label_formatter(&|x| format!("{}k", (*x / 1000.0).round()))
+        .y_label_formatter(&|y| format!("{y:.0}"))
+        .draw()?;
     for (k, (label, points)) in series.into_iter().enumerate() {
         let colour = if label == "all" { BLACK.to_rgba() } else { Palette99::pick(k).to_rgba() };
         let width = match label.as_str() {
