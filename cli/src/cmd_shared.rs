@@ -101,6 +101,11 @@ pub struct TrainArgs {
     /// instead of as a time limit: its value then counts how long the search lasts.
     #[arg(long)]
     adversary_ends_at_flow_time: bool,
+    /// Every searcher step costs this much of its reward, and a searcher's episode ends for good at
+    /// the flow time: its return then counts the steps until every target is found, beside the
+    /// coverage it earns (by default the coverage alone, bootstrapped through the flow time).
+    #[arg(long)]
+    searcher_step_cost: Option<f32>,
     /// A searcher's territory (its channels observation) plans its way round the agents right
     /// beside it, as frontier does, so that an agent in its way points it to a way round.
     #[arg(long)]
@@ -269,6 +274,9 @@ fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
     }
     if args.adversary_ends_at_flow_time {
         trainer = trainer.adversary_ends_at_flow_time()?;
+    }
+    if let Some(cost) = args.searcher_step_cost {
+        trainer = trainer.searcher_step_cost(cost).context("--searcher-step-cost")?;
     }
     Ok(trainer)
 }

@@ -90,6 +90,9 @@ pub struct SharedSpec {
     /// Whether the adversary's episode ended for good at the flow time (else as a time limit).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub adversary_terminal: bool,
+    /// What each searcher step cost its reward (its episode then ended for good at the flow time).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub searcher_step_cost: f32,
     /// Whether its adversary read its pursuit of the nearest searcher in the channels observation's
     /// territory slots (every policy trained since; before, an adversary read a territory there, and
     /// such an adversary is refused since the slots no longer hold what it learned from).
@@ -427,4 +430,8 @@ fn mask_blocked_moves(env: &Env, i: usize, agents_too: bool, p: &mut [f32]) {
     if sum > 0.0 {
         p.iter_mut().for_each(|v| *v /= sum);
     }
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }

@@ -112,6 +112,9 @@ pub struct SharedTrainer {
     episodes: u64,
     /// Whether an adversary's transition at the flow time is terminal.
     adversary_terminal: bool,
+    /// What each searcher step costs its reward; when above 0, a searcher's transition at the flow
+    /// time is terminal, so its return counts the steps until every target is found.
+    searcher_step_cost: f32,
 }
 
 /// The shape of a shared network: one agent, its observation as the critic's state, one head.
@@ -158,6 +161,7 @@ impl SharedTrainer {
             since_update: 0,
             episodes: 0,
             adversary_terminal: false,
+            searcher_step_cost: 0.0,
         })
     }
 
@@ -171,6 +175,20 @@ impl SharedTrainer {
             });
         }
         self.adversary_terminal = true;
+        Ok(self)
+    }
+
+    /// The same trainer with every searcher step costing `cost` of its reward and a searcher's
+    /// episode ending for good at the flow time (before any step): its return then counts the
+    /// steps until every target is found, beside the coverage it earns.
+    pub fn searcher_step_cost(mut self, cost: f32) -> Result<Self> {
+        if self.global_step > 0 || !(cost.is_finite() && cost >= 0.0) {
+            return Err(Error::Config {
+                field: "searcher step cost",
+                reason: format!("must be a finite number of at least 0, set before training starts; got {cost}"),
+            });
+        }
+        self.searcher_step_cost = cost;
         Ok(self)
     }
 
@@ -314,15 +332,17 @@ impl SharedTrainer {
             let (o, next) = (&obs[i * d..(i + 1) * d], &next_obs[i * d..(i + 1) * d]);
             let p = env.positions()[i];
             let own = crate::reward::coverage_cooperative([env.team_visits()[env.map().index(p)]]);
+            let found = info.all_found_at.is_some();
+            let searcher_ends = role == Role::Cooperative && self.searcher_step_cost > 0.0 && found;
             let transition = Transition {
                 state: o,
                 obs: o,
                 actions: &actions[i..=i],
-                coop_reward: own,
+                coop_reward: own - self.searcher_step_cost,
                 adv_reward: info.adv_reward,
                 next_state: next,
                 next_obs: next,
-                done: role == Role::Adversary && self.adversary_terminal && info.all_found_at.is_some(),
+                done: searcher_ends || (role == Role::Adversary && self.adversary_terminal && found),
                 next_pos: &[[p.row, p.col]],
                 env: k as u16,
             };
@@ -414,6 +434,7 @@ impl SharedTrainer {
                 kickstart: self.sides[0].kickstart.as_ref().map(|(k, _, _)| k.clone()),
                 adversary_kickstart: self.sides[1].kickstart.as_ref().map(|(k, _, _)| k.clone()),
                 adversary_terminal: self.adversary_terminal,
+                searcher_step_cost: self.searcher_step_cost,
                 adversary_pursues: true,
             }),
             evaluation: None,

@@ -436,3 +436,29 @@ fn a_checkpoint_edited_to_name_an_unknown_teacher_is_refused_with_the_reason() {
     }
     SharedTrainer::resume(&files).unwrap();
 }
+
+#[test]
+fn a_searcher_step_cost_changes_what_it_learns_is_recorded_and_resumes_bit_for_bit() {
+    let cfg = TrainConfig { n_envs: 4, total_steps: 800, ..tiny() };
+    let run = |cost: Option<f32>, stop: Option<u64>| {
+        let mut t = shared_trainer(cfg.clone(), 6, None, None);
+        if let Some(c) = cost {
+            t = t.searcher_step_cost(c).unwrap();
+        }
+        while !t.is_done() && stop.is_none_or(|s| t.global_step() < s) {
+            t.step().unwrap();
+        }
+        t
+    };
+    let plain = run(None, None).export("test").unwrap();
+    let (costly, manifest) = run(Some(0.05), None).export("test").unwrap();
+    assert_ne!(plain.0, costly, "the cost and the terminal flow time reach the searcher's updates");
+    assert_eq!(manifest.shared.unwrap().searcher_step_cost, 0.05);
+    let mut resumed = SharedTrainer::resume(&run(Some(0.05), Some(300)).checkpoint().unwrap()).unwrap();
+    while !resumed.is_done() {
+        resumed.step().unwrap();
+    }
+    assert_eq!(resumed.export("test").unwrap().0, costly, "the checkpoint carries the cost");
+    let refused = shared_trainer(cfg, 6, None, None).searcher_step_cost(-1.0).unwrap_err().to_string();
+    assert!(refused.contains("searcher step cost"), "{refused}");
+}

@@ -63,6 +63,8 @@ struct TrainerState {
     adversary_kickstart: Option<(Kickstart, RngState)>,
     #[serde(default)]
     adversary_terminal: bool,
+    #[serde(default)]
+    searcher_step_cost: f32,
 }
 
 impl SharedTrainer {
@@ -96,6 +98,7 @@ impl SharedTrainer {
             kickstart: self.sides[0].kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
             adversary_kickstart: self.sides[1].kickstart.as_ref().map(|(k, _, rng)| (k.clone(), RngState::of(rng))),
             adversary_terminal: self.adversary_terminal,
+            searcher_step_cost: self.searcher_step_cost,
         };
         let json = serde_json::to_vec(&state).map_err(|e| Error::Weights(format!("{TRAINER}: {e}")))?;
         let mut files = vec![
@@ -171,6 +174,7 @@ impl SharedTrainer {
         t.sides[0].kickstart = kickstart;
         t.sides[1].kickstart = adversary_kickstart;
         t.adversary_terminal = state.adversary_terminal;
+        t.searcher_step_cost = state.searcher_step_cost;
         t.global_step = state.global_step;
         t.since_update = state.since_update;
         t.episodes = state.episodes;
