@@ -38,7 +38,24 @@ def test_the_shared_searcher_plays_any_team(searchers, adversaries):
     if adversaries:
         policies.append(adversar.LearnedPolicy(SHARED, env, agents[searchers:], "adversary", seed=0, stream=2))
     flow = play(env, policies)
-    assert flow is not None and flow > 0, f"{searchers} searchers did not find the target"
+    assert flow is not None, f"{searchers} searchers did not find the target within 600 steps"
+    # No team finds a target sooner than its nearest searcher could walk there.
+    assert flow >= nearest_walk(text, searchers), f"flow time {flow} below the shortest walk"
+
+
+def nearest_walk(text, searchers):
+    """The fewest steps from any of the first `searchers` start digits to target A, by breadth-first search."""
+    grid = text.splitlines()
+    cells = {(r, c): ch for r, row in enumerate(grid) for c, ch in enumerate(row)}
+    frontier = [p for p, ch in cells.items() if ch.isdigit() and 1 <= int(ch) <= searchers]
+    seen, steps = set(frontier), 0
+    while frontier:
+        if any(cells[p] == "A" for p in frontier):
+            return steps
+        steps += 1
+        frontier = [q for (r, c) in frontier for q in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1))
+                    if cells.get(q, "#") != "#" and q not in seen and not seen.add(q)]
+    raise AssertionError("target A is unreachable")
 
 
 def test_a_policy_that_cannot_play_the_environment_is_refused_with_the_reason():

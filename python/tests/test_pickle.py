@@ -136,9 +136,11 @@ def test_a_state_from_another_scenario_is_refused():
 
 
 @pytest.mark.parametrize("field, edit", [
-    ("`last` has 1 entries, the environment has 3 agents", lambda m: m.update(last=m["last"][:1], still=m["still"][:1])),
-    ("`last[0]` is row 99", lambda m: m["last"].__setitem__(0, [99, 1])),
-    ("`goals` has 2 entries", lambda m: m.update(goals=m["goals"][:2])),
+    # Lists of one length, but not the environment's agent count.
+    ("`goals` has 1 entries, the environment has 3 agents",
+     lambda m: m.update(goals=m["goals"][:1], last=m["last"][:1], still=m["still"][:1])),
+    ("`last[0]` is row 99, column 1, outside", lambda m: m["last"].__setitem__(0, [99, 1])),
+    ("`goals[1]` is row 0, column 99, outside", lambda m: m["goals"].__setitem__(1, [0, 99])),
 ])
 def test_a_baseline_state_that_does_not_fit_the_environment_is_a_value_error_naming_the_field(field, edit):
     import json
