@@ -168,14 +168,7 @@ impl Grid {
                 continue;
             }
             for &side in &spec.sizes {
-                let cfg = GenerateConfig {
-                    rows: side,
-                    cols: side,
-                    agents: GENERATED_AGENTS,
-                    targets: GENERATED_TARGETS,
-                    family,
-                    ..GenerateConfig::paper()
-                };
+                let cfg = GenerateConfig::square(family, side, GENERATED_AGENTS, GENERATED_TARGETS);
                 let stream = HELD_OUT_SEED + 100 * f as u64 + side as u64;
                 let maps = (0..spec.maps)
                     .map(|k| {

@@ -60,14 +60,7 @@ pub fn cells() -> Result<Vec<Cell>> {
     let mut out = Vec::new();
     for (f, &family) in Family::ALL.iter().enumerate() {
         for side in SIDES {
-            let cfg = GenerateConfig {
-                rows: side,
-                cols: side,
-                agents: AGENTS,
-                targets: TARGETS,
-                family,
-                ..GenerateConfig::paper()
-            };
+            let cfg = GenerateConfig::square(family, side, AGENTS, TARGETS);
             let stream = VALIDATION_SEED + 100 * f as u64 + side as u64;
             let map = generate(&cfg, &mut rng::stream(stream, 0))?;
             let seed = rng::stream_seed(stream, 1);

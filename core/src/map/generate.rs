@@ -70,6 +70,12 @@ impl GenerateConfig {
     pub fn paper() -> Self {
         Self { rows: 20, cols: 20, agents: 3, targets: 2, bars: 8, family: Family::Bars }
     }
+
+    /// A `side` x `side` map of `family` with `agents` starts and `targets` targets, the paper's
+    /// bars otherwise (the evaluation sets' maps: the held-out grid's and the validation set's).
+    pub fn square(family: Family, side: usize, agents: usize, targets: usize) -> Self {
+        Self { rows: side, cols: side, agents, targets, family, ..Self::paper() }
+    }
 }
 
 /// One random map of `cfg.family`; the same `rng` state gives the same map.
