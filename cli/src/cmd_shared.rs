@@ -231,6 +231,7 @@ pub fn run(cmd: &SharedCommand) -> Result<()> {
 
 fn train(args: &TrainArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let recipe = args.recipe();
     let found = checkpoint::read(&args.out)?;
     let mut trainer = match (found, args.resume) {
         (Some(files), true) => SharedTrainer::resume(&files).context("--resume: the checkpoint cannot be restored")?,
@@ -239,14 +240,14 @@ fn train(args: &TrainArgs) -> Result<()> {
             "{} already holds a checkpoint: pass --resume to continue it, or choose another --out",
             args.out.display()
         ),
-        (None, false) => fresh(args)?,
+        (None, false) => fresh(args, &recipe)?,
     };
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(trainer.config().total_steps) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let every = args.recipe().validate_every;
+    let every = recipe.validate_every;
     let Some(seconds) = drive(&mut trainer, &args.out, &bar, &crate::cmd_train::stop_flag(), args.resume, every)?
     else {
         bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
@@ -262,15 +263,15 @@ fn train(args: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-/// A new trainer of `args`' settings.
-fn fresh(args: &TrainArgs) -> Result<SharedTrainer> {
-    let recipe = args.recipe();
+/// A new trainer of `recipe`, with `args`' settings that are not the recipe's; a refused teacher
+/// is named by its flag.
+fn fresh(args: &TrainArgs, recipe: &SharedRecipe) -> Result<SharedTrainer> {
     let mut trainer = SharedTrainer::new(recipe.train.clone(), recipe.distribution.clone(), args.seed)?;
-    if let Some(k) = recipe.kickstart {
-        trainer = trainer.kickstarted(k).context("--teacher")?;
+    if let Some(k) = &recipe.kickstart {
+        trainer = trainer.kickstarted(k.clone()).context("--teacher")?;
     }
-    if let Some(k) = recipe.adversary_kickstart {
-        trainer = trainer.kickstarted_adversary(k).context("--adversary-teacher")?;
+    if let Some(k) = &recipe.adversary_kickstart {
+        trainer = trainer.kickstarted_adversary(k.clone()).context("--adversary-teacher")?;
     }
     if args.adversary_ends_at_flow_time {
         trainer = trainer.adversary_ends_at_flow_time()?;
