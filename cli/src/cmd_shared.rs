@@ -8,7 +8,7 @@ mod figures;
 pub(crate) mod grid;
 pub(crate) mod paired;
 pub(crate) mod report;
-mod validation;
+pub(crate) mod validation;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -8,6 +8,7 @@ mod bench;
 mod checkpoint;
 mod cmd_comms;
 mod cmd_eval;
+mod cmd_goal;
 mod cmd_map;
 mod cmd_replay;
 mod cmd_shared;
@@ -43,6 +44,9 @@ enum Command {
     /// One searcher network for any team: train it over maps and teams, evaluate it on held-out sets.
     #[command(subcommand)]
     Shared(cmd_shared::SharedCommand),
+    /// The goal searcher: each searcher chooses where to go next, a planner walks it there.
+    #[command(subcommand)]
+    Goal(cmd_goal::GoalCommand),
     /// Reproduce the paper's case studies: train, evaluate, write RESULTS.md, results.json, figures.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure speed against reference figures.
@@ -63,6 +67,7 @@ fn main() -> std::process::ExitCode {
         Command::Comms(args) => cmd_comms::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Train(args) => cmd_train::run(&args).map(|()| std::process::ExitCode::SUCCESS),
         Command::Shared(cmd) => cmd_shared::run(&cmd).map(|()| std::process::ExitCode::SUCCESS),
+        Command::Goal(cmd) => cmd_goal::run(&cmd).map(|()| std::process::ExitCode::SUCCESS),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),

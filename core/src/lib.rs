@@ -11,6 +11,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod experiment;
+pub mod goal;
 pub mod intrinsic;
 pub mod map;
 pub mod oracle;

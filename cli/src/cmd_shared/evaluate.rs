@@ -75,7 +75,8 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         eprintln!("{line}");
     }
     let indexed: Vec<(usize, &Loaded)> = loaded.iter().enumerate().collect();
-    let rows = grid.play(Which { policies: &indexed, planners: true, greedy: args.greedy, quiet: false })?;
+    let rows =
+        grid.play(Which { policies: &indexed, goals: &[], planners: true, greedy: args.greedy, quiet: false })?;
     let results = grid.results(&loaded.iter().collect::<Vec<_>>(), rows);
     write(&args.out, &results, "`adversar shared evaluate`")?;
     println!("{}\n{}", args.out.join("results.json").display(), args.out.join("RESULTS.md").display());

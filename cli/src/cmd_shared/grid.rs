@@ -7,11 +7,12 @@
 //! compared on the same instantiations.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use adversar::eval::EvalConfig;
 use adversar::experiment::{self, Opposition, Searcher, SharedPolicy};
+use adversar::goal::GoalNet;
 use adversar::map::{Family, GenerateConfig, generate};
 use adversar::train::PolicyManifest;
 use adversar::{Map, rng};
@@ -74,9 +75,10 @@ pub struct Cell {
 pub struct Row {
     /// Index into the cells.
     pub cell: usize,
-    /// `shared`, or the name of a planner of `experiment::Searcher::CLASSICAL`.
+    /// `shared`, `goal`, or the name of a planner of `experiment::Searcher::CLASSICAL`.
     pub searcher: String,
-    /// The policy (training seed index) whose networks played, if any did.
+    /// The policy (training seed index) whose networks played, if any did: a goal searcher's own
+    /// index in a `goal` row.
     pub policy: Option<usize>,
     /// Flow time per instantiation, `None` when unfinished within the cap.
     pub flow_times: Vec<Option<u32>>,
@@ -148,6 +150,9 @@ pub struct Which<'a> {
     /// `(policy index, policy)`: its searcher in every cell, and the planners against its learned
     /// adversary in the `learned` cells.
     pub policies: &'a [(usize, &'a Loaded)],
+    /// `(index, networks)` of goal searchers: each one's row in every cell (the `learned` cells only
+    /// where a shared policy is given, whose adversary the first one plays).
+    pub goals: &'a [(usize, &'a Arc<GoalNet>)],
     /// The planners in the cells without a learned adversary.
     pub planners: bool,
     /// The learned networks take their most probable action.
@@ -228,7 +233,7 @@ impl Grid {
                 scope.spawn(|| {
                     loop {
                         let j = next.fetch_add(1, Ordering::SeqCst);
-                        let Some(&(c, searcher, policy)) = jobs.get(j) else { break };
+                        let Some(&(c, searcher, policy, goal)) = jobs.get(j) else { break };
                         let cell = &self.cells[c];
                         let result = (|| -> Result<Row> {
                             let map = maps[&(cell.set.as_str(), cell.map.as_str())];
@@ -246,16 +251,21 @@ impl Grid {
                                 weights: &p.weights,
                                 greedy: which.greedy,
                             });
-                            let report = experiment::play(&scenario, searcher, cell.opposition, shared, &cfg)
-                                .with_context(|| {
-                                    format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
-                                })?;
+                            let report = match goal {
+                                Some((_, net)) => {
+                                    experiment::play_goal(&scenario, net, which.greedy, cell.opposition, shared, &cfg)
+                                }
+                                None => experiment::play(&scenario, searcher, cell.opposition, shared, &cfg),
+                            }
+                            .with_context(|| {
+                                format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
+                            })?;
                             let adversary_moves =
                                 (cell.opposition == Opposition::Learned).then(|| report.adversary_moves());
                             Ok(Row {
                                 cell: c,
                                 searcher: searcher.name().to_owned(),
-                                policy: policy.map(|(p, _)| p),
+                                policy: goal.map(|(g, _)| g).or(policy.map(|(p, _)| p)),
                                 flow_times: report.flow_times,
                                 oracle: report.oracle,
                                 adversary_moves,
@@ -290,12 +300,16 @@ impl Grid {
     fn jobs<'a>(&self, which: Which<'a>) -> Vec<Job<'a>> {
         let mut jobs = Vec::new();
         for (c, cell) in self.cells.iter().enumerate() {
-            jobs.extend(which.policies.iter().map(|&(p, l)| (c, Searcher::Learned, Some((p, l)))));
+            jobs.extend(which.policies.iter().map(|&(p, l)| (c, Searcher::Learned, Some((p, l)), None)));
+            let adversary = which.policies.first().copied();
+            if cell.opposition != Opposition::Learned || adversary.is_some() {
+                jobs.extend(which.goals.iter().map(|&(g, net)| (c, Searcher::Goal, adversary, Some((g, net)))));
+            }
             for s in Searcher::CLASSICAL {
                 if cell.opposition == Opposition::Learned {
-                    jobs.extend(which.policies.iter().map(|&(p, l)| (c, s, Some((p, l)))));
+                    jobs.extend(which.policies.iter().map(|&(p, l)| (c, s, Some((p, l)), None)));
                 } else if which.planners {
-                    jobs.push((c, s, None));
+                    jobs.push((c, s, None, None));
                 }
             }
         }
@@ -332,8 +346,9 @@ fn reference_set(dir: &Path, skipped: &mut Vec<String>) -> Result<Vec<(String, M
     Ok(maps)
 }
 
-/// One row to play: its cell, its searcher, and the policy (index and networks) it plays with.
-type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>);
+/// One row to play: its cell, its searcher, the shared policy (index and networks) it plays with
+/// and the goal searcher's networks (index and networks) when it is the goal searcher.
+type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>, Option<(usize, &'a Arc<GoalNet>)>);
 
 /// Every (set, map, team, opposition) cell, with its evaluation seed: the map's, so that two
 /// cells of a map differ only in their team and opposition. Their instantiations are the same

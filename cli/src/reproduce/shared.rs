@@ -67,6 +67,7 @@ pub fn evaluate_seed(plan: &Plan, seed: u64) -> Result<()> {
     let loaded = Loaded::read(&dir)?;
     let rows = grid(plan)?.play(Which {
         policies: &[(index(plan, seed), &loaded)],
+        goals: &[],
         planners: false,
         greedy: false,
         quiet: true,
@@ -80,7 +81,7 @@ pub fn evaluate_planners(plan: &Plan) -> Result<()> {
     if path.is_file() {
         return Ok(());
     }
-    let rows = grid(plan)?.play(Which { policies: &[], planners: true, greedy: false, quiet: true })?;
+    let rows = grid(plan)?.play(Which { policies: &[], goals: &[], planners: true, greedy: false, quiet: true })?;
     layout::write_json(&path, &rows)
 }
 

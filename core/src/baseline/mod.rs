@@ -8,9 +8,9 @@
 //! targets are: only the oracle ([`crate::oracle`]) knows that.
 
 mod frontier;
-mod lure;
+pub(crate) mod lure;
 mod nearest;
-mod plan;
+pub(crate) mod plan;
 mod random;
 mod shadow;
 mod trap;

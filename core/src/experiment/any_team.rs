@@ -3,11 +3,14 @@
 //! searcher and an opposition on one map and team, played on the same seeded instantiations
 //! whoever searches, so the rows of a table compare side by side.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::baseline::{self, Policy};
 use crate::env::CHANNELS_DIM;
 use crate::eval::{EvalConfig, EvalReport, evaluate};
+use crate::goal::{GoalNet, GoalPolicy};
 use crate::map::{Map, Pos, bfs};
 use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, TargetMode};
 use crate::train::{LearnedPolicy, PolicyManifest};
@@ -51,6 +54,8 @@ impl Opposition {
 pub enum Searcher {
     /// The shared searcher network.
     Learned,
+    /// The goal searcher ([`crate::goal`]).
+    Goal,
     /// A classical policy by [`baseline::by_name`] name.
     Classical(&'static str),
 }
@@ -72,6 +77,7 @@ impl Searcher {
     pub fn name(self) -> &'static str {
         match self {
             Searcher::Learned => "shared",
+            Searcher::Goal => "goal",
             Searcher::Classical(name) => name,
         }
     }
@@ -174,14 +180,48 @@ pub fn play(
     let scenario = &fitted;
     let mut coop: Box<dyn Policy> = match searcher {
         Searcher::Learned => Box::new(need()?.load(Role::Cooperative, scenario)?),
+        Searcher::Goal => {
+            return Err(Error::Config {
+                field: "searcher",
+                reason: "the goal searcher plays through `play_goal`".into(),
+            });
+        }
         Searcher::Classical(name) => classical(name)?,
     };
-    let mut adversary: Box<dyn Policy> = match opposition {
+    let mut adversary = adversary(opposition, policy, scenario)?;
+    evaluate(scenario, coop.as_mut(), adversary.as_mut(), cfg)
+}
+
+/// [`play`] with the goal searcher `net` searching (`greedy`: its most probable goal each time);
+/// `policy` plays the learned adversary where `opposition` asks for it.
+pub fn play_goal(
+    scenario: &Scenario,
+    net: &Arc<GoalNet>,
+    greedy: bool,
+    opposition: Opposition,
+    policy: Option<SharedPolicy<'_>>,
+    cfg: &EvalConfig,
+) -> Result<EvalReport> {
+    let mut fitted = scenario.clone();
+    if let Some(p) = policy.filter(|p| p.manifest.shared.is_some() && opposition == Opposition::Learned) {
+        fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Adversary)?.scenario;
+    }
+    let mut coop = GoalPolicy::new(net.clone(), greedy);
+    let mut adversary = adversary(opposition, policy, &fitted)?;
+    evaluate(&fitted, &mut coop, adversary.as_mut(), cfg)
+}
+
+/// The adversaries' policy of `opposition`.
+fn adversary(opposition: Opposition, policy: Option<SharedPolicy<'_>>, scenario: &Scenario) -> Result<Box<dyn Policy>> {
+    Ok(match opposition {
         Opposition::None => classical("none")?,
         Opposition::Shadow | Opposition::Falsifying => classical("shadow")?,
-        Opposition::Learned => Box::new(need()?.load(Role::Adversary, scenario)?),
-    };
-    evaluate(scenario, coop.as_mut(), adversary.as_mut(), cfg)
+        Opposition::Learned => {
+            let p = policy
+                .ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() })?;
+            Box::new(p.load(Role::Adversary, scenario)?)
+        }
+    })
 }
 
 fn classical(name: &str) -> Result<Box<dyn Policy>> {

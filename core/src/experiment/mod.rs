@@ -19,7 +19,7 @@ pub mod general;
 pub mod grid;
 pub mod validation;
 
-pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, refit, scenario};
+pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, play_goal, refit, scenario};
 pub use comms::{COMMS_ADVERSARIES, CommsAdversary, at_radius};
 pub use compare::{Comparison, OwnedPlayer, Player, compare};
 pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};

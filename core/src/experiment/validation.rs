@@ -4,13 +4,16 @@
 //! adversary, one shadowing and one falsifying. The shipped checkpoint is the one best here; the
 //! held-out grid alone judges it.
 
-use crate::eval::EvalConfig;
+use std::sync::Arc;
+
+use crate::eval::{EvalConfig, EvalReport};
+use crate::goal::GoalNet;
 use crate::map::{Family, GenerateConfig, generate};
 use crate::rng;
 use crate::scenario::Scenario;
 use crate::{Error, Result};
 
-use super::any_team::{Opposition, Searcher, SharedPolicy, play, scenario};
+use super::any_team::{Opposition, Searcher, SharedPolicy, play, play_goal, scenario};
 
 /// Validation maps: family `f` at side `s` draws map `k` from stream `(VALIDATION_SEED + 100 f + s, k)`.
 pub const VALIDATION_SEED: u64 = 0x7A1D_A7E5_0000;
@@ -79,6 +82,15 @@ pub fn cells() -> Result<Vec<Cell>> {
 /// `searcher` (the learned one plays `policy`'s searcher network) on every cell, over
 /// [`INSTANTIATIONS`] instantiations each: the same ones for every searcher.
 pub fn validate(cells: &[Cell], searcher: Searcher, policy: Option<SharedPolicy<'_>>) -> Result<Validation> {
+    validate_by(cells, |cell, cfg| play(&cell.scenario, searcher, cell.opposition, policy, cfg))
+}
+
+/// [`validate`] with the goal searcher `net` (drawing its goals, as it trains).
+pub fn validate_goal(cells: &[Cell], net: &Arc<GoalNet>) -> Result<Validation> {
+    validate_by(cells, |cell, cfg| play_goal(&cell.scenario, net, false, cell.opposition, None, cfg))
+}
+
+fn validate_by(cells: &[Cell], mut play: impl FnMut(&Cell, &EvalConfig) -> Result<EvalReport>) -> Result<Validation> {
     if cells.is_empty() {
         return Err(Error::Config { field: "validation", reason: "the validation set has no cell".into() });
     }
@@ -86,7 +98,7 @@ pub fn validate(cells: &[Cell], searcher: Searcher, policy: Option<SharedPolicy<
     let (mut sum, mut finished, mut played) = (0.0, 0, 0);
     for cell in cells {
         let cfg = EvalConfig { envs: INSTANTIATIONS, cap: CAP, seed: cell.seed, record: None };
-        let report = play(&cell.scenario, searcher, cell.opposition, policy, &cfg)?;
+        let report = play(cell, &cfg)?;
         let family = Family::ALL.iter().position(|f| *f == cell.family).unwrap_or(0);
         for flow in &report.flow_times {
             let steps = f64::from(flow.unwrap_or(CAP));

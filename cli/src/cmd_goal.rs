@@ -1,0 +1,183 @@
+//! `adversar goal`: the goal searcher (`core::goal`). `goal train` trains it with PPO over the
+//! shared searcher's distribution, its learning curve on the validation set in `metrics.jsonl` and
+//! `validation.svg`, the networks best there shipped and the last ones in `last/`; `goal evaluate`
+//! judges it on the held-out grid (`cmd_goal/evaluate.rs`, `cmd_goal/judge.rs`).
+
+pub(crate) mod evaluate;
+pub(crate) mod judge;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use adversar::experiment::Searcher;
+use adversar::experiment::validation::{self, Cell};
+use adversar::goal::{GoalManifest, GoalNet, GoalTrainer, PpoConfig};
+use adversar::train::Distribution;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::checkpoint;
+use crate::metrics::{Metrics, MetricsFormat};
+
+/// The `goal` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum GoalCommand {
+    /// Train the goal searcher with PPO over the any-team distribution.
+    Train(TrainArgs),
+    /// Judge goal searchers on the held-out grid beside every planner and the oracle: results.json
+    /// and GOAL.md.
+    Evaluate(evaluate::EvaluateArgs),
+}
+
+/// `adversar goal train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Environment steps.
+    #[arg(long, default_value_t = PpoConfig::default().steps)]
+    steps: u64,
+    /// Master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder: `metrics.jsonl`, `validation.svg`, the best networks as `policy.safetensors`
+    /// and `manifest.json`, the last ones in `last/`.
+    #[arg(long)]
+    out: PathBuf,
+    /// Decisions per PPO batch.
+    #[arg(long, default_value_t = PpoConfig::default().batch)]
+    batch: usize,
+    /// Adam's learning rate.
+    #[arg(long, default_value_t = PpoConfig::default().lr)]
+    lr: f64,
+    /// The entropy bonus.
+    #[arg(long, default_value_t = PpoConfig::default().entropy)]
+    entropy: f64,
+    /// Discount per environment step.
+    #[arg(long, default_value_t = PpoConfig::default().gamma)]
+    gamma: f64,
+    /// Passes over each batch.
+    #[arg(long, default_value_t = PpoConfig::default().epochs)]
+    epochs: usize,
+    /// Environment steps between two validations (0: none; the last networks then ship).
+    #[arg(long, default_value_t = 50_000)]
+    validate_every: u64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(cmd: &GoalCommand) -> Result<()> {
+    match cmd {
+        GoalCommand::Train(args) => train(args),
+        GoalCommand::Evaluate(args) => evaluate::run(args),
+    }
+}
+
+fn train(args: &TrainArgs) -> Result<()> {
+    let cfg = PpoConfig {
+        steps: args.steps,
+        batch: args.batch,
+        lr: args.lr,
+        entropy: args.entropy,
+        gamma: args.gamma,
+        epochs: args.epochs,
+        ..PpoConfig::default()
+    };
+    let mut trainer = GoalTrainer::new(cfg, Distribution::any_team(), args.seed)?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let mut metrics = Metrics::open(&args.out.join("metrics.jsonl"), MetricsFormat::Jsonl, false)?;
+    let cells = if args.validate_every > 0 { validation::cells()? } else { Vec::new() };
+    if !cells.is_empty() {
+        // The planners' figures on the same instantiations: the lines to beat.
+        for name in ["frontier", "lure"] {
+            let v = validation::validate(&cells, Searcher::Classical(name), None)?;
+            metrics.write(0, &format!("eval/planner/{name}"), v.flow_time)?;
+        }
+    }
+    let bar = progress(args);
+    let start = Instant::now();
+    let mut best: Option<(f64, u64)> = None;
+    let mut last_validated = 0;
+    while !trainer.is_done() {
+        let u = trainer.step()?;
+        let step = u.global_step;
+        for (name, value) in [
+            ("charts/episode_length", u.episode_length),
+            ("charts/finished", u.episodes.1 as f64 / u.episodes.0.max(1) as f64),
+            ("charts/goal_steps", u.goal_steps),
+            ("losses/policy_loss", u.policy_loss),
+            ("losses/value_loss", u.value_loss),
+            ("losses/entropy", u.entropy),
+            ("losses/approx_kl", u.approx_kl),
+            ("losses/clipfrac", u.clip_fraction),
+            ("losses/grad_norm", u.grad_norm),
+            ("values/value", u.value_mean),
+            ("values/return", u.return_mean),
+            ("charts/SPS", step as f64 / start.elapsed().as_secs_f64()),
+        ] {
+            metrics.write(step, name, value)?;
+        }
+        if !cells.is_empty() && (step / args.validate_every > last_validated / args.validate_every || trainer.is_done())
+        {
+            last_validated = step;
+            let flow = validate(&cells, trainer.net(), step, &mut metrics)?;
+            if best.is_none_or(|(b, _)| flow < b) {
+                best = Some((flow, step));
+                write_policy(
+                    &args.out,
+                    trainer.net(),
+                    &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), Some(flow)),
+                )?;
+            }
+            bar.set_message(format!("validation {flow:.1} (best {:.1})", best.map_or(flow, |b| b.0)));
+        }
+        metrics.flush()?;
+        bar.set_position(step.min(args.steps));
+    }
+    bar.finish_and_clear();
+    write_policy(&args.out.join("last"), trainer.net(), &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), None))?;
+    if best.is_none() {
+        write_policy(&args.out, trainer.net(), &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), None))?;
+    }
+    crate::cmd_shared::validation::draw(&args.out)?;
+    match best {
+        Some((flow, step)) => println!(
+            "trained {} steps in {:.0} s; best validation flow time {flow:.1} at step {step}, in {}",
+            trainer.global_step(),
+            start.elapsed().as_secs_f64(),
+            args.out.display()
+        ),
+        None => println!("trained {} steps; wrote {}", trainer.global_step(), args.out.display()),
+    }
+    Ok(())
+}
+
+fn validate(cells: &[Cell], net: &Arc<GoalNet>, step: u64, metrics: &mut Metrics) -> Result<f64> {
+    let v = validation::validate_goal(cells, net)?;
+    metrics.write(step, "eval/flow_time", v.flow_time)?;
+    for (family, mean) in &v.by_family {
+        metrics.write(step, &format!("eval/flow_time/{family}"), *mean)?;
+    }
+    metrics.write(step, "eval/finished", v.finished.0 as f64 / v.finished.1 as f64)?;
+    Ok(v.flow_time)
+}
+
+/// Writes `policy.safetensors` and `manifest.json` into `dir`.
+fn write_policy(dir: &Path, net: &GoalNet, manifest: &GoalManifest) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    checkpoint::write_atomic(&dir.join("policy.safetensors"), &net.to_bytes()?)?;
+    checkpoint::write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(manifest)?.as_bytes())
+}
+
+fn progress(args: &TrainArgs) -> ProgressBar {
+    if args.quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(args.steps);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} steps {per_sec} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}

@@ -1,0 +1,276 @@
+//! The goal searcher's verdicts on the held-out grid: per set, team size and opposition, its mean
+//! flow time (per training seed, with spread) beside every planner's and the oracle's, over the
+//! instantiations that some planner (nearest, frontier, lure) finishes; whether it finishes all of
+//! those; the instantiations no planner finishes, apart; the lies criterion (one falsifying
+//! adversary) and whether flow time falls with each added searcher wherever lure's does.
+
+use std::fmt::Write as _;
+
+use adversar::experiment::Opposition;
+use adversar::summary::Spread;
+
+use crate::cmd_shared::grid::{Cell, Results};
+
+/// The planners whose finishing makes an instantiation count.
+const FINISHERS: [&str; 3] = ["nearest", "frontier", "lure"];
+/// The planners in the tables' columns.
+const PLANNERS: [&str; 4] = ["nearest", "nearest-trusting", "frontier", "lure"];
+/// The margin the goal searcher must keep below lure and frontier.
+pub const MARGIN: f64 = 0.9;
+
+/// Flow times by (cell, searcher, policy) for quick lookup.
+struct Index<'a> {
+    results: &'a Results,
+    /// `planner[cell][p]`: the planner's flow times in the cell (no policy: the cells without the
+    /// learned adversary).
+    planner: Vec<Vec<Option<&'a [Option<u32>]>>>,
+    /// `goal[seed][cell]`.
+    goal: Vec<Vec<Option<&'a [Option<u32>]>>>,
+    /// The oracle's bound per cell.
+    oracle: Vec<Option<&'a [Option<u32>]>>,
+}
+
+impl<'a> Index<'a> {
+    fn new(results: &'a Results, seeds: usize) -> Self {
+        let cells = results.cells.len();
+        let mut planner = vec![vec![None; PLANNERS.len()]; cells];
+        let mut goal = vec![vec![None; cells]; seeds];
+        let mut oracle = vec![None; cells];
+        for row in &results.rows {
+            oracle[row.cell].get_or_insert(row.oracle.as_slice());
+            if row.searcher == "goal" {
+                if let Some(s) = row.policy.filter(|&s| s < seeds) {
+                    goal[s][row.cell] = Some(row.flow_times.as_slice());
+                }
+            } else if let Some(p) = PLANNERS.iter().position(|n| *n == row.searcher) {
+                planner[row.cell][p].get_or_insert(row.flow_times.as_slice());
+            }
+        }
+        Self { results, planner, goal, oracle }
+    }
+
+    /// Whether some planner of [`FINISHERS`] finished instantiation `k` of `cell`.
+    fn solvable(&self, cell: usize, k: usize) -> bool {
+        FINISHERS.iter().any(|f| {
+            let p = PLANNERS.iter().position(|n| n == f).unwrap_or(0);
+            self.planner[cell][p].and_then(|t| t.get(k).copied().flatten()).is_some()
+        })
+    }
+
+    fn at(&self, times: Option<&[Option<u32>]>, k: usize) -> f64 {
+        f64::from(times.and_then(|t| t.get(k).copied().flatten()).unwrap_or(self.results.cap))
+    }
+}
+
+/// One group's figures.
+#[derive(Debug, Clone)]
+pub struct Verdict {
+    /// The group's name.
+    pub group: String,
+    /// The goal searcher's mean per seed over the solvable instantiations.
+    pub goal: Option<Spread>,
+    /// Each planner's mean over the same.
+    pub planners: Vec<f64>,
+    /// The oracle's mean bound over the same.
+    pub oracle: f64,
+    /// Solvable instantiations, and over every seed those the goal searcher left unfinished.
+    pub solvable: usize,
+    /// See `solvable`.
+    pub goal_unfinished: usize,
+    /// Instantiations no planner finishes, and over every seed those the goal searcher finished.
+    pub unsolved: usize,
+    /// See `unsolved`.
+    pub goal_finished_unsolved: usize,
+}
+
+impl Verdict {
+    fn planner(&self, name: &str) -> f64 {
+        PLANNERS.iter().position(|n| *n == name).map_or(f64::NAN, |p| self.planners[p])
+    }
+
+    /// The goal searcher's mean over `name`'s.
+    pub fn ratio(&self, name: &str) -> f64 {
+        self.goal.map_or(f64::NAN, |g| g.mean / self.planner(name))
+    }
+
+    /// Finishing everything solvable and at most [`MARGIN`] times each of `against`.
+    pub fn holds(&self, against: &[&str]) -> bool {
+        self.goal_unfinished == 0 && against.iter().all(|p| self.ratio(p) <= MARGIN)
+    }
+}
+
+/// The verdict over the cells `keep` selects, for `seeds` goal searchers.
+pub fn verdict(results: &Results, seeds: usize, group: &str, keep: &dyn Fn(&Cell) -> bool) -> Verdict {
+    let index = Index::new(results, seeds);
+    let mut per_seed = vec![(0.0, 0usize); seeds];
+    let mut planners = vec![(0.0, 0usize); PLANNERS.len()];
+    let mut oracle = (0.0, 0usize);
+    let (mut solvable, mut unsolved, mut goal_unfinished, mut goal_finished_unsolved) = (0, 0, 0, 0);
+    for (c, cell) in results.cells.iter().enumerate() {
+        if !keep(cell) || index.goal.iter().all(|g| g[c].is_none()) {
+            continue;
+        }
+        let n = index.goal.iter().filter_map(|g| g[c]).map(<[_]>::len).max().unwrap_or(0);
+        for k in 0..n {
+            let finished = |s: usize| index.goal[s][c].and_then(|t| t.get(k).copied().flatten()).is_some();
+            if !index.solvable(c, k) {
+                unsolved += 1;
+                goal_finished_unsolved += (0..seeds).filter(|&s| finished(s)).count();
+                continue;
+            }
+            solvable += 1;
+            for (s, acc) in per_seed.iter_mut().enumerate() {
+                acc.0 += index.at(index.goal[s][c], k);
+                acc.1 += 1;
+                goal_unfinished += usize::from(!finished(s));
+            }
+            if let Some(b) = index.oracle[c].and_then(|o| o.get(k).copied().flatten()) {
+                oracle = (oracle.0 + f64::from(b), oracle.1 + 1);
+            }
+            for (p, acc) in planners.iter_mut().enumerate() {
+                acc.0 += index.at(index.planner[c][p], k);
+                acc.1 += 1;
+            }
+        }
+    }
+    let means: Vec<f64> = per_seed.iter().filter(|a| a.1 > 0).map(|a| a.0 / a.1 as f64).collect();
+    Verdict {
+        group: group.to_owned(),
+        goal: Spread::of(&means),
+        planners: planners.iter().map(|a| a.0 / a.1.max(1) as f64).collect(),
+        oracle: oracle.0 / oracle.1.max(1) as f64,
+        solvable,
+        goal_unfinished,
+        unsolved,
+        goal_finished_unsolved,
+    }
+}
+
+/// `GOAL.md`: the tables and the verdicts.
+pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# The goal searcher on the held-out grid\n");
+    let _ = writeln!(
+        out,
+        "Generated by {by}. Mean flow time over the instantiations that some planner (nearest, frontier, lure) \
+         finishes within the cap ({} steps), the goal searcher's unfinished ones counted at the cap; the goal \
+         searcher's mean is taken per training seed and given as mean ± standard deviation over the {seeds} seeds. \
+         A row holds when the goal searcher finishes every such instantiation and its mean is at most {MARGIN}x \
+         lure's and frontier's.\n",
+        results.cap
+    );
+    for (dir, seed, steps) in &results.policies {
+        let _ = writeln!(out, "- goal policy `{dir}`: training seed {seed}, {steps} steps");
+    }
+    for line in &results.skipped {
+        let _ = writeln!(out, "- {line}");
+    }
+    let mut sets: Vec<String> = results.cells.iter().map(|c| c.set.clone()).collect();
+    sets.dedup();
+    let by_set: Vec<Verdict> = sets
+        .iter()
+        .map(|set| verdict(results, seeds, set, &|c: &Cell| c.set == *set && c.opposition != Opposition::Falsifying))
+        .collect();
+    table(&mut out, "set (no adversary, shadowing, learned)", &by_set);
+    let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
+    teams.sort_unstable();
+    teams.dedup();
+    let by_team: Vec<Verdict> = teams
+        .iter()
+        .map(|&k| {
+            verdict(results, seeds, &format!("{k} searchers"), &|c: &Cell| {
+                c.searchers == k && c.opposition != Opposition::Falsifying
+            })
+        })
+        .collect();
+    table(&mut out, "team size (no adversary, shadowing, learned)", &by_team);
+    let oppositions = [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying];
+    let by_opposition: Vec<Verdict> = oppositions
+        .iter()
+        .map(|&o| verdict(results, seeds, o.name(), &|c: &Cell| c.opposition == o))
+        .filter(|v| v.solvable > 0)
+        .collect();
+    table(&mut out, "opposition", &by_opposition);
+    let lies = verdict(results, seeds, "one falsifying adversary", &|c: &Cell| {
+        c.opposition == Opposition::Falsifying && c.adversaries == 1
+    });
+    let _ = writeln!(
+        out,
+        "\n### Lies\n\nAgainst one falsifying adversary at radius 4: {} nearest-trusting's, {} frontier's: {}.",
+        ratio(lies.ratio("nearest-trusting")),
+        ratio(lies.ratio("frontier")),
+        if lies.goal_unfinished == 0 && lies.ratio("nearest-trusting") <= MARGIN && lies.ratio("frontier") <= MARGIN {
+            "holds"
+        } else {
+            "does not hold"
+        }
+    );
+    scaling(&mut out, results, seeds, &sets);
+    let all = verdict(results, seeds, "every cell", &|_| true);
+    let _ = writeln!(
+        out,
+        "\n### Unsolved by every planner\n\n{} instantiations no planner finishes; the goal searcher finished {} of \
+         their {} plays over the seeds.",
+        all.unsolved,
+        all.goal_finished_unsolved,
+        all.unsolved * seeds
+    );
+    out
+}
+
+fn ratio(r: f64) -> String {
+    if r.is_finite() { format!("{r:.2}x") } else { "–".to_owned() }
+}
+
+fn table(out: &mut String, title: &str, rows: &[Verdict]) {
+    let _ = writeln!(out, "\n### By {title}\n");
+    let _ = writeln!(
+        out,
+        "| group | goal | {} | oracle | goal / lure | goal / frontier | goal unfinished | holds |",
+        PLANNERS.join(" | ")
+    );
+    let _ = writeln!(out, "|---|---|{}---|---|---|---|---|", "---|".repeat(PLANNERS.len()));
+    for v in rows {
+        let goal = v.goal.map_or("–".to_owned(), |g| format!("{:.1} ± {:.1}", g.mean, g.std));
+        let planners: Vec<String> = v.planners.iter().map(|m| format!("{m:.1}")).collect();
+        let _ = writeln!(
+            out,
+            "| {} | {goal} | {} | {:.1} | {} | {} | {} of {} | {} |",
+            v.group,
+            planners.join(" | "),
+            v.oracle,
+            ratio(v.ratio("lure")),
+            ratio(v.ratio("frontier")),
+            v.goal_unfinished,
+            v.solvable * v.goal.map_or(0, |g| g.n),
+            if v.holds(&["lure", "frontier"]) { "yes" } else { "no" }
+        );
+    }
+}
+
+/// Whether the goal searcher's flow time falls with each added searcher wherever lure's does, per
+/// set (no adversary).
+fn scaling(out: &mut String, results: &Results, seeds: usize, sets: &[String]) {
+    let _ = writeln!(
+        out,
+        "\n### Team size (no adversary)\n\n| set | goal by team size | lure by team size | holds |\n|---|---|---|---|"
+    );
+    let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
+    teams.sort_unstable();
+    teams.dedup();
+    for set in sets {
+        let v: Vec<Verdict> = teams
+            .iter()
+            .map(|&k| {
+                verdict(results, seeds, set, &|c: &Cell| {
+                    c.set == *set && c.searchers == k && c.opposition == Opposition::None
+                })
+            })
+            .collect();
+        let goal: Vec<f64> = v.iter().map(|x| x.goal.map_or(f64::NAN, |g| g.mean)).collect();
+        let lure: Vec<f64> = v.iter().map(|x| x.planner("lure")).collect();
+        let holds = (1..goal.len()).all(|k| lure[k] >= lure[k - 1] || goal[k] < goal[k - 1]);
+        let show = |xs: &[f64]| xs.iter().map(|x| format!("{x:.0}")).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(out, "| {set} | {} | {} | {} |", show(&goal), show(&lure), if holds { "yes" } else { "no" });
+    }
+}

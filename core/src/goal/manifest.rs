@@ -1,0 +1,70 @@
+//! What a goal policy's `manifest.json` holds beside its weights: the format, how it was trained,
+//! and its validation.
+
+use serde::{Deserialize, Serialize};
+
+use super::candidates::FEATURES;
+use super::ppo::{GoalTrainer, PpoConfig};
+use crate::train::Distribution;
+use crate::{Error, Result};
+
+/// `manifest.json`'s format of a goal policy.
+pub const GOAL_FORMAT: &str = "adversar-goal-policy/1";
+
+/// A goal policy's manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalManifest {
+    /// Always [`GOAL_FORMAT`].
+    pub format: String,
+    /// The learner that trained it: `ppo`.
+    pub learner: String,
+    /// The version of adversar that trained it.
+    pub code_version: String,
+    /// Features per candidate the actor reads.
+    pub features: usize,
+    /// Master seed.
+    pub seed: u64,
+    /// Environment steps trained when these weights were taken.
+    pub steps: u64,
+    /// PPO's settings.
+    pub ppo: PpoConfig,
+    /// The distribution it trained over.
+    pub distribution: Distribution,
+    /// Its mean flow time on the validation set when taken, if it was validated.
+    #[serde(default)]
+    pub validation: Option<f64>,
+}
+
+impl GoalManifest {
+    /// The manifest of `trainer`'s networks as they are now, with their validation if measured.
+    pub fn of(trainer: &GoalTrainer, code_version: &str, validation: Option<f64>) -> Self {
+        Self {
+            format: GOAL_FORMAT.to_owned(),
+            learner: "ppo".to_owned(),
+            code_version: code_version.to_owned(),
+            features: FEATURES,
+            seed: trainer.seed(),
+            steps: trainer.global_step(),
+            ppo: trainer.config().clone(),
+            distribution: trainer.distribution().clone(),
+            validation,
+        }
+    }
+
+    /// Refuses a manifest this version cannot play, saying why.
+    pub fn check(&self) -> Result<()> {
+        if self.format != GOAL_FORMAT {
+            return Err(Error::Weights(format!(
+                "manifest format `{}` is not a goal policy's (`{GOAL_FORMAT}`)",
+                self.format
+            )));
+        }
+        if self.features != FEATURES {
+            return Err(Error::Weights(format!(
+                "the goal policy reads {} features per candidate, this version computes {FEATURES}",
+                self.features
+            )));
+        }
+        Ok(())
+    }
+}
