@@ -68,6 +68,11 @@ function inspectorText(a, inspection) {
   if (probs) {
     const sum = probs.reduce((s, p) => s + p, 0);
     lines.push(`action probabilities: ${probs.map((p, k) => `${ACTIONS[k]} ${pct(p)}`).join(', ')} (sum ${pct(sum)})`);
+  } else if (inspection.goal) {
+    const { candidates, chosen } = inspection.goal;
+    const name = (c) => (c.kind === 'frontier' ? `frontier at row ${c.cell[0]}, column ${c.cell[1]}` : c.kind);
+    lines.push(`goal: ${name(candidates[chosen])} (${pct(candidates[chosen].prob)})`);
+    lines.push(`candidates: ${candidates.map((c) => `${name(c)} ${pct(c.prob)}`).join('; ')}`);
   } else if (a.frame.imported) {
     lines.push('an imported episode plays its recorded actions: no policy acts, the arrow is the recorded move');
   } else {
@@ -88,7 +93,7 @@ function renderInspector(a) {
   if (!changed('inspector', a?.frame, inspection, state.choice.inspect)) return;
   setText('inspector', inspectorText(a, inspection));
   put($('inspector').dataset, 'probs', inspection?.probs ? inspection.probs.map(pct).join(',') : '');
-  put($('inspector').dataset, 'kind', !inspection ? '' : inspection.probs ? 'learned' : 'planner');
+  put($('inspector').dataset, 'kind', !inspection ? '' : inspection.probs ? 'learned' : inspection.goal ? 'goal' : 'planner');
   put($('inspector').dataset, 'window', inspection?.window ? inspection.window.join(',') : '');
   // The team's name as the select shows it, for the caption of what is inspected.
   put($('inspector'), 'title', a ? `inspecting on board A: ${optionLabel(a.policy === 'imported' ? state.choice.cooperative : a.policy, 'cooperative')}` : '');

@@ -31,8 +31,12 @@ pub fn read(spec: &str) -> Result<(PolicyManifest, Vec<u8>)> {
 
 /// Reads a policy folder as an evaluation's side, named by `spec`.
 pub fn read_player(spec: &str) -> Result<OwnedPlayer> {
-    let (manifest, weights) = read(spec)?;
-    Ok(OwnedPlayer::Learned { name: spec.to_owned(), manifest: Box::new(manifest), weights })
+    let dir = Path::new(spec);
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let weights_path = dir.join("policy.safetensors");
+    let weights = std::fs::read(&weights_path).with_context(|| format!("cannot read {}", weights_path.display()))?;
+    Ok(OwnedPlayer::from_files(spec, &text, weights)?)
 }
 
 /// Loads `role`'s team of the policy in folder `spec` for `scenario`.

@@ -37,7 +37,8 @@ class LearnedPolicy:
     (`"cooperative"` or `"adversary"`), sampling from stream `stream` of `seed`.
 
     A shared policy (`adversar shared train`, `pretrained/shared`) plays any number of agents of
-    its side; `env` must then use `observation="channels"`. The policy is checked against `env`
+    its side; `env` must then use `observation="channels"`. A goal searcher (`adversar goal
+    train`, `pretrained/goal`) plays any number of searchers with any observation. The policy is checked against `env`
     when it is made and refused with the reason when it cannot play it.
     """
 

@@ -24,11 +24,7 @@ pub enum Side {
 fn read(side: Side) -> Result<OwnedPlayer> {
     Ok(match side {
         Side::Classical(name) => OwnedPlayer::Classical(name),
-        Side::Trained((name, manifest, weights)) => {
-            let manifest = serde_json::from_str(&manifest)
-                .map_err(|e| Failure::Input(format!("{name}/manifest.json: not a policy manifest ({e})")))?;
-            OwnedPlayer::Learned { name, manifest: Box::new(manifest), weights }
-        }
+        Side::Trained((name, manifest, weights)) => OwnedPlayer::from_files(&name, &manifest, weights)?,
     })
 }
 

@@ -1,9 +1,12 @@
 //! The `Learned` handle: a trained policy (a manifest and its safetensors weights) driving some
 //! agents of an `Env`, checked against that environment's scenario when it is made. A shared
-//! policy plays any number of searchers or adversaries.
+//! policy plays any number of searchers or adversaries, a goal policy any number of searchers.
 
 use adversar::Role;
+use std::sync::Arc;
+
 use adversar::baseline::Policy;
+use adversar::goal::GoalPolicy;
 use adversar::rng::{self, Rng};
 use adversar::train::{LearnedPolicy, PolicyManifest};
 use pyo3::prelude::*;
@@ -15,7 +18,7 @@ use crate::error::{Failure, Result};
 /// of `seed`.
 #[pyclass(module = "adversar._adversar", unsendable)]
 pub struct Learned {
-    policy: LearnedPolicy,
+    policy: Box<dyn Policy>,
     agents: Vec<usize>,
     rng: Rng,
     out: Vec<u8>,
@@ -35,8 +38,6 @@ impl Learned {
         seed: u64,
         stream: u64,
     ) -> Result<Self> {
-        let manifest: PolicyManifest = serde_json::from_str(manifest)
-            .map_err(|e| Failure::Input(format!("manifest: not a policy manifest ({e})")))?;
         let role = match side {
             "cooperative" => Role::Cooperative,
             "adversary" => Role::Adversary,
@@ -48,7 +49,17 @@ impl Learned {
         if let Some(&bad) = agents.iter().find(|&&i| scenario.roles.get(i) != Some(&role)) {
             return Err(Failure::Input(format!("agent {bad} is not on the {side} side of this environment")));
         }
-        let policy = LearnedPolicy::load(&manifest, weights, role, scenario, "policy")?;
+        let policy: Box<dyn Policy> = if adversar::goal::is_goal_manifest(manifest) {
+            if role != Role::Cooperative {
+                return Err(Failure::Input("side: a goal policy plays the searchers (\"cooperative\") only".into()));
+            }
+            let (_, net) = adversar::goal::read(manifest, weights)?;
+            Box::new(GoalPolicy::new(Arc::new(net), false))
+        } else {
+            let manifest: PolicyManifest = serde_json::from_str(manifest)
+                .map_err(|e| Failure::Input(format!("manifest: not a policy manifest ({e})")))?;
+            Box::new(LearnedPolicy::load(&manifest, weights, role, scenario, "policy")?)
+        };
         Ok(Self { policy, agents, rng: rng::stream(seed, stream), out: Vec::new() })
     }
 

@@ -10,6 +10,7 @@ from conftest import ROOT
 
 SHARED = ROOT / "pretrained" / "shared"
 GENERAL = ROOT / "pretrained" / "general"
+GOAL = ROOT / "pretrained" / "goal"
 
 
 def play(env, policies, cap=600):
@@ -41,6 +42,27 @@ def test_the_shared_searcher_plays_any_team(searchers, adversaries):
     assert flow is not None, f"{searchers} searchers did not find the target within 600 steps"
     # No team finds a target sooner than its nearest searcher could walk there.
     assert flow >= nearest_walk(text, searchers), f"flow time {flow} below the shortest walk"
+
+
+@pytest.mark.parametrize("searchers, adversaries", [(1, 0), (2, 1), (4, 2)])
+def test_the_goal_searcher_plays_any_team_and_refuses_the_adversaries(searchers, adversaries):
+    text = adversar.generate_map(12, rows=16, cols=16, agents=searchers + adversaries, targets=1)
+    env = adversar.parallel_env(map=text, adversaries=adversaries, stop_when_found=True)
+    agents = env.possible_agents
+
+    def policies():
+        out = [adversar.LearnedPolicy(GOAL, env, agents[:searchers], "cooperative", seed=0, stream=1)]
+        if adversaries:
+            out.append(adversar.BaselinePolicy("shadow", env, agents[searchers:], seed=0, stream=2))
+        return out
+
+    flow = play(env, policies(), cap=2000)
+    assert flow is not None, f"{searchers} goal searchers did not find the target within 2000 steps"
+    assert flow >= nearest_walk(text, searchers), f"flow time {flow} below the shortest walk"
+    assert play(env, policies(), cap=2000) == flow, "one seed, one episode"
+    if adversaries:
+        with pytest.raises(ValueError, match="plays the searchers"):
+            adversar.LearnedPolicy(GOAL, env, agents[searchers:], "adversary")
 
 
 def nearest_walk(text, searchers):

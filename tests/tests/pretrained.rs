@@ -3,7 +3,8 @@
 //! that made it: its case's inference scenario on its own training map) exactly: the replay is
 //! deterministic, so any other number means the policy or the code under it changed. A check that
 //! never finishes (its mean is the cap) must be one of [`NEVER_FINISH`], which says why the policy
-//! is shipped anyway. The folder stays small enough for the page.
+//! is shipped anyway. The goal searcher (`pretrained/goal`, a manifest of its own) plays Map A
+//! with every team to the same flow times every time. The folder stays small enough for the page.
 
 use std::path::Path;
 
@@ -39,6 +40,7 @@ fn folders() -> Vec<std::path::PathBuf> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|f| f.join("manifest.json").is_file())
+        .filter(|f| !adversar::goal::is_goal_manifest(&read_text(&f.join("manifest.json"))))
         .collect();
     out.sort();
     out
@@ -125,4 +127,27 @@ fn pretrained_folder_fits_the_page() {
         }
     }
     assert!(bytes <= 4 * 1024 * 1024, "pretrained/ holds {bytes} bytes, more than 4 MB");
+}
+
+#[test]
+fn the_shipped_goal_searcher_plays_map_a_with_every_team() {
+    let dir = workspace_root().join("pretrained/goal");
+    let text = read_text(&dir.join("manifest.json"));
+    assert!(adversar::goal::is_goal_manifest(&text));
+    let (manifest, net) = adversar::goal::read(&text, &std::fs::read(dir.join("policy.safetensors")).unwrap()).unwrap();
+    assert!(manifest.validation.is_some(), "the shipped goal searcher records its validation");
+    let net = std::sync::Arc::new(net);
+    let map = Map::parse(&read_text(&maps_dir().join("map_a.txt"))).unwrap();
+    let cfg = EvalConfig { envs: 2, cap: 3000, seed: 0, record: None };
+    for searchers in 1..=3 {
+        let s = adversar::experiment::scenario("map_a", &map, searchers, 1, adversar::experiment::Opposition::Shadow)
+            .unwrap();
+        let play = || {
+            let mut goal = adversar::goal::GoalPolicy::new(net.clone(), false);
+            evaluate(&s, &mut goal, &mut Shadow, &cfg).unwrap()
+        };
+        let first = play();
+        assert_eq!(first.successes, 2, "{searchers} searchers: {:?}", first.flow_times);
+        assert_eq!(play().flow_times, first.flow_times, "{searchers} searchers: one seed, one evaluation");
+    }
 }

@@ -221,6 +221,29 @@ impl PolicyInfo {
     }
 }
 
+impl PolicyInfo {
+    /// The boundary form of a goal searcher's manifest: it plays the searchers of any team.
+    pub fn of_goal(name: &str, m: &adversar::goal::GoalManifest) -> Self {
+        Self {
+            name: name.to_owned(),
+            case: None,
+            training_map: "any map (generated, every family)".to_owned(),
+            heads: vec!["goal"],
+            head_probs: vec![1.0],
+            n_agents: 0,
+            cooperative: Vec::new(),
+            adversary: Vec::new(),
+            steps: m.steps,
+            preset: "ppo",
+            observation: "none (goals on the team's map)".to_owned(),
+            quality: m.validation.map(|v| format!("validation set: mean flow time {v:.0} steps")),
+            // Not measured on the shared policy's grid, so never chosen over it as the default.
+            quality_mean: None,
+            shared: true,
+        }
+    }
+}
+
 /// The manifest's measured result as one line and the mean it quotes: for a shared policy, every
 /// held-out set, team and opposition beside frontier and nearest-unvisited; for a map-general
 /// policy, the held-out generated maps against the shadowing adversary beside nearest-unvisited;
@@ -410,4 +433,7 @@ pub struct Inspection {
     pub window: Option<[i32; 4]>,
     /// The observation the scenario gives it.
     pub observation: String,
+    /// A goal searcher's last choice: its candidates (`kind`, `cell`, `prob`) and the chosen one's
+    /// index; `null` for every other policy.
+    pub goal: Option<adversar::baseline::GoalChoice>,
 }

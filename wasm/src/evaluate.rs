@@ -60,7 +60,7 @@ impl Evaluation {
     #[wasm_bindgen(js_name = addTrainedTeam)]
     pub fn add_trained_team(&mut self, file: &PolicyFile) -> Result<(), JsValue> {
         file.fit(&self.scenario, adversar::Role::Cooperative).map_err(into_js_error)?;
-        self.teams.push(file.to_player());
+        self.teams.push(file.to_player().map_err(into_js_error)?);
         Ok(())
     }
 
@@ -83,7 +83,7 @@ impl Evaluation {
     pub fn use_adversary(&mut self, file: &PolicyFile) -> Result<(), JsValue> {
         file.fit(&self.scenario, adversar::Role::Adversary).map_err(into_js_error)?;
         self.scenario.env.falsify = false;
-        self.adversary = file.to_player();
+        self.adversary = file.to_player().map_err(into_js_error)?;
         Ok(())
     }
 

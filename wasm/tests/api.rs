@@ -554,3 +554,57 @@ fn an_episode_is_recorded_scrubbed_back_replayed_from_its_file_and_played_by_han
     let recorded: serde_json::Value = serde_json::from_str(&live.trajectory_json()).unwrap();
     assert_eq!(recorded["actions"][0][2], 0, "the person's move is recorded");
 }
+
+const GOAL: (&str, &[u8]) =
+    (include_str!("../../pretrained/goal/manifest.json"), include_bytes!("../../pretrained/goal/policy.safetensors"));
+
+#[wasm_bindgen_test]
+fn the_goal_searcher_plays_any_team_shows_its_goals_and_refuses_the_adversaries() {
+    #[derive(Deserialize)]
+    struct Option_ {
+        kind: String,
+        cell: Option<(u16, u16)>,
+        prob: f32,
+    }
+    #[derive(Deserialize)]
+    struct Choice {
+        candidates: Vec<Option_>,
+        chosen: usize,
+    }
+    #[derive(Deserialize)]
+    struct Inspection {
+        goal: Option<Choice>,
+    }
+    let goal = file("goal", GOAL);
+    let names = roles(&["cooperative", "cooperative", "adversary"]);
+    assert_eq!(goal.fits("cooperative", MAP_A, names.clone()), "");
+    assert!(goal.fits("adversary", MAP_A, names.clone()).contains("goal searcher"));
+    let probe = PolicyFile::new("probe", GOAL.0, Vec::new()).unwrap();
+    assert_eq!(probe.fits("cooperative", MAP_A, names.clone()), "", "the manifest alone judges the fit");
+    let mut sim = Sim::new(MAP_A, names.clone()).unwrap();
+    sim.use_policy("cooperative", &goal).unwrap();
+    let (message, _) = message(sim.use_policy("adversary", &goal).unwrap_err());
+    assert!(message.contains("plays the searchers"), "{message}");
+    sim.reset(4);
+    sim.run(3).unwrap();
+    let inspection: Inspection = serde_wasm_bindgen::from_value(sim.inspect(0).unwrap()).unwrap();
+    let choice = inspection.goal.expect("a goal searcher shows its goal");
+    assert!(choice.chosen < choice.candidates.len());
+    assert!((choice.candidates.iter().map(|c| c.prob).sum::<f32>() - 1.0).abs() < 1e-4);
+    assert!(choice.candidates.iter().all(|c| (c.kind == "frontier") == c.cell.is_some()));
+    let (end, hash) = play(&mut sim, 4);
+    assert!(end.over && end.flow_time.is_some(), "{:?}", end.flow_time);
+    assert_eq!(play(&mut sim, 4).1, hash, "one seed, one episode");
+    // Every team drawn: three searchers, and one against two adversaries.
+    for team in [["cooperative", "cooperative", "cooperative"], ["cooperative", "adversary", "adversary"]] {
+        let mut sim = Sim::new(MAP_A, roles(&team)).unwrap();
+        sim.use_policy("cooperative", &goal).unwrap();
+        assert!(play(&mut sim, 1).0.over);
+    }
+    let mut evaluation = Evaluation::new(MAP_A, names).unwrap();
+    evaluation.add_trained_team(&goal).unwrap();
+    evaluation.add_team("lure").unwrap();
+    let (message, _) = message(evaluation.use_adversary(&goal).unwrap_err());
+    assert!(message.contains("goal searcher"), "{message}");
+    assert!(evaluation.run(2, 3000, 1).is_ok());
+}

@@ -1,6 +1,8 @@
 //! `adversar bench env`: environment steps per second in every observation mode, the breadth-first
 //! search under the channels observation and the planners against the straightforward one, and
-//! with `--peer`, another environment timed in the same run (the authors' Python one, for example).
+//! with `--peer`, another environment timed in the same run (the authors' Python one, for example);
+//! and what each searcher costs per step as it plays: the planners, the shared step searcher and
+//! the goal searcher, side by side in the same run.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,6 +79,7 @@ pub fn run(args: &EnvArgs) -> Result<()> {
         }
     }
     let search = time_searches(&map)?;
+    let searchers = time_searchers(&map)?;
     if args.json {
         let doc = serde_json::json!({
             "bench": "env",
@@ -84,6 +87,7 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             "peer_measured": !peers.is_empty(),
             "peers": peers,
             "breadth_first_search": search,
+            "searchers": searchers,
         });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
@@ -116,6 +120,20 @@ pub fn run(args: &EnvArgs) -> Result<()> {
             s.map, s.flat_us, s.positions_us, s.speedup
         );
     }
+    let rate = |name: &str| searchers.iter().find(|r| r.searcher == name).map_or(f64::NAN, |r| r.steps_per_s);
+    for r in &searchers {
+        println!(
+            "searcher {:<8} {:>10.0} env-steps/s playing ({} steps), {:.1} us a step",
+            r.searcher,
+            r.steps_per_s,
+            r.steps,
+            1e6 / r.steps_per_s
+        );
+    }
+    println!(
+        "goal searcher vs the shared step searcher in this run: {:.2}x the time per step",
+        rate("shared") / rate("goal")
+    );
     let sps = |name: &str| rows.iter().find(|r| r.observation == name).map_or(f64::NAN, |r| r.steps_per_s);
     // The memory observation's budget: at most 2x the cost of the local one, same run.
     let slowdown = sps("local") / sps("memory");
@@ -131,6 +149,51 @@ fn time_steps(scenario: &Scenario, steps: u64) -> Result<f64> {
     let start = Instant::now();
     std::hint::black_box(adversar::workload::random_steps(scenario, steps)?);
     Ok(start.elapsed().as_secs_f64())
+}
+
+/// One searcher's rate as it plays.
+#[derive(Debug, Serialize)]
+struct SearcherRow {
+    searcher: &'static str,
+    steps: u64,
+    steps_per_s: f64,
+}
+
+/// Each searcher (two searchers against a shadowing adversary on `--map`, the channels
+/// observation, 12 instantiations each) timed over its whole evaluation, acting included: the
+/// planners, `pretrained/shared`'s step searcher and `pretrained/goal`'s goal searcher.
+fn time_searchers(map: &adversar::Map) -> Result<Vec<SearcherRow>> {
+    use adversar::experiment::{Opposition, scenario};
+    let s = scenario("bench", map, 2, 1, Opposition::Shadow)?;
+    let cfg = adversar::eval::EvalConfig { envs: 12, cap: 3000, seed: 1, record: None };
+    let (shared, shared_weights) = crate::policy_dir::read("pretrained/shared")?;
+    let shared_scenario =
+        adversar::experiment::fit_policy(&s, &shared, "shared", adversar::Role::Cooperative)?.scenario;
+    let goal = crate::cmd_goal::evaluate::read(std::path::Path::new("pretrained/goal"))?.1;
+    let goal = std::sync::Arc::new(goal);
+    let mut rows = Vec::new();
+    for name in ["frontier", "lure", "shared", "goal"] {
+        let (scenario, mut coop): (&Scenario, Box<dyn adversar::baseline::Policy>) = match name {
+            "shared" => (
+                &shared_scenario,
+                Box::new(adversar::train::LearnedPolicy::load(
+                    &shared,
+                    &shared_weights,
+                    adversar::Role::Cooperative,
+                    &shared_scenario,
+                    "shared",
+                )?),
+            ),
+            "goal" => (&s, Box::new(adversar::goal::GoalPolicy::new(goal.clone(), false))),
+            planner => (&s, adversar::baseline::by_name(planner).ok_or_else(|| anyhow::anyhow!("no {planner}"))?),
+        };
+        let start = Instant::now();
+        let report = adversar::eval::evaluate(scenario, coop.as_mut(), &mut adversar::baseline::Shadow, &cfg)?;
+        let seconds = start.elapsed().as_secs_f64();
+        let steps: u64 = report.flow_times.iter().map(|t| u64::from(t.unwrap_or(cfg.cap))).sum();
+        rows.push(SearcherRow { searcher: name, steps, steps_per_s: steps as f64 / seconds });
+    }
+    Ok(rows)
 }
 
 /// One map's breadth-first searches: ours against the straightforward one, same run.

@@ -58,13 +58,9 @@ pub struct EvaluateArgs {
 pub fn read(dir: &std::path::Path) -> Result<(GoalManifest, GoalNet)> {
     let path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let manifest: GoalManifest =
-        serde_json::from_str(&text).with_context(|| format!("{}: not a goal policy's manifest", path.display()))?;
-    manifest.check().with_context(|| path.display().to_string())?;
     let path = dir.join("policy.safetensors");
     let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let net = GoalNet::from_bytes(&bytes).with_context(|| path.display().to_string())?;
-    Ok((manifest, net))
+    adversar::goal::read(&text, &bytes).with_context(|| format!("goal policy {}", dir.display()))
 }
 
 pub fn run(args: &EvaluateArgs) -> Result<()> {

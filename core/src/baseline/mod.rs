@@ -49,6 +49,12 @@ pub trait Policy {
         None
     }
 
+    /// Agent `agent`'s last goal and the candidates it chose among, for a policy that chooses goals
+    /// (the goal searcher); `None` for every other.
+    fn goal_choice(&self, _agent: usize) -> Option<GoalChoice> {
+        None
+    }
+
     /// What the policy remembers of the episode between steps; empty for one that remembers nothing.
     fn memory(&self) -> PolicyMemory {
         PolicyMemory::default()
@@ -59,6 +65,26 @@ pub trait Policy {
     fn restore_memory(&mut self, memory: &PolicyMemory) -> Result<()> {
         if *memory == PolicyMemory::default() { Ok(()) } else { Err(PolicyMemory::mismatch(self.name())) }
     }
+}
+
+/// One goal a searcher could have chosen and the probability it had.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalOption {
+    /// `frontier`, `press` or `wait`.
+    pub kind: String,
+    /// A frontier goal's cell as `(row, col)`.
+    pub cell: Option<(u16, u16)>,
+    /// Its probability.
+    pub prob: f32,
+}
+
+/// A searcher's last choice of goal: its candidates and the index of the one chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalChoice {
+    /// Every candidate with its probability.
+    pub candidates: Vec<GoalOption>,
+    /// The index of the chosen one.
+    pub chosen: usize,
 }
 
 /// What a classical policy remembers of an episode, saved beside the environment's

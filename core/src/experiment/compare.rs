@@ -2,9 +2,12 @@
 //! `evaluate` all call [`compare`], so for the same scenario, policies, seed and cap they give the
 //! same numbers. Each team plays the same seeded instantiations against the same adversary.
 
+use std::sync::Arc;
+
 use crate::baseline::{self, Policy};
 use crate::eval::{EvalConfig, EvalReport, evaluate};
 use crate::experiment::fit::{Fitted, Team, fit_policy, fit_team};
+use crate::goal::{GoalNet, GoalPolicy};
 use crate::scenario::{Role, Scenario};
 use crate::train::{LearnedPolicy, PolicyManifest};
 use crate::{Error, Result};
@@ -23,13 +26,21 @@ pub enum Player<'a> {
         /// Its safetensors bytes.
         weights: &'a [u8],
     },
+    /// A goal searcher ([`crate::goal`]): the name it is shown by and its networks. It plays the
+    /// searchers of any team; it reads the environment, not the observation.
+    Goal {
+        /// The name reports and messages use.
+        name: &'a str,
+        /// Its networks.
+        net: &'a Arc<GoalNet>,
+    },
 }
 
 impl<'a> Player<'a> {
     /// The name reports and messages use.
     pub fn name(&self) -> &'a str {
         match *self {
-            Player::Classical(name) | Player::Learned { name, .. } => name,
+            Player::Classical(name) | Player::Learned { name, .. } | Player::Goal { name, .. } => name,
         }
     }
 
@@ -43,6 +54,13 @@ impl<'a> Player<'a> {
             Player::Learned { name, manifest, weights } => {
                 Ok(Box::new(LearnedPolicy::load(manifest, weights, role, scenario, name)?))
             }
+            Player::Goal { name, net } => match role {
+                Role::Cooperative => Ok(Box::new(GoalPolicy::new(net.clone(), false))),
+                Role::Adversary => Err(Error::Config {
+                    field: "policy",
+                    reason: format!("`{name}` is a goal searcher: it plays the searchers, not the adversaries"),
+                }),
+            },
         }
     }
 }
@@ -63,9 +81,31 @@ pub enum OwnedPlayer {
         /// Its safetensors bytes.
         weights: Vec<u8>,
     },
+    /// A goal searcher.
+    Goal {
+        /// The name reports and messages use.
+        name: String,
+        /// Its networks.
+        net: Arc<GoalNet>,
+    },
 }
 
 impl OwnedPlayer {
+    /// A trained policy from its `manifest.json` text and its weights, named `name`: a goal
+    /// searcher when the manifest is a goal policy's, else a trained team. A manifest that does
+    /// not read is refused, naming `name`'s file and the place.
+    pub fn from_files(name: &str, manifest_json: &str, weights: Vec<u8>) -> Result<Self> {
+        if crate::goal::is_goal_manifest(manifest_json) {
+            let (_, net) =
+                crate::goal::read(manifest_json, &weights).map_err(|e| Error::Weights(format!("{name}: {e}")))?;
+            return Ok(OwnedPlayer::Goal { name: name.to_owned(), net: Arc::new(net) });
+        }
+        let manifest: PolicyManifest = serde_json::from_str(manifest_json).map_err(|e| {
+            Error::Weights(format!("{name}/manifest.json: line {}, column {}: {e}", e.line(), e.column()))
+        })?;
+        Ok(OwnedPlayer::Learned { name: name.to_owned(), manifest: Box::new(manifest), weights })
+    }
+
     /// The name reports and messages use.
     pub fn name(&self) -> &str {
         self.player().name()
@@ -76,6 +116,7 @@ impl OwnedPlayer {
         match self {
             OwnedPlayer::Classical(name) => Player::Classical(name),
             OwnedPlayer::Learned { name, manifest, weights } => Player::Learned { name, manifest, weights },
+            OwnedPlayer::Goal { name, net } => Player::Goal { name, net },
         }
     }
 }
@@ -130,7 +171,7 @@ pub fn compare(
                 notes.extend(changed);
                 scenario
             }
-            Player::Classical(_) => base.clone(),
+            Player::Classical(_) | Player::Goal { .. } => base.clone(),
         };
         if let Player::Learned { name, manifest, .. } = adversary {
             // What the adversary's fit changes is its own (its pursuit); anything else it would

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::candidates::FEATURES;
+use super::net::GoalNet;
 use super::ppo::{GoalTrainer, PpoConfig};
 use crate::train::Distribution;
 use crate::{Error, Result};
@@ -67,4 +68,20 @@ impl GoalManifest {
         }
         Ok(())
     }
+}
+
+/// Whether `manifest_json` is a goal policy's manifest (its `format` is [`GOAL_FORMAT`]), so a
+/// front end that reads any policy folder knows which loader to call.
+pub fn is_goal_manifest(manifest_json: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(manifest_json)
+        .is_ok_and(|v| v.get("format").and_then(|f| f.as_str()) == Some(GOAL_FORMAT))
+}
+
+/// A goal policy from its `manifest.json` text and its `policy.safetensors` bytes, every problem
+/// refused with the field or tensor it is in.
+pub fn read(manifest_json: &str, weights: &[u8]) -> Result<(GoalManifest, GoalNet)> {
+    let manifest: GoalManifest = serde_json::from_str(manifest_json)
+        .map_err(|e| Error::Weights(format!("manifest.json: line {}, column {}: {e}", e.line(), e.column())))?;
+    manifest.check()?;
+    Ok((manifest, GoalNet::from_bytes(weights)?))
 }

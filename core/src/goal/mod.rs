@@ -16,7 +16,7 @@ pub mod policy;
 pub mod ppo;
 
 pub use candidates::{Candidate, Kind};
-pub use manifest::{GOAL_FORMAT, GoalManifest};
+pub use manifest::{GOAL_FORMAT, GoalManifest, is_goal_manifest, read};
 pub use net::GoalNet;
 pub use policy::{GoalPolicy, Shown};
 pub use ppo::{GoalTrainer, PpoConfig, Update};

@@ -10,7 +10,7 @@ use rand::Rng as _;
 use super::candidates::{Candidate, FEATURES, Kind, Situation, seen};
 use super::net::GoalNet;
 use crate::baseline::plan::{PathTree, random_action};
-use crate::baseline::{Policy, PolicyMemory};
+use crate::baseline::{GoalChoice, GoalOption, Policy, PolicyMemory};
 use crate::env::{Action, Env};
 use crate::map::Pos;
 use crate::rng::Rng;
@@ -188,6 +188,23 @@ impl Policy for GoalPolicy {
                 out[i] = random_action(env, rng);
             }
         }
+    }
+
+    fn goal_choice(&self, agent: usize) -> Option<GoalChoice> {
+        let shown = self.shown(agent)?;
+        let candidates = shown
+            .candidates
+            .iter()
+            .map(|&(kind, prob)| {
+                let (kind, cell) = match kind {
+                    Kind::Frontier(p) => ("frontier", Some((p.row, p.col))),
+                    Kind::Press(_) => ("press", None),
+                    Kind::Wait(_) => ("wait", None),
+                };
+                GoalOption { kind: kind.to_owned(), cell, prob }
+            })
+            .collect();
+        Some(GoalChoice { candidates, chosen: shown.choice })
     }
 
     fn memory(&self) -> PolicyMemory {

@@ -290,13 +290,15 @@ impl SimState {
         let role = dto::role_from_name(side)
             .ok_or_else(|| Failure::Input(format!("side: {side:?} is neither \"cooperative\" nor \"adversary\"")))?;
         // A trained policy fixes what it observes: the simulation adopts it, unless the other
-        // side's trained policy reads another observation.
+        // side's trained policy reads another observation (a goal searcher reads none).
         let wanted = file.observation();
         let (mine, other) = match role {
             Role::Cooperative => (0, 1),
             Role::Adversary => (1, 0),
         };
-        if let Some(theirs) = self.learned_obs[other].filter(|&o| o != wanted) {
+        if let Some(wanted) = wanted
+            && let Some(theirs) = self.learned_obs[other].filter(|&o| o != wanted)
+        {
             return Err(Failure::Input(format!(
                 "policy `{}` reads the {} observation, but the other side's trained policy reads the {} one; \
                  choose policies of one observation",
@@ -309,14 +311,14 @@ impl SimState {
         let (player, head) = file.player(role, &scenario)?;
         self.scenario = scenario;
         self.timeline.imported = None;
-        self.learned_obs[mine] = Some(wanted);
+        self.learned_obs[mine] = wanted;
         match role {
             Role::Cooperative => {
-                self.coop = Box::new(player);
+                self.coop = player;
                 self.head = head;
                 self.head_probs = file.head_probs();
             }
-            Role::Adversary => self.adversary = Box::new(player),
+            Role::Adversary => self.adversary = player,
         }
         self.reset(self.seed);
         Ok(())

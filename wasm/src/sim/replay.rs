@@ -106,6 +106,7 @@ impl SimState {
             next_action: next,
             window,
             observation: mode.name().to_owned(),
+            goal: if self.timeline.imported.is_some() { None } else { policy.goal_choice(i) },
         })
     }
 }
