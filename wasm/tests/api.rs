@@ -583,8 +583,8 @@ fn the_goal_searcher_plays_any_team_shows_its_goals_and_refuses_the_adversaries(
     assert_eq!(probe.fits("cooperative", MAP_A, names.clone()), "", "the manifest alone judges the fit");
     let mut sim = Sim::new(MAP_A, names.clone()).unwrap();
     sim.use_policy("cooperative", &goal).unwrap();
-    let (message, _) = message(sim.use_policy("adversary", &goal).unwrap_err());
-    assert!(message.contains("plays the searchers"), "{message}");
+    let (refused, _) = message(sim.use_policy("adversary", &goal).unwrap_err());
+    assert!(refused.contains("plays the searchers"), "{refused}");
     sim.reset(4);
     sim.run(3).unwrap();
     let inspection: Inspection = serde_wasm_bindgen::from_value(sim.inspect(0).unwrap()).unwrap();
@@ -604,7 +604,7 @@ fn the_goal_searcher_plays_any_team_shows_its_goals_and_refuses_the_adversaries(
     let mut evaluation = Evaluation::new(MAP_A, names).unwrap();
     evaluation.add_trained_team(&goal).unwrap();
     evaluation.add_team("lure").unwrap();
-    let (message, _) = message(evaluation.use_adversary(&goal).unwrap_err());
-    assert!(message.contains("goal searcher"), "{message}");
+    let (refused, _) = message(evaluation.use_adversary(&goal).unwrap_err());
+    assert!(refused.contains("goal searcher"), "{refused}");
     assert!(evaluation.run(2, 3000, 1).is_ok());
 }
