@@ -59,6 +59,9 @@ pub struct TrainArgs {
     /// Passes over each batch.
     #[arg(long, default_value_t = PpoConfig::default().epochs)]
     epochs: usize,
+    /// The actor also reads whether each candidate's first step is the one lure would take.
+    #[arg(long)]
+    planner_feature: bool,
     /// Environment steps between two validations (0: none; the last networks then ship).
     #[arg(long, default_value_t = 50_000)]
     validate_every: u64,
@@ -82,6 +85,7 @@ fn train(args: &TrainArgs) -> Result<()> {
         entropy: args.entropy,
         gamma: args.gamma,
         epochs: args.epochs,
+        planner_feature: args.planner_feature,
         ..PpoConfig::default()
     };
     let mut trainer = GoalTrainer::new(cfg, Distribution::any_team(), args.seed)?;

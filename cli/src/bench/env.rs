@@ -160,12 +160,12 @@ struct SearcherRow {
 }
 
 /// Each searcher (two searchers against a shadowing adversary on `--map`, the channels
-/// observation, 12 instantiations each) timed over its whole evaluation, acting included: the
+/// observation, 48 instantiations each) timed over its whole evaluation, acting included: the
 /// planners, `pretrained/shared`'s step searcher and `pretrained/goal`'s goal searcher.
 fn time_searchers(map: &adversar::Map) -> Result<Vec<SearcherRow>> {
     use adversar::experiment::{Opposition, scenario};
     let s = scenario("bench", map, 2, 1, Opposition::Shadow)?;
-    let cfg = adversar::eval::EvalConfig { envs: 12, cap: 3000, seed: 1, record: None };
+    let cfg = adversar::eval::EvalConfig { envs: 48, cap: 3000, seed: 1, record: None };
     let (shared, shared_weights) = crate::policy_dir::read("pretrained/shared")?;
     let shared_scenario =
         adversar::experiment::fit_policy(&s, &shared, "shared", adversar::Role::Cooperative)?.scenario;

@@ -11,7 +11,10 @@ use crate::map::{Map, Pos};
 use crate::scenario::Role;
 
 /// Numbers per candidate.
-pub const FEATURES: usize = 22;
+pub const FEATURES: usize = 23;
+/// The numbers a network without the planner's feature reads: all but the last, which says
+/// whether the candidate's first step is the one lure would take now.
+pub const BASE_FEATURES: usize = 22;
 /// Frontier clusters offered at most (the nearest to the deciding searcher).
 pub const MAX_FRONTIER: usize = 12;
 /// Candidates at most: the frontier clusters, pressing and waiting.
@@ -168,6 +171,16 @@ impl Situation {
             f[12] = 1.0;
             out.push(Candidate { kind: Kind::Wait(action), features: f });
         }
+        // Whether each candidate's first step is lure's: a network that reads it can follow the
+        // planner and learn where to leave it.
+        let planned = lure_step(env, i);
+        for c in &mut out {
+            let first = match c.kind {
+                Kind::Frontier(cell) => tree.first_move(map, cell).or_else(|| plain.first_move(map, cell)),
+                Kind::Press(a) | Kind::Wait(a) => Some(a),
+            };
+            c.features[22] = f32::from(u8::from(first.is_some() && first == planned));
+        }
         out
     }
 
@@ -192,6 +205,17 @@ impl Situation {
         f[21] = cells.len() as f32 / free;
         f
     }
+}
+
+/// The move lure would make for searcher `i` now, planning with every searcher (its deadlock guard
+/// fresh, its random moves from a fixed stream: the same state gives the same move).
+fn lure_step(env: &Env, i: usize) -> Option<Action> {
+    let mut lure = crate::baseline::Frontier::luring();
+    crate::baseline::Policy::reset(&mut lure, env);
+    let searchers: Vec<usize> = (0..env.roles().len()).filter(|&j| env.roles()[j] == Role::Cooperative).collect();
+    let mut out = vec![0; env.roles().len()];
+    crate::baseline::Policy::act(&mut lure, env, &searchers, &mut crate::rng::stream(0, 0), &mut out);
+    Some(out[i])
 }
 
 /// The share of the cells within [`AREA_REACH`] of `cell` that are free and unknown to searcher `i`.

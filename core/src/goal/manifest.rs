@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::candidates::FEATURES;
+use super::candidates::{BASE_FEATURES, FEATURES};
 use super::net::GoalNet;
 use super::ppo::{GoalTrainer, PpoConfig};
 use crate::train::Distribution;
@@ -43,7 +43,7 @@ impl GoalManifest {
             format: GOAL_FORMAT.to_owned(),
             learner: "ppo".to_owned(),
             code_version: code_version.to_owned(),
-            features: FEATURES,
+            features: trainer.net().inputs(),
             seed: trainer.seed(),
             steps: trainer.global_step(),
             ppo: trainer.config().clone(),
@@ -60,9 +60,9 @@ impl GoalManifest {
                 self.format
             )));
         }
-        if self.features != FEATURES {
+        if self.features != FEATURES && self.features != BASE_FEATURES {
             return Err(Error::Weights(format!(
-                "the goal policy reads {} features per candidate, this version computes {FEATURES}",
+                "the goal policy reads {} features per candidate, this version computes {BASE_FEATURES} or {FEATURES}",
                 self.features
             )));
         }
@@ -83,5 +83,13 @@ pub fn read(manifest_json: &str, weights: &[u8]) -> Result<(GoalManifest, GoalNe
     let manifest: GoalManifest = serde_json::from_str(manifest_json)
         .map_err(|e| Error::Weights(format!("manifest.json: line {}, column {}: {e}", e.line(), e.column())))?;
     manifest.check()?;
-    Ok((manifest, GoalNet::from_bytes(weights)?))
+    let net = GoalNet::from_bytes(weights)?;
+    if net.inputs() != manifest.features {
+        return Err(Error::Weights(format!(
+            "manifest field `features` is {}, the weights read {}",
+            manifest.features,
+            net.inputs()
+        )));
+    }
+    Ok((manifest, net))
 }

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 
 use candle_core::{D, DType, Device, Tensor, Var};
 
-use super::candidates::FEATURES;
+use super::candidates::{BASE_FEATURES, FEATURES};
 use crate::rng::Rng;
 use crate::sac::init::torch_uniform;
 use crate::{Error, Result};
@@ -48,6 +48,8 @@ impl Layer {
 /// The actor and the critic.
 #[derive(Debug)]
 pub struct GoalNet {
+    /// Features the actor reads: [`BASE_FEATURES`], or [`FEATURES`] with the planner's.
+    inputs: usize,
     actor: [Layer; 3],
     critic: [Layer; 3],
 }
@@ -57,12 +59,24 @@ const ACTOR: [&str; 3] = ["actor.0", "actor.1", "actor.2"];
 const CRITIC: [&str; 3] = ["critic.0", "critic.1", "critic.2"];
 
 impl GoalNet {
-    /// Fresh networks, PyTorch's default initialisation from `rng`.
-    pub fn new(rng: &mut Rng) -> Result<Self> {
+    /// Fresh networks reading the first `inputs` features of each candidate ([`BASE_FEATURES`] or
+    /// [`FEATURES`]), PyTorch's default initialisation from `rng`.
+    pub fn new(inputs: usize, rng: &mut Rng) -> Result<Self> {
+        if inputs != BASE_FEATURES && inputs != FEATURES {
+            return Err(Error::Config {
+                field: "features",
+                reason: format!("a goal network reads {BASE_FEATURES} or {FEATURES} features, not {inputs}"),
+            });
+        }
         let actor =
-            [Layer::new(FEATURES, HIDDEN, rng)?, Layer::new(2 * HIDDEN, HIDDEN, rng)?, Layer::new(HIDDEN, 1, rng)?];
+            [Layer::new(inputs, HIDDEN, rng)?, Layer::new(2 * HIDDEN, HIDDEN, rng)?, Layer::new(HIDDEN, 1, rng)?];
         let critic = [Layer::new(STATE, HIDDEN, rng)?, Layer::new(HIDDEN, HIDDEN, rng)?, Layer::new(HIDDEN, 1, rng)?];
-        Ok(Self { actor, critic })
+        Ok(Self { inputs, actor, critic })
+    }
+
+    /// The features of a candidate the actor reads (the first ones of [`FEATURES`]).
+    pub fn inputs(&self) -> usize {
+        self.inputs
     }
 
     /// The actor's variables, then the critic's.
@@ -70,7 +84,7 @@ impl GoalNet {
         self.actor.iter().chain(&self.critic).flat_map(|l| [&l.w, &l.b]).collect()
     }
 
-    /// The actor's log-probabilities `[B, K]` of `x [B, K, FEATURES]` with `mask [B, K]` (1 for a
+    /// The actor's log-probabilities `[B, K]` of `x [B, K, inputs]` with `mask [B, K]` (1 for a
     /// candidate, 0 for padding): every row sums to 1 over its candidates.
     pub fn log_probs(&self, x: &Tensor, mask: &Tensor) -> Result<Tensor> {
         let h = self.actor[0].forward(x)?.relu()?;
@@ -96,8 +110,8 @@ impl GoalNet {
         if features.is_empty() {
             return Ok(Vec::new());
         }
-        let flat: Vec<f32> = features.iter().flatten().copied().collect();
-        let x = Tensor::from_vec(flat, (1, features.len(), FEATURES), &Device::Cpu)?;
+        let flat: Vec<f32> = features.iter().flat_map(|f| f[..self.inputs].iter().copied()).collect();
+        let x = Tensor::from_vec(flat, (1, features.len(), self.inputs), &Device::Cpu)?;
         let mask = Tensor::ones((1, features.len()), DType::F32, &Device::Cpu)?;
         Ok(self.log_probs(&x, &mask)?.exp()?.flatten_all()?.to_vec1()?)
     }
@@ -128,8 +142,12 @@ impl GoalNet {
     pub fn from_bytes(bytes: &[u8]) -> Result<Self> {
         let tensors: HashMap<String, Tensor> = candle_core::safetensors::load_buffer(bytes, &Device::Cpu)
             .map_err(|e| Error::Weights(format!("goal policy: not a readable safetensors file ({e})")))?;
-        let mut rng = crate::rng::stream(0, 0);
-        let net = Self::new(&mut rng)?;
+        let inputs = tensors
+            .get("actor.0.weight")
+            .and_then(|t| t.dims().first().copied())
+            .ok_or_else(|| Error::Weights("goal policy: no tensor `actor.0.weight`".into()))?;
+        let net = Self::new(inputs, &mut crate::rng::stream(0, 0))
+            .map_err(|_| Error::Weights(format!("goal policy: tensor `actor.0.weight` reads {inputs} features, this version's {BASE_FEATURES} or {FEATURES}")))?;
         let names = ACTOR.iter().zip(&net.actor).chain(CRITIC.iter().zip(&net.critic));
         for (n, l) in names {
             for (part, var) in [("weight", &l.w), ("bias", &l.b)] {

@@ -14,7 +14,7 @@ use candle_core::{DType, Device, Tensor};
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
-use super::candidates::{FEATURES, MAX_CANDIDATES};
+use super::candidates::{BASE_FEATURES, FEATURES, MAX_CANDIDATES};
 use super::net::{GoalNet, STATE};
 use super::policy::{Decision, GoalPolicy};
 use crate::baseline::{Policy, Shadow};
@@ -53,6 +53,9 @@ pub struct PpoConfig {
     pub max_grad_norm: f64,
     /// The team's reward per step until every target is found.
     pub step_reward: f64,
+    /// The actor also reads whether a candidate's first step is lure's.
+    #[serde(default)]
+    pub planner_feature: bool,
 }
 
 impl Default for PpoConfig {
@@ -70,6 +73,7 @@ impl Default for PpoConfig {
             value_coef: 0.5,
             max_grad_norm: 0.5,
             step_reward: -0.01,
+            planner_feature: false,
         }
     }
 }
@@ -176,7 +180,8 @@ impl GoalTrainer {
     pub fn new(cfg: PpoConfig, dist: Distribution, seed: u64) -> Result<Self> {
         cfg.validate()?;
         dist.validate()?;
-        let net = Arc::new(GoalNet::new(&mut rng::stream(seed, 0))?);
+        let inputs = if cfg.planner_feature { FEATURES } else { BASE_FEATURES };
+        let net = Arc::new(GoalNet::new(inputs, &mut rng::stream(seed, 0))?);
         let adam = Adam::new(&net.vars(), cfg.lr, 1e-5, 0.0)?;
         Ok(Self {
             cfg,
@@ -340,7 +345,7 @@ impl GoalTrainer {
             let mut sums = [0.0f64; 6];
             let mut batches = 0;
             for chunk in order.chunks(self.cfg.minibatch) {
-                let batch = Minibatch::new(samples, &normal, returns, chunk)?;
+                let batch = Minibatch::new(samples, &normal, returns, chunk, self.net.inputs())?;
                 let log_probs = self.net.log_probs(&batch.x, &batch.mask)?;
                 let new = log_probs.gather(&batch.choice, 1)?.squeeze(1)?;
                 let ratio = (&new - &batch.old)?.exp()?;
@@ -394,14 +399,14 @@ struct Minibatch {
 }
 
 impl Minibatch {
-    fn new(samples: &[Sample], adv: &[f32], ret: &[f32], chunk: &[usize]) -> Result<Self> {
+    fn new(samples: &[Sample], adv: &[f32], ret: &[f32], chunk: &[usize], inputs: usize) -> Result<Self> {
         let m = chunk.len();
-        let mut x = vec![0.0f32; m * MAX_CANDIDATES * FEATURES];
+        let mut x = vec![0.0f32; m * MAX_CANDIDATES * inputs];
         let mut mask = vec![0.0f32; m * MAX_CANDIDATES];
         for (r, &k) in chunk.iter().enumerate() {
             for (c, f) in samples[k].decision.features.iter().enumerate().take(MAX_CANDIDATES) {
-                let at = (r * MAX_CANDIDATES + c) * FEATURES;
-                x[at..at + FEATURES].copy_from_slice(f);
+                let at = (r * MAX_CANDIDATES + c) * inputs;
+                x[at..at + inputs].copy_from_slice(&f[..inputs]);
                 mask[r * MAX_CANDIDATES + c] = 1.0;
             }
         }
@@ -409,7 +414,7 @@ impl Minibatch {
         let pick = |v: &[f32]| -> Vec<f32> { chunk.iter().map(|&k| v[k]).collect() };
         let states: Vec<f32> = chunk.iter().flat_map(|&k| samples[k].state).collect();
         Ok(Self {
-            x: Tensor::from_vec(x, (m, MAX_CANDIDATES, FEATURES), dev)?,
+            x: Tensor::from_vec(x, (m, MAX_CANDIDATES, inputs), dev)?,
             mask: Tensor::from_vec(mask, (m, MAX_CANDIDATES), dev)?,
             choice: Tensor::from_vec(
                 chunk.iter().map(|&k| samples[k].decision.choice as u32).collect::<Vec<_>>(),

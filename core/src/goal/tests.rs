@@ -15,7 +15,7 @@ fn room() -> Scenario {
 }
 
 fn net(seed: u64) -> Arc<GoalNet> {
-    Arc::new(GoalNet::new(&mut rng::stream(seed, 0)).unwrap())
+    Arc::new(GoalNet::new(candidates::BASE_FEATURES, &mut rng::stream(seed, 0)).unwrap())
 }
 
 #[test]
@@ -30,6 +30,8 @@ fn candidates_are_the_frontier_clusters_pressing_and_waiting_with_bounded_featur
     for cand in &c {
         assert!(cand.features.iter().all(|f| f.is_finite() && (-1.0..=1.0).contains(f)), "{:?}", cand.features);
     }
+    // Some candidate's first step is lure's (the planner's feature), and not every one's.
+    assert!(c.iter().any(|c| c.features[22] == 1.0) && c.iter().any(|c| c.features[22] == 0.0));
     // The nearest cluster is first and flagged; every frontier cell lies unvisited beside a visited one.
     assert_eq!(frontier[0].features[9], 1.0);
     assert_eq!(frontier[0].features[1], 0.0);
@@ -66,7 +68,25 @@ fn the_actor_scores_any_number_of_candidates_and_its_weights_round_trip() {
     )
     .unwrap();
     let err = GoalNet::from_bytes(&other).unwrap_err().to_string();
-    assert!(err.contains("actor.0.weight") && err.contains("[3, 3]"), "{err}");
+    assert!(err.contains("actor.0.weight") && err.contains("reads 3 features"), "{err}");
+    let short = safetensors::serialize(
+        [(
+            "actor.0.weight".to_owned(),
+            candle_core::Tensor::zeros((22, 3), candle_core::DType::F32, &candle_core::Device::Cpu).unwrap(),
+        )],
+        None,
+    )
+    .unwrap();
+    let err = GoalNet::from_bytes(&short).unwrap_err().to_string();
+    assert!(err.contains("actor.0.weight") && err.contains("[22, 3]"), "{err}");
+    // A network that reads the planner's feature scores the same rows, one number more each.
+    let wide = GoalNet::new(candidates::FEATURES, &mut rng::stream(3, 0)).unwrap();
+    assert_eq!(wide.inputs(), candidates::FEATURES);
+    assert_eq!(
+        GoalNet::from_bytes(&wide.to_bytes().unwrap()).unwrap().probs(&features).unwrap(),
+        wide.probs(&features).unwrap()
+    );
+    assert!(GoalNet::new(5, &mut rng::stream(3, 0)).is_err());
 }
 
 #[test]
