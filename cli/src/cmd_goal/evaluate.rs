@@ -52,6 +52,10 @@ pub struct EvaluateArgs {
     /// The reference maps folder (default: `ADVERSAR_REFERENCE_MAPS`, else `../shared/reference/maps`).
     #[arg(long)]
     reference_maps: Option<PathBuf>,
+    /// Play nothing: write `GOAL.md` again from this `results.json` of an earlier evaluation (its
+    /// `--policy` folders are named only to count the seeds).
+    #[arg(long)]
+    tables_from: Option<PathBuf>,
 }
 
 /// A goal policy folder: its manifest and networks.
@@ -64,6 +68,16 @@ pub fn read(dir: &std::path::Path) -> Result<(GoalManifest, GoalNet)> {
 }
 
 pub fn run(args: &EvaluateArgs) -> Result<()> {
+    if let Some(path) = &args.tables_from {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let results: Results =
+            serde_json::from_str(&text).with_context(|| format!("{}: not a goal evaluation's results", path.display()))?;
+        let md = judge::markdown(&results, results.policies.len(), "`adversar goal evaluate`");
+        std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+        crate::checkpoint::write_atomic(&args.out.join("GOAL.md"), md.as_bytes())?;
+        println!("{}", args.out.join("GOAL.md").display());
+        return Ok(());
+    }
     let (manifests, nets): (Vec<GoalManifest>, Vec<Arc<GoalNet>>) = args
         .policies
         .iter()

@@ -194,16 +194,18 @@ pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
     let lies = verdict(results, seeds, "one falsifying adversary", &|c: &Cell| {
         c.opposition == Opposition::Falsifying && c.adversaries == 1
     });
+    let lies_hold =
+        lies.goal_unfinished == 0 && lies.ratio("nearest-trusting") <= MARGIN && lies.ratio("frontier") <= MARGIN;
     let _ = writeln!(
         out,
-        "\n### Lies\n\nAgainst one falsifying adversary at radius 4: {} nearest-trusting's, {} frontier's: {}.",
+        "\n### Lies\n\nAgainst one falsifying adversary at radius 4: {} nearest-trusting's, {} frontier's, {} lure's; \
+         {} of {} plays that some planner finishes left unfinished: {}.",
         ratio(lies.ratio("nearest-trusting")),
         ratio(lies.ratio("frontier")),
-        if lies.goal_unfinished == 0 && lies.ratio("nearest-trusting") <= MARGIN && lies.ratio("frontier") <= MARGIN {
-            "holds"
-        } else {
-            "does not hold"
-        }
+        ratio(lies.ratio("lure")),
+        lies.goal_unfinished,
+        lies.solvable * lies.goal.map_or(0, |g| g.n),
+        if lies_hold { "holds" } else { "does not hold" }
     );
     scaling(&mut out, results, seeds, &sets);
     let all = verdict(results, seeds, "every cell", &|_| true);
