@@ -70,8 +70,8 @@ pub fn read(dir: &std::path::Path) -> Result<(GoalManifest, GoalNet)> {
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     if let Some(path) = &args.tables_from {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let results: Results =
-            serde_json::from_str(&text).with_context(|| format!("{}: not a goal evaluation's results", path.display()))?;
+        let results: Results = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a goal evaluation's results", path.display()))?;
         let md = judge::markdown(&results, results.policies.len(), "`adversar goal evaluate`");
         std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
         crate::checkpoint::write_atomic(&args.out.join("GOAL.md"), md.as_bytes())?;
