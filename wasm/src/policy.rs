@@ -151,7 +151,10 @@ impl PolicyFile {
     ) -> Result<(Box<dyn Policy>, String), Failure> {
         let manifest = match &self.trained {
             Trained::Team(m) => m,
-            Trained::Goal(..) => return Ok((Box::new(GoalPolicy::new(self.goal_net(role)?, false)), "goal".into())),
+            Trained::Goal(..) => {
+                let policy = GoalPolicy::new(self.goal_net(role)?, false).named(&self.name);
+                return Ok((Box::new(policy), "goal".into()));
+            }
         };
         check_agents(manifest, &self.name, role, scenario)?;
         let policy = LearnedPolicy::load(manifest, &self.weights, role, scenario, &self.name)?;

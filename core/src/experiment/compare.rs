@@ -55,7 +55,7 @@ impl<'a> Player<'a> {
                 Ok(Box::new(LearnedPolicy::load(manifest, weights, role, scenario, name)?))
             }
             Player::Goal { name, net } => match role {
-                Role::Cooperative => Ok(Box::new(GoalPolicy::new(net.clone(), false))),
+                Role::Cooperative => Ok(Box::new(GoalPolicy::new(net.clone(), false).named(name))),
                 Role::Adversary => Err(Error::Config {
                     field: "policy",
                     reason: format!("`{name}` is a goal searcher: it plays the searchers, not the adversaries"),

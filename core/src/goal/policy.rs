@@ -54,6 +54,7 @@ pub struct Shown {
 /// The learned goal searcher.
 #[derive(Debug, Clone)]
 pub struct GoalPolicy {
+    name: String,
     net: Arc<GoalNet>,
     greedy: bool,
     plans: Vec<Option<Plan>>,
@@ -65,7 +66,13 @@ pub struct GoalPolicy {
 impl GoalPolicy {
     /// A searcher acting with `net`, drawing its goals (or, `greedy`, taking the most probable).
     pub fn new(net: Arc<GoalNet>, greedy: bool) -> Self {
-        Self { net, greedy, plans: Vec::new(), shown: Vec::new(), decisions: None }
+        Self { name: "goal".to_owned(), net, greedy, plans: Vec::new(), shown: Vec::new(), decisions: None }
+    }
+
+    /// The same searcher under the name reports use (its folder), instead of `goal`.
+    pub fn named(mut self, name: &str) -> Self {
+        name.clone_into(&mut self.name);
+        self
     }
 
     /// The same searcher recording every choice, for training.
@@ -168,7 +175,7 @@ fn walk(env: &Env, tree: Option<&PathTree>, i: usize, goal: Pos) -> Option<Actio
 
 impl Policy for GoalPolicy {
     fn name(&self) -> &str {
-        "goal"
+        &self.name
     }
 
     fn reset(&mut self, env: &Env) {
