@@ -169,7 +169,11 @@ fn time_searchers(map: &adversar::Map) -> Result<Vec<SearcherRow>> {
     let (shared, shared_weights) = crate::policy_dir::read("pretrained/shared")?;
     let shared_scenario =
         adversar::experiment::fit_policy(&s, &shared, "shared", adversar::Role::Cooperative)?.scenario;
-    let goal = crate::cmd_goal::evaluate::read(std::path::Path::new("pretrained/goal"))?.1;
+    let goal = adversar::goal::read(
+        &std::fs::read_to_string("pretrained/goal/manifest.json")?,
+        &std::fs::read("pretrained/goal/policy.safetensors")?,
+    )?
+    .1;
     let goal = std::sync::Arc::new(goal);
     let mut rows = Vec::new();
     for name in ["frontier", "lure", "shared", "goal"] {
