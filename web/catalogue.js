@@ -20,7 +20,7 @@ const LABELS = {
   falsifying: 'falsifying (shadows and claims the cells it stands on as visited)',
 };
 /** How the lists name what a trained policy observes. */
-export const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory', channels: 'channels (any team)' };
+export const OBSERVATIONS = { reference: "paper's observation", local: 'local window', memory: 'team memory', channels: 'channels (any team)', goals: "goals on the team's map" };
 /** The side each choice offers policies for. */
 export const SIDES = { cooperative: 'cooperative', adversary: 'adversary', compare: 'cooperative' };
 

@@ -388,9 +388,12 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     for (const [value, label] of offered) {
       const m = manifests[value.slice('pretrained:'.length)];
       const how = m.case ? `case ${m.case}` : `${m.steps} steps`;
-      // A shared policy drew its maps per episode and plays any team.
-      const where = m.shared ? 'any team, generated maps' : `map ${m.scenario.name}`;
-      const want = `${value.slice('pretrained:'.length)} (${how}, ${where}, ${observations[m.observation]})`;
+      // A shared policy drew its maps per episode and plays any team; so does the goal searcher,
+      // which reads goals on the team's map rather than an observation.
+      const goal = m.format === 'adversar-goal-policy/1';
+      const where = m.shared || goal ? 'any team, generated maps' : `map ${m.scenario.name}`;
+      const observation = goal ? "goals on the team's map" : observations[m.observation];
+      const want = `${value.slice('pretrained:'.length)} (${how}, ${where}, ${observation})`;
       assert.ok(label === want || label.startsWith(`${want}: `) || label === `${want} (cannot play this map)`, `${label} / ${want}`);
     }
     // Map A has three agents: case I's two-agent team is disabled before anyone presses Play, with
@@ -404,7 +407,7 @@ test('pretrained policies: listed as in pretrained/, played, compared, shared', 
     assert.match(await page.locator('#policy-info').textContent(), /measured: any team, held-out sets: \d+\/\d+ finished/);
     // Only policies with adversary weights are offered for the adversary.
     const adversaries = await page.locator('#adv-policy optgroup[label="pretrained"] option').evaluateAll((os) => os.map((o) => o.value));
-    const withAdversary = folders.filter((f) => manifests[f].adversary_agents.length > 0).map((f) => `pretrained:${f}`);
+    const withAdversary = folders.filter((f) => (manifests[f].adversary_agents ?? []).length > 0).map((f) => `pretrained:${f}`);
     assert.ok(withAdversary.includes('pretrained:case_iv'), withAdversary.join(', '));
     assert.deepEqual(adversaries, withAdversary);
     assert.deepEqual(await page.locator('#adv-policy > option').evaluateAll((os) => os.map((o) => o.value).slice(0, 5)),
@@ -527,12 +530,14 @@ test('every pretrained policy plays a map it can play; the searchers find every 
       await page.dispatchEvent('#speed', 'input');
       await page.click('#play');
       await page.waitForFunction(() => /flow time|targets missing/.test(document.querySelector('#status').textContent), null, { timeout: 240_000 });
-      const check = manifest.evaluation.check;
-      // The searchers (team memory, every case but III, which learns fixed targets) finish on any
-      // map; a policy on its own training map finishes where its manifest's short check did. The
-      // paper's observation mostly does not finish at all (RESULTS.md), so those only play.
-      const searcher = manifest.observation === 'memory' && manifest.case !== 'III';
-      if (searcher || (onOwnMap && check.spread.max < check.cap)) {
+      const check = manifest.evaluation?.check;
+      // The searchers (team memory, every case but III, which learns fixed targets, and the goal
+      // searcher) finish on any map; a policy on its own training map finishes where its
+      // manifest's short check did. The paper's observation mostly does not finish at all
+      // (RESULTS.md), so those only play.
+      const goal = manifest.format === 'adversar-goal-policy/1';
+      const searcher = goal || (manifest.observation === 'memory' && manifest.case !== 'III');
+      if (searcher || (onOwnMap && check && check.spread.max < check.cap)) {
         assert.match(await page.locator('#status').textContent(), /^every target found: flow time \d+ steps$/, folder);
       }
     });

@@ -230,12 +230,13 @@ impl PolicyInfo {
             training_map: "any map (generated, every family)".to_owned(),
             heads: vec!["goal"],
             head_probs: vec![1.0],
-            n_agents: 0,
-            cooperative: Vec::new(),
+            // One network for every searcher, as a shared policy's: start digit 1 stands for them all.
+            n_agents: 1,
+            cooperative: vec![1],
             adversary: Vec::new(),
             steps: m.steps,
             preset: "ppo",
-            observation: "none (goals on the team's map)".to_owned(),
+            observation: "goals".to_owned(),
             quality: m.validation.map(|v| format!("validation set: mean flow time {v:.0} steps")),
             // Not measured on the shared policy's grid, so never chosen over it as the default.
             quality_mean: None,
