@@ -237,7 +237,7 @@ impl PolicyInfo {
             steps: m.steps,
             preset: "ppo",
             observation: "goals".to_owned(),
-            quality: m.validation.map(|v| format!("validation set: mean flow time {v:.0} steps")),
+            quality: m.validation.map(|v| format!("validation set: mean {v:.0} steps")),
             // Not measured on the shared policy's grid, so never chosen over it as the default.
             quality_mean: None,
             shared: true,
