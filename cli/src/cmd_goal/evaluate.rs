@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::judge;
-use crate::cmd_shared::grid::{Grid, GridSpec, Loaded, Results, Which};
+use crate::cmd_shared::grid::{Grid, GridArgs, Loaded, Results, Which};
 
 /// `adversar goal evaluate`.
 #[derive(Debug, Args)]
@@ -25,27 +25,8 @@ pub struct EvaluateArgs {
     /// Output folder: `results.json` and `GOAL.md`.
     #[arg(long)]
     out: PathBuf,
-    /// Held-out generated maps per family and size (0: the reference maps alone).
-    #[arg(long, default_value_t = 2)]
-    maps: usize,
-    /// Map sides of the generated sets.
-    #[arg(long, value_delimiter = ',', default_value = "16,20,32")]
-    sizes: Vec<usize>,
-    /// Families of the generated sets (`bars`, `rooms`, `maze`, `caves`).
-    #[arg(long, value_delimiter = ',', default_value = "bars,rooms,maze,caves")]
-    families: Vec<String>,
-    /// Team sizes (searchers).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
-    searchers: Vec<usize>,
-    /// Instantiations (target placements) per cell.
-    #[arg(long, default_value_t = 4)]
-    instantiations: usize,
-    /// Steps after which an instantiation counts as unfinished.
-    #[arg(long, default_value_t = 3000)]
-    cap: u32,
-    /// Evaluation seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    grid: GridArgs,
     /// The goal searchers take their most probable goal instead of drawing one.
     #[arg(long)]
     greedy: bool,
@@ -86,16 +67,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         .into_iter()
         .unzip();
     let adversary = args.adversary.as_deref().map(Loaded::read).transpose()?;
-    let spec = GridSpec {
-        maps: args.maps,
-        sizes: args.sizes.clone(),
-        families: args.families.clone(),
-        searchers: args.searchers.clone(),
-        instantiations: args.instantiations,
-        cap: args.cap,
-        seed: args.seed,
-        paired_maps: true,
-    };
+    let spec = args.grid.spec();
     let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
     let grid = Grid::new(&spec, Some(&reference))?;
     for line in &grid.skipped {

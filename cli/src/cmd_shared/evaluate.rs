@@ -9,7 +9,7 @@ use adversar::train::{Case, Check, CheckAdversary, PolicyBytes};
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::grid::{Grid, GridSpec, Loaded, Results, Which};
+use super::grid::{Grid, GridArgs, Loaded, Results, Which};
 use super::report;
 
 /// `adversar shared evaluate`.
@@ -21,28 +21,8 @@ pub struct EvaluateArgs {
     /// Output folder: `results.json` and `RESULTS.md`.
     #[arg(long)]
     out: PathBuf,
-    /// Held-out generated maps per family and size (0: the reference maps alone).
-    #[arg(long, default_value_t = 2)]
-    maps: usize,
-    /// Map sides of the generated sets.
-    #[arg(long, value_delimiter = ',', default_value = "16,20,32")]
-    sizes: Vec<usize>,
-    /// Families of the generated sets (`bars`, `rooms`, `maze`, `caves`); a family's maps are the
-    /// same whichever others are named.
-    #[arg(long, value_delimiter = ',', default_value = "bars,rooms,maze,caves")]
-    families: Vec<String>,
-    /// Team sizes (searchers).
-    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
-    searchers: Vec<usize>,
-    /// Instantiations (target placements) per cell.
-    #[arg(long, default_value_t = 4)]
-    instantiations: usize,
-    /// Steps after which an instantiation counts as unfinished.
-    #[arg(long, default_value_t = 3000)]
-    cap: u32,
-    /// Evaluation seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    grid: GridArgs,
     /// Also ship the first policy into this folder (as `pretrained/shared`): its weights and its
     /// manifest with the table's overall figures and a short check that the tests replay.
     #[arg(long)]
@@ -59,16 +39,7 @@ pub struct EvaluateArgs {
 /// Runs the evaluation and writes the results.
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     let loaded = args.policies.iter().map(|dir| Loaded::read(dir)).collect::<Result<Vec<_>>>()?;
-    let spec = GridSpec {
-        maps: args.maps,
-        sizes: args.sizes.clone(),
-        families: args.families.clone(),
-        searchers: args.searchers.clone(),
-        instantiations: args.instantiations,
-        cap: args.cap,
-        seed: args.seed,
-        paired_maps: true,
-    };
+    let spec = args.grid.spec();
     let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
     let grid = Grid::new(&spec, Some(&reference))?;
     for line in &grid.skipped {

@@ -53,6 +53,49 @@ pub struct GridSpec {
     pub paired_maps: bool,
 }
 
+/// The grid's flags, which `shared evaluate` and `goal evaluate` share.
+#[derive(Debug, Clone, clap::Args)]
+pub struct GridArgs {
+    /// Held-out generated maps per family and size (0: the reference maps alone).
+    #[arg(long, default_value_t = 2)]
+    maps: usize,
+    /// Map sides of the generated sets.
+    #[arg(long, value_delimiter = ',', default_value = "16,20,32")]
+    sizes: Vec<usize>,
+    /// Families of the generated sets (`bars`, `rooms`, `maze`, `caves`); a family's maps are the
+    /// same whichever others are named.
+    #[arg(long, value_delimiter = ',', default_value = "bars,rooms,maze,caves")]
+    families: Vec<String>,
+    /// Team sizes (searchers).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4")]
+    searchers: Vec<usize>,
+    /// Instantiations (target placements) per cell.
+    #[arg(long, default_value_t = 4)]
+    instantiations: usize,
+    /// Steps after which an instantiation counts as unfinished.
+    #[arg(long, default_value_t = 3000)]
+    cap: u32,
+    /// Evaluation seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+impl GridArgs {
+    /// The grid these flags name.
+    pub fn spec(&self) -> GridSpec {
+        GridSpec {
+            maps: self.maps,
+            sizes: self.sizes.clone(),
+            families: self.families.clone(),
+            searchers: self.searchers.clone(),
+            instantiations: self.instantiations,
+            cap: self.cap,
+            seed: self.seed,
+            paired_maps: true,
+        }
+    }
+}
+
 /// One cell of the grid: a map of a set, a team and an opposition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
