@@ -6,14 +6,15 @@
 // the modules.
 
 import { mapRules, version } from './pkg/adversar_wasm.js';
-import { loadWasm, wasmBuild } from './wasm.js';
-import { bestLearned } from './catalogue.js';
+import { THREADED_FILES, loadWasm, wasmBuild, wasmFile } from './wasm.js';
+import { TRAINED, addLearned, bestLearned } from './catalogue.js';
 import { applyLink, loadShippedMap, mapChanged, syncSize } from './controls.js';
 import { emptyGrid } from './editor.js';
 import { wire } from './input.js';
 import { loadPretrainedList } from './pretrained.js';
 import { tick } from './session.js';
 import { readLink, saveHash, unreadable } from './share.js';
+import { embedded, fullPageUrl, keepForOffline, loadTrained, startSite } from './site.js';
 import { setStatus, state } from './state.js';
 import { addTitles } from './titles.js';
 import { initView, render } from './view.js';
@@ -54,7 +55,30 @@ function restoreLink() {
   }
 }
 
+/** The policy trained here on an earlier visit, offered again; a note when it no longer reads. */
+async function restoreTrained() {
+  const saved = await loadTrained().catch(() => null);
+  if (!saved) return null;
+  try {
+    addLearned(TRAINED, 'trained here', saved.manifest, saved.weights, { name: 'trained here', case: null });
+    return null;
+  } catch (e) {
+    return `the policy trained here on an earlier visit no longer reads (${e.message}); train it again`;
+  }
+}
+
+/** `?embed`: the board, Play, Reset and speed, with a link to the full page of the same scene. */
+function embed() {
+  document.body.classList.add('embed');
+  const link = document.querySelector('#full-page');
+  link.hidden = false;
+  // The scene is in the address bar's hash, which the page keeps up to date: read at the click.
+  link.addEventListener('click', () => { link.href = fullPageUrl(); });
+}
+
 async function main() {
+  if (embedded) embed();
+  const siteNote = await startSite(() => setStatus('a new version of this site is ready: reload the page to use it'));
   await loadWasm();
   state.rules = mapRules();
   state.version = `${version()} (${wasmBuild} build)`;
@@ -64,6 +88,9 @@ async function main() {
     loadPretrainedList(),
   ]);
   for (const message of failed) setStatus(message, true);
+  const trainedNote = await restoreTrained();
+  if (trainedNote) setStatus(trainedNote, true);
+  if (siteNote) setStatus(siteNote, true);
   state.maps = maps.filter((n) => n.endsWith('.txt'));
   state.choice.map = state.maps.includes('map_a.txt') ? 'map_a.txt' : (state.maps[0] ?? '');
   wire();
@@ -92,6 +119,8 @@ async function main() {
   render();
   requestAnimationFrame(frame);
   document.body.dataset.ready = 'true';
+  // What training and evaluation load, kept for a visit without the network.
+  keepForOffline([wasmFile, ...(self.crossOriginIsolated ? THREADED_FILES : [])]);
 }
 
 main().catch((e) => {

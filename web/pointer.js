@@ -5,7 +5,7 @@ import { applyTool, cellAt, colCount, isAgent, isTarget, moveEntity, rowCount } 
 import { setStatus, state } from './state.js';
 import { render } from './view.js';
 
-/** The press in progress: `{ tool, last, press }` while drawing, `{ move: [r, c], press }` while moving. */
+/** The press in progress: `{ tool, last, press, pending }` while drawing (`pending`: the cell a finger pressed, not drawn yet), `{ move: [r, c], press }` while moving. */
 let drag = null;
 /** Counts presses, so the edits of one press (a dragged wall) undo as one. */
 let presses = 0;
@@ -46,15 +46,31 @@ export function attachPointer(canvas, changed) {
       return;
     }
     drag = { tool, last: `${r},${c}`, press: presses };
+    // A finger may be starting a swipe that scrolls the page (the board lets up and down swipes
+    // scroll): it draws once it lifts where it was, or moves sideways onto another cell.
+    if (event.pointerType === 'touch') {
+      Object.assign(drag, { pending: [r, c], x: event.clientX, y: event.clientY });
+      return;
+    }
     apply(tool, r, c);
     render();
   });
+  /** Draws the cell a finger pressed, once it is a tap or a drag and not a swipe. */
+  const settle = () => {
+    if (!drag?.pending) return;
+    const [r, c] = drag.pending;
+    drag.pending = null;
+    apply(drag.tool, r, c);
+  };
   canvas.addEventListener('pointermove', (event) => {
     const [r, c] = cellOf(event);
     state.hover = hoverText(r, c);
     const key = `${r},${c}`;
     // Dragging paints walls or erases; placing tools place once per click.
+    // Up or down, a finger that has not drawn yet is scrolling (the browser cancels it); sideways it draws.
+    if (drag?.pending && Math.abs(event.clientX - drag.x) <= Math.max(8, Math.abs(event.clientY - drag.y))) return render();
     if (drag && !drag.move && key !== drag.last) {
+      settle();
       drag.last = key;
       if (drag.tool === 'wall' || drag.tool === 'erase') apply(drag.tool, r, c);
     }
@@ -65,11 +81,13 @@ export function attachPointer(canvas, changed) {
     render();
   });
   const release = (event) => {
+    settle();
     if (drag && drag.move && moveEntity(state.editor, state.rules, drag.move, cellOf(event))) changed(drag.press);
     drag = null;
     render();
   };
   canvas.addEventListener('pointerup', release);
+  // The browser took the touch for a scroll: what it pressed is not drawn.
   canvas.addEventListener('pointercancel', () => { drag = null; });
   canvas.addEventListener('contextmenu', (e) => e.preventDefault());
 }

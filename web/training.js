@@ -4,6 +4,7 @@ import { buildSim } from './build-sim.js';
 import { TRAINED, addLearned } from './catalogue.js';
 import { trainedPolicyArrived } from './controls.js';
 import { episodeCap, scene } from './session.js';
+import { saveTrained } from './site.js';
 import { setStatus, state } from './state.js';
 
 let worker = null;
@@ -68,6 +69,10 @@ function onTraining(data) {
   else if (data.status === 'policy') {
     // The policy as trained so far: offered in the selects and for download.
     addLearned(TRAINED, 'trained here', data.manifest, data.weights, { name: 'trained here', case: null });
+    // Kept for the next visit; a browser that keeps nothing (a private window) says so once.
+    saveTrained({ manifest: data.manifest, weights: data.weights }).catch((e) => {
+      if (data.last) setStatus(`the trained policy is not kept for the next visit: ${e.message ?? e}`, true);
+    });
     trainedPolicyArrived(data.last, data.globalStep);
   } else if (data.status === 'error') {
     Object.assign(t, { state: 'error', error: data.message });

@@ -37,8 +37,25 @@ export const loadWasm = () =>
       wasmBuild = 'relaxed SIMD';
       return init({ module_or_path: relaxed });
     }
+    wasmFile = 'pkg/adversar_wasm_bg.wasm';
     return init({ module_or_path: new URL('./pkg/adversar_wasm_bg.wasm', import.meta.url) });
   })());
+
+/** The wasm file `loadWasm` loaded, relative to the page. */
+export let wasmFile = 'pkg/adversar_wasm_relaxed_bg.wasm';
+
+/** The threaded build's files, relative to the page. */
+export const THREADED_FILES = ['pkg-threads/adversar_wasm.js', 'pkg-threads/adversar_wasm_bg.wasm'];
+
+/** Why training here runs on one thread, in plain words, or null when it may run on more. */
+function oneThreadReason(cores) {
+  if (!self.crossOriginIsolated) {
+    return 'the page is not cross-origin isolated: its host sends no COOP/COEP headers and no service worker isolated it';
+  }
+  if (!relaxedSimd) return 'the threaded build needs relaxed SIMD, which this browser lacks';
+  if (cores < 2) return 'this device offers one core';
+  return null;
+}
 
 /** At most this many threads train (the worker and its pool's workers). */
 const MAX_THREADS = 8;
@@ -53,7 +70,8 @@ const MAX_THREADS = 8;
  */
 export async function loadWorkerWasm() {
   const cores = Math.min(MAX_THREADS, navigator.hardwareConcurrency || 1);
-  if (self.crossOriginIsolated && relaxedSimd && cores > 1) {
+  let why = oneThreadReason(cores);
+  if (!why) {
     try {
       const wasm = await import('./pkg-threads/adversar_wasm.js');
       // Compiled here, so that the pool's workers instantiate the same module on the same memory.
@@ -68,8 +86,9 @@ export async function loadWorkerWasm() {
     } catch (e) {
       // Not served (built without a nightly toolchain) or refused: one thread, said on the page.
       console.warn(`the threaded build did not load (${e.message ?? e}); training on one thread`);
+      why = 'the threaded build is not served here';
     }
   }
   await loadWasm();
-  return { wasm: await import('./pkg/adversar_wasm.js'), engine: `1 thread with ${wasmBuild}` };
+  return { wasm: await import('./pkg/adversar_wasm.js'), engine: `1 thread with ${wasmBuild} (${why})` };
 }

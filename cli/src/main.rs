@@ -18,6 +18,7 @@ mod metrics;
 mod policy_dir;
 mod reproduce;
 mod serve;
+mod site;
 mod threads;
 
 /// Adversarial search and rescue with multi-agent reinforcement learning.
@@ -54,6 +55,8 @@ enum Command {
     Bench(bench::BenchCommand),
     /// Build the wasm bundle if needed and serve the page on 127.0.0.1.
     Serve(serve::ServeArgs),
+    /// Write the page as a static site that any host serves, under any path, and that works offline.
+    Site(site::SiteArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -71,6 +74,7 @@ fn main() -> std::process::ExitCode {
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Serve(args) => serve::run(args),
+        Command::Site(args) => site::run(&args).map(|()| std::process::ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -315,8 +315,8 @@ test('draw, search, share, evaluate, import a broken map', async (t) => {
     // cross-origin isolated), else on one thread, with relaxed SIMD where Chromium validates it.
     const threaded = existsSync(join(ROOT, 'web', 'pkg-threads', 'adversar_wasm_bg.wasm'));
     const cores = Math.min(8, await page.evaluate(() => navigator.hardwareConcurrency));
-    const engine = threaded && cores > 1 ? `${cores} threads with relaxed SIMD` : '1 thread with relaxed SIMD';
-    assert.ok(end.includes(`over the run on ${engine}, head`), `${end}: expected "${engine}"`);
+    const engine = threaded && cores > 1 ? `${cores} threads with relaxed SIMD, head` : '1 thread with relaxed SIMD (';
+    assert.ok(end.includes(`over the run on ${engine}`), `${end}: expected "${engine}"`);
     const last = during[during.length - 1];
     assert.ok(rate(end) <= 2 * last && rate(end) >= last / 2, `the run ended at ${rate(end)} steps/s; it ran at ${during.join(', ')}`);
     // The curves' axes are in the page's text colour, and the return chart has several y ticks.

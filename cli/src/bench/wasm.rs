@@ -33,6 +33,8 @@ const MATMUL_REPS: u32 = 100;
 /// The page's targets: wasm at least half as fast as native, a download of at most 5 MB.
 const TARGET_RATIO: f64 = 0.5;
 const TARGET_BUNDLE_BYTES: u64 = 5_000_000;
+/// A first visit to the static site fetches at most this, gzip-encoded.
+const TARGET_FIRST_VISIT_BYTES: u64 = 3_000_000;
 /// The page's training at least this fast against native's.
 const TARGET_TRAINING_RATIO: f64 = 0.6;
 
@@ -271,6 +273,24 @@ fn served_size(site: &Site, root: &Path, path: &str) -> anyhow::Result<Size> {
     Ok(size)
 }
 
+/// The static site's folder and what a first visit to it fetches.
+struct FirstVisit {
+    folder: u64,
+    size: Size,
+}
+
+/// [`crate::site::first_visit`] of the site this checkout makes, each file counted gzip-encoded.
+fn first_visit(root: &Path) -> anyhow::Result<FirstVisit> {
+    let files = crate::site::collect(root)?;
+    let mut size = Size::default();
+    for name in crate::site::first_visit(&files) {
+        let bytes = &files[name];
+        let sent = crate::serve::gzip::compress(bytes)?.len().min(bytes.len());
+        size = size + Size { raw: bytes.len() as u64, sent: sent as u64 };
+    }
+    Ok(FirstVisit { folder: files.values().map(|b| b.len() as u64).sum(), size })
+}
+
 /// Runs the benchmark.
 pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
     let map = crate::load::map(&args.map)?;
@@ -348,6 +368,8 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
             "target_bytes": TARGET_BUNDLE_BYTES,
             "target_checked_against": "sent",
             "target_met": met,
+            "site_first_visit_bytes": first_visit(&root)?.size,
+            "site_first_visit_target_bytes": TARGET_FIRST_VISIT_BYTES,
         });
         println!("{}", serde_json::to_string_pretty(&doc)?);
         return Ok(());
@@ -447,6 +469,16 @@ pub fn run(args: &WasmArgs) -> anyhow::Result<()> {
          (all of pretrained/ is counted, though the page fetches a policy's weights only when one is chosen); \
          the browser still compiles {:.2} MB of wasm",
         mb(fetched.raw)
+    );
+    let visit = first_visit(&root)?;
+    println!(
+        "site (adversar site): {:.2} MB in the folder; a first visit fetches at most {:.2} MB, {:.2} MB gzip \
+         (the page, its service worker's files, one wasm build of each kind, the largest policy's weights); \
+         target <= 3 MB gzip: {}",
+        mb(visit.folder),
+        mb(visit.size.raw),
+        mb(visit.size.sent),
+        if visit.size.sent <= TARGET_FIRST_VISIT_BYTES { "met" } else { "NOT met" }
     );
     println!("time from page open to first frame: printed by scripts/test-browser.sh (a browser measures it)");
     Ok(())

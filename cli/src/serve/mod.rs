@@ -11,7 +11,7 @@
 //! [`Site::reply`], the same path a request takes.
 
 pub(crate) mod build;
-mod gzip;
+pub(crate) mod gzip;
 
 use std::convert::Infallible;
 use std::path::{Path, PathBuf};
@@ -220,7 +220,7 @@ fn percent_decode(s: &str) -> Option<String> {
 }
 
 /// Map files directly in `dir` (text, JSON or TOML), sorted.
-fn map_files(dir: &Path) -> Vec<String> {
+pub(crate) fn map_files(dir: &Path) -> Vec<String> {
     entries(dir, |path, name| {
         path.is_file()
             && name != "index.json"
@@ -229,7 +229,7 @@ fn map_files(dir: &Path) -> Vec<String> {
 }
 
 /// Folders directly in `dir` that hold a trained policy (a `manifest.json`), sorted.
-fn policy_folders(dir: &Path) -> Vec<String> {
+pub(crate) fn policy_folders(dir: &Path) -> Vec<String> {
     entries(dir, |path, _| path.join("manifest.json").is_file())
 }
 

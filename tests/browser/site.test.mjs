@@ -1,0 +1,268 @@
+// Browser tests of the static site that `adversar site` writes, served as a plain host would serve
+// it: Python's http.server, with no special headers, under a subpath. In real headless Chromium:
+// the page comes up (isolated by its service worker), plays the default scene to its end, trains
+// and evaluates; a share link opened in a second browser gives the same scene and flow time; the
+// embed shows the board alone and links to the full page; a reload with the network off still
+// plays, trains and evaluates; a policy trained here is listed after a reload; a phone scrolls on
+// a swipe and sees the board with Play; the first visit is within 3 MB gzip; and nothing fails or
+// comes from outside the site. The publishing workflow is read and checked to call `adversar site`.
+//
+// Needs ADVERSAR_BIN (the CLI) and ADVERSAR_ROOT (the checkout); scripts/test-browser.sh sets both.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync, spawn } from 'node:child_process';
+import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { createServer } from 'node:net';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { gzipSync } from 'node:zlib';
+import { chromium } from 'playwright-core';
+import { parse } from 'yaml';
+
+const BIN = process.env.ADVERSAR_BIN;
+const ROOT = process.env.ADVERSAR_ROOT;
+const SUBPATH = 'user/adversar/';
+const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+  '--disable-sync', '--no-first-run',
+];
+
+let served;
+let server;
+let site;
+let browser;
+/** Everything that went wrong in any page: console errors, failed or refused requests, foreign requests. */
+const problems = [];
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const probe = createServer();
+    probe.once('error', reject);
+    probe.listen(0, '127.0.0.1', () => {
+      const { port } = probe.address();
+      probe.close(() => resolve(port));
+    });
+  });
+}
+
+/** Serves `dir` with Python's http.server on `port`; resolves once it answers. */
+async function startStatic(dir, port) {
+  server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dir], { stdio: 'ignore' });
+  for (let i = 0; i < 100; i += 1) {
+    if (await fetch(`http://127.0.0.1:${port}/`).then((r) => r.ok, () => false)) return;
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  throw new Error('python3 -m http.server did not answer');
+}
+
+before(async () => {
+  assert.ok(BIN && ROOT, 'set ADVERSAR_BIN and ADVERSAR_ROOT (scripts/test-browser.sh does)');
+  served = mkdtempSync(join(tmpdir(), 'adversar-site-'));
+  site = join(served, SUBPATH);
+  execFileSync(BIN, ['site', '--out', site, '--root', ROOT], { stdio: 'inherit' });
+  const port = await freePort();
+  await startStatic(served, port);
+  browser = await chromium.launch({ executablePath: process.env.CHROMIUM, headless: true, args: CHROMIUM_ARGS });
+  browser.base = `http://127.0.0.1:${port}/${SUBPATH}`;
+});
+
+after(async () => {
+  await browser?.close();
+  server?.kill();
+  if (served) rmSync(served, { recursive: true, force: true });
+});
+
+/** A fresh browser context (its own profile, as a second person's browser), watched for problems. */
+async function newContext(options = {}) {
+  const context = await browser.newContext({ viewport: { width: 1400, height: 900 }, ...options });
+  context.on('request', (r) => {
+    if (!r.url().startsWith(browser.base) && !r.url().startsWith('blob:') && !r.url().startsWith('data:')) problems.push(`outside the site: ${r.url()}`);
+  });
+  context.on('requestfailed', (r) => {
+    // A page that reloads itself under its service worker cancels what it was fetching.
+    if (!/ERR_ABORTED/.test(r.failure()?.errorText ?? '')) problems.push(`failed: ${r.url()} (${r.failure()?.errorText})`);
+  });
+  context.on('response', (r) => { if (r.status() >= 400) problems.push(`HTTP ${r.status()}: ${r.url()}`); });
+  context.on('page', (page) => {
+    page.on('console', (m) => { if (m.type() === 'error') problems.push(`console: ${m.text()}`); });
+    page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
+  });
+  return context;
+}
+
+/** Opens `url` and waits until the page is ready (after the reload that puts it under its service worker). */
+async function open(context, url) {
+  const page = await context.newPage();
+  await page.goto(url);
+  await page.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
+  return page;
+}
+
+/** The drawn map's rows as text, from the page's own state module. */
+const gridOf = (page) => page.evaluate(async () => {
+  const { state } = await import(new URL('state.js', location.href).href);
+  return state.editor.grid.map((row) => row.join(''));
+});
+
+/** Plays the scene from its start at the fastest speed; resolves with the flow time shown. */
+async function playToEnd(page) {
+  await page.click('#reset-same');
+  await page.fill('#speed', '7');
+  await page.dispatchEvent('#speed', 'input');
+  await page.click('#play');
+  await page.waitForFunction(() => /^\d+$/.test(document.querySelector('#stat-flow').textContent), null, { timeout: 90_000 });
+  return Number(await page.locator('#stat-flow').textContent());
+}
+
+/** A short Train here run; resolves with the training line at its end. */
+async function trainShort(page) {
+  await page.fill('#train-steps', '600');
+  await page.dispatchEvent('#train-steps', 'change');
+  await page.click('#train-start');
+  await page.waitForFunction(() => /^done: /.test(document.querySelector('#train-status').textContent), null, { timeout: 180_000 });
+  return page.locator('#train-status').textContent();
+}
+
+/** Evaluates 3 episodes in the worker; resolves with the rows of the table. */
+async function evaluate(page) {
+  await page.fill('#eval-n', '3');
+  await page.dispatchEvent('#eval-n', 'change');
+  await page.click('#eval-run');
+  await page.waitForFunction(() => document.querySelectorAll('#eval-rows tr').length > 0, null, { timeout: 120_000 });
+  return page.locator('#eval-rows').textContent();
+}
+
+test('the publishing workflow builds the site with adversar site and deploys it to GitHub Pages', () => {
+  const workflow = parse(readFileSync(join(ROOT, '.github/workflows/pages.yml'), 'utf8'));
+  const steps = Object.values(workflow.jobs).flatMap((job) => job.steps ?? []);
+  assert.ok(steps.some((s) => /adversar(\S*)? site --out|-- site --out/.test(s.run ?? '')), 'a step runs adversar site');
+  assert.ok(steps.some((s) => /actions\/upload-pages-artifact/.test(s.uses ?? '')), 'a step uploads the site');
+  assert.ok(steps.some((s) => /actions\/deploy-pages/.test(s.uses ?? '')), 'a step deploys it');
+  assert.equal(workflow.permissions?.pages, 'write');
+});
+
+test('the static site under a subpath, from a server that sends no headers', async (t) => {
+  const context = await newContext();
+  const page = await open(context, browser.base);
+  let flow;
+  let link;
+  let scene;
+
+  await t.test('the page is ready, isolated by its service worker, with every URL inside the site', async () => {
+    assert.ok(await page.evaluate(() => Boolean(navigator.serviceWorker.controller)), 'the service worker controls the page');
+    assert.ok(await page.evaluate(() => self.crossOriginIsolated), 'cross-origin isolated with no header from the host');
+    assert.match(await page.locator('#coop-policy').inputValue(), /^pretrained:/, 'a pretrained searcher plays first');
+  });
+
+  await t.test('the default scene plays to its end', async () => {
+    flow = await playToEnd(page);
+    assert.ok(flow > 0);
+    link = page.url();
+    scene = {
+      seed: await page.locator('#seed').inputValue(),
+      coop: await page.locator('#coop-policy').inputValue(),
+      adv: await page.locator('#adv-policy').inputValue(),
+    };
+    assert.ok(link.startsWith(`${browser.base}#s=`), `the share link ${link} carries the site's own address`);
+  });
+
+  await t.test('a short Train here run, on threads where the page is isolated', async () => {
+    const end = await trainShort(page);
+    const cores = Math.min(8, await page.evaluate(() => navigator.hardwareConcurrency));
+    assert.match(end, cores > 1 ? new RegExp(`on ${cores} threads with relaxed SIMD`) : /on 1 thread with relaxed SIMD \(this device offers one core\)/);
+  });
+
+  await t.test('Evaluate', async () => {
+    assert.match(await evaluate(page), /\d/);
+  });
+
+  await t.test('the first visit fetched at most 3 MB, counted as a gzip-serving host sends it', async () => {
+    // Everything the page or its service worker fetched is in the site's cache.
+    const cached = await page.evaluate(async () => {
+      const urls = [];
+      for (const name of await caches.keys()) for (const r of await (await caches.open(name)).keys()) urls.push(r.url);
+      return urls;
+    });
+    const bytes = [...new Set(cached)].map((url) => {
+      const path = new URL(url).pathname.slice(`/${SUBPATH}`.length) || 'index.html';
+      return gzipSync(readFileSync(join(site, path)), { level: 9 }).length;
+    });
+    const total = bytes.reduce((a, b) => a + b, 0);
+    assert.ok(total <= 3_000_000, `the first visit fetched ${(total / 1e6).toFixed(2)} MB gzip`);
+  });
+
+  await t.test('a policy trained here is still listed after a reload', async () => {
+    await page.reload();
+    await page.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
+    assert.equal(await page.locator('#coop-policy option[value="trained"]').count(), 1);
+  });
+
+  await t.test('the share link, opened in a second browser, gives the same scene and flow time', async () => {
+    const other = await newContext();
+    const second = await open(other, link);
+    assert.equal(await second.locator('#seed').inputValue(), scene.seed);
+    assert.equal(await second.locator('#coop-policy').inputValue(), scene.coop);
+    assert.equal(await second.locator('#adv-policy').inputValue(), scene.adv);
+    assert.equal(await playToEnd(second), flow);
+    await other.close();
+  });
+
+  await t.test('the embed: the board with Play, Reset and speed, and a link to the same scene on the full page', async () => {
+    const embed = await open(context, link.replace('#', '?embed#'));
+    for (const id of ['#grid', '#play', '#reset-same', '#speed', '#full-page']) assert.ok(await embed.locator(id).isVisible(), `${id} shows`);
+    for (const id of ['header', '#edit-panel', '#train-panel', '#run-panel', '#step', '#reset-new']) assert.ok(!(await embed.locator(id).first().isVisible()), `${id} is hidden`);
+    assert.equal(await playToEnd(embed), flow);
+    const [full] = await Promise.all([context.waitForEvent('page'), embed.click('#full-page')]);
+    await full.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
+    assert.ok(!new URL(full.url()).searchParams.has('embed'), full.url());
+    assert.equal(new URL(full.url()).hash, new URL(link).hash, 'the full page opens the same scene');
+    assert.ok(await full.locator('#edit-panel').isVisible());
+    await full.close();
+    await embed.close();
+  });
+
+  await t.test('offline: a reload with the network off still plays, trains and evaluates', async () => {
+    await context.setOffline(true);
+    await page.reload();
+    await page.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
+    // The shipped searcher of the first visit, whose weights came then.
+    await page.selectOption('#coop-policy', scene.coop);
+    assert.equal(await playToEnd(page), flow);
+    assert.match(await trainShort(page), /^done: /);
+    assert.match(await evaluate(page), /\d/);
+    await context.setOffline(false);
+  });
+  await context.close();
+});
+
+test('a phone: a swipe over the board scrolls the page, and the board and Play are in view together', async () => {
+  const context = await newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true, deviceScaleFactor: 2 });
+  const page = await open(context, browser.base);
+  const inView = async (id) => {
+    const box = await page.locator(id).boundingBox();
+    return box.y >= 0 && box.y + box.height <= 844 && box.x >= 0 && box.x + box.width <= 390;
+  };
+  assert.ok(await inView('#play'), 'Play is in view');
+  const grid = await page.locator('#grid').boundingBox();
+  assert.ok(grid.y + grid.height / 2 <= 844, 'the board is in view');
+  const before = await gridOf(page);
+  // A finger swipes up over the board, as a person scrolls down the page.
+  const cdp = await context.newCDPSession(page);
+  const touch = (type, x, y) => cdp.send('Input.dispatchTouchEvent', { type, touchPoints: type === 'touchEnd' ? [] : [{ x, y }] });
+  const [x, y] = [grid.x + grid.width / 2, grid.y + grid.height * 0.8];
+  await touch('touchStart', x, y);
+  for (let k = 1; k <= 20; k += 1) {
+    await touch('touchMove', x, y - k * 20);
+    await page.waitForTimeout(16);
+  }
+  await touch('touchEnd', x, y - 400);
+  await page.waitForFunction(() => scrollY > 100, null, { timeout: 10_000 });
+  assert.ok(await inView('#play'), 'Play stays in view while the board scrolls by');
+  assert.deepEqual(await gridOf(page), before, 'the swipe drew nothing');
+  await context.close();
+});
+
+test('no console errors, no failed requests and nothing from outside the site', () => {
+  assert.deepEqual(problems, []);
+});
