@@ -3,7 +3,8 @@
 // the page comes up (isolated by its service worker), plays the default scene to its end, trains
 // and evaluates; a share link opened in a second browser gives the same scene and flow time; the
 // embed shows the board alone and links to the full page; a reload with the network off still
-// plays, trains and evaluates; a policy trained here is listed after a reload; a phone scrolls on
+// plays, trains and evaluates; a new site replaces the old one's cache; a policy trained here is
+// listed after a reload; a phone scrolls on
 // a swipe and sees the board with Play; the first visit is within 3 MB gzip; and nothing fails or
 // comes from outside the site. The publishing workflow is read and checked to call `adversar site`.
 //
@@ -12,7 +13,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
-import { mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -23,6 +24,7 @@ import { parse } from 'yaml';
 const BIN = process.env.ADVERSAR_BIN;
 const ROOT = process.env.ADVERSAR_ROOT;
 const SUBPATH = 'user/adversar/';
+const SHOTS = process.env.SCREENSHOT_DIR || join(tmpdir(), 'adversar-screenshots');
 const CHROMIUM_ARGS = [
   '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
   '--disable-sync', '--no-first-run',
@@ -58,6 +60,7 @@ async function startStatic(dir, port) {
 
 before(async () => {
   assert.ok(BIN && ROOT, 'set ADVERSAR_BIN and ADVERSAR_ROOT (scripts/test-browser.sh does)');
+  mkdirSync(SHOTS, { recursive: true });
   served = mkdtempSync(join(tmpdir(), 'adversar-site-'));
   site = join(served, SUBPATH);
   execFileSync(BIN, ['site', '--out', site, '--root', ROOT], { stdio: 'inherit' });
@@ -110,6 +113,7 @@ async function playToEnd(page) {
   await page.click('#reset-same');
   await page.fill('#speed', '7');
   await page.dispatchEvent('#speed', 'input');
+  await page.dispatchEvent('#speed', 'change');
   await page.click('#play');
   await page.waitForFunction(() => /^\d+$/.test(document.querySelector('#stat-flow').textContent), null, { timeout: 90_000 });
   return Number(await page.locator('#stat-flow').textContent());
@@ -158,11 +162,15 @@ test('the static site under a subpath, from a server that sends no headers', asy
   await t.test('the default scene plays to its end', async () => {
     flow = await playToEnd(page);
     assert.ok(flow > 0);
+    await page.click('#share');
     link = page.url();
     scene = {
       seed: await page.locator('#seed').inputValue(),
       coop: await page.locator('#coop-policy').inputValue(),
       adv: await page.locator('#adv-policy').inputValue(),
+      speed: await page.locator('#speed').inputValue(),
+      cap: await page.locator('#cap').inputValue(),
+      map: await gridOf(page),
     };
     assert.ok(link.startsWith(`${browser.base}#s=`), `the share link ${link} carries the site's own address`);
   });
@@ -189,6 +197,7 @@ test('the static site under a subpath, from a server that sends no headers', asy
       return gzipSync(readFileSync(join(site, path)), { level: 9 }).length;
     });
     const total = bytes.reduce((a, b) => a + b, 0);
+    console.log(`first visit: ${bytes.length} files, ${(total / 1e6).toFixed(2)} MB gzip`);
     assert.ok(total <= 3_000_000, `the first visit fetched ${(total / 1e6).toFixed(2)} MB gzip`);
   });
 
@@ -204,6 +213,9 @@ test('the static site under a subpath, from a server that sends no headers', asy
     assert.equal(await second.locator('#seed').inputValue(), scene.seed);
     assert.equal(await second.locator('#coop-policy').inputValue(), scene.coop);
     assert.equal(await second.locator('#adv-policy').inputValue(), scene.adv);
+    assert.equal(await second.locator('#speed').inputValue(), scene.speed);
+    assert.equal(await second.locator('#cap').inputValue(), scene.cap);
+    assert.deepEqual(await gridOf(second), scene.map);
     assert.equal(await playToEnd(second), flow);
     await other.close();
   });
@@ -213,6 +225,7 @@ test('the static site under a subpath, from a server that sends no headers', asy
     for (const id of ['#grid', '#play', '#reset-same', '#speed', '#full-page']) assert.ok(await embed.locator(id).isVisible(), `${id} shows`);
     for (const id of ['header', '#edit-panel', '#train-panel', '#run-panel', '#step', '#reset-new']) assert.ok(!(await embed.locator(id).first().isVisible()), `${id} is hidden`);
     assert.equal(await playToEnd(embed), flow);
+    await embed.screenshot({ path: join(SHOTS, '60-embed.png') });
     const [full] = await Promise.all([context.waitForEvent('page'), embed.click('#full-page')]);
     await full.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
     assert.ok(!new URL(full.url()).searchParams.has('embed'), full.url());
@@ -233,6 +246,16 @@ test('the static site under a subpath, from a server that sends no headers', asy
     assert.match(await evaluate(page), /\d/);
     await context.setOffline(false);
   });
+
+  await t.test('a new site replaces the old: its worker takes over, drops the old cache, and the open page says to reload', async () => {
+    const sw = join(site, 'sw.js');
+    const text = readFileSync(sw, 'utf8');
+    const old = text.match(/"version":"([0-9a-f]+)"/)[1];
+    writeFileSync(sw, text.replace(`"version":"${old}"`, '"version":"0123456789abcdef"'));
+    await page.evaluate(() => navigator.serviceWorker.getRegistration().then((r) => r.update()));
+    await page.waitForFunction(async () => (await caches.keys()).join() === 'adversar-0123456789abcdef', null, { timeout: 30_000 });
+    await page.waitForFunction(() => /a new version of this site is ready/.test(document.querySelector('#status').textContent), null, { timeout: 10_000 });
+  });
   await context.close();
 });
 
@@ -244,6 +267,7 @@ test('a phone: a swipe over the board scrolls the page, and the board and Play a
     return box.y >= 0 && box.y + box.height <= 844 && box.x >= 0 && box.x + box.width <= 390;
   };
   assert.ok(await inView('#play'), 'Play is in view');
+  await page.screenshot({ path: join(SHOTS, '61-site-phone.png') });
   const grid = await page.locator('#grid').boundingBox();
   assert.ok(grid.y + grid.height / 2 <= 844, 'the board is in view');
   const before = await gridOf(page);
