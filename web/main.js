@@ -14,7 +14,7 @@ import { wire } from './input.js';
 import { loadPretrainedList } from './pretrained.js';
 import { tick } from './session.js';
 import { readLink, saveHash, unreadable } from './share.js';
-import { embedded, fullPageUrl, keepForOffline, loadTrained, startSite } from './site.js';
+import { embedded, keepForOffline, loadTrained, startSite } from './site.js';
 import { setStatus, state } from './state.js';
 import { addTitles } from './titles.js';
 import { initView, render } from './view.js';
@@ -67,18 +67,12 @@ async function restoreTrained() {
   }
 }
 
-/** `?embed`: the board, Play, Reset and speed, with a link to the full page of the same scene. */
-function embed() {
-  document.body.classList.add('embed');
-  const link = document.querySelector('#full-page');
-  link.hidden = false;
-  // The scene is in the address bar's hash, which the page keeps up to date: read at the click.
-  link.addEventListener('click', () => { link.href = fullPageUrl(); });
-}
-
 async function main() {
-  if (embedded) embed();
-  const siteNote = await startSite(() => setStatus('a new version of this site is ready: reload the page to use it'));
+  // `?embed`: the board, Play, Reset and speed, and a link to the full page (style.css).
+  if (embedded) document.body.classList.add('embed');
+  // `adversar site` stamps its version into the page; `adversar serve` sends it unstamped.
+  const siteVersion = document.querySelector('meta[name="adversar-site"]')?.content ?? null;
+  const siteNote = await startSite(siteVersion, () => setStatus('a new version of this site is ready: reload the page to use it'));
   await loadWasm();
   state.rules = mapRules();
   state.version = `${version()} (${wasmBuild} build)`;

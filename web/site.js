@@ -2,9 +2,6 @@
 // isolation where the host sends no headers), the embed, and the policy trained here, kept across
 // reloads in IndexedDB.
 
-/** The site's version where `adversar site` wrote this page, else null (`adversar serve` sends it). */
-export const siteVersion = document.querySelector('meta[name="adversar-site"]')?.content ?? null;
-
 /** Whether the page shows only the board, Play, Reset and speed (`?embed`, for an `<iframe>`). */
 export const embedded = new URLSearchParams(location.search).has('embed');
 
@@ -21,11 +18,12 @@ function controlled(ms) {
 }
 
 /**
- * Registers the site's service worker; where the host sent no isolation headers, reloads once
+ * Registers the service worker of the site of version `siteVersion` (null where `adversar serve`
+ * sent the page: it registers none); where the host sent no isolation headers, reloads once
  * under it so the page is isolated (its training may use threads). Resolves with a note for the
  * status line, or null; never resolves when it reloads.
  */
-export async function startSite(onUpdate) {
+export async function startSite(siteVersion, onUpdate) {
   if (!siteVersion) return null;
   if (!('serviceWorker' in navigator)) return 'this browser offers no service worker: the site needs the network on every visit';
   const wasControlled = Boolean(navigator.serviceWorker.controller);
@@ -49,7 +47,7 @@ export async function startSite(onUpdate) {
 
 /** Asks the service worker to keep `paths` (the builds the page and its worker load) for offline use. */
 export function keepForOffline(paths) {
-  const worker = siteVersion && navigator.serviceWorker?.controller;
+  const worker = navigator.serviceWorker?.controller;
   if (worker) worker.postMessage({ warm: paths.map((p) => new URL(p, location.href).href) });
 }
 

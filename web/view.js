@@ -15,6 +15,7 @@ import { canRedo, canUndo } from './history.js';
 import { renderInstruments } from './instrument-view.js';
 import { readPalette } from './palette.js';
 import { copyHolders } from './session.js';
+import { embedded, fullPageUrl } from './site.js';
 import { BOARD_PX, COMPARE_PX, SPEEDS, state } from './state.js';
 
 /** The tool radios by the tool each chooses. */
@@ -51,6 +52,8 @@ export function render() {
 function renderHeader() {
   const { rules } = state;
   setText('version', state.version ? `adversar ${state.version}` : '');
+  // The embed's link out opens the scene now in the address bar on the full page.
+  if (embedded) put($('full-page'), 'href', fullPageUrl());
   if (changed('limits', rules)) {
     for (const id of ['rows', 'cols']) put($(id), 'max', String(rules.maxSide));
     put($('cap'), 'max', String(rules.maxEpisodeLength));

@@ -65,9 +65,25 @@ pub struct TrainArgs {
     /// Environment steps between two validations (0: none; the last networks then ship).
     #[arg(long, default_value_t = 50_000)]
     validate_every: u64,
+    /// Continue the interrupted run in --out from its checkpoint (written every 100,000 steps and
+    /// on Ctrl-C), bit for bit; the settings are the checkpoint's.
+    #[arg(long)]
+    resume: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+/// Environment steps between two checkpoints.
+const CHECKPOINT_EVERY: u64 = 100_000;
+/// The driver's own state in a checkpoint, beside the trainer's files.
+const RUN_FILE: &str = "goal_run.json";
+
+/// What the driver carries across a resume: the best validation so far and when it last validated.
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
+struct RunState {
+    best: Option<(f64, u64)>,
+    last_validated: u64,
 }
 
 pub fn run(cmd: &GoalCommand) -> Result<()> {
@@ -77,8 +93,30 @@ pub fn run(cmd: &GoalCommand) -> Result<()> {
     }
 }
 
-fn train(args: &TrainArgs) -> Result<()> {
-    let cfg = PpoConfig {
+/// The trainer for `args`: a fresh one, or the checkpoint's with `--resume`, with the driver's state.
+fn trainer(args: &TrainArgs) -> Result<(GoalTrainer, RunState)> {
+    let found = checkpoint::read(&args.out)?;
+    match (found, args.resume) {
+        (Some(files), true) => {
+            let trainer = GoalTrainer::resume(&files).context("--resume: the checkpoint cannot be restored")?;
+            let run = files.iter().find(|(n, _)| n == RUN_FILE).map(|(_, b)| serde_json::from_slice(b));
+            let run = run.transpose().with_context(|| format!("--resume: {RUN_FILE} does not read"))?;
+            Ok((trainer, run.unwrap_or_default()))
+        }
+        (None, true) => anyhow::bail!("--resume: no checkpoint in {}", args.out.display()),
+        (Some(_), false) => anyhow::bail!(
+            "{} already holds a checkpoint: pass --resume to continue it, or choose another --out",
+            args.out.display()
+        ),
+        (None, false) => {
+            Ok((GoalTrainer::new(config(args), Distribution::any_team(), args.seed)?, RunState::default()))
+        }
+    }
+}
+
+/// The PPO settings of `args`.
+fn config(args: &TrainArgs) -> PpoConfig {
+    PpoConfig {
         steps: args.steps,
         batch: args.batch,
         lr: args.lr,
@@ -87,23 +125,41 @@ fn train(args: &TrainArgs) -> Result<()> {
         epochs: args.epochs,
         planner_feature: args.planner_feature,
         ..PpoConfig::default()
-    };
-    let mut trainer = GoalTrainer::new(cfg, Distribution::any_team(), args.seed)?;
+    }
+}
+
+/// Writes a checkpoint of `trainer` and `run` into `out`.
+fn save(out: &Path, trainer: &GoalTrainer, run: &RunState) -> Result<()> {
+    let mut files = trainer.checkpoint()?;
+    files.push((RUN_FILE.to_owned(), serde_json::to_vec(run)?));
+    checkpoint::write(out, &files)
+}
+
+fn train(args: &TrainArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let mut metrics = Metrics::open(&args.out.join("metrics.jsonl"), MetricsFormat::Jsonl, false)?;
+    let (mut trainer, mut run) = trainer(args)?;
+    let mut metrics = Metrics::open(&args.out.join("metrics.jsonl"), MetricsFormat::Jsonl, args.resume)?;
     let cells = if args.validate_every > 0 { validation::cells()? } else { Vec::new() };
-    if !cells.is_empty() {
+    if !cells.is_empty() && !args.resume {
         // The planners' figures on the same instantiations: the lines to beat.
         for name in ["frontier", "lure"] {
             let v = validation::validate(&cells, Searcher::Classical(name), None)?;
             metrics.write(0, &format!("eval/planner/{name}"), v.flow_time)?;
         }
     }
-    let bar = progress(args);
+    let bar = progress(args, trainer.config().steps);
+    bar.set_position(trainer.global_step());
+    let stop = crate::cmd_train::stop_flag();
     let start = Instant::now();
-    let mut best: Option<(f64, u64)> = None;
-    let mut last_validated = 0;
+    let started_at = trainer.global_step();
     while !trainer.is_done() {
+        if stop.load(std::sync::atomic::Ordering::SeqCst) {
+            metrics.flush()?;
+            save(&args.out, &trainer, &run)?;
+            bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
+            return Ok(());
+        }
+        let before = trainer.global_step();
         let u = trainer.step()?;
         let step = u.global_step;
         for (name, value) in [
@@ -118,28 +174,35 @@ fn train(args: &TrainArgs) -> Result<()> {
             ("losses/grad_norm", u.grad_norm),
             ("values/value", u.value_mean),
             ("values/return", u.return_mean),
-            ("charts/SPS", step as f64 / start.elapsed().as_secs_f64()),
+            ("charts/SPS", (step - started_at) as f64 / start.elapsed().as_secs_f64()),
         ] {
             metrics.write(step, name, value)?;
         }
-        if !cells.is_empty() && (step / args.validate_every > last_validated / args.validate_every || trainer.is_done())
+        if !cells.is_empty()
+            && (step / args.validate_every > run.last_validated / args.validate_every || trainer.is_done())
         {
-            last_validated = step;
+            run.last_validated = step;
             let flow = validate(&cells, trainer.net(), step, &mut metrics)?;
-            if best.is_none_or(|(b, _)| flow < b) {
-                best = Some((flow, step));
+            if run.best.is_none_or(|(b, _)| flow < b) {
+                run.best = Some((flow, step));
                 write_policy(
                     &args.out,
                     trainer.net(),
                     &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), Some(flow)),
                 )?;
             }
-            bar.set_message(format!("validation {flow:.1} (best {:.1})", best.map_or(flow, |b| b.0)));
+            bar.set_message(format!("validation {flow:.1} (best {:.1})", run.best.map_or(flow, |b| b.0)));
         }
         metrics.flush()?;
-        bar.set_position(step.min(args.steps));
+        if step / CHECKPOINT_EVERY > before / CHECKPOINT_EVERY && !trainer.is_done() {
+            save(&args.out, &trainer, &run)?;
+        }
+        bar.set_position(step.min(trainer.config().steps));
     }
     bar.finish_and_clear();
+    // A finished run needs no checkpoint.
+    checkpoint::remove(&args.out)?;
+    let best = run.best;
     write_policy(&args.out.join("last"), trainer.net(), &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), None))?;
     if best.is_none() {
         write_policy(&args.out, trainer.net(), &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), None))?;
@@ -174,11 +237,11 @@ fn write_policy(dir: &Path, net: &GoalNet, manifest: &GoalManifest) -> Result<()
     checkpoint::write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(manifest)?.as_bytes())
 }
 
-fn progress(args: &TrainArgs) -> ProgressBar {
+fn progress(args: &TrainArgs, steps: u64) -> ProgressBar {
     if args.quiet {
         return ProgressBar::hidden();
     }
-    let bar = ProgressBar::new(args.steps);
+    let bar = ProgressBar::new(steps);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} steps {per_sec} eta {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),

@@ -423,3 +423,24 @@ fn shared_train_refuses_a_teacher_that_is_not_of_its_side_before_training() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn resuming_another_learners_checkpoint_is_refused_naming_both_learners() {
+    let out = std::env::temp_dir().join(format!("adversar-cli-cross-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    // A checkpoint as `shared train` leaves it, given to `goal train --resume`, and the other way round.
+    for (written, resumed, found, wanted) in [
+        ("shared_trainer.json", ["goal", "train"], "shared searcher's SAC", "goal searcher's PPO"),
+        ("goal_trainer.json", ["shared", "train"], "goal searcher's PPO", "shared searcher's SAC"),
+    ] {
+        let dir = out.join("checkpoint");
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(written), "{}").unwrap();
+        let run = adversar().args(resumed).args(["--resume", "--quiet", "--out"]).arg(&out).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success(), "{stderr}");
+        assert!(stderr.contains(found) && stderr.contains(wanted), "{stderr}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

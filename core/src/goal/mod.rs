@@ -4,12 +4,14 @@
 //! any map; it learns with PPO against the objective itself, the flow time.
 //!
 //! - [`candidates`]: the candidates of one decision and their features.
+//! - [`checkpoint`]: the trainer's checkpoints, which `--resume` continues bit for bit.
 //! - [`manifest`]: what a goal policy's `manifest.json` holds.
 //! - [`net`]: the actor over candidates and the privileged critic over the team's state.
 //! - [`policy`]: [`GoalPolicy`], when each searcher chooses and how the planner walks it.
 //! - [`ppo`]: [`GoalTrainer`], rollouts, semi-MDP GAE and the clipped update.
 
 pub mod candidates;
+pub mod checkpoint;
 pub mod manifest;
 pub mod net;
 pub mod policy;

@@ -148,6 +148,14 @@ impl GoalNet {
             .ok_or_else(|| Error::Weights("goal policy: no tensor `actor.0.weight`".into()))?;
         let net = Self::new(inputs, &mut crate::rng::stream(0, 0))
             .map_err(|_| Error::Weights(format!("goal policy: tensor `actor.0.weight` reads {inputs} features, this version's {BASE_FEATURES} or {FEATURES}")))?;
+        net.set_tensors(&tensors)?;
+        Ok(net)
+    }
+
+    /// Sets every weight to its tensor in `tensors`; a missing tensor or another shape is refused,
+    /// naming it.
+    pub fn set_tensors(&self, tensors: &HashMap<String, Tensor>) -> Result<()> {
+        let net = self;
         let names = ACTOR.iter().zip(&net.actor).chain(CRITIC.iter().zip(&net.critic));
         for (n, l) in names {
             for (part, var) in [("weight", &l.w), ("bias", &l.b)] {
@@ -163,6 +171,6 @@ impl GoalNet {
                 var.set(&t.to_dtype(DType::F32)?)?;
             }
         }
-        Ok(net)
+        Ok(())
     }
 }

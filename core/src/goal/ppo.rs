@@ -162,17 +162,17 @@ enum Next {
 /// The goal searcher's trainer.
 #[derive(Debug)]
 pub struct GoalTrainer {
-    cfg: PpoConfig,
-    dist: Distribution,
-    net: Arc<GoalNet>,
-    adam: Adam,
+    pub(super) cfg: PpoConfig,
+    pub(super) dist: Distribution,
+    pub(super) net: Arc<GoalNet>,
+    pub(super) adam: Adam,
     /// Scenario and environment draws.
-    rng: Rng,
+    pub(super) rng: Rng,
     /// The policy's and the adversaries' streams, and minibatch shuffles.
-    act_rng: Rng,
-    global_step: u64,
-    updates: u64,
-    seed: u64,
+    pub(super) act_rng: Rng,
+    pub(super) global_step: u64,
+    pub(super) updates: u64,
+    pub(super) seed: u64,
 }
 
 impl GoalTrainer {

@@ -151,3 +151,33 @@ fn a_ppo_step_changes_the_weights_and_one_seed_gives_one_trainer() {
     assert!(wrong.check().unwrap_err().to_string().contains("3 features"));
     assert!(GoalTrainer::new(PpoConfig { batch: 0, ..cfg }, dist, 7).is_err());
 }
+
+#[test]
+fn a_resumed_trainer_continues_bit_for_bit_and_another_learners_checkpoint_is_refused() {
+    let cfg =
+        PpoConfig { steps: 1, batch: 48, minibatch: 16, epochs: 2, planner_feature: true, ..PpoConfig::default() };
+    let mut dist = crate::train::Distribution::any_team();
+    dist.sides = (12, 14);
+    let mut whole = GoalTrainer::new(cfg.clone(), dist.clone(), 3).unwrap();
+    let mut parts = GoalTrainer::new(cfg, dist, 3).unwrap();
+    for _ in 0..3 {
+        whole.step().unwrap();
+    }
+    parts.step().unwrap();
+    let files = parts.checkpoint().unwrap();
+    drop(parts);
+    let mut resumed = GoalTrainer::resume(&files).unwrap();
+    for _ in 0..2 {
+        resumed.step().unwrap();
+    }
+    assert_eq!(resumed.global_step(), whole.global_step());
+    assert_eq!(resumed.net().to_bytes().unwrap(), whole.net().to_bytes().unwrap(), "the same weights, bit for bit");
+    assert_eq!(resumed.checkpoint().unwrap(), whole.checkpoint().unwrap(), "the same streams and moments");
+
+    // A checkpoint of the shared trainer, given to the goal trainer, and the other way round.
+    let shared = vec![("shared_trainer.json".to_owned(), b"{}".to_vec())];
+    let e = GoalTrainer::resume(&shared).unwrap_err().to_string();
+    assert!(e.contains("shared searcher's SAC") && e.contains("goal searcher's PPO"), "{e}");
+    let e = crate::train::SharedTrainer::resume(&files).unwrap_err().to_string();
+    assert!(e.contains("goal searcher's PPO") && e.contains("shared searcher's SAC"), "{e}");
+}

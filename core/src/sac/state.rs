@@ -15,7 +15,7 @@ fn weights_err(e: impl std::fmt::Display) -> Error {
     Error::Weights(e.to_string())
 }
 
-fn meta_get<T: std::str::FromStr>(meta: &HashMap<String, String>, key: &str) -> Result<T> {
+pub(crate) fn meta_get<T: std::str::FromStr>(meta: &HashMap<String, String>, key: &str) -> Result<T> {
     meta.get(key)
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| Error::Weights(format!("checkpoint metadata `{key}` missing or malformed")))
@@ -52,7 +52,7 @@ fn set_all(vars: &[(String, &Var)], loaded: &HashMap<String, Tensor>) -> Result<
 }
 
 impl Adam {
-    fn push_state(&self, prefix: &str, out: &mut Vec<(String, Tensor)>, meta: &mut HashMap<String, String>) {
+    pub(crate) fn push_state(&self, prefix: &str, out: &mut Vec<(String, Tensor)>, meta: &mut HashMap<String, String>) {
         meta.insert(format!("{prefix}.t"), self.t.to_string());
         for (i, (m, v)) in self.m.iter().zip(&self.v).enumerate() {
             out.push((format!("{prefix}.m.{i}"), m.clone()));
@@ -60,7 +60,12 @@ impl Adam {
         }
     }
 
-    fn load_state(&mut self, prefix: &str, t: &HashMap<String, Tensor>, meta: &HashMap<String, String>) -> Result<()> {
+    pub(crate) fn load_state(
+        &mut self,
+        prefix: &str,
+        t: &HashMap<String, Tensor>,
+        meta: &HashMap<String, String>,
+    ) -> Result<()> {
         let named = |kind: &str, like: &[Tensor]| -> Result<Vec<Tensor>> {
             let wanted: Vec<(String, &Tensor)> =
                 like.iter().enumerate().map(|(i, x)| (format!("{prefix}.{kind}.{i}"), x)).collect();

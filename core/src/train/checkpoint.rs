@@ -80,6 +80,7 @@ impl Trainer {
 
     /// A trainer continuing from [`Trainer::checkpoint`]'s files.
     pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
+        Learner::Case.expect(files)?;
         let file = |name: &str| checkpoint_file(files, name);
         let state: TrainerState = read_state(files, TRAINER, |s: &TrainerState| s.version, CHECKPOINT_VERSION)?;
         let map_text = state.scenario.map_inline.clone().unwrap_or_default();
@@ -109,8 +110,58 @@ impl Trainer {
     }
 }
 
+/// The learners that write checkpoints, each known by the state file it writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Learner {
+    /// The paper's trainer (`adversar train`).
+    Case,
+    /// The shared searcher's SAC (`adversar shared train`).
+    Shared,
+    /// The goal searcher's PPO (`adversar goal train`).
+    Goal,
+}
+
+impl Learner {
+    const ALL: [Learner; 3] = [Learner::Case, Learner::Shared, Learner::Goal];
+
+    /// The learner in words, with the command that trains it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Learner::Case => "the case trainer's multi-head SAC (adversar train)",
+            Learner::Shared => "the shared searcher's SAC (adversar shared train)",
+            Learner::Goal => "the goal searcher's PPO (adversar goal train)",
+        }
+    }
+
+    /// The JSON state file that its checkpoints hold.
+    pub(crate) const fn state_file(self) -> &'static str {
+        match self {
+            Learner::Case => TRAINER,
+            Learner::Shared => "shared_trainer.json",
+            Learner::Goal => "goal_trainer.json",
+        }
+    }
+
+    /// Which learner wrote `files`, if any of them did.
+    pub fn of(files: &[(String, Vec<u8>)]) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| files.iter().any(|(n, _)| n == l.state_file()))
+    }
+
+    /// Refuses a checkpoint that another learner wrote, naming both.
+    pub fn expect(self, files: &[(String, Vec<u8>)]) -> Result<()> {
+        match Self::of(files) {
+            Some(found) if found != self => Err(Error::Weights(format!(
+                "the checkpoint was written by {}, not by {}: resume it with the command that wrote it",
+                found.name(),
+                self.name()
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// The bytes of the checkpoint file `name`.
-pub(super) fn checkpoint_file<'a>(files: &'a [(String, Vec<u8>)], name: &str) -> Result<&'a [u8]> {
+pub(crate) fn checkpoint_file<'a>(files: &'a [(String, Vec<u8>)], name: &str) -> Result<&'a [u8]> {
     files
         .iter()
         .find(|(n, _)| n == name)
@@ -119,7 +170,7 @@ pub(super) fn checkpoint_file<'a>(files: &'a [(String, Vec<u8>)], name: &str) ->
 }
 
 /// The JSON state in checkpoint file `name`, refused unless `version_of` it is `version`.
-pub(super) fn read_state<T: serde::de::DeserializeOwned>(
+pub(crate) fn read_state<T: serde::de::DeserializeOwned>(
     files: &[(String, Vec<u8>)],
     name: &str,
     version_of: impl Fn(&T) -> u32,

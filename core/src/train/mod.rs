@@ -5,7 +5,7 @@
 
 mod case;
 mod check;
-mod checkpoint;
+pub(crate) mod checkpoint;
 mod config;
 mod distribution;
 mod export;
@@ -17,6 +17,7 @@ mod trainer;
 
 pub use case::Case;
 pub use check::{CHECK_CAP, CHECK_ENVS, CHECK_SEEDS, Check, CheckAdversary, PolicyBytes};
+pub use checkpoint::Learner;
 pub use config::{Preset, TrainConfig};
 pub use distribution::Distribution;
 pub use export::{LearnedPolicy, POLICY_FORMAT, PolicyManifest, SHARED_CHECK_SEED, SharedSpec, shared_check_map};

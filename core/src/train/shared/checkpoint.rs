@@ -10,7 +10,7 @@ use crate::baseline::PolicyMemory;
 use crate::env::{Env, EnvSnapshot, RngState};
 use crate::map::Map;
 use crate::scenario::ScenarioFile;
-use crate::train::checkpoint::{checkpoint_file, read_state};
+use crate::train::checkpoint::{Learner, checkpoint_file, read_state};
 use crate::train::config::TrainConfig;
 use crate::train::distribution::Distribution;
 use crate::train::teacher::{Kickstart, Labels};
@@ -19,7 +19,7 @@ use crate::{Error, Result};
 /// Version of the shared checkpoint layout: 2 since adversaries read their pursuit where they read
 /// a territory before, so a buffer of version 1 holds observations the adversary no longer gets.
 pub const SHARED_CHECKPOINT_VERSION: u32 = 2;
-const TRAINER: &str = "shared_trainer.json";
+const TRAINER: &str = Learner::Shared.state_file();
 const SEARCHER: &str = "searcher.safetensors";
 const ADVERSARY: &str = "adversary.safetensors";
 const SEARCHER_BUFFER: &str = "searcher_buffer.safetensors";
@@ -118,6 +118,7 @@ impl SharedTrainer {
 
     /// A trainer continuing from [`SharedTrainer::checkpoint`]'s files.
     pub fn resume(files: &[(String, Vec<u8>)]) -> Result<Self> {
+        Learner::Shared.expect(files)?;
         let file = |name: &str| checkpoint_file(files, name);
         let state: TrainerState = read_state(files, TRAINER, |s: &TrainerState| s.version, SHARED_CHECKPOINT_VERSION)?;
         if state.slots.len() != state.cfg.n_envs {
