@@ -34,9 +34,10 @@ export async function startSite(siteVersion, onUpdate) {
   }
   // A later version of the site took over: this page runs the old one until it is reloaded.
   if (wasControlled) navigator.serviceWorker.addEventListener('controllerchange', onUpdate);
-  // Isolation cannot come to an embedded frame (its parent decides) nor after a reload that did not bring it.
+  // Isolation cannot come to an embedded frame (its parent decides) nor after a reload that did not
+  // bring it; a worker that takes longer than 5 s to install (a slow network) isolates the next visit.
   const canIsolate = !self.crossOriginIsolated && window.top === window && !sessionStorage.getItem(RELOADED);
-  if (canIsolate && !wasControlled && (await controlled(10_000))) {
+  if (canIsolate && !wasControlled && (await controlled(5_000))) {
     sessionStorage.setItem(RELOADED, '1');
     location.reload();
     return new Promise(() => {});

@@ -259,6 +259,14 @@ test('the static site under a subpath, from a server that sends no headers', asy
   await context.close();
 });
 
+test('where no service worker may run, the page trains on one thread and says why', async () => {
+  const context = await newContext({ serviceWorkers: 'block' });
+  const page = await open(context, browser.base);
+  assert.equal(await page.evaluate(() => self.crossOriginIsolated), false);
+  assert.match(await trainShort(page), /on 1 thread with relaxed SIMD \(the page is not cross-origin isolated: its host sends no COOP\/COEP headers/);
+  await context.close();
+});
+
 test('a phone: a swipe over the board scrolls the page, and the board and Play are in view together', async () => {
   const context = await newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true, deviceScaleFactor: 2 });
   const page = await open(context, browser.base);
