@@ -215,7 +215,10 @@ export function policyInfo() {
     if (!e) continue;
     const adv = e.info.adversary.length ? `, adversary ${e.info.adversary.join(', ')}` : '';
     const quality = e.info.quality ? `\n  measured: ${e.info.quality}` : '';
-    const agentsText = e.info.shared ? 'one network for every searcher, one for every adversary' : `agents ${e.info.cooperative.join(', ')}${adv}`;
+    const shared = e.info.observation === 'goals'
+      ? "one network chooses every searcher's goal, a planner walks it there; it plays no adversary"
+      : 'one network for every searcher, one for every adversary';
+    const agentsText = e.info.shared ? shared : `agents ${e.info.cooperative.join(', ')}${adv}`;
     lines.push(`${label}: ${learnedLabel(e.info)}; ${agentsText}${quality}`);
   }
   return lines.join('\n');

@@ -82,6 +82,13 @@ pub struct EvalReport {
     /// Per instantiation: its longest stall and its longest hold by an adversary (`diagnose`).
     #[serde(default)]
     pub diagnoses: Vec<Diagnosis>,
+    /// Per instantiation: the targets the searchers found (spoofed ones are not found), of
+    /// [`EvalReport::targets`].
+    #[serde(default)]
+    pub found: Vec<u32>,
+    /// The targets of each instantiation.
+    #[serde(default)]
+    pub targets: u32,
 }
 
 impl EvalReport {
@@ -143,6 +150,8 @@ pub fn evaluate(
     let mut oracle = Vec::with_capacity(cfg.envs);
     let mut trajectory = None;
     let mut diagnoses = Vec::with_capacity(cfg.envs);
+    let mut found = Vec::with_capacity(cfg.envs);
+    let mut targets = 0;
     for e in 0..cfg.envs {
         let env_seed = rng::stream_seed(cfg.seed, e as u64);
         let mut env = Env::new(&scenario, env_seed);
@@ -154,6 +163,8 @@ pub fn evaluate(
         let flow =
             play(&mut env, (coop, &coop_ids), (adversary, &adv_ids), &mut rngs, cfg.cap, &mut record, &mut tracker)?;
         flow_times.push(flow);
+        found.push(env.found_at().iter().filter(|f| f.is_some()).count() as u32);
+        targets = env.targets().len() as u32;
         diagnoses.push(tracker.finish());
         if let Some(recorder) = record {
             trajectory = Some(recorder.finish());
@@ -161,6 +172,8 @@ pub fn evaluate(
     }
     let mut report = report(&scenario, coop.name(), adversary.name(), cfg, flow_times, oracle, trajectory);
     report.diagnoses = diagnoses;
+    report.found = found;
+    report.targets = targets;
     Ok(report)
 }
 
@@ -235,6 +248,8 @@ fn report(
         mean_oracle,
         trajectory,
         diagnoses: Vec::new(),
+        found: Vec::new(),
+        targets: 0,
     }
 }
 

@@ -1,7 +1,8 @@
 //! The goal searcher's verdicts on the held-out grid: per set, team size and opposition, its mean
 //! flow time (per training seed, with spread) beside every planner's and the oracle's, over the
 //! instantiations that some planner (nearest, frontier, lure) finishes; whether it finishes all of
-//! those; the instantiations no planner finishes, apart; the lies criterion (one falsifying
+//! those; the instantiations no planner finishes, apart, with the share of targets each team found
+//! there; the lies criterion (one falsifying
 //! adversary) and whether flow time falls with each added searcher wherever lure's does.
 
 use std::fmt::Write as _;
@@ -28,6 +29,20 @@ struct Index<'a> {
     goal: Vec<Vec<Option<&'a [Option<u32>]>>>,
     /// The oracle's bound per cell.
     oracle: Vec<Option<&'a [Option<u32>]>>,
+    /// Targets found per instantiation and of how many, as `planner` and `goal` are laid out
+    /// (none in results written before they were counted).
+    planner_found: Vec<Vec<Option<Found<'a>>>>,
+    /// See `planner_found`.
+    goal_found: Vec<Vec<Option<Found<'a>>>>,
+}
+
+/// A row's targets found per instantiation, and of how many.
+type Found<'a> = (&'a [u32], u32);
+
+/// The share of its targets that `found` holds for instantiation `k`, if the row counted them.
+fn share(found: Option<Found<'_>>, k: usize) -> Option<f64> {
+    let (found, of) = found?;
+    Some(f64::from(*found.get(k)?) / f64::from(of.max(1)))
 }
 
 impl<'a> Index<'a> {
@@ -36,17 +51,24 @@ impl<'a> Index<'a> {
         let mut planner = vec![vec![None; PLANNERS.len()]; cells];
         let mut goal = vec![vec![None; cells]; seeds];
         let mut oracle = vec![None; cells];
+        let mut planner_found = vec![vec![None; PLANNERS.len()]; cells];
+        let mut goal_found = vec![vec![None; cells]; seeds];
         for row in &results.rows {
             oracle[row.cell].get_or_insert(row.oracle.as_slice());
+            let found = (!row.found.is_empty()).then_some((row.found.as_slice(), row.targets));
             if row.searcher == "goal" {
                 if let Some(s) = row.policy.filter(|&s| s < seeds) {
                     goal[s][row.cell] = Some(row.flow_times.as_slice());
+                    goal_found[s][row.cell] = found;
                 }
             } else if let Some(p) = PLANNERS.iter().position(|n| *n == row.searcher) {
-                planner[row.cell][p].get_or_insert(row.flow_times.as_slice());
+                if planner[row.cell][p].is_none() {
+                    planner[row.cell][p] = Some(row.flow_times.as_slice());
+                    planner_found[row.cell][p] = found;
+                }
             }
         }
-        Self { results, planner, goal, oracle }
+        Self { results, planner, goal, oracle, planner_found, goal_found }
     }
 
     /// Whether some planner of [`FINISHERS`] finished instantiation `k` of `cell`.
@@ -81,6 +103,11 @@ pub struct Verdict {
     pub unsolved: usize,
     /// See `unsolved`.
     pub goal_finished_unsolved: usize,
+    /// Over the instantiations no planner finishes: the goal searcher's mean share of targets
+    /// found per seed, and each planner's (none where the rows did not count them).
+    pub unsolved_goal_share: Option<Spread>,
+    /// See `unsolved_goal_share`.
+    pub unsolved_planner_share: Vec<Option<f64>>,
 }
 
 impl Verdict {
@@ -106,6 +133,14 @@ pub fn verdict(results: &Results, seeds: usize, group: &str, keep: &dyn Fn(&Cell
     let mut planners = vec![(0.0, 0usize); PLANNERS.len()];
     let mut oracle = (0.0, 0usize);
     let (mut solvable, mut unsolved, mut goal_unfinished, mut goal_finished_unsolved) = (0, 0, 0, 0);
+    // Sums of shares of targets found over the unsolved instantiations, and how many were counted.
+    let mut goal_share = vec![(0.0, 0usize); seeds];
+    let mut planner_share = vec![(0.0, 0usize); PLANNERS.len()];
+    let add = |acc: &mut (f64, usize), x: Option<f64>| {
+        if let Some(x) = x {
+            *acc = (acc.0 + x, acc.1 + 1);
+        }
+    };
     for (c, cell) in results.cells.iter().enumerate() {
         if !keep(cell) || index.goal.iter().all(|g| g[c].is_none()) {
             continue;
@@ -116,6 +151,12 @@ pub fn verdict(results: &Results, seeds: usize, group: &str, keep: &dyn Fn(&Cell
             if !index.solvable(c, k) {
                 unsolved += 1;
                 goal_finished_unsolved += (0..seeds).filter(|&s| finished(s)).count();
+                for (s, acc) in goal_share.iter_mut().enumerate() {
+                    add(acc, share(index.goal_found[s][c], k));
+                }
+                for (p, acc) in planner_share.iter_mut().enumerate() {
+                    add(acc, share(index.planner_found[c][p], k));
+                }
                 continue;
             }
             solvable += 1;
@@ -143,6 +184,10 @@ pub fn verdict(results: &Results, seeds: usize, group: &str, keep: &dyn Fn(&Cell
         goal_unfinished,
         unsolved,
         goal_finished_unsolved,
+        unsolved_goal_share: Spread::of(
+            &goal_share.iter().filter(|a| a.1 > 0).map(|a| a.0 / a.1 as f64).collect::<Vec<_>>(),
+        ),
+        unsolved_planner_share: planner_share.iter().map(|a| (a.1 > 0).then(|| a.0 / a.1 as f64)).collect(),
     }
 }
 
@@ -217,7 +262,46 @@ pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
         all.goal_finished_unsolved,
         all.unsolved * seeds
     );
+    unsolved(&mut out, &by_set, &by_opposition);
     out
+}
+
+/// The instantiations no planner finishes, by set and by opposition: the share of targets each
+/// team found there, and whether the goal searcher's is at least the best planner's.
+fn unsolved(out: &mut String, by_set: &[Verdict], by_opposition: &[Verdict]) {
+    let rows: Vec<&Verdict> = by_set.iter().chain(by_opposition).filter(|v| v.unsolved > 0).collect();
+    if rows.is_empty() {
+        return;
+    }
+    if rows.iter().all(|v| v.unsolved_goal_share.is_none()) {
+        let _ = writeln!(
+            out,
+            "\nThese rows do not count the targets found (written before they were): run goal evaluate again."
+        );
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\nThe share of targets found there (mean over the instantiations; the goal searcher's per seed, mean ± sd); \
+         it holds when the goal searcher's is at least the best planner's.\n\n| group | unsolved | goal | {} | holds |\n|---|---|---|{}---|",
+        PLANNERS.join(" | "),
+        "---|".repeat(PLANNERS.len())
+    );
+    for v in rows {
+        let share = |x: Option<f64>| x.map_or("–".to_owned(), |x| format!("{x:.2}"));
+        let best = v.unsolved_planner_share.iter().flatten().copied().fold(f64::NAN, f64::max);
+        let goal = v.unsolved_goal_share.map_or("–".to_owned(), |g| format!("{:.2} ± {:.2}", g.mean, g.std));
+        let holds = v.unsolved_goal_share.is_some_and(|g| !(g.mean < best));
+        let planners: Vec<String> = v.unsolved_planner_share.iter().map(|&x| share(x)).collect();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {goal} | {} | {} |",
+            v.group,
+            v.unsolved,
+            planners.join(" | "),
+            if holds { "yes" } else { "no" }
+        );
+    }
 }
 
 fn ratio(r: f64) -> String {
@@ -274,5 +358,60 @@ fn scaling(out: &mut String, results: &Results, seeds: usize, sets: &[String]) {
         let holds = (1..goal.len()).all(|k| lure[k] >= lure[k - 1] || goal[k] < goal[k - 1]);
         let show = |xs: &[f64]| xs.iter().map(|x| format!("{x:.0}")).collect::<Vec<_>>().join(", ");
         let _ = writeln!(out, "| {set} | {} | {} | {} |", show(&goal), show(&lure), if holds { "yes" } else { "no" });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cmd_shared::grid::{RESULTS_FORMAT, Row};
+
+    /// One cell of two instantiations with 3 targets; no planner finishes the second.
+    fn results(goal_found: u32) -> Results {
+        let row = |searcher: &str, policy, flow: [Option<u32>; 2], found: [u32; 2]| Row {
+            cell: 0,
+            searcher: searcher.to_owned(),
+            policy,
+            flow_times: flow.to_vec(),
+            oracle: vec![Some(5), Some(6)],
+            adversary_moves: None,
+            found: found.to_vec(),
+            targets: 3,
+        };
+        let mut rows: Vec<Row> =
+            PLANNERS.iter().map(|p| row(p, None, [Some(40), None], [3, if *p == "lure" { 2 } else { 1 }])).collect();
+        rows.push(row("goal", Some(0), [Some(30), None], [3, goal_found]));
+        let cell = Cell {
+            set: "maze-16".into(),
+            map: "m".into(),
+            searchers: 1,
+            adversaries: 1,
+            opposition: Opposition::Shadow,
+            seed: 1,
+        };
+        Results {
+            format: RESULTS_FORMAT.into(),
+            policies: Vec::new(),
+            cap: 100,
+            cells: vec![cell],
+            rows,
+            skipped: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn unsolved_instantiations_are_judged_by_the_share_of_targets_found_against_the_best_planner() {
+        let v = verdict(&results(2), 1, "all", &|_| true);
+        assert_eq!((v.solvable, v.unsolved), (1, 1));
+        assert_eq!(v.goal.unwrap().mean, 30.0, "the unsolved instantiation is not in the mean");
+        assert!((v.unsolved_goal_share.unwrap().mean - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(v.unsolved_planner_share[3], Some(2.0 / 3.0), "lure found 2 of 3");
+        assert!(
+            markdown(&results(2), 1, "test")
+                .contains("| maze-16 | 1 | 0.67 ± 0.00 | 0.33 | 0.33 | 0.33 | 0.67 | yes |")
+        );
+        assert!(
+            markdown(&results(1), 1, "test").contains("| maze-16 | 1 | 0.33 ± 0.00 | 0.33 | 0.33 | 0.33 | 0.67 | no |")
+        );
     }
 }

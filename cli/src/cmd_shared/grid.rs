@@ -131,6 +131,13 @@ pub struct Row {
     /// would have made in the same place (over every instantiation).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adversary_moves: Option<[u64; 2]>,
+    /// Targets found per instantiation (spoofed ones are not found), and of how many; empty in
+    /// results written before they were counted.
+    #[serde(default)]
+    pub found: Vec<u32>,
+    /// See `found`.
+    #[serde(default)]
+    pub targets: u32,
 }
 
 /// `results.json`: the grid's cells and every row played in them.
@@ -312,6 +319,8 @@ impl Grid {
                                 flow_times: report.flow_times,
                                 oracle: report.oracle,
                                 adversary_moves,
+                                found: report.found,
+                                targets: report.targets,
                             })
                         })();
                         match result {

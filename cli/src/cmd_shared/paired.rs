@@ -208,6 +208,8 @@ mod tests {
             flow_times: flow_times.iter().map(|&t| Some(t)).collect(),
             oracle: vec![Some(1); flow_times.len()],
             adversary_moves: None,
+            found: Vec::new(),
+            targets: 0,
         }
     }
 
