@@ -31,8 +31,8 @@ if [ ! -d web/node_modules/uplot ] || [ ! -d web/node_modules/gifenc ]; then
   echo "==> npm ci in web/ (uPlot, the page's plotting library, and gifenc, its GIF encoder)"
   (cd web && npm ci --no-audit --no-fund)
 fi
-if [ ! -d tests/browser/node_modules/playwright-core ]; then
-  echo "==> npm ci (playwright-core, no browser download)"
+if [ ! -d tests/browser/node_modules/playwright-core ] || [ ! -d tests/browser/node_modules/yaml ]; then
+  echo "==> npm ci (playwright-core, no browser download; yaml, to read the publishing workflow)"
   (cd tests/browser && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
 fi
 [ "${1:-}" = "--install" ] && exit 0
