@@ -48,14 +48,19 @@ function freePort() {
   });
 }
 
-/** Serves `dir` with Python's http.server on `port`; resolves once it answers. */
-async function startStatic(dir, port) {
-  server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dir], { stdio: 'ignore' });
+/** Resolves once a server on `port` answers. */
+async function waitForServer(port) {
   for (let i = 0; i < 100; i += 1) {
     if (await fetch(`http://127.0.0.1:${port}/`).then((r) => r.ok, () => false)) return;
     await new Promise((r) => setTimeout(r, 100));
   }
   throw new Error('python3 -m http.server did not answer');
+}
+
+/** Serves `dir` with Python's http.server on `port`; resolves once it answers. */
+async function startStatic(dir, port) {
+  server = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', dir], { stdio: 'ignore' });
+  await waitForServer(port);
 }
 
 before(async () => {
@@ -233,6 +238,31 @@ test('the static site under a subpath, from a server that sends no headers', asy
     assert.ok(await full.locator('#edit-panel').isVisible());
     await full.close();
     await embed.close();
+  });
+
+  await t.test('the embed in an <iframe> of a course page on another origin plays the scene', async () => {
+    const course = mkdtempSync(join(tmpdir(), 'adversar-course-'));
+    writeFileSync(join(course, 'index.html'), `<!doctype html><title>A course</title><link rel="icon" href="data:,">
+      <h1>Week 3</h1><iframe src="${link.replace('#', '?embed#')}" width="680" height="760" loading="lazy"></iframe>`);
+    const port = await freePort();
+    const other = spawn('python3', ['-m', 'http.server', String(port), '--bind', '127.0.0.1', '--directory', course], { stdio: 'ignore' });
+    try {
+      await waitForServer(port);
+      // A visitor of the course page: its own browser, and a page of another origin around the embed.
+      const visitor = await browser.newContext({ viewport: { width: 1000, height: 900 } });
+      const page = await visitor.newPage();
+      page.on('console', (m) => { if (m.type() === 'error') problems.push(`course page console: ${m.text()}`); });
+      page.on('pageerror', (e) => problems.push(`course page error: ${e.message}`));
+      await page.goto(`http://127.0.0.1:${port}/`);
+      await page.waitForFunction(() => document.querySelector('iframe')?.contentWindow, null, { timeout: 10_000 });
+      const frame = await (await page.$('iframe')).contentFrame();
+      await frame.waitForFunction(() => document.body?.dataset.ready === 'true', null, { timeout: 60_000 });
+      assert.equal(await playToEnd(frame), flow);
+      await visitor.close();
+    } finally {
+      other.kill();
+      rmSync(course, { recursive: true, force: true });
+    }
   });
 
   await t.test('offline: a reload with the network off still plays, trains and evaluates', async () => {
