@@ -61,11 +61,11 @@ impl<'a> Index<'a> {
                     goal[s][row.cell] = Some(row.flow_times.as_slice());
                     goal_found[s][row.cell] = found;
                 }
-            } else if let Some(p) = PLANNERS.iter().position(|n| *n == row.searcher) {
-                if planner[row.cell][p].is_none() {
-                    planner[row.cell][p] = Some(row.flow_times.as_slice());
-                    planner_found[row.cell][p] = found;
-                }
+            } else if let Some(p) = PLANNERS.iter().position(|n| *n == row.searcher)
+                && planner[row.cell][p].is_none()
+            {
+                planner[row.cell][p] = Some(row.flow_times.as_slice());
+                planner_found[row.cell][p] = found;
             }
         }
         Self { results, planner, goal, oracle, planner_found, goal_found }
@@ -291,7 +291,7 @@ fn unsolved(out: &mut String, by_set: &[Verdict], by_opposition: &[Verdict]) {
         let share = |x: Option<f64>| x.map_or("–".to_owned(), |x| format!("{x:.2}"));
         let best = v.unsolved_planner_share.iter().flatten().copied().fold(f64::NAN, f64::max);
         let goal = v.unsolved_goal_share.map_or("–".to_owned(), |g| format!("{:.2} ± {:.2}", g.mean, g.std));
-        let holds = v.unsolved_goal_share.is_some_and(|g| !(g.mean < best));
+        let holds = v.unsolved_goal_share.is_some_and(|g| best.is_nan() || g.mean >= best);
         let planners: Vec<String> = v.unsolved_planner_share.iter().map(|&x| share(x)).collect();
         let _ = writeln!(
             out,
