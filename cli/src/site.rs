@@ -210,6 +210,9 @@ fn service_worker(template: &str, manifest: &Manifest) -> Result<Vec<u8>> {
 
 /// Refuses an `out` that holds anything but an earlier site, and empties an earlier site.
 fn prepare_out(out: &Path) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("{} is a file, not a folder: give --out a folder to write the site into", out.display());
+    }
     match std::fs::read_dir(out).map(|mut entries| entries.next().is_none()) {
         Err(_) | Ok(true) => Ok(()),
         Ok(_) if out.join(MARKER).is_file() => {
@@ -319,5 +322,8 @@ mod tests {
         std::fs::write(dir.join(MARKER), "{}").unwrap();
         prepare_out(&dir).unwrap();
         assert!(!dir.exists(), "an earlier site is replaced");
+        std::fs::write(&dir, "a file").unwrap();
+        assert!(prepare_out(&dir).unwrap_err().to_string().contains("is a file, not a folder"));
+        std::fs::remove_file(&dir).unwrap();
     }
 }
