@@ -112,6 +112,28 @@ pub struct UpdateProducts {
     shapes: Vec<(usize, usize, usize)>,
     lhs: Vec<f32>,
     rhs: Vec<f32>,
+    /// Each product as the update ran it, with operands of its own laid out as its own were:
+    /// the floor on the update's own operands ([`UpdateProducts::run_own`]).
+    own: Vec<OwnProduct>,
+    /// One left and one right buffer as long as the longest view reaches, shared by every
+    /// product: the recorded layouts on hot operands ([`UpdateProducts::run_layouts`]).
+    shared: (Vec<f32>, Vec<f32>),
+}
+
+/// One recorded product with buffers of its own, each as long as its view reaches.
+#[cfg(feature = "bench")]
+#[derive(Debug)]
+struct OwnProduct {
+    product: crate::sac::kernels::recording::Product,
+    lhs: Vec<f32>,
+    rhs: Vec<f32>,
+    dst: std::sync::Mutex<Vec<f32>>,
+}
+
+/// The length of a buffer that holds every element of `v`.
+#[cfg(feature = "bench")]
+fn extent(v: &crate::sac::kernels::View) -> usize {
+    if v.rows == 0 || v.cols == 0 { v.offset } else { v.offset + (v.rows - 1) * v.rs + (v.cols - 1) * v.cs + 1 }
 }
 
 #[cfg(feature = "bench")]
@@ -142,14 +164,29 @@ impl UpdateProducts {
         Ok((Self::of_shapes(coop_shapes), Some(Self::of_shapes(adv_shapes))))
     }
 
-    /// Fixed operands for `shapes`, the most arithmetic first.
-    fn of_shapes(mut shapes: Vec<(usize, usize, usize)>) -> Self {
+    /// Fixed operands for the recorded `products`' shapes, the most arithmetic first, and each
+    /// product again with operands of its own in its own layout.
+    fn of_shapes(products: Vec<crate::sac::kernels::recording::Product>) -> Self {
+        let mut shapes: Vec<(usize, usize, usize)> = products.iter().map(|p| p.shape()).collect();
         shapes.sort_by_key(|&(m, k, n)| std::cmp::Reverse(m * k * n));
         let mut rng = stream(4, 0);
         let mut uniform = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
         let lhs = uniform(shapes.iter().map(|&(m, k, _)| m * k).max().unwrap_or(0));
         let rhs = uniform(shapes.iter().map(|&(_, k, n)| k * n).max().unwrap_or(0));
-        Self { shapes, lhs, rhs }
+        let mut longest = |view: fn(&crate::sac::kernels::recording::Product) -> usize| {
+            uniform(products.iter().map(view).max().unwrap_or(0))
+        };
+        let shared = (longest(|p| extent(&p.l)), longest(|p| extent(&p.r)));
+        let own = products
+            .into_iter()
+            .map(|product| OwnProduct {
+                lhs: uniform(extent(&product.l)),
+                rhs: uniform(extent(&product.r)),
+                dst: std::sync::Mutex::new(uniform(extent(&product.d))),
+                product,
+            })
+            .collect();
+        Self { shapes, lhs, rhs, own, shared }
     }
 
     /// Number of products.
@@ -178,11 +215,43 @@ impl UpdateProducts {
         });
         sums.iter().map(|s| *lock(s)).sum()
     }
+
+    /// Runs every product once as the update ran it: its own operands (so none is hot from the
+    /// product before), its own layouts (transposed and strided views, accumulating where it
+    /// accumulated), as independent tasks; returns a checksum so the work cannot be skipped.
+    pub fn run_own(&self) -> f32 {
+        use crate::sac::kernels::{for_each_task, lock, matmul};
+        for_each_task(self.own.len(), |i| {
+            let OwnProduct { product: p, lhs, rhs, dst } = &self.own[i];
+            matmul(&mut lock(dst), p.d, lhs, p.l, rhs, p.r, p.accumulate);
+        });
+        self.own.iter().map(|o| lock_first(&o.dst)).sum()
+    }
+}
+
+#[cfg(feature = "bench")]
+impl UpdateProducts {
+    /// Runs every product once in the layout the update gives it (as [`Self::run_own`]) but on
+    /// one shared pair of operands, hot from the product before: what the layouts alone cost.
+    pub fn run_layouts(&self) -> f32 {
+        use crate::sac::kernels::{for_each_task, lock, matmul};
+        let (lhs, rhs) = &self.shared;
+        for_each_task(self.own.len(), |i| {
+            let OwnProduct { product: p, dst, .. } = &self.own[i];
+            matmul(&mut lock(dst), p.d, lhs, p.l, rhs, p.r, p.accumulate);
+        });
+        self.own.iter().map(|o| lock_first(&o.dst)).sum()
+    }
+}
+
+#[cfg(feature = "bench")]
+fn lock_first(dst: &std::sync::Mutex<Vec<f32>>) -> f32 {
+    crate::sac::kernels::lock(dst).first().copied().unwrap_or(0.0)
 }
 
 /// The shapes of the products `f` runs, recorded on its second call (the first warms up).
 #[cfg(feature = "bench")]
-fn recorded(mut f: impl FnMut() -> Result<()>) -> Result<Vec<(usize, usize, usize)>> {
+fn recorded(mut f: impl FnMut() -> Result<()>) -> Result<Vec<crate::sac::kernels::recording::Product>> {
     f()?;
     let (done, shapes) = crate::sac::kernels::recording::shapes_of(f);
     done?;
@@ -275,6 +344,8 @@ mod tests {
         assert_eq!(products.flops(), sum);
         assert!(products.shapes.windows(2).all(|w| w[0].0 * w[0].1 * w[0].2 >= w[1].0 * w[1].1 * w[1].2));
         assert!(products.run().is_finite());
+        assert_eq!(products.own.len(), products.shapes.len(), "each product again, in its own layout");
+        assert!(products.run_own().is_finite() && products.run_layouts().is_finite());
     }
 
     /// Each team's products recorded apart: the cooperative team's 12 critic nets and the

@@ -63,6 +63,14 @@ struct Timings {
     /// How many products one full update runs.
     #[serde(default)]
     products: usize,
+    /// The same products as the update runs them, each on operands of its own in its own layout
+    /// (`UpdateProducts::run_own`): the floor on the update's own operands.
+    #[serde(default)]
+    products_own_ms: f64,
+    /// The same products in their own layouts on one shared, hot pair of operands
+    /// (`UpdateProducts::run_layouts`): what the layouts alone cost.
+    #[serde(default)]
+    products_layouts_ms: f64,
 }
 
 /// Median wall-clock milliseconds per call, after a warm-up.
@@ -132,12 +140,22 @@ fn measure(threads: usize) -> anyhow::Result<Timings> {
         std::hint::black_box(products.run());
         Ok(())
     })?;
+    let products_own_ms = median_ms(|| {
+        std::hint::black_box(products.run_own());
+        Ok(())
+    })?;
+    let products_layouts_ms = median_ms(|| {
+        std::hint::black_box(products.run_layouts());
+        Ok(())
+    })?;
     Ok(Timings {
         threads,
         memory_full_ms,
         products_ms,
         products_gflop: products.flops() / 1e9,
         products: products.len(),
+        products_own_ms,
+        products_layouts_ms,
         fused_coop_ms,
         fused_full_ms,
         fused_coop_cpu_ms,
@@ -253,6 +271,9 @@ fn json_report(mine: &[[Timings; 2]], peers: &[PeerRuns]) -> serde_json::Value {
                 "products_gflop": t.products_gflop,
                 "products_alone_ms": t.products_ms,
                 "full_over_products_alone": t.fused_full_ms / t.products_ms,
+                "products_own_operands_ms": t.products_own_ms,
+                "full_over_products_own_operands": t.fused_full_ms / t.products_own_ms,
+                "products_own_layouts_hot_ms": t.products_layouts_ms,
                 "peers": peer_rows,
             })
         })
@@ -301,6 +322,17 @@ fn print_table(mine: &[[Timings; 2]], peers: &[PeerRuns]) {
             t.threads,
             t.products_gflop / t.products_ms * 1e3,
             t.fused_full_ms / t.products_ms
+        );
+    }
+    for t in last {
+        println!(
+            "floor on the update's own operands: the same products, each on operands of its own in the layout the update gives it (transposed, strided, accumulating), take {:.1} ms at {} thread(s) ({:.2}x the hot floor; their layouts on one hot pair of operands {:.1} ms, {:.2}x); the update takes {:.2}x that",
+            t.products_own_ms,
+            t.threads,
+            t.products_own_ms / t.products_ms,
+            t.products_layouts_ms,
+            t.products_layouts_ms / t.products_ms,
+            t.fused_full_ms / t.products_own_ms
         );
     }
     if peers.is_empty() {

@@ -175,7 +175,7 @@ pub fn fresh_blocks(lens: &[usize], fill: impl Fn(usize, Fresh<'_>) + Sync) -> V
 #[allow(unsafe_code)]
 unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: View, read_dst: bool) {
     #[cfg(feature = "bench")]
-    recording::note(d.rows, l.cols, d.cols);
+    recording::note(recording::Product { d, l, r, accumulate: read_dst });
     // With relaxed SIMD, wasm's products fuse their multiply-adds (`fused.rs`).
     #[cfg(all(target_arch = "wasm32", target_feature = "relaxed-simd"))]
     // SAFETY: the caller's contract above is the slots' own.
@@ -211,7 +211,7 @@ unsafe fn gemm_at(dst: *mut f32, d: View, lhs: &[f32], l: View, rhs: &[f32], r: 
     }
 }
 
-/// The shape `(m, k, n)` of every product gemm runs while a recording is on (`bench` feature
+/// Every product gemm runs while a recording is on, with its operands' layouts (`bench` feature
 /// only): [`crate::workload::UpdateProducts`] records one update's products to time them alone.
 /// Process-wide, so a recording sees the products of every thread, including other work's.
 #[cfg(feature = "bench")]
@@ -220,15 +220,33 @@ pub(crate) mod recording {
     use std::sync::atomic::{AtomicBool, Ordering};
 
     use super::super::tasks::lock;
+    use super::View;
+
+    /// One product as it ran: the destination's, the left and the right operand's views (offsets
+    /// and strides into their buffers), and whether it added to the destination.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub(crate) struct Product {
+        pub d: View,
+        pub l: View,
+        pub r: View,
+        pub accumulate: bool,
+    }
+
+    impl Product {
+        /// `(m, k, n)`.
+        pub(crate) fn shape(&self) -> (usize, usize, usize) {
+            (self.d.rows, self.l.cols, self.d.cols)
+        }
+    }
 
     static ON: AtomicBool = AtomicBool::new(false);
-    static SHAPES: Mutex<Vec<(usize, usize, usize)>> = Mutex::new(Vec::new());
+    static SHAPES: Mutex<Vec<Product>> = Mutex::new(Vec::new());
     /// Held for a whole recording, so that two at once (tests run in parallel) do not clear
     /// or end each other's.
     static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
     /// Runs `f` and returns its result with the shapes of the products run meanwhile.
-    pub(crate) fn shapes_of<R>(f: impl FnOnce() -> R) -> (R, Vec<(usize, usize, usize)>) {
+    pub(crate) fn shapes_of<R>(f: impl FnOnce() -> R) -> (R, Vec<Product>) {
         let _one = lock(&ONE_AT_A_TIME);
         lock(&SHAPES).clear();
         ON.store(true, Ordering::SeqCst);
@@ -237,9 +255,9 @@ pub(crate) mod recording {
         (out, std::mem::take(&mut *lock(&SHAPES)))
     }
 
-    pub(super) fn note(m: usize, k: usize, n: usize) {
+    pub(super) fn note(product: Product) {
         if ON.load(Ordering::Relaxed) {
-            lock(&SHAPES).push((m, k, n));
+            lock(&SHAPES).push(product);
         }
     }
 }

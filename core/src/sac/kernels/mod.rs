@@ -16,6 +16,8 @@ mod view;
 
 pub(crate) use critic_nets::{ActiveRows, critic_nets};
 pub(crate) use encoder::encoder;
+#[cfg(feature = "bench")]
+pub(crate) use gemm::matmul;
 pub(crate) use gemm::matmul_new;
 #[cfg(feature = "bench")]
 pub(crate) use gemm::recording;
