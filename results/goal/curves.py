@@ -2,7 +2,8 @@
 `metrics.jsonl` that `adversar goal train` writes), the validation flow time over training beside
 frontier's and lure's on the same instantiations, per family, and the learner's own figures (the
 critic's value against the Monte Carlo return of the same decisions, entropy, KL, losses); and
-`curves.jsonl.gz`, the lines the tables are made from, small enough to keep."""
+`curves.jsonl.gz`, the lines the tables are made from, small enough to keep (beside this script, or
+in the folder `--out DIR` names)."""
 
 from __future__ import annotations
 
@@ -40,14 +41,18 @@ def spread(xs):
     return f"{statistics.fmean(xs):.1f} ± {statistics.stdev(xs) if len(xs) > 1 else 0.0:.1f}"
 
 
-def main(folders: list[str]) -> None:
+def main(args: list[str]) -> None:
+    out = Path(__file__).parent
+    if args[:1] == ["--out"]:
+        out, args = Path(args[1]), args[2:]
+    folders = args
     runs = {}
     kept = []
     for folder in map(Path, folders):
         evals, means = read(folder)
         runs[folder.name] = (evals, means)
         kept += [{"run": folder.name, **d} for d in evals + means]
-    with gzip.open(Path(__file__).with_name("curves.jsonl.gz"), "wt") as f:
+    with gzip.open(out / "curves.jsonl.gz", "wt") as f:
         for d in kept:
             f.write(json.dumps(d) + "\n")
     print("Validation flow time (mean over the validation set, an unfinished episode at its cap of 600):\n")
