@@ -14,20 +14,16 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
 import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
-import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
+import { CHROMIUM_ARGS, freePort } from './browser.mjs';
 
 const BIN = process.env.ADVERSAR_BIN;
 const ROOT = process.env.ADVERSAR_ROOT;
 const SHOTS = process.env.SCREENSHOT_DIR || join(tmpdir(), 'adversar-screenshots');
 // The head names a frame may show (which one is active depends on the shipped policy's selector).
 const HEAD = /^(minimum|covering|burrowing)$/;
-const CHROMIUM_ARGS = [
-  '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--no-first-run',
-];
 
 let server;
 let baseUrl;
@@ -39,16 +35,6 @@ const foreignRequests = [];
 /** The `Content-Encoding` each served path came with (the last response for it), '' for none. */
 const encodings = new Map();
 
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const probe = createServer();
-    probe.once('error', reject);
-    probe.listen(0, '127.0.0.1', () => {
-      const { port } = probe.address();
-      probe.close(() => resolve(port));
-    });
-  });
-}
 
 /** Starts `adversar serve` and resolves with its URL once it prints it (a cold bundle build takes minutes). */
 function startServer(port) {

@@ -14,21 +14,17 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { createServer } from 'node:net';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { gzipSync } from 'node:zlib';
 import { chromium } from 'playwright-core';
+import { CHROMIUM_ARGS, freePort } from './browser.mjs';
 import { parse } from 'yaml';
 
 const BIN = process.env.ADVERSAR_BIN;
 const ROOT = process.env.ADVERSAR_ROOT;
 const SUBPATH = 'user/adversar/';
 const SHOTS = process.env.SCREENSHOT_DIR || join(tmpdir(), 'adversar-screenshots');
-const CHROMIUM_ARGS = [
-  '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--no-first-run',
-];
 
 let served;
 let server;
@@ -37,16 +33,6 @@ let browser;
 /** Everything that went wrong in any page: console errors, failed or refused requests, foreign requests. */
 const problems = [];
 
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const probe = createServer();
-    probe.once('error', reject);
-    probe.listen(0, '127.0.0.1', () => {
-      const { port } = probe.address();
-      probe.close(() => resolve(port));
-    });
-  });
-}
 
 /** Resolves once a server on `port` answers. */
 async function waitForServer(port) {
