@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use adversar::experiment::general::{QUICK_GENERAL_STEPS, general_tests};
-use adversar::experiment::{COMMS_ADVERSARIES, CommsAdversary, Player, Players, SeedRow, at_radius, over_seeds};
+use adversar::experiment::{Adversary, COMMS_ADVERSARIES, Player, Players, SeedRow, at_radius, over_seeds};
 use adversar::summary::Spread;
 use adversar::{Role, Scenario};
 use anyhow::{Context, Result, bail};
@@ -127,8 +127,8 @@ pub fn run(args: &CommsArgs) -> Result<()> {
         teams.push((trained_name(args), Team::Trained));
     }
     teams.extend(PLANNERS.map(|p| (p.to_owned(), Team::Planner(p))));
-    let adversaries: Vec<CommsAdversary> =
-        COMMS_ADVERSARIES.into_iter().filter(|a| a.planner.is_some() || !trained_dirs.is_empty()).collect();
+    let adversaries: Vec<(&str, Adversary)> =
+        COMMS_ADVERSARIES.into_iter().filter(|(_, a)| !a.is_learned() || !trained_dirs.is_empty()).collect();
     let dir_of = |seed: u64| trained_dirs[seed as usize].to_string_lossy().into_owned();
     // Every policy folder is read once, before anything plays.
     let mut folders = std::collections::HashMap::new();
@@ -138,10 +138,10 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     }
     let mut rows = Vec::new();
     for &radius in &radii {
-        for adversary in &adversaries {
+        for &(adversary_name, adversary) in &adversaries {
             for (team_name, team) in &teams {
                 let scenarios: Vec<Scenario> =
-                    maps.iter().map(|base| at_radius(base, radius, *adversary, args.roles_known)).collect();
+                    maps.iter().map(|base| at_radius(base, radius, adversary, args.roles_known)).collect();
                 let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
                     let learned = |dir: &str, role| folders[dir].player().policy(scenario, role);
                     let coop = match team {
@@ -149,19 +149,19 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                         Team::Trained => learned(&dir_of(seed), Role::Cooperative)?,
                         Team::Planner(name) => Player::Classical(name).policy(scenario, Role::Cooperative)?,
                     };
-                    let adv = match adversary.planner {
+                    let adv = match adversary.planner() {
                         Some(name) => Player::Classical(name).policy(scenario, Role::Adversary)?,
                         None => learned(&dir_of(seed), Role::Adversary)?,
                     };
                     Ok((coop, adv))
                 };
                 let result = over_seeds(&scenarios, 0..args.seeds, args.envs, args.cap, players)
-                    .with_context(|| format!("radius {}, {}, {team_name}", radius_name(radius), adversary.name))?;
-                let row = Row { radius, adversary: adversary.name, team: team_name.clone(), result };
+                    .with_context(|| format!("radius {}, {}, {team_name}", radius_name(radius), adversary_name))?;
+                let row = Row { radius, adversary: adversary_name, team: team_name.clone(), result };
                 eprintln!(
                     "radius {}, {}, {team_name}: {}",
                     radius_name(radius),
-                    adversary.name,
+                    adversary_name,
                     spread(&row.result.mean_per_seed)
                 );
                 rows.push(row);
@@ -288,7 +288,7 @@ fn table(args: &CommsArgs, maps: &[Scenario], trained: bool, rows: &[Row]) -> St
 fn figure(
     path: &Path,
     radii: &[Option<u16>],
-    adversaries: &[CommsAdversary],
+    adversaries: &[(&str, Adversary)],
     teams: &[String],
     rows: &[Row],
 ) -> Result<()> {
@@ -296,7 +296,7 @@ fn figure(
     root.fill(&WHITE)?;
     let top = rows.iter().flat_map(|r| r.result.mean_per_seed.iter().copied()).fold(1.0, f64::max) * 1.1;
     let panels = root.split_evenly((1, adversaries.len()));
-    for (adversary, area) in adversaries.iter().map(|a| a.name).zip(panels.iter()) {
+    for (adversary, area) in adversaries.iter().map(|a| a.0).zip(panels.iter()) {
         let mut chart = ChartBuilder::on(area)
             .caption(format!("adversary: {adversary}"), ("sans-serif", 16))
             .margin(10)

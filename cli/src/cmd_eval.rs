@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use adversar::baseline;
 use adversar::eval::{EvalConfig, EvalReport};
-use adversar::experiment::{OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
 use adversar::{RewardStructure, Scenario};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
@@ -22,9 +22,10 @@ pub struct EvalArgs {
     /// folder holding `manifest.json` and `policy.safetensors`.
     #[arg(long, default_value = "random,nearest,frontier")]
     policy: String,
-    /// The adversaries' policy: `shadow`, `trap` (holds doorways and dead ends), `random`, `none`,
-    /// `learned` (the adversary of the first policy folder in `--policy`, played against every
-    /// policy), or a policy folder.
+    /// The adversaries' policy: `shadow`, `trap` (holds doorways and dead ends), `falsifying`
+    /// (shadows and claims every cell it stands on as visited), `random`, `none`, `learned` (the
+    /// adversary of the first policy folder in `--policy`, played against every policy), or a
+    /// policy folder.
     #[arg(long, default_value = "shadow")]
     adversary: String,
     /// With a map file: how many of the last start digits are adversaries (default: the first
@@ -87,17 +88,22 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let first_learned = specs.iter().copied().find_map(folder);
-    let adversary = match args.adversary.as_str() {
-        "learned" => first_learned
-            .map(OwnedPlayer::player)
-            .ok_or_else(|| anyhow!("--adversary learned needs a trained policy folder in --policy"))?,
-        spec => match folder(spec) {
-            Some(f) => f.player(),
-            None if baseline::by_name(spec).is_some() => Player::Classical(spec),
-            None => {
-                anyhow::bail!("--adversary: `{spec}` is not one of shadow, random, none, learned, or a policy folder")
+    // A classical adversary is the core's `Adversary` by name (`falsifying` shadows and claims the
+    // cells it stands on as visited); `learned` is the first policy folder's own adversary.
+    let mut scenario = scenario;
+    let adversary = match folder(&args.adversary) {
+        Some(f) => f.player(),
+        None => {
+            let choice =
+                Adversary::parse(&args.adversary).map_err(|e| anyhow!("--adversary: {e}, or a policy folder"))?;
+            choice.apply(&mut scenario);
+            match choice.planner() {
+                Some(name) => Player::Classical(name),
+                None => first_learned.map(OwnedPlayer::player).ok_or_else(|| {
+                    anyhow!("--adversary {}: needs a trained policy folder in --policy", args.adversary)
+                })?,
             }
-        },
+        }
     };
     // A plain map takes the team of the first policy folder unless --adversaries says otherwise.
     let is_map = args.scenario.extension().is_some_and(|e| e == "txt");

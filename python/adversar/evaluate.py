@@ -21,8 +21,10 @@ def _side(policy):
 
 def evaluate(env: AdversarEnv, policies, adversary="shadow", envs: int = 12, cap: int = 18_000, seed: int = 0, record=None):
     """Plays every team policy of `policies` (classical names such as `"nearest"` and `"frontier"`,
-    or trained policy folders) against `adversary` on `envs` seeded instantiations of `env`'s
-    scenario, each capped at `cap` steps, with the team as `env` draws it.
+    or trained policy folders) against `adversary` (a classical adversary such as `"shadow"`,
+    `"trap"` or `"falsifying"`, which shadows and claims every cell it stands on as visited, or a
+    trained policy folder) on `envs` seeded instantiations of `env`'s scenario, each capped at
+    `cap` steps, with the team as `env` draws it.
 
     Returns `(reports, notes)`: one dict per policy with the fields of `adversar eval --json`
     (`flow_times`, `successes`, `mean_all`, `oracle`, ...) and what was changed to let a trained

@@ -3,7 +3,7 @@
 //! policies, seed and cap.
 
 use adversar::eval::EvalConfig;
-use adversar::experiment::{OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
 use pyo3::prelude::*;
 
 use crate::env::Env;
@@ -50,10 +50,23 @@ pub fn evaluate(
         )));
     }
     let teams = teams.into_iter().map(read).collect::<Result<Vec<_>>>()?;
-    let adversary = read(adversary)?;
+    // A classical adversary is the core's `Adversary` by name (`falsifying` shadows and claims the
+    // cells it stands on as visited); a trained one plays as its manifest says.
+    let mut scenario = env.scenario().clone();
+    let adversary = match adversary {
+        Side::Classical(name) => {
+            let choice = Adversary::parse(&name)?;
+            let planner = choice
+                .planner()
+                .ok_or_else(|| Failure::Input(format!("adversary: `{name}` is a trained policy: give its folder")))?;
+            choice.apply(&mut scenario);
+            OwnedPlayer::Classical(planner.to_owned())
+        }
+        trained => read(trained)?,
+    };
     let players: Vec<Player<'_>> = teams.iter().map(OwnedPlayer::player).collect();
     let cfg = EvalConfig { envs, cap, seed, record };
-    let comparison = compare(env.scenario(), Team::AsDrawn, &players, &adversary.player(), &cfg)?;
+    let comparison = compare(&scenario, Team::AsDrawn, &players, &adversary.player(), &cfg)?;
     let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;
     Ok((json, comparison.notes))
 }

@@ -48,6 +48,17 @@ def test_the_cli_gives_the_same_numbers():
     assert [r["oracle"] for r in ours] == [r["oracle"] for r in cli]
 
 
+def test_the_falsifying_adversary_is_the_cores_and_the_clis():
+    # At radius 2 every searcher keeps its own copy of the team's knowledge, so the claims count.
+    env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=1, comm_radius=2)
+    lied, _ = adversar.evaluate(env, ["nearest", "nearest-trusting"], adversary="falsifying", envs=4, cap=3000, seed=2)
+    told, _ = adversar.evaluate(env, ["nearest", "nearest-trusting"], adversary="shadow", envs=4, cap=3000, seed=2)
+    assert [r["adversary"] for r in lied] == ["shadow", "shadow"], "a falsifier moves as the shadow does"
+    assert lied[0]["flow_times"] != told[0]["flow_times"], "the claims mislead the nearest searcher"
+    with pytest.raises(ValueError, match="no adversary `kraken`: choose one of shadow, trap, falsifying"):
+        adversar.evaluate(env, ["nearest"], adversary="kraken", envs=2, cap=100)
+
+
 def test_what_cannot_play_is_refused_with_the_reason():
     env = adversar.parallel_env(map=MAP_A.read_text(), adversaries=0)
     with pytest.raises(adversar.AdversarError, match="trained for cooperative agents 1, 2, but agent 3 is cooperative"):

@@ -140,7 +140,7 @@ fn the_shipped_goal_searcher_plays_map_a_with_every_team() {
     let map = Map::parse(&read_text(&maps_dir().join("map_a.txt"))).unwrap();
     let cfg = EvalConfig { envs: 2, cap: 3000, seed: 0, record: None };
     for searchers in 1..=3 {
-        let s = adversar::experiment::scenario("map_a", &map, searchers, 1, adversar::experiment::Opposition::Shadow)
+        let s = adversar::experiment::scenario("map_a", &map, searchers, 1, adversar::experiment::Adversary::SHADOW)
             .unwrap();
         let play = || {
             let mut goal = adversar::goal::GoalPolicy::new(net.clone(), false);

@@ -4,14 +4,13 @@
 
 use adversar::Scenario;
 use adversar::eval::EvalConfig;
-use adversar::experiment::{OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::EvaluationResult;
 use crate::error::{Failure, into_js_error, to_js};
 use crate::policy::PolicyFile;
 use crate::scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
-use crate::sim::FALSIFYING;
 
 /// The most instantiations one evaluation plays.
 pub const MAX_INSTANTIATIONS: u32 = 1_000;
@@ -49,7 +48,7 @@ impl Evaluation {
     /// Adds a classical team policy by name (`nearest`, `frontier`, ...).
     #[wasm_bindgen(js_name = addTeam)]
     pub fn add_team(&mut self, name: &str) -> Result<(), JsValue> {
-        if adversar::baseline::by_name(name).is_none() || name == FALSIFYING {
+        if adversar::baseline::by_name(name).is_none() {
             return Err(into_js_error(unknown_policy(name)));
         }
         self.teams.push(OwnedPlayer::Classical(name.to_owned()));
@@ -68,13 +67,12 @@ impl Evaluation {
     /// stands on as visited, as on the page's board.
     #[wasm_bindgen(js_name = setAdversary)]
     pub fn set_adversary(&mut self, name: &str) -> Result<(), JsValue> {
-        let falsify = name == FALSIFYING;
-        let played = if falsify { "shadow" } else { name };
-        if adversar::baseline::by_name(played).is_none() {
+        let choice = Adversary::parse(name).ok().filter(|a| !a.is_learned());
+        let Some((choice, planner)) = choice.and_then(|a| Some((a, a.planner()?))) else {
             return Err(into_js_error(unknown_policy(name)));
-        }
-        self.scenario.env.falsify = falsify;
-        self.adversary = OwnedPlayer::Classical(played.to_owned());
+        };
+        choice.apply(&mut self.scenario);
+        self.adversary = OwnedPlayer::Classical(planner.to_owned());
         Ok(())
     }
 

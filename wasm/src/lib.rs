@@ -54,10 +54,8 @@ pub fn policy_names() -> Result<JsValue, JsValue> {
         cooperative: Vec<&'static str>,
         adversary: Vec<&'static str>,
     }
-    // The core's lists in their order, with the page's falsifying adversary after the trap.
-    let mut adversary = adversar::baseline::ADVERSARIES.to_vec();
-    let after_trap = adversary.iter().position(|n| *n == "trap").map_or(adversary.len(), |i| i + 1);
-    adversary.insert(after_trap, sim::FALSIFYING);
+    // The core's lists in their order.
+    let adversary = adversar::experiment::Adversary::planned().map(adversar::experiment::Adversary::name).to_vec();
     to_js(&Names { cooperative: adversar::baseline::SEARCHERS.to_vec(), adversary })
 }
 

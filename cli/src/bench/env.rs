@@ -163,8 +163,8 @@ struct SearcherRow {
 /// observation, 48 instantiations each) timed over its whole evaluation, acting included: the
 /// planners, `pretrained/shared`'s step searcher and `pretrained/goal`'s goal searcher.
 fn time_searchers(map: &adversar::Map) -> Result<Vec<SearcherRow>> {
-    use adversar::experiment::{Opposition, scenario};
-    let s = scenario("bench", map, 2, 1, Opposition::Shadow)?;
+    use adversar::experiment::{Adversary, scenario};
+    let s = scenario("bench", map, 2, 1, Adversary::SHADOW)?;
     let cfg = adversar::eval::EvalConfig { envs: 48, cap: 3000, seed: 1, record: None };
     let (shared, shared_weights) = crate::policy_dir::read("pretrained/shared")?;
     let shared_scenario =

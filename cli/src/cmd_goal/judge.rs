@@ -7,7 +7,7 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::Opposition;
+use adversar::experiment::Adversary;
 use adversar::summary::Spread;
 
 use crate::cmd_shared::grid::{Cell, Results};
@@ -214,7 +214,7 @@ pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
     sets.dedup();
     let by_set: Vec<Verdict> = sets
         .iter()
-        .map(|set| verdict(results, seeds, set, &|c: &Cell| c.set == *set && c.opposition != Opposition::Falsifying))
+        .map(|set| verdict(results, seeds, set, &|c: &Cell| c.set == *set && c.opposition != Adversary::Falsifying))
         .collect();
     table(&mut out, "set (no adversary, shadowing, learned)", &by_set);
     let mut teams: Vec<usize> = results.cells.iter().map(|c| c.searchers).collect();
@@ -224,20 +224,20 @@ pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
         .iter()
         .map(|&k| {
             verdict(results, seeds, &format!("{k} searchers"), &|c: &Cell| {
-                c.searchers == k && c.opposition != Opposition::Falsifying
+                c.searchers == k && c.opposition != Adversary::Falsifying
             })
         })
         .collect();
     table(&mut out, "team size (no adversary, shadowing, learned)", &by_team);
-    let oppositions = [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying];
+    let oppositions = [Adversary::None, Adversary::SHADOW, Adversary::Learned, Adversary::Falsifying];
     let by_opposition: Vec<Verdict> = oppositions
         .iter()
-        .map(|&o| verdict(results, seeds, o.name(), &|c: &Cell| c.opposition == o))
+        .map(|&o| verdict(results, seeds, adversar::experiment::in_tables(o), &|c: &Cell| c.opposition == o))
         .filter(|v| v.solvable > 0)
         .collect();
     table(&mut out, "opposition", &by_opposition);
     let lies = verdict(results, seeds, "one falsifying adversary", &|c: &Cell| {
-        c.opposition == Opposition::Falsifying && c.adversaries == 1
+        c.opposition == Adversary::Falsifying && c.adversaries == 1
     });
     let lies_hold =
         lies.goal_unfinished == 0 && lies.ratio("nearest-trusting") <= MARGIN && lies.ratio("frontier") <= MARGIN;
@@ -349,7 +349,7 @@ fn scaling(out: &mut String, results: &Results, seeds: usize, sets: &[String]) {
             .iter()
             .map(|&k| {
                 verdict(results, seeds, set, &|c: &Cell| {
-                    c.set == *set && c.searchers == k && c.opposition == Opposition::None
+                    c.set == *set && c.searchers == k && c.opposition == Adversary::None
                 })
             })
             .collect();
@@ -386,7 +386,7 @@ mod tests {
             map: "m".into(),
             searchers: 1,
             adversaries: 1,
-            opposition: Opposition::Shadow,
+            opposition: Adversary::SHADOW,
             seed: 1,
         };
         Results {

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use adversar::eval::EvalConfig;
-use adversar::experiment::{self, Opposition, Searcher, SharedPolicy};
+use adversar::experiment::{self, Adversary, Searcher, SharedPolicy};
 use adversar::goal::GoalNet;
 use adversar::map::{Family, GenerateConfig, generate};
 use adversar::train::PolicyManifest;
@@ -108,7 +108,7 @@ pub struct Cell {
     /// Adversaries.
     pub adversaries: usize,
     /// What the adversaries do.
-    pub opposition: Opposition,
+    pub opposition: Adversary,
     /// The cell's evaluation seed: its map's, the same for every searcher, team and opposition.
     pub seed: u64,
 }
@@ -308,10 +308,14 @@ impl Grid {
                                 None => experiment::play(&scenario, searcher, cell.opposition, shared, &cfg),
                             }
                             .with_context(|| {
-                                format!("{name}: {} searchers, {}", cell.searchers, cell.opposition.name())
+                                format!(
+                                    "{name}: {} searchers, {}",
+                                    cell.searchers,
+                                    experiment::in_tables(cell.opposition)
+                                )
                             })?;
                             let adversary_moves =
-                                (cell.opposition == Opposition::Learned).then(|| report.adversary_moves());
+                                (cell.opposition == Adversary::Learned).then(|| report.adversary_moves());
                             Ok(Row {
                                 cell: c,
                                 searcher: searcher.name().to_owned(),
@@ -354,11 +358,11 @@ impl Grid {
         for (c, cell) in self.cells.iter().enumerate() {
             jobs.extend(which.policies.iter().map(|&(p, l)| (c, Searcher::Learned, Some((p, l)), None)));
             let adversary = which.policies.first().copied();
-            if cell.opposition != Opposition::Learned || adversary.is_some() {
+            if cell.opposition != Adversary::Learned || adversary.is_some() {
                 jobs.extend(which.goals.iter().map(|&(g, net)| (c, Searcher::Goal, adversary, Some((g, net)))));
             }
             for s in Searcher::CLASSICAL {
-                if cell.opposition == Opposition::Learned {
+                if cell.opposition == Adversary::Learned {
                     jobs.extend(which.policies.iter().map(|&(p, l)| (c, s, Some((p, l)), None)));
                 } else if which.planners {
                     jobs.push((c, s, None, None));
@@ -414,9 +418,9 @@ fn cells(spec: &GridSpec, sets: &[(String, Vec<(String, Map)>)]) -> Vec<Cell> {
             let seed = rng::stream_seed(spec.seed, map_index);
             map_index += 1;
             for &searchers in &spec.searchers {
-                let mut teams = vec![(0, Opposition::None)];
+                let mut teams = vec![(0, Adversary::None)];
                 for adversaries in [1, 2] {
-                    teams.extend(Opposition::WITH_ADVERSARIES.iter().map(|&o| (adversaries, o)));
+                    teams.extend(experiment::GRID_ADVERSARIES.iter().map(|&o| (adversaries, o)));
                 }
                 for (adversaries, opposition) in teams {
                     cells.push(Cell { set: set.clone(), map: name.clone(), searchers, adversaries, opposition, seed });

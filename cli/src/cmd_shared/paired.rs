@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::Opposition;
+use adversar::experiment::Adversary;
 use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
@@ -75,7 +75,7 @@ pub fn adversary_rows(results: &Results) -> Vec<AdversaryRow> {
     let mut rows = Vec::new();
     for (name, set) in groups(results) {
         for adversaries in [1, 2] {
-            let against = |planner: &str, o: Opposition| {
+            let against = |planner: &str, o: Adversary| {
                 let set = set.clone();
                 let keep = move |c: &Cell| in_group(&set, c) && c.adversaries == adversaries && c.opposition == o;
                 Spread::of(&figures(results, planner, &keep).per_seed)
@@ -84,8 +84,8 @@ pub fn adversary_rows(results: &Results) -> Vec<AdversaryRow> {
                 .iter()
                 .map(|&p| Slowed {
                     planner: p.to_owned(),
-                    shadow: against(p, Opposition::Shadow),
-                    learned: against(p, Opposition::Learned),
+                    shadow: against(p, Adversary::SHADOW),
+                    learned: against(p, Adversary::Learned),
                 })
                 .collect();
             if planners.iter().any(|s| s.shadow.is_none() || s.learned.is_none()) {
@@ -196,7 +196,7 @@ mod tests {
     use super::*;
     use crate::cmd_shared::grid::Row;
 
-    fn cell(searchers: usize, adversaries: usize, opposition: Opposition) -> Cell {
+    fn cell(searchers: usize, adversaries: usize, opposition: Adversary) -> Cell {
         Cell { set: "rooms-16".into(), map: "rooms_0".into(), searchers, adversaries, opposition, seed: 7 }
     }
 
@@ -216,10 +216,10 @@ mod tests {
     #[test]
     fn an_adversary_is_feared_where_it_slows_both_planners_more_and_teams_scale_where_each_searcher_helps() {
         let cells = vec![
-            cell(1, 0, Opposition::None),
-            cell(1, 1, Opposition::Shadow),
-            cell(1, 1, Opposition::Learned),
-            cell(2, 0, Opposition::None),
+            cell(1, 0, Adversary::None),
+            cell(1, 1, Adversary::SHADOW),
+            cell(1, 1, Adversary::Learned),
+            cell(2, 0, Adversary::None),
         ];
         let mut rows = vec![
             row(0, "frontier", None, &[100]),

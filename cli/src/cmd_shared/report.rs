@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::{Opposition, Searcher};
+use adversar::experiment::{Adversary, Searcher};
 use adversar::summary::Spread;
 use serde::{Deserialize, Serialize};
 
@@ -152,9 +152,9 @@ fn team_groups(results: &Results) -> Vec<Group> {
 fn opposition_groups() -> Vec<Group> {
     let mut groups: Vec<Group> = Vec::new();
     for adversaries in [0usize, 1, 2] {
-        for o in [Opposition::None, Opposition::Shadow, Opposition::Learned, Opposition::Falsifying] {
+        for o in [Adversary::None, Adversary::SHADOW, Adversary::Learned, Adversary::Falsifying] {
             let keep = move |c: &Cell| c.adversaries == adversaries && c.opposition == o;
-            groups.push(group(format!("{adversaries} x {}", o.name()), keep));
+            groups.push(group(format!("{adversaries} x {}", adversar::experiment::in_tables(o)), keep));
         }
     }
     groups
@@ -206,13 +206,13 @@ pub fn body(results: &Results, by: &str) -> String {
     paired::render_adversaries(&mut out, &paired::adversary_rows(results));
     let sets = sets(results);
     for set in &sets {
-        let groups: Vec<Group> = Opposition::WITH_ADVERSARIES
+        let groups: Vec<Group> = adversar::experiment::GRID_ADVERSARIES
             .iter()
             .copied()
-            .chain([Opposition::None])
+            .chain([Adversary::None])
             .map(|o| {
                 let name = set.clone();
-                group(o.name(), move |c: &Cell| c.set == name && c.opposition == o)
+                group(adversar::experiment::in_tables(o), move |c: &Cell| c.set == name && c.opposition == o)
             })
             .collect();
         table(&mut out, results, &format!("{set} by opposition"), &groups);

@@ -4,12 +4,13 @@
 
 use adversar::baseline;
 use adversar::eval::{EvalReport, evaluate};
+use adversar::experiment::Adversary;
 use adversar::experiment::general::{general_tests, reference_test};
 use adversar::{Role, Scenario};
 use anyhow::Result;
 
 use super::layout::{self, MapEval};
-use super::names::{Classical, Opponent, Player, TestSet};
+use super::names::{Classical, Player, TestSet};
 use super::plan::{BASELINES, Plan};
 use crate::policy_dir;
 
@@ -52,7 +53,7 @@ pub fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
     let mut evals = Vec::new();
     for set in test_sets(plan)? {
         for scenario in &set.scenarios {
-            let mut push = |adversary: Opponent, who: Player, report: EvalReport| {
+            let mut push = |adversary: Adversary, who: Player, report: EvalReport| {
                 evals.push(MapEval {
                     map_role: scenario.name.clone(),
                     setting: who.name().into(),
@@ -62,16 +63,16 @@ pub fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
                 });
             };
             let mut coop = policy_dir::load(&spec, scenario, Role::Cooperative)?;
-            push(Opponent::Shadow, Player::General, evaluate(scenario, &mut coop, &mut baseline::Shadow, &cfg)?);
+            push(Adversary::SHADOW, Player::General, evaluate(scenario, &mut coop, &mut baseline::Shadow, &cfg)?);
             for c in BASELINES {
                 let report = evaluate(scenario, c.policy()?.as_mut(), &mut baseline::Shadow, &cfg)?;
-                push(Opponent::Shadow, Player::Classical(c), report);
+                push(Adversary::SHADOW, Player::Classical(c), report);
             }
             let mut adversary = policy_dir::load(&spec, scenario, Role::Adversary)?;
-            push(Opponent::Learned, Player::General, evaluate(scenario, &mut coop, &mut adversary, &cfg)?);
+            push(Adversary::Learned, Player::General, evaluate(scenario, &mut coop, &mut adversary, &cfg)?);
             for c in AGAINST_LEARNED {
                 let report = evaluate(scenario, c.policy()?.as_mut(), &mut adversary, &cfg)?;
-                push(Opponent::Learned, Player::Classical(c), report);
+                push(Adversary::Learned, Player::Classical(c), report);
             }
         }
     }

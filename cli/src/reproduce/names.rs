@@ -1,6 +1,6 @@
 //! The typed names of what plays where in the reproduction: the plan's map roles, the classical
-//! policies, the baselines' settings, and the map-general policy's test sets, adversaries and
-//! players. Each has the one string the result files carry, and is parsed back from it here, so
+//! policies, the baselines' settings, and the map-general policy's test sets and players (its
+//! adversaries are the core's `experiment::Adversary`). Each has the one string the result files carry, and is parsed back from it here, so
 //! the results join rows on these types rather than on strings.
 
 use anyhow::{Context, Result, bail};
@@ -102,16 +102,6 @@ pub enum TestSet {
 }
 named!(TestSet, "test set", [(Generated, "generated"), (Reference, "reference")]);
 
-/// The adversary the map-general policy and its classical neighbours play against.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Opponent {
-    /// The shadowing planner.
-    Shadow,
-    /// The map-general policy's own learned adversary.
-    Learned,
-}
-named!(Opponent, "adversary", [(Shadow, "shadow"), (Learned, "learned")]);
-
 /// Who searches in the map-general policy's evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Player {
@@ -159,8 +149,8 @@ mod tests {
         for p in Player::ALL {
             assert_eq!(Player::parse(p.name()).unwrap(), p);
         }
-        for (t, o) in [(TestSet::Reference, Opponent::Learned), (TestSet::Generated, Opponent::Shadow)] {
-            assert_eq!((TestSet::parse(t.name()).unwrap(), Opponent::parse(o.name()).unwrap()), (t, o));
+        for t in [TestSet::Reference, TestSet::Generated] {
+            assert_eq!(TestSet::parse(t.name()).unwrap(), t);
         }
         let msg = Classical::parse("genius").unwrap_err().to_string();
         assert!(msg.contains("genius") && msg.contains("classical policy"), "{msg}");

@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use super::adversary::Adversary;
 use crate::baseline::{self, Policy};
 use crate::env::CHANNELS_DIM;
 use crate::eval::{EvalConfig, EvalReport, evaluate};
@@ -16,36 +17,18 @@ use crate::scenario::{EnvConfig, ObsMode, RewardStructure, Role, Scenario, Targe
 use crate::train::{LearnedPolicy, PolicyManifest};
 use crate::{Error, Result};
 
-/// What the adversaries of a grid cell do.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Opposition {
-    /// No adversary.
-    None,
-    /// Each adversary follows the nearest searcher (`shadow`) and spoofs the targets it stands on.
-    Shadow,
-    /// The learned adversary network shipped with the searcher.
-    Learned,
-    /// Shadowing adversaries that claim every cell they stand on as visited, heard within
-    /// [`FALSIFY_RADIUS`], roles unknown to the searchers.
-    Falsifying,
-}
-
-/// The communication radius of the falsifying opposition.
+/// The communication radius of the falsifying adversary in a grid cell.
 pub const FALSIFY_RADIUS: u16 = 4;
 
-impl Opposition {
-    /// Every opposition with adversaries, in table order.
-    pub const WITH_ADVERSARIES: [Opposition; 3] = [Opposition::Shadow, Opposition::Learned, Opposition::Falsifying];
+/// The adversaries of the grid's cells that have adversaries, in table order: shadowing, the one
+/// learned beside the shared searcher, and falsifying within [`FALSIFY_RADIUS`], roles unknown.
+pub const GRID_ADVERSARIES: [Adversary; 3] = [Adversary::SHADOW, Adversary::Learned, Adversary::Falsifying];
 
-    /// The name tables and files use.
-    pub fn name(self) -> &'static str {
-        match self {
-            Opposition::None => "none",
-            Opposition::Shadow => "shadow",
-            Opposition::Learned => "learned",
-            Opposition::Falsifying => "falsifying r4",
-        }
+/// The name the grid's tables give `adversary` (its falsifying one plays within [`FALSIFY_RADIUS`]).
+pub fn in_tables(adversary: Adversary) -> &'static str {
+    match adversary {
+        Adversary::Falsifying => "falsifying r4",
+        other => other.name(),
     }
 }
 
@@ -112,12 +95,12 @@ pub fn scenario(
     map: &Map,
     searchers: usize,
     adversaries: usize,
-    opposition: Opposition,
+    opposition: Adversary,
 ) -> Result<Scenario> {
-    if (adversaries == 0) != (opposition == Opposition::None) {
+    if (adversaries == 0) != (opposition == Adversary::None) {
         return Err(Error::Config {
             field: "opposition",
-            reason: format!("{adversaries} adversaries cannot play opposition `{}`", opposition.name()),
+            reason: format!("{adversaries} adversaries cannot play opposition `{}`", in_tables(opposition)),
         });
     }
     let map = refit(map, searchers + adversaries)?;
@@ -126,7 +109,7 @@ pub fn scenario(
     let mut env = EnvConfig::paper(RewardStructure::Coverage);
     env.observation = ObsMode::Channels;
     env.targets = TargetMode::Random;
-    if opposition == Opposition::Falsifying {
+    if opposition.falsifies() {
         env.comm_radius = Some(FALSIFY_RADIUS);
         env.falsify = true;
         env.roles_known = false;
@@ -160,7 +143,7 @@ impl SharedPolicy<'_> {
 pub fn play(
     scenario: &Scenario,
     searcher: Searcher,
-    opposition: Opposition,
+    opposition: Adversary,
     policy: Option<SharedPolicy<'_>>,
     cfg: &EvalConfig,
 ) -> Result<EvalReport> {
@@ -173,7 +156,7 @@ pub fn play(
         if matches!(searcher, Searcher::Learned) {
             fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Cooperative)?.scenario;
         }
-        if matches!(opposition, Opposition::Learned) {
+        if opposition.is_learned() {
             fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Adversary)?.scenario;
         }
     }
@@ -198,12 +181,12 @@ pub fn play_goal(
     scenario: &Scenario,
     net: &Arc<GoalNet>,
     greedy: bool,
-    opposition: Opposition,
+    opposition: Adversary,
     policy: Option<SharedPolicy<'_>>,
     cfg: &EvalConfig,
 ) -> Result<EvalReport> {
     let mut fitted = scenario.clone();
-    if let Some(p) = policy.filter(|p| p.manifest.shared.is_some() && opposition == Opposition::Learned) {
+    if let Some(p) = policy.filter(|p| p.manifest.shared.is_some() && opposition.is_learned()) {
         fitted = super::fit_policy(&fitted, p.manifest, "shared", Role::Adversary)?.scenario;
     }
     let mut coop = GoalPolicy::new(net.clone(), greedy);
@@ -212,11 +195,10 @@ pub fn play_goal(
 }
 
 /// The adversaries' policy of `opposition`.
-fn adversary(opposition: Opposition, policy: Option<SharedPolicy<'_>>, scenario: &Scenario) -> Result<Box<dyn Policy>> {
-    Ok(match opposition {
-        Opposition::None => classical("none")?,
-        Opposition::Shadow | Opposition::Falsifying => classical("shadow")?,
-        Opposition::Learned => {
+fn adversary(opposition: Adversary, policy: Option<SharedPolicy<'_>>, scenario: &Scenario) -> Result<Box<dyn Policy>> {
+    Ok(match opposition.planner() {
+        Some(name) => classical(name)?,
+        None => {
             let p = policy
                 .ok_or_else(|| Error::Config { field: "policy", reason: "a learned player needs a policy".into() })?;
             Box::new(p.load(Role::Adversary, scenario)?)
@@ -252,14 +234,14 @@ mod tests {
     #[test]
     fn every_searcher_meets_the_same_instantiations() {
         let map = Map::parse(ROOM).unwrap();
-        let s = scenario("room", &map, 2, 1, Opposition::Falsifying).unwrap();
+        let s = scenario("room", &map, 2, 1, Adversary::Falsifying).unwrap();
         assert_eq!((s.cooperative(), s.adversaries()), (vec![0, 1], vec![2]));
         assert!(s.env.falsify && !s.env.roles_known && s.env.comm_radius == Some(FALSIFY_RADIUS));
         let cfg = EvalConfig { envs: 4, cap: 500, seed: 3, record: None };
-        let nearest = play(&s, Searcher::Classical("nearest"), Opposition::Falsifying, None, &cfg).unwrap();
-        let frontier = play(&s, Searcher::Classical("frontier"), Opposition::Falsifying, None, &cfg).unwrap();
+        let nearest = play(&s, Searcher::Classical("nearest"), Adversary::Falsifying, None, &cfg).unwrap();
+        let frontier = play(&s, Searcher::Classical("frontier"), Adversary::Falsifying, None, &cfg).unwrap();
         assert_eq!(nearest.oracle, frontier.oracle, "the same targets for both");
-        assert!(play(&s, Searcher::Learned, Opposition::Falsifying, None, &cfg).is_err(), "no policy given");
-        assert!(scenario("room", &map, 2, 0, Opposition::Shadow).is_err(), "an opposition without adversaries");
+        assert!(play(&s, Searcher::Learned, Adversary::Falsifying, None, &cfg).is_err(), "no policy given");
+        assert!(scenario("room", &map, 2, 0, Adversary::SHADOW).is_err(), "an opposition without adversaries");
     }
 }

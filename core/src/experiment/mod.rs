@@ -3,6 +3,7 @@
 //! keep flags, files, tables and figures; what is played, on which instantiations, and how it is
 //! summed up lives here.
 //!
+//! - [`adversary`]: [`Adversary`], what the adversaries do, for every front end.
 //! - [`general`]: the map-general policy's training and test maps.
 //! - [`fit`]: a scenario made to fit a trained policy (its observation, actions and team).
 //! - [`compare`]: team policies on one scenario against one adversary (`adversar eval`, the page).
@@ -11,6 +12,7 @@
 //! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
 //! - [`validation`]: the set a shared searcher is measured on while it trains.
 
+pub mod adversary;
 pub mod any_team;
 pub mod comms;
 pub mod compare;
@@ -19,8 +21,11 @@ pub mod general;
 pub mod grid;
 pub mod validation;
 
-pub use any_team::{FALSIFY_RADIUS, Opposition, Searcher, SharedPolicy, play, play_goal, refit, scenario};
-pub use comms::{COMMS_ADVERSARIES, CommsAdversary, at_radius};
+pub use adversary::Adversary;
+pub use any_team::{
+    FALSIFY_RADIUS, GRID_ADVERSARIES, Searcher, SharedPolicy, in_tables, play, play_goal, refit, scenario,
+};
+pub use comms::{COMMS_ADVERSARIES, at_radius};
 pub use compare::{Comparison, OwnedPlayer, Player, compare};
 pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};
 pub use grid::{Players, SeedRow, over_seeds};

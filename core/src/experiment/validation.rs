@@ -13,7 +13,8 @@ use crate::rng;
 use crate::scenario::Scenario;
 use crate::{Error, Result};
 
-use super::any_team::{Opposition, Searcher, SharedPolicy, play, play_goal, scenario};
+use super::adversary::Adversary;
+use super::any_team::{Searcher, SharedPolicy, play, play_goal, scenario};
 
 /// Validation maps: family `f` at side `s` draws map `k` from stream `(VALIDATION_SEED + 100 f + s, k)`.
 pub const VALIDATION_SEED: u64 = 0x7A1D_A7E5_0000;
@@ -22,8 +23,8 @@ pub const SIDES: [usize; 2] = [14, 24];
 /// Team sizes.
 pub const SEARCHERS: [usize; 4] = [1, 2, 3, 4];
 /// Who opposes them, with how many adversaries.
-pub const OPPOSITIONS: [(Opposition, usize); 3] =
-    [(Opposition::None, 0), (Opposition::Shadow, 1), (Opposition::Falsifying, 1)];
+pub const OPPOSITIONS: [(Adversary, usize); 3] =
+    [(Adversary::None, 0), (Adversary::SHADOW, 1), (Adversary::Falsifying, 1)];
 /// Step cap of a validation episode (an unfinished one counts as the cap).
 pub const CAP: u32 = 600;
 /// Instantiations of each cell (targets drawn anew from the cell's seed).
@@ -41,7 +42,7 @@ pub struct Cell {
     /// The team and its settings.
     pub scenario: Scenario,
     /// Who opposes the searchers.
-    pub opposition: Opposition,
+    pub opposition: Adversary,
     /// The cell's evaluation seed (its map's: every team on a map meets the same targets).
     pub seed: u64,
 }

@@ -215,9 +215,9 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     // The same two networks play 1 to 4 searchers against 0 to 2 adversaries on a map of another size.
     let map = Map::parse("##########\n#1       #\n#   ##   #\n#   #    #\n#      A #\n##########\n").unwrap();
     for (searchers, adversaries, opposition) in [
-        (1, 0, crate::experiment::Opposition::None),
-        (3, 1, crate::experiment::Opposition::Learned),
-        (4, 2, crate::experiment::Opposition::Falsifying),
+        (1, 0, crate::experiment::Adversary::None),
+        (3, 1, crate::experiment::Adversary::Learned),
+        (4, 2, crate::experiment::Adversary::Falsifying),
     ] {
         let s = crate::experiment::scenario("t", &map, searchers, adversaries, opposition).unwrap();
         let policy = crate::experiment::SharedPolicy { manifest: &manifest, weights: &bytes_a, greedy: false };
@@ -227,13 +227,13 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
         assert_eq!(report.flow_times.len(), 2, "{searchers} searchers");
     }
     // A shared policy refuses only another observation, never another team.
-    let mut other = crate::experiment::scenario("t", &map, 2, 0, crate::experiment::Opposition::None).unwrap();
+    let mut other = crate::experiment::scenario("t", &map, 2, 0, crate::experiment::Adversary::None).unwrap();
     assert!(manifest.check_fits(&other, Role::Cooperative, "p").is_ok());
     other.env.observation = ObsMode::Memory;
     let e = manifest.check_fits(&other, Role::Cooperative, "p").unwrap_err().to_string();
     assert!(e.contains("observation mode Channels"), "{e}");
     // An adversary trained before adversaries read their pursuit is refused; its searcher plays.
-    let adversaries = crate::experiment::scenario("t", &map, 2, 1, crate::experiment::Opposition::Learned).unwrap();
+    let adversaries = crate::experiment::scenario("t", &map, 2, 1, crate::experiment::Adversary::Learned).unwrap();
     assert!(manifest.shared.as_ref().unwrap().adversary_pursues);
     assert!(manifest.check_fits(&adversaries, Role::Adversary, "p").is_ok());
     let mut older = manifest.clone();
@@ -252,7 +252,7 @@ fn the_shared_searcher_trains_the_same_for_one_seed_and_plays_any_team() {
     assert!(fitted.env.plan_around && around.check_fits(&fitted, Role::Cooperative, "p").is_ok());
     let policy = crate::experiment::SharedPolicy { manifest: &around, weights: &bytes_a, greedy: false };
     let cfg = crate::eval::EvalConfig { envs: 1, cap: 50, seed: 1, record: None };
-    let learned = crate::experiment::Opposition::Learned;
+    let learned = crate::experiment::Adversary::Learned;
     let played =
         crate::experiment::play(&adversaries, crate::experiment::Searcher::Learned, learned, Some(policy), &cfg);
     assert!(played.is_ok(), "a grid cell plays it as it learned: {:?}", played.err());

@@ -8,6 +8,7 @@ use std::collections::VecDeque;
 
 use adversar::baseline::{self, Policy};
 use adversar::env::{Action, Env, TraceHash};
+use adversar::experiment::Adversary;
 use adversar::rng::{self, Rng};
 use adversar::trajectory::Recorder;
 use adversar::{ObsMode, Pos, Role, Scenario};
@@ -26,9 +27,6 @@ use crate::scene::{comm_radius, page_scenario, parse_scenario, unknown_policy};
 const TRAIL: usize = 32;
 /// The longest episode cap `setEpisodeLength` takes.
 pub const MAX_EPISODE_LENGTH: u32 = 1_000_000;
-/// The adversary choice that shadows a searcher and falsifies visits: it claims every cell it
-/// stands on as visited.
-pub const FALSIFYING: &str = "falsifying";
 /// Stream indices of the two policies' generators (the environment uses the seed itself).
 const COOP_STREAM: u64 = 1;
 const ADV_STREAM: u64 = 2;
@@ -266,13 +264,15 @@ impl SimState {
     fn set_policies(&mut self, cooperative: &str, adversary: &str) -> Result<(), Failure> {
         // Both names are checked before either side changes, so a bad one leaves the Sim as it was.
         let coop = baseline::by_name(cooperative).ok_or_else(|| unknown_policy(cooperative))?;
-        let falsify = adversary == FALSIFYING;
-        let adv_name = if falsify { "shadow" } else { adversary };
-        let adv = baseline::by_name(adv_name).ok_or_else(|| unknown_policy(adversary))?;
+        let choice = Adversary::parse(adversary).ok().filter(|a| !a.is_learned());
+        let planner = choice.and_then(Adversary::planner).ok_or_else(|| unknown_policy(adversary))?;
+        let adv = baseline::by_name(planner).ok_or_else(|| unknown_policy(adversary))?;
         (self.coop, self.adversary) = (coop, adv);
         self.timeline.imported = None;
         self.head_probs.clear();
-        self.scenario.env.falsify = falsify;
+        if let Some(choice) = choice {
+            choice.apply(&mut self.scenario);
+        }
         self.learned_obs = [None, None];
         self.head = cooperative.to_owned();
         self.reset(self.seed);

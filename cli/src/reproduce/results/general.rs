@@ -4,18 +4,19 @@
 
 use adversar::diagnose::FailureMode;
 use adversar::eval::EvalReport;
+use adversar::experiment::Adversary;
 use adversar::summary::Spread;
 use anyhow::{Context, Result};
 
 use super::schema::{General, GeneralSeed, Row, Summary, row};
 use crate::reproduce::layout::{self, MapEval};
-use crate::reproduce::names::{Classical, Opponent, Player, TestSet};
+use crate::reproduce::names::{Classical, Player, TestSet};
 use crate::reproduce::plan::{GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, Plan};
 
 /// One evaluation of the map-general policy's `eval.json`, its strings parsed.
 struct GeneralEval {
     set: TestSet,
-    opponent: Opponent,
+    opponent: Adversary,
     player: Player,
     /// The test map's name.
     map: String,
@@ -28,7 +29,7 @@ impl GeneralEval {
     fn parse(e: MapEval) -> Result<Self> {
         Ok(Self {
             set: e.set.as_deref().map_or(Ok(TestSet::Generated), TestSet::parse)?,
-            opponent: e.adversary.as_deref().map_or(Ok(Opponent::Shadow), Opponent::parse)?,
+            opponent: e.adversary.as_deref().map_or(Ok(Adversary::SHADOW), Adversary::parse)?,
             player: Player::parse(&e.setting)?,
             map: e.map_role,
             report: e.report,
@@ -57,7 +58,7 @@ pub fn general(plan: &Plan) -> Result<General> {
             steps = t.steps;
             train_seconds += t.train_seconds;
         }
-        for e in evals.iter().filter(|e| e.set == TestSet::Generated && e.opponent == Opponent::Shadow) {
+        for e in evals.iter().filter(|e| e.set == TestSet::Generated && e.opponent == Adversary::SHADOW) {
             let key = (e.player, e.map.clone());
             match reports.iter_mut().find(|(k, _)| *k == key) {
                 Some((_, v)) => v.push((seed, e.report.clone())),
@@ -119,7 +120,7 @@ pub fn general(plan: &Plan) -> Result<General> {
 /// The summaries of every (test set, adversary, player) in the general runs' evaluations, in the
 /// order they first appear.
 fn summaries(by_seed: &[(u64, Vec<GeneralEval>)], cap: u32) -> Vec<Summary> {
-    let mut keys: Vec<(TestSet, Opponent, Player)> = Vec::new();
+    let mut keys: Vec<(TestSet, Adversary, Player)> = Vec::new();
     for (_, evals) in by_seed {
         for e in evals {
             let key = (e.set, e.opponent, e.player);

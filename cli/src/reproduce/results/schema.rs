@@ -198,7 +198,7 @@ pub struct TimingSummary {
 pub struct Summary {
     /// `generated` or `reference` (a `names::TestSet`).
     pub set: String,
-    /// `shadow` or `learned` (a `names::Opponent`).
+    /// `shadow` or `learned` (an `experiment::Adversary`).
     pub adversary: String,
     /// `general` or a classical policy.
     pub who: String,
