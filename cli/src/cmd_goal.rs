@@ -62,6 +62,17 @@ pub struct TrainArgs {
     /// The actor also reads whether each candidate's first step is the one lure would take.
     #[arg(long)]
     planner_feature: bool,
+    /// The actor is also offered lure's step as a candidate, one step at a time (and reads the
+    /// planner's feature): it learns where to leave the planner.
+    #[arg(long)]
+    planner_candidate: bool,
+    /// Steps over which an imitation term, minus the log-probability of the candidates whose first
+    /// step is lure's, fades from --imitate to nothing (0: none); the team acts with the learner.
+    #[arg(long, default_value_t = PpoConfig::default().imitate_until)]
+    imitate_until: u64,
+    /// The imitation term's weight at step 0.
+    #[arg(long, default_value_t = PpoConfig::default().imitate)]
+    imitate: f64,
     /// Environment steps between two validations (0: none; the last networks then ship).
     #[arg(long, default_value_t = 50_000)]
     validate_every: u64,
@@ -124,6 +135,9 @@ fn config(args: &TrainArgs) -> PpoConfig {
         gamma: args.gamma,
         epochs: args.epochs,
         planner_feature: args.planner_feature,
+        planner_candidate: args.planner_candidate,
+        imitate: args.imitate,
+        imitate_until: args.imitate_until,
         ..PpoConfig::default()
     }
 }
@@ -172,6 +186,8 @@ fn train(args: &TrainArgs) -> Result<()> {
             ("losses/approx_kl", u.approx_kl),
             ("losses/clipfrac", u.clip_fraction),
             ("losses/grad_norm", u.grad_norm),
+            ("losses/imitation_loss", u.imitation_loss),
+            ("losses/imitation_weight", u.imitation_weight),
             ("values/value", u.value_mean),
             ("values/return", u.return_mean),
             ("charts/SPS", (step - started_at) as f64 / start.elapsed().as_secs_f64()),

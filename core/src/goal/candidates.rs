@@ -11,14 +11,23 @@ use crate::map::{Map, Pos};
 use crate::scenario::Role;
 
 /// Numbers per candidate.
-pub const FEATURES: usize = 23;
-/// The numbers a network without the planner's feature reads: all but the last, which says
-/// whether the candidate's first step is the one lure would take now.
+pub const FEATURES: usize = 24;
+/// The numbers a network without the planner's feature reads.
 pub const BASE_FEATURES: usize = 22;
+/// The numbers a network with the planner's feature reads: the base ones, then whether the
+/// candidate's first step is the one lure would take now ([`LURE_STEP`]).
+pub const LURE_FEATURES: usize = 23;
+/// The slot that says whether a candidate's first step is lure's.
+pub const LURE_STEP: usize = 22;
+/// The slot that marks the candidate [`Kind::Planner`], offered to networks that read every
+/// feature ([`FEATURES`]).
+pub const PLANNER: usize = 23;
+/// The feature counts a goal network may read.
+pub const READS: [usize; 3] = [BASE_FEATURES, LURE_FEATURES, FEATURES];
 /// Frontier clusters offered at most (the nearest to the deciding searcher).
 pub const MAX_FRONTIER: usize = 12;
-/// Candidates at most: the frontier clusters, pressing and waiting.
-pub const MAX_CANDIDATES: usize = MAX_FRONTIER + 2;
+/// Candidates at most: the frontier clusters, pressing, waiting and the planner's step.
+pub const MAX_CANDIDATES: usize = MAX_FRONTIER + 3;
 /// A cluster holds the frontier cells within this Chebyshev distance of its first cell.
 const CLUSTER_REACH: u32 = 2;
 /// The unknown cells within this Chebyshev distance of a goal are its area.
@@ -33,6 +42,9 @@ pub enum Kind {
     Press(Action),
     /// Stand still.
     Wait(Action),
+    /// Take the step lure takes now, for one step: the teacher's move, which the searcher leaves
+    /// where it has learned to do better.
+    Planner(Action),
 }
 
 /// One candidate goal and its features.
@@ -108,9 +120,18 @@ impl Situation {
         self.trees[i].as_ref()
     }
 
-    /// Searcher `i`'s candidates, given every searcher's current goal cell (`goals[j]`), the steps
-    /// it has stood still, and the share of the episode gone.
-    pub fn candidates(&self, env: &Env, i: usize, goals: &[Option<Pos>], still: u32) -> Vec<Candidate> {
+    /// Searcher `i`'s candidates, given every searcher's current goal cell (`goals[j]`) and the
+    /// steps it has stood still. `planned` is lure's step for it now, from the lure that plays beside
+    /// the searcher throughout the episode: given, it is offered as [`Kind::Planner`]; else the
+    /// [`LURE_STEP`] slot asks a fresh lure.
+    pub fn candidates(
+        &self,
+        env: &Env,
+        i: usize,
+        goals: &[Option<Pos>],
+        still: u32,
+        planned: Option<Action>,
+    ) -> Vec<Candidate> {
         let map = env.map();
         let scale = (map.rows() + map.cols()) as f32;
         let (Some(tree), Some(plain)) = (&self.trees[i], &self.plain[i]) else { return Vec::new() };
@@ -135,7 +156,7 @@ impl Situation {
         } else {
             Vec::new()
         };
-        let mut out = Vec::with_capacity(frontier.len() + 2);
+        let mut out = Vec::with_capacity(frontier.len() + 3);
         for (d, blocked, cluster, cell) in &frontier {
             let mate = (0..env.roles().len())
                 .filter(|&j| j != i)
@@ -171,15 +192,20 @@ impl Situation {
             f[12] = 1.0;
             out.push(Candidate { kind: Kind::Wait(action), features: f });
         }
+        if let Some(action) = planned {
+            let mut f = global;
+            f[PLANNER] = 1.0;
+            out.push(Candidate { kind: Kind::Planner(action), features: f });
+        }
         // Whether each candidate's first step is lure's: a network that reads it can follow the
         // planner and learn where to leave it.
-        let planned = lure_step(env, i);
+        let planned = planned.or_else(|| lure_step(env, i));
         for c in &mut out {
             let first = match c.kind {
                 Kind::Frontier(cell) => tree.first_move(map, cell).or_else(|| plain.first_move(map, cell)),
-                Kind::Press(a) | Kind::Wait(a) => Some(a),
+                Kind::Press(a) | Kind::Wait(a) | Kind::Planner(a) => Some(a),
             };
-            c.features[22] = f32::from(u8::from(first.is_some() && first == planned));
+            c.features[LURE_STEP] = f32::from(u8::from(first.is_some() && first == planned));
         }
         out
     }

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::candidates::{BASE_FEATURES, FEATURES};
+use super::candidates::READS;
 use super::net::GoalNet;
 use super::ppo::{GoalTrainer, PpoConfig};
 use crate::train::Distribution;
@@ -60,9 +60,9 @@ impl GoalManifest {
                 self.format
             )));
         }
-        if self.features != FEATURES && self.features != BASE_FEATURES {
+        if !READS.contains(&self.features) {
             return Err(Error::Weights(format!(
-                "the goal policy reads {} features per candidate, this version computes {BASE_FEATURES} or {FEATURES}",
+                "the goal policy reads {} features per candidate, this version computes {READS:?}",
                 self.features
             )));
         }

@@ -10,7 +10,7 @@ use std::collections::HashMap;
 
 use candle_core::{D, DType, Device, Tensor, Var};
 
-use super::candidates::{BASE_FEATURES, FEATURES};
+use super::candidates::{FEATURES, READS};
 use crate::rng::Rng;
 use crate::sac::init::torch_uniform;
 use crate::{Error, Result};
@@ -48,7 +48,7 @@ impl Layer {
 /// The actor and the critic.
 #[derive(Debug)]
 pub struct GoalNet {
-    /// Features the actor reads: [`BASE_FEATURES`], or [`FEATURES`] with the planner's.
+    /// Features the actor reads: one of [`READS`].
     inputs: usize,
     actor: [Layer; 3],
     critic: [Layer; 3],
@@ -59,13 +59,13 @@ const ACTOR: [&str; 3] = ["actor.0", "actor.1", "actor.2"];
 const CRITIC: [&str; 3] = ["critic.0", "critic.1", "critic.2"];
 
 impl GoalNet {
-    /// Fresh networks reading the first `inputs` features of each candidate ([`BASE_FEATURES`] or
-    /// [`FEATURES`]), PyTorch's default initialisation from `rng`.
+    /// Fresh networks reading the first `inputs` features of each candidate (one of [`READS`]),
+    /// PyTorch's default initialisation from `rng`.
     pub fn new(inputs: usize, rng: &mut Rng) -> Result<Self> {
-        if inputs != BASE_FEATURES && inputs != FEATURES {
+        if !READS.contains(&inputs) {
             return Err(Error::Config {
                 field: "features",
-                reason: format!("a goal network reads {BASE_FEATURES} or {FEATURES} features, not {inputs}"),
+                reason: format!("a goal network reads {READS:?} features, not {inputs}"),
             });
         }
         let actor =
@@ -146,8 +146,11 @@ impl GoalNet {
             .get("actor.0.weight")
             .and_then(|t| t.dims().first().copied())
             .ok_or_else(|| Error::Weights("goal policy: no tensor `actor.0.weight`".into()))?;
-        let net = Self::new(inputs, &mut crate::rng::stream(0, 0))
-            .map_err(|_| Error::Weights(format!("goal policy: tensor `actor.0.weight` reads {inputs} features, this version's {BASE_FEATURES} or {FEATURES}")))?;
+        let net = Self::new(inputs, &mut crate::rng::stream(0, 0)).map_err(|_| {
+            Error::Weights(format!(
+                "goal policy: tensor `actor.0.weight` reads {inputs} features, this version's {READS:?}"
+            ))
+        })?;
         net.set_tensors(&tensors)?;
         Ok(net)
     }

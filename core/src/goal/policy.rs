@@ -9,6 +9,7 @@ use rand::Rng as _;
 
 use super::candidates::{Candidate, FEATURES, Kind, Situation, seen};
 use super::net::GoalNet;
+use crate::baseline::Frontier;
 use crate::baseline::plan::{PathTree, random_action};
 use crate::baseline::{GoalChoice, GoalOption, Policy, PolicyMemory};
 use crate::env::{Action, Env};
@@ -59,6 +60,10 @@ pub struct GoalPolicy {
     greedy: bool,
     plans: Vec<Option<Plan>>,
     shown: Vec<Option<Shown>>,
+    /// The lure that plays beside the searchers when the network reads every feature: its step for
+    /// each searcher is offered as [`Kind::Planner`]. It plans every step, so its guard against
+    /// standing still sees every cell, as the planner's own does.
+    planner: Option<Frontier>,
     /// Choices made since [`GoalPolicy::take_decisions`] last emptied it, when recording.
     decisions: Option<Vec<Decision>>,
 }
@@ -66,7 +71,8 @@ pub struct GoalPolicy {
 impl GoalPolicy {
     /// A searcher acting with `net`, drawing its goals (or, `greedy`, taking the most probable).
     pub fn new(net: Arc<GoalNet>, greedy: bool) -> Self {
-        Self { name: "goal".to_owned(), net, greedy, plans: Vec::new(), shown: Vec::new(), decisions: None }
+        let planner = (net.inputs() == FEATURES).then(Frontier::luring);
+        Self { name: "goal".to_owned(), net, greedy, plans: Vec::new(), shown: Vec::new(), planner, decisions: None }
     }
 
     /// The same searcher under the name reports use (its folder), instead of `goal`.
@@ -98,7 +104,7 @@ impl GoalPolicy {
             Kind::Frontier(goal) => {
                 plan.since >= GOAL_STEPS || p == goal || seen(env, i, goal) || (plan.since > 0 && plan.last == p)
             }
-            Kind::Press(_) | Kind::Wait(_) => plan.since >= 1,
+            Kind::Press(_) | Kind::Wait(_) | Kind::Planner(_) => plan.since >= 1,
         }
     }
 
@@ -133,6 +139,10 @@ impl GoalPolicy {
         let choosing: Vec<bool> =
             agents.iter().map(|&i| Self::must_choose(env, i, self.plans[i].as_ref(), env.positions()[i])).collect();
         let situation = Situation::new(env, choosing.contains(&true));
+        let mut planned = vec![0; env.roles().len()];
+        if let Some(lure) = &mut self.planner {
+            lure.act(env, agents, rng, &mut planned);
+        }
         for (&i, choose) in agents.iter().zip(choosing) {
             let p = env.positions()[i];
             if choose {
@@ -145,7 +155,8 @@ impl GoalPolicy {
                     })
                     .collect();
                 let still = self.plans[i].as_ref().filter(|plan| plan.last == p).map_or(0, |plan| plan.since);
-                let candidates = situation.candidates(env, i, &goals, still);
+                let planned = self.planner.as_ref().map(|_| planned[i]);
+                let candidates = situation.candidates(env, i, &goals, still, planned);
                 self.plans[i] = if candidates.is_empty() {
                     None
                 } else {
@@ -155,7 +166,7 @@ impl GoalPolicy {
             }
             out[i] = match self.plans[i].as_ref().map(|plan| plan.kind) {
                 Some(Kind::Frontier(goal)) => walk(env, situation.tree(i), i, goal),
-                Some(Kind::Press(a) | Kind::Wait(a)) => Some(a),
+                Some(Kind::Press(a) | Kind::Wait(a) | Kind::Planner(a)) => Some(a),
                 None => None,
             }
             .unwrap_or_else(|| random_action(env, rng));
@@ -182,6 +193,9 @@ impl Policy for GoalPolicy {
         let n = env.roles().len();
         self.plans = vec![None; n];
         self.shown = vec![None; n];
+        if let Some(lure) = &mut self.planner {
+            lure.reset(env);
+        }
     }
 
     fn act(&mut self, env: &Env, agents: &[usize], rng: &mut Rng, out: &mut [Action]) {
@@ -207,6 +221,7 @@ impl Policy for GoalPolicy {
                     Kind::Frontier(p) => ("frontier", Some((p.row, p.col))),
                     Kind::Press(_) => ("press", None),
                     Kind::Wait(_) => ("wait", None),
+                    Kind::Planner(_) => ("planner", None),
                 };
                 GoalOption { kind: kind.to_owned(), cell, prob }
             })
@@ -239,7 +254,9 @@ impl Policy for GoalPolicy {
                 (Some(g), Some(l), since) if since != u32::MAX => {
                     Ok(Some(Plan { kind: Kind::Frontier(pos(g)), since, last: pos(l) }))
                 }
-                // A press or a wait lasts one step, so the next step chooses again whatever it was.
+                // A press, a wait or the planner's step lasts one step, so the next step chooses
+                // again whatever it was. (The lure beside a network that reads every feature starts
+                // its guard afresh: it has seen no cell yet.)
                 (None, Some(l), since) if since != u32::MAX => {
                     Ok(Some(Plan { kind: Kind::Wait(0), since: since.max(1), last: pos(l) }))
                 }

@@ -14,7 +14,7 @@ use candle_core::{DType, Device, Tensor};
 use rand::Rng as _;
 use serde::{Deserialize, Serialize};
 
-use super::candidates::{BASE_FEATURES, FEATURES, MAX_CANDIDATES};
+use super::candidates::{BASE_FEATURES, FEATURES, LURE_FEATURES, LURE_STEP, MAX_CANDIDATES};
 use super::net::{GoalNet, STATE};
 use super::policy::{Decision, GoalPolicy};
 use crate::baseline::{Policy, Shadow};
@@ -56,6 +56,18 @@ pub struct PpoConfig {
     /// The actor also reads whether a candidate's first step is lure's.
     #[serde(default)]
     pub planner_feature: bool,
+    /// The actor is also offered lure's step as a candidate (and reads the planner's feature).
+    #[serde(default)]
+    pub planner_candidate: bool,
+    /// The imitation term's weight at step 0: minus the log-probability the actor gives the
+    /// candidates whose first step is lure's, added to the loss and fading linearly to nothing at
+    /// `imitate_until` steps. The team acts with the actor throughout (DAgger's states), so what it
+    /// learns past lure it learns from the flow time.
+    #[serde(default)]
+    pub imitate: f64,
+    /// The step at which the imitation term reaches zero (0: no imitation).
+    #[serde(default)]
+    pub imitate_until: u64,
 }
 
 impl Default for PpoConfig {
@@ -74,6 +86,9 @@ impl Default for PpoConfig {
             max_grad_norm: 0.5,
             step_reward: -0.01,
             planner_feature: false,
+            planner_candidate: false,
+            imitate: 1.0,
+            imitate_until: 0,
         }
     }
 }
@@ -90,6 +105,9 @@ impl PpoConfig {
         }
         if !(self.lr > 0.0 && self.clip > 0.0 && self.max_grad_norm > 0.0) {
             return bad("lr", "the learning rate, the clip and the gradient clip are positive");
+        }
+        if !(self.imitate.is_finite() && self.imitate >= 0.0) {
+            return bad("imitate", "the imitation weight is a number at least 0");
         }
         Ok(())
     }
@@ -118,6 +136,13 @@ pub struct Update {
     pub approx_kl: f64,
     /// See `approx_kl`.
     pub clip_fraction: f64,
+    /// Minus the mean log-probability of lure's candidates (last epoch's mean), and the weight it
+    /// had in the loss.
+    #[serde(default)]
+    pub imitation_loss: f64,
+    /// See `imitation_loss`.
+    #[serde(default)]
+    pub imitation_weight: f64,
     /// The global gradient norm before clipping (mean over minibatches).
     pub grad_norm: f64,
     /// The critic's mean value over the batch and the mean Monte Carlo return of the same states.
@@ -180,7 +205,11 @@ impl GoalTrainer {
     pub fn new(cfg: PpoConfig, dist: Distribution, seed: u64) -> Result<Self> {
         cfg.validate()?;
         dist.validate()?;
-        let inputs = if cfg.planner_feature { FEATURES } else { BASE_FEATURES };
+        let inputs = match (cfg.planner_candidate, cfg.planner_feature) {
+            (true, _) => FEATURES,
+            (false, true) => LURE_FEATURES,
+            (false, false) => BASE_FEATURES,
+        };
         let net = Arc::new(GoalNet::new(inputs, &mut rng::stream(seed, 0))?);
         let adam = Adam::new(&net.vars(), cfg.lr, 1e-5, 0.0)?;
         Ok(Self {
@@ -338,11 +367,13 @@ impl GoalTrainer {
         let mut order: Vec<usize> = (0..n).collect();
         let mut out = Update::default();
         let vars = self.net.vars();
+        let weight = self.imitation_weight();
+        out.imitation_weight = weight;
         for _ in 0..self.cfg.epochs {
             for i in (1..n).rev() {
                 order.swap(i, self.act_rng.random_range(0..=i));
             }
-            let mut sums = [0.0f64; 6];
+            let mut sums = [0.0f64; 7];
             let mut batches = 0;
             for chunk in order.chunks(self.cfg.minibatch) {
                 let batch = Minibatch::new(samples, &normal, returns, chunk, self.net.inputs())?;
@@ -354,7 +385,9 @@ impl GoalTrainer {
                 let policy_loss = unclipped.minimum(&clipped)?.mean_all()?.neg()?;
                 let entropy = (log_probs.exp()? * &log_probs)?.broadcast_mul(&batch.mask)?.sum(1)?.mean_all()?.neg()?;
                 let value_loss = (self.net.values(&batch.state)? - &batch.ret)?.sqr()?.mean_all()?;
+                let imitation = imitation_loss(&log_probs, &batch.teacher)?;
                 let loss = ((&policy_loss - (&entropy * self.cfg.entropy)?)? + (&value_loss * self.cfg.value_coef)?)?;
+                let loss = if weight > 0.0 { (loss + (&imitation * weight)?)? } else { loss };
                 let mut grads = grads_of(&loss.backward()?, &vars)?;
                 let norm = clip_grad_norm(&mut grads, self.cfg.max_grad_norm)?;
                 for g in &grads {
@@ -373,24 +406,59 @@ impl GoalTrainer {
                 let clip = ratio.iter().filter(|r| (**r as f64 - 1.0).abs() > self.cfg.clip).count() as f64
                     / ratio.len() as f64;
                 let scalar = |t: &Tensor| -> Result<f64> { Ok(f64::from(t.to_scalar::<f32>()?)) };
-                let row = [scalar(&policy_loss)?, scalar(&value_loss)?, scalar(&entropy)?, f64::from(kl), clip, norm];
+                let row = [
+                    scalar(&policy_loss)?,
+                    scalar(&value_loss)?,
+                    scalar(&entropy)?,
+                    f64::from(kl),
+                    clip,
+                    norm,
+                    scalar(&imitation)?,
+                ];
                 for (s, v) in sums.iter_mut().zip(row) {
                     *s += v;
                 }
                 batches += 1;
             }
             let b = f64::from(batches);
-            [out.policy_loss, out.value_loss, out.entropy, out.approx_kl, out.clip_fraction, out.grad_norm] =
-                sums.map(|s| s / b);
+            [
+                out.policy_loss,
+                out.value_loss,
+                out.entropy,
+                out.approx_kl,
+                out.clip_fraction,
+                out.grad_norm,
+                out.imitation_loss,
+            ] = sums.map(|s| s / b);
         }
         Ok(out)
     }
+
+    /// The imitation term's weight now: `imitate` fading linearly to 0 at `imitate_until`.
+    fn imitation_weight(&self) -> f64 {
+        if self.global_step >= self.cfg.imitate_until {
+            return 0.0;
+        }
+        self.cfg.imitate * (1.0 - self.global_step as f64 / self.cfg.imitate_until as f64)
+    }
+}
+
+/// Minus the mean over decisions of the log of the probability the actor gives the candidates whose
+/// first step is lure's (`teacher` is 1 there); decisions where none is lure's do not count.
+fn imitation_loss(log_probs: &Tensor, teacher: &Tensor) -> Result<Tensor> {
+    let mass = (log_probs.exp()? * teacher)?.sum(1)?;
+    let counts = teacher.sum(1)?.clamp(0.0, 1.0)?;
+    let log_mass = mass.clamp(1e-8, 1.0)?.log()?;
+    let n = counts.sum_all()?.clamp(1.0, f64::INFINITY)?;
+    Ok((log_mass * &counts)?.sum_all()?.div(&n)?.neg()?)
 }
 
 /// One minibatch as tensors, candidates padded to [`MAX_CANDIDATES`].
 struct Minibatch {
     x: Tensor,
     mask: Tensor,
+    /// 1 at the candidates whose first step is lure's.
+    teacher: Tensor,
     choice: Tensor,
     old: Tensor,
     adv: Tensor,
@@ -403,11 +471,13 @@ impl Minibatch {
         let m = chunk.len();
         let mut x = vec![0.0f32; m * MAX_CANDIDATES * inputs];
         let mut mask = vec![0.0f32; m * MAX_CANDIDATES];
+        let mut teacher = vec![0.0f32; m * MAX_CANDIDATES];
         for (r, &k) in chunk.iter().enumerate() {
             for (c, f) in samples[k].decision.features.iter().enumerate().take(MAX_CANDIDATES) {
                 let at = (r * MAX_CANDIDATES + c) * inputs;
                 x[at..at + inputs].copy_from_slice(&f[..inputs]);
                 mask[r * MAX_CANDIDATES + c] = 1.0;
+                teacher[r * MAX_CANDIDATES + c] = f[LURE_STEP];
             }
         }
         let dev = &Device::Cpu;
@@ -416,6 +486,7 @@ impl Minibatch {
         Ok(Self {
             x: Tensor::from_vec(x, (m, MAX_CANDIDATES, inputs), dev)?,
             mask: Tensor::from_vec(mask, (m, MAX_CANDIDATES), dev)?,
+            teacher: Tensor::from_vec(teacher, (m, MAX_CANDIDATES), dev)?,
             choice: Tensor::from_vec(
                 chunk.iter().map(|&k| samples[k].decision.choice as u32).collect::<Vec<_>>(),
                 (m, 1),

@@ -23,7 +23,7 @@ fn candidates_are_the_frontier_clusters_pressing_and_waiting_with_bounded_featur
     let s = room();
     let env = crate::Env::new(&s, 1);
     let situation = candidates::Situation::new(&env, true);
-    let c = situation.candidates(&env, 0, &[None, None], 0);
+    let c = situation.candidates(&env, 0, &[None, None], 0, None);
     let frontier: Vec<_> = c.iter().filter(|c| matches!(c.kind, Kind::Frontier(_))).collect();
     assert!(!frontier.is_empty() && frontier.len() <= candidates::MAX_FRONTIER);
     assert!(matches!(c.last().unwrap().kind, Kind::Wait(_)), "waiting is always offered where standing is possible");
@@ -43,7 +43,7 @@ fn candidates_are_the_frontier_clusters_pressing_and_waiting_with_bounded_featur
     }
     // A teammate's goal in a cluster marks it claimed for the others.
     let Kind::Frontier(goal) = frontier[0].kind else { unreachable!() };
-    let claimed = situation.candidates(&env, 0, &[None, Some(goal)], 0);
+    let claimed = situation.candidates(&env, 0, &[None, Some(goal)], 0, None);
     assert_eq!(claimed.iter().find(|c| c.kind == frontier[0].kind).unwrap().features[4], 1.0);
 }
 
@@ -180,4 +180,31 @@ fn a_resumed_trainer_continues_bit_for_bit_and_another_learners_checkpoint_is_re
     assert!(e.contains("shared searcher's SAC") && e.contains("goal searcher's PPO"), "{e}");
     let e = crate::train::SharedTrainer::resume(&files).unwrap_err().to_string();
     assert!(e.contains("goal searcher's PPO") && e.contains("shared searcher's SAC"), "{e}");
+}
+
+#[test]
+fn a_network_that_reads_every_feature_is_offered_lures_step_and_no_other_is() {
+    let s = room();
+    let env = crate::Env::new(&s, 1);
+    let coop = s.cooperative();
+    let mut lure = crate::baseline::Frontier::luring();
+    lure.reset(&env);
+    let mut planned = vec![0; env.roles().len()];
+    lure.act(&env, &coop, &mut rng::stream(0, 0), &mut planned);
+    let situation = candidates::Situation::new(&env, true);
+    let c = situation.candidates(&env, 0, &[None, None], 0, Some(planned[0]));
+    let offered: Vec<_> = c.iter().filter(|c| c.features[candidates::PLANNER] == 1.0).collect();
+    assert_eq!(offered.len(), 1);
+    assert_eq!(offered[0].kind, Kind::Planner(planned[0]));
+    assert_eq!(offered[0].features[candidates::LURE_STEP], 1.0, "lure's step is lure's");
+    assert!(situation.candidates(&env, 0, &[None, None], 0, None).iter().all(|c| !matches!(c.kind, Kind::Planner(_))));
+    let shows_planner = |inputs| {
+        let mut policy = GoalPolicy::new(Arc::new(GoalNet::new(inputs, &mut rng::stream(2, 0)).unwrap()), false);
+        policy.reset(&env);
+        let mut out = vec![0; env.roles().len()];
+        policy.act(&env, &coop, &mut rng::stream(0, 1), &mut out);
+        policy.goal_choice(0).unwrap().candidates.iter().any(|o| o.kind == "planner")
+    };
+    assert!(shows_planner(candidates::FEATURES));
+    assert!(!shows_planner(candidates::LURE_FEATURES) && !shows_planner(candidates::BASE_FEATURES));
 }
