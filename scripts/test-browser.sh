@@ -3,7 +3,8 @@
 # Idempotent: takes the browser from $CHROMIUM or PATH (installs Debian's chromium when there is
 # none) and the npm dependencies when missing, builds the CLI, and runs
 # tests/browser with node's test runner: the page as `adversar serve` serves it, then the static
-# site `adversar site` writes, served by Python's http.server. Both build the wasm bundle if stale.
+# site `adversar site` writes, served by Python's http.server (both build the wasm bundle if stale),
+# then the page as `./run.sh` serves it, `--serve-while-building`, with its relaxed build taken away.
 # The CLI comes from the workspace's one native build (`cargo build --workspace --all-targets`, as
 # test.sh runs it): `cargo build -p adversar-cli` alone resolves other features and recompiles candle.
 # Screenshots go to $SCREENSHOT_DIR (default out/browser-screenshots); the test prints the folder.
@@ -50,3 +51,5 @@ node --test --test-reporter=spec render-path.test.mjs
 node --test --test-reporter=spec --test-timeout=1500000 page.test.mjs
 # The static site (adversar site) from Python's http.server under a subpath, with no headers.
 node --test --test-reporter=spec --test-timeout=900000 site.test.mjs
+# The page as ./run.sh serves it, before its relaxed-SIMD build is back (this rebuilds that build).
+node --test --test-reporter=spec --test-timeout=1500000 building.test.mjs
