@@ -75,7 +75,7 @@ pub struct CommsArgs {
 const PLANNERS: [&str; 3] = ["nearest", "nearest-trusting", "frontier"];
 
 /// Who plays the cooperative part.
-enum Team {
+enum CommsTeam {
     /// One policy folder, the same for every evaluation seed.
     Fixed(String),
     /// The team trained here, seed `k` for evaluation seed `k`.
@@ -121,12 +121,12 @@ pub fn run(args: &CommsArgs) -> Result<()> {
     let spec = args.policy.to_string_lossy().into_owned();
     let mut teams = vec![(
         args.policy.file_name().and_then(|n| n.to_str()).unwrap_or("trained").to_owned(),
-        Team::Fixed(spec.clone()),
+        CommsTeam::Fixed(spec.clone()),
     )];
     if !trained_dirs.is_empty() {
-        teams.push((trained_name(args), Team::Trained));
+        teams.push((trained_name(args), CommsTeam::Trained));
     }
-    teams.extend(PLANNERS.map(|p| (p.to_owned(), Team::Planner(p))));
+    teams.extend(PLANNERS.map(|p| (p.to_owned(), CommsTeam::Planner(p))));
     let adversaries: Vec<(&str, Adversary)> =
         COMMS_ADVERSARIES.into_iter().filter(|(_, a)| !a.is_learned() || !trained_dirs.is_empty()).collect();
     let dir_of = |seed: u64| trained_dirs[seed as usize].to_string_lossy().into_owned();
@@ -145,9 +145,9 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                 let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
                     let learned = |dir: &str, role| folders[dir].player().policy(scenario, role);
                     let coop = match team {
-                        Team::Fixed(spec) => learned(spec, Role::Cooperative)?,
-                        Team::Trained => learned(&dir_of(seed), Role::Cooperative)?,
-                        Team::Planner(name) => Player::Classical(name).policy(scenario, Role::Cooperative)?,
+                        CommsTeam::Fixed(spec) => learned(spec, Role::Cooperative)?,
+                        CommsTeam::Trained => learned(&dir_of(seed), Role::Cooperative)?,
+                        CommsTeam::Planner(name) => Player::Classical(name).policy(scenario, Role::Cooperative)?,
                     };
                     let adv = match adversary.planner() {
                         Some(name) => Player::Classical(name).policy(scenario, Role::Adversary)?,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use adversar::baseline;
 use adversar::eval::{EvalConfig, EvalReport};
-use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, TeamSource, compare};
 use adversar::{RewardStructure, Scenario};
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
@@ -107,7 +107,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     };
     // A plain map takes the team of the first policy folder unless --adversaries says otherwise.
     let is_map = args.scenario.extension().is_some_and(|e| e == "txt");
-    let team = if is_map && args.adversaries.is_none() { Team::FromManifest } else { Team::AsDrawn };
+    let team = if is_map && args.adversaries.is_none() { TeamSource::FromManifest } else { TeamSource::AsDrawn };
     let cfg = EvalConfig { envs: args.envs, cap: args.cap, seed: args.seed, record: args.record };
     let comparison = compare(&scenario, team, &teams, &adversary, &cfg)?;
     if let Some(path) = &args.trajectory {

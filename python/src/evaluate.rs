@@ -3,7 +3,7 @@
 //! policies, seed and cap.
 
 use adversar::eval::EvalConfig;
-use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, TeamSource, compare};
 use pyo3::prelude::*;
 
 use crate::env::Env;
@@ -66,7 +66,7 @@ pub fn evaluate(
     };
     let players: Vec<Player<'_>> = teams.iter().map(OwnedPlayer::player).collect();
     let cfg = EvalConfig { envs, cap, seed, record };
-    let comparison = compare(&scenario, Team::AsDrawn, &players, &adversary.player(), &cfg)?;
+    let comparison = compare(&scenario, TeamSource::AsDrawn, &players, &adversary.player(), &cfg)?;
     let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;
     Ok((json, comparison.notes))
 }

@@ -4,7 +4,7 @@
 
 use adversar::Scenario;
 use adversar::eval::EvalConfig;
-use adversar::experiment::{Adversary, OwnedPlayer, Player, Team, compare};
+use adversar::experiment::{Adversary, OwnedPlayer, Player, TeamSource, compare};
 use wasm_bindgen::prelude::*;
 
 use crate::dto::EvaluationResult;
@@ -112,7 +112,7 @@ impl Evaluation {
         }
         let teams: Vec<Player<'_>> = self.teams.iter().map(OwnedPlayer::player).collect();
         let cfg = EvalConfig { envs: envs as usize, cap, seed: u64::from(seed), record: None };
-        let comparison = compare(&self.scenario, Team::AsDrawn, &teams, &self.adversary.player(), &cfg)?;
+        let comparison = compare(&self.scenario, TeamSource::AsDrawn, &teams, &self.adversary.player(), &cfg)?;
         Ok(EvaluationResult::of(&comparison, &cfg))
     }
 }

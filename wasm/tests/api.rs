@@ -476,8 +476,8 @@ fn an_evaluation_is_the_cores_comparison_and_refuses_what_cannot_play() {
             .unwrap();
     let cfg = adversar::eval::EvalConfig { envs: 3, cap: 3000, seed: 11, record: None };
     let teams = [team, adversar::experiment::Player::Classical("frontier")];
-    let core =
-        adversar::experiment::compare(&scenario, adversar::experiment::Team::AsDrawn, &teams, &team, &cfg).unwrap();
+    let core = adversar::experiment::compare(&scenario, adversar::experiment::TeamSource::AsDrawn, &teams, &team, &cfg)
+        .unwrap();
     for (row, report) in result.rows.iter().zip(&core.reports) {
         assert_eq!(row.flow_times, report.flow_times);
         assert_eq!(row.median, report.median_all());

@@ -10,7 +10,7 @@ use adversar::{Role, Scenario};
 use anyhow::Result;
 
 use super::layout::{self, MapEval};
-use super::names::{Classical, Player, TestSet};
+use super::names::{Classical, GeneralSearcher, TestSet};
 use super::plan::{BASELINES, Plan};
 use crate::policy_dir;
 
@@ -53,7 +53,7 @@ pub fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
     let mut evals = Vec::new();
     for set in test_sets(plan)? {
         for scenario in &set.scenarios {
-            let mut push = |adversary: Adversary, who: Player, report: EvalReport| {
+            let mut push = |adversary: Adversary, who: GeneralSearcher, report: EvalReport| {
                 evals.push(MapEval {
                     map_role: scenario.name.clone(),
                     setting: who.name().into(),
@@ -63,16 +63,20 @@ pub fn evaluate_general(plan: &Plan, seed: u64) -> Result<()> {
                 });
             };
             let mut coop = policy_dir::load(&spec, scenario, Role::Cooperative)?;
-            push(Adversary::SHADOW, Player::General, evaluate(scenario, &mut coop, &mut baseline::Shadow, &cfg)?);
+            push(
+                Adversary::SHADOW,
+                GeneralSearcher::General,
+                evaluate(scenario, &mut coop, &mut baseline::Shadow, &cfg)?,
+            );
             for c in BASELINES {
                 let report = evaluate(scenario, c.policy()?.as_mut(), &mut baseline::Shadow, &cfg)?;
-                push(Adversary::SHADOW, Player::Classical(c), report);
+                push(Adversary::SHADOW, GeneralSearcher::Classical(c), report);
             }
             let mut adversary = policy_dir::load(&spec, scenario, Role::Adversary)?;
-            push(Adversary::Learned, Player::General, evaluate(scenario, &mut coop, &mut adversary, &cfg)?);
+            push(Adversary::Learned, GeneralSearcher::General, evaluate(scenario, &mut coop, &mut adversary, &cfg)?);
             for c in AGAINST_LEARNED {
                 let report = evaluate(scenario, c.policy()?.as_mut(), &mut adversary, &cfg)?;
-                push(Adversary::Learned, Player::Classical(c), report);
+                push(Adversary::Learned, GeneralSearcher::Classical(c), report);
             }
         }
     }

@@ -104,20 +104,20 @@ named!(TestSet, "test set", [(Generated, "generated"), (Reference, "reference")]
 
 /// Who searches in the map-general policy's evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Player {
+pub enum GeneralSearcher {
     /// The map-general policy.
     General,
     /// A classical policy on the same instantiations.
     Classical(Classical),
 }
 
-impl Player {
+impl GeneralSearcher {
     /// Every player the map-general summary lists, in its order.
-    pub const ALL: [Player; 4] = [
-        Player::General,
-        Player::Classical(Classical::Random),
-        Player::Classical(Classical::Nearest),
-        Player::Classical(Classical::Frontier),
+    pub const ALL: [GeneralSearcher; 4] = [
+        GeneralSearcher::General,
+        GeneralSearcher::Classical(Classical::Random),
+        GeneralSearcher::Classical(Classical::Nearest),
+        GeneralSearcher::Classical(Classical::Frontier),
     ];
 
     /// The string the result files carry.
@@ -146,8 +146,8 @@ mod tests {
         for s in [BaselineSetting::Alone, BaselineSetting::Shadowed] {
             assert_eq!(BaselineSetting::parse(s.name()).unwrap(), s);
         }
-        for p in Player::ALL {
-            assert_eq!(Player::parse(p.name()).unwrap(), p);
+        for p in GeneralSearcher::ALL {
+            assert_eq!(GeneralSearcher::parse(p.name()).unwrap(), p);
         }
         for t in [TestSet::Reference, TestSet::Generated] {
             assert_eq!(TestSet::parse(t.name()).unwrap(), t);

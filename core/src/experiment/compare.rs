@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::baseline::{self, Policy};
 use crate::eval::{EvalConfig, EvalReport, evaluate};
-use crate::experiment::fit::{Fitted, Team, fit_policy, fit_team};
+use crate::experiment::fit::{Fitted, TeamSource, fit_policy, fit_team};
 use crate::goal::{GoalNet, GoalPolicy};
 use crate::scenario::{Role, Scenario};
 use crate::train::{LearnedPolicy, PolicyManifest};
@@ -135,14 +135,14 @@ pub struct Comparison {
 
 /// Plays every team of `teams` against `adversary` on `scenario` over `cfg`'s instantiations.
 ///
-/// With [`Team::FromManifest`] the scenario takes the team of the first trained policy among
+/// With [`TeamSource::FromManifest`] the scenario takes the team of the first trained policy among
 /// `teams` first. A trained adversary reads its own observation, so every team plays with it (the
 /// classical policies read the environment, not the observation); a trained team plays with its
 /// own observation and actions. Each change is a note; what cannot play is refused, naming the
 /// policy, before anything is played.
 pub fn compare(
     scenario: &Scenario,
-    team: Team,
+    team: TeamSource,
     teams: &[Player<'_>],
     adversary: &Player<'_>,
     cfg: &EvalConfig,
@@ -215,13 +215,13 @@ mod tests {
     fn classical_teams_give_what_evaluate_gives() {
         let s = Scenario::paper("room", Map::parse(ROOM).unwrap(), 0, RewardStructure::Baseline).unwrap();
         let teams = [Player::Classical("nearest"), Player::Classical("frontier")];
-        let c = compare(&s, Team::AsDrawn, &teams, &Player::Classical("none"), &cfg()).unwrap();
+        let c = compare(&s, TeamSource::AsDrawn, &teams, &Player::Classical("none"), &cfg()).unwrap();
         let direct =
             evaluate(&s, &mut crate::baseline::Frontier::default(), &mut crate::baseline::Still, &cfg()).unwrap();
         assert_eq!(c.reports[1].flow_times, direct.flow_times);
         assert_eq!(c.reports[0].oracle, c.reports[1].oracle, "every team meets the same instantiations");
         assert!(c.notes.is_empty());
-        let err = compare(&s, Team::AsDrawn, &[Player::Classical("walk")], &Player::Classical("none"), &cfg());
+        let err = compare(&s, TeamSource::AsDrawn, &[Player::Classical("walk")], &Player::Classical("none"), &cfg());
         assert!(err.unwrap_err().to_string().contains("`walk` is not a classical policy"));
     }
 
@@ -233,19 +233,19 @@ mod tests {
         // as the adversary; as drawn the team of four is refused before anything plays.
         let four = "########\n#  A   #\n#      #\n#1 2 34#\n########\n";
         let s = Scenario::paper("four", Map::parse(four).unwrap(), 0, RewardStructure::Baseline).unwrap();
-        let c = compare(&s, Team::FromManifest, &[team, Player::Classical("nearest")], &team, &cfg()).unwrap();
+        let c = compare(&s, TeamSource::FromManifest, &[team, Player::Classical("nearest")], &team, &cfg()).unwrap();
         assert_eq!(c.scenario.n_agents(), 3);
         assert_eq!(c.scenario.adversaries(), vec![2]);
         assert_eq!(c.scenario.env.observation, manifest.observation);
         assert!(c.notes.iter().any(|n| n.contains("first 3 start digits")), "{:?}", c.notes);
         assert!(c.notes.iter().any(|n| n.contains("start digit 3 is the adversary")), "{:?}", c.notes);
         assert_eq!(c.reports.len(), 2);
-        let err = compare(&s, Team::AsDrawn, &[team], &Player::Classical("shadow"), &cfg()).unwrap_err();
+        let err = compare(&s, TeamSource::AsDrawn, &[team], &Player::Classical("shadow"), &cfg()).unwrap_err();
         assert!(err.to_string().contains("agent count 3, but scenario `four` has 4"), "{err}");
         // The right count with the adversary on another digit: the agents it drives differ.
         let mut swapped = c.scenario.clone();
         swapped.roles = vec![Role::Adversary, Role::Cooperative, Role::Cooperative];
-        let err = compare(&swapped, Team::AsDrawn, &[team], &Player::Classical("shadow"), &cfg()).unwrap_err();
+        let err = compare(&swapped, TeamSource::AsDrawn, &[team], &Player::Classical("shadow"), &cfg()).unwrap_err();
         assert!(err.to_string().contains("trained for cooperative agents 1, 2, but agent 3 is cooperative"), "{err}");
     }
 }

@@ -6,9 +6,9 @@ use crate::scenario::{Role, Scenario};
 use crate::train::PolicyManifest;
 use crate::{Error, Result};
 
-/// Whose team a fitted scenario plays.
+/// Where a fitted scenario's team comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Team {
+pub enum TeamSource {
     /// The agents and roles as drawn (a scenario file, the page, Python): a policy that was
     /// trained for another team is refused.
     AsDrawn,
@@ -28,10 +28,10 @@ pub struct Fitted {
 }
 
 /// `scenario` with the team `team` asks for, for the policy `name` with `manifest`.
-pub fn fit_team(scenario: &Scenario, manifest: &PolicyManifest, name: &str, team: Team) -> Result<Fitted> {
+pub fn fit_team(scenario: &Scenario, manifest: &PolicyManifest, name: &str, team: TeamSource) -> Result<Fitted> {
     let mut scenario = scenario.clone();
     let mut notes = Vec::new();
-    if team == Team::AsDrawn || manifest.shared.is_some() {
+    if team == TeamSource::AsDrawn || manifest.shared.is_some() {
         // One network plays every searcher (and one every adversary): the team plays as drawn.
         return Ok(Fitted { scenario, notes });
     }

@@ -27,5 +27,5 @@ pub use any_team::{
 };
 pub use comms::{COMMS_ADVERSARIES, at_radius};
 pub use compare::{Comparison, OwnedPlayer, Player, compare};
-pub use fit::{Fitted, Team, check_agents, fit_policy, fit_team};
+pub use fit::{Fitted, TeamSource, check_agents, fit_policy, fit_team};
 pub use grid::{Players, SeedRow, over_seeds};

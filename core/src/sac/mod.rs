@@ -46,7 +46,7 @@ pub use config::{SacConfig, TeamShape};
 pub use critic::Critic;
 pub use kernels::{TaskPool, lend_task_pool};
 pub use layout::JointActions;
-pub use policy::Policy;
+pub use policy::PolicyNet;
 pub use selector::HeadSelector;
 pub use team::Team;
 pub use update::{Draws, Imitation, Losses, OtherTeam};

@@ -14,7 +14,7 @@ use crate::rng::Rng;
 /// All heads' hidden layers of one agent are one `[trunk, H * pol_hidden]` matrix; the output
 /// layers are stacked `[T * H, pol_hidden, A]`.
 #[derive(Debug)]
-pub struct Policy {
+pub struct PolicyNet {
     /// `[T, obs, trunk]`.
     pub trunk: StackedLinear,
     /// `[T, trunk, H * pol_hidden]`.
@@ -27,7 +27,7 @@ pub struct Policy {
     trunk_grad_scale: f64,
 }
 
-impl Policy {
+impl PolicyNet {
     /// Fresh weights drawn from `rng` (trunk, hidden, out; weight before bias).
     pub fn new(cfg: &SacConfig, shape: &TeamShape, rng: &mut Rng) -> Result<Self> {
         let (t, h, p) = (shape.n_team(), shape.n_heads, cfg.pol_hidden);

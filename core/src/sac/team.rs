@@ -7,7 +7,7 @@ use super::adam::Adam;
 use super::categorical::{argmax, sample_categorical};
 use super::config::{SacConfig, TeamShape};
 use super::critic::Critic;
-use super::policy::Policy;
+use super::policy::PolicyNet;
 use crate::rng::Rng;
 use crate::{Error, Result};
 
@@ -20,9 +20,9 @@ pub struct Team {
     /// Sizes and the agents this team controls.
     pub shape: TeamShape,
     /// Current policies of every team agent.
-    pub policy: Policy,
+    pub policy: PolicyNet,
     /// Target policies, soft-updated.
-    pub policy_target: Policy,
+    pub policy_target: PolicyNet,
     /// Central critic.
     pub qf: Critic,
     /// Target critic, soft-updated.
@@ -38,7 +38,7 @@ impl Team {
     pub fn new(cfg: &SacConfig, shape: &TeamShape, rng: &mut Rng) -> Result<Self> {
         cfg.validate()?;
         shape.validate()?;
-        let policy = Policy::new(cfg, shape, rng)?;
+        let policy = PolicyNet::new(cfg, shape, rng)?;
         let qf = Critic::new(cfg, shape, rng)?;
         let policy_target = policy.deep_clone()?;
         let qf_target = qf.deep_clone()?;

@@ -74,7 +74,7 @@ struct P64 {
     ob: Vec<f64>,
 }
 
-fn p64(p: &Policy) -> P64 {
+fn p64(p: &PolicyNet) -> P64 {
     P64 {
         tw: v64(p.trunk.weight.as_tensor()),
         tb: v64(p.trunk.bias.as_tensor()),

@@ -101,7 +101,7 @@ pub struct UnbatchedTeam {
     policy_optimizers: Vec<Adam>,
 }
 
-fn split_policy(p: &super::Policy, t: usize, h_n: usize, ph: usize) -> Result<AgentPolicy> {
+fn split_policy(p: &super::PolicyNet, t: usize, h_n: usize, ph: usize) -> Result<AgentPolicy> {
     let trunk = Lin::from(p.trunk.weight.as_tensor().get(t)?.t()?, p.trunk.bias.as_tensor().get(t)?.get(0)?)?;
     let mut hidden = Vec::new();
     let mut out = Vec::new();

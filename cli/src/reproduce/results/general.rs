@@ -10,14 +10,14 @@ use anyhow::{Context, Result};
 
 use super::schema::{General, GeneralSeed, Row, Summary, row};
 use crate::reproduce::layout::{self, MapEval};
-use crate::reproduce::names::{Classical, Player, TestSet};
+use crate::reproduce::names::{Classical, GeneralSearcher, TestSet};
 use crate::reproduce::plan::{GENERAL_TEST_MAPS, GENERAL_TEST_SEED, GENERAL_TRAIN_MAPS, Plan};
 
 /// One evaluation of the map-general policy's `eval.json`, its strings parsed.
 struct GeneralEval {
     set: TestSet,
     opponent: Adversary,
-    player: Player,
+    player: GeneralSearcher,
     /// The test map's name.
     map: String,
     report: EvalReport,
@@ -30,7 +30,7 @@ impl GeneralEval {
         Ok(Self {
             set: e.set.as_deref().map_or(Ok(TestSet::Generated), TestSet::parse)?,
             opponent: e.adversary.as_deref().map_or(Ok(Adversary::SHADOW), Adversary::parse)?,
-            player: Player::parse(&e.setting)?,
+            player: GeneralSearcher::parse(&e.setting)?,
             map: e.map_role,
             report: e.report,
         })
@@ -38,7 +38,7 @@ impl GeneralEval {
 }
 
 /// `(player, held-out map's name)`: the key of the map-general policy's rows.
-type PlayerOnMap = (Player, String);
+type PlayerOnMap = (GeneralSearcher, String);
 
 /// The map-general policy's rows: for each `(player, map)` one report per training seed, in seed
 /// order, then the means over maps.
@@ -67,12 +67,12 @@ pub fn general(plan: &Plan) -> Result<General> {
         }
         by_seed.push((seed, evals));
     }
-    let rows: Vec<(Player, Row)> = reports
+    let rows: Vec<(GeneralSearcher, Row)> = reports
         .iter()
         .map(|((who, map), reports)| (*who, row(who.name(), "shadow adversary", map, reports, None, plan.cap)))
         .collect();
     // Mean over the held-out maps of `who`'s flow time: over the seeds, or of one seed.
-    let mean_of = |who: Player, seed: Option<u64>| {
+    let mean_of = |who: GeneralSearcher, seed: Option<u64>| {
         let v: Vec<f64> = rows
             .iter()
             .filter(|(p, _)| *p == who)
@@ -83,11 +83,11 @@ pub fn general(plan: &Plan) -> Result<General> {
             .collect();
         Spread::of(&v).map_or(f64::NAN, |s| s.mean)
     };
-    let nearest = Player::Classical(Classical::Nearest);
-    let mean_over_maps = Player::ALL.iter().map(|&w| (w.name().to_owned(), mean_of(w, None))).collect();
+    let nearest = GeneralSearcher::Classical(Classical::Nearest);
+    let mean_over_maps = GeneralSearcher::ALL.iter().map(|&w| (w.name().to_owned(), mean_of(w, None))).collect();
     let maps_ahead_of_nearest = rows
         .iter()
-        .filter(|(p, _)| *p == Player::General)
+        .filter(|(p, _)| *p == GeneralSearcher::General)
         .filter(|(_, g)| {
             rows.iter().any(|(p, n)| *p == nearest && n.map_role == g.map_role && g.flow_time.mean < n.flow_time.mean)
         })
@@ -98,7 +98,7 @@ pub fn general(plan: &Plan) -> Result<General> {
         .iter()
         .map(|&seed| GeneralSeed {
             seed,
-            general: mean_of(Player::General, Some(seed)),
+            general: mean_of(GeneralSearcher::General, Some(seed)),
             nearest: mean_of(nearest, Some(seed)),
         })
         .collect();
@@ -120,7 +120,7 @@ pub fn general(plan: &Plan) -> Result<General> {
 /// The summaries of every (test set, adversary, player) in the general runs' evaluations, in the
 /// order they first appear.
 fn summaries(by_seed: &[(u64, Vec<GeneralEval>)], cap: u32) -> Vec<Summary> {
-    let mut keys: Vec<(TestSet, Adversary, Player)> = Vec::new();
+    let mut keys: Vec<(TestSet, Adversary, GeneralSearcher)> = Vec::new();
     for (_, evals) in by_seed {
         for e in evals {
             let key = (e.set, e.opponent, e.player);
