@@ -4,11 +4,9 @@
 //! judges it on the held-out grid (`cmd_goal/evaluate.rs`, `cmd_goal/judge.rs`).
 
 pub(crate) mod evaluate;
-pub(crate) mod judge;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::Instant;
 
 use adversar::experiment::Searcher;
 use adversar::experiment::validation::{self, Cell};
@@ -19,6 +17,7 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::checkpoint;
+use crate::drive::{Clock, Driven, Outcome};
 use crate::metrics::{Metrics, MetricsFormat};
 
 /// The `goal` subcommands.
@@ -142,39 +141,33 @@ fn config(args: &TrainArgs) -> PpoConfig {
     }
 }
 
-/// Writes a checkpoint of `trainer` and `run` into `out`.
-fn save(out: &Path, trainer: &GoalTrainer, run: &RunState) -> Result<()> {
-    let mut files = trainer.checkpoint()?;
-    files.push((RUN_FILE.to_owned(), serde_json::to_vec(run)?));
-    checkpoint::write(out, &files)
+/// The goal trainer as the one loop drives it, with the driver's state its checkpoints carry.
+struct GoalRun<'a> {
+    trainer: &'a mut GoalTrainer,
+    run: &'a mut RunState,
 }
 
-fn train(args: &TrainArgs) -> Result<()> {
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let (mut trainer, mut run) = trainer(args)?;
-    let mut metrics = Metrics::open(&args.out.join("metrics.jsonl"), MetricsFormat::Jsonl, args.resume)?;
-    let cells = if args.validate_every > 0 { validation::cells()? } else { Vec::new() };
-    if !cells.is_empty() && !args.resume {
-        // The planners' figures on the same instantiations: the lines to beat.
-        for name in ["frontier", "lure"] {
-            let v = validation::validate(&cells, Searcher::Classical(name), None)?;
-            metrics.write(0, &format!("eval/planner/{name}"), v.flow_time)?;
-        }
+impl Driven for GoalRun<'_> {
+    fn global_step(&self) -> u64 {
+        self.trainer.global_step()
     }
-    let bar = progress(args, trainer.config().steps);
-    bar.set_position(trainer.global_step());
-    let stop = crate::cmd_train::stop_flag();
-    let start = Instant::now();
-    let started_at = trainer.global_step();
-    while !trainer.is_done() {
-        if stop.load(std::sync::atomic::Ordering::SeqCst) {
-            metrics.flush()?;
-            save(&args.out, &trainer, &run)?;
-            bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
-            return Ok(());
-        }
-        let before = trainer.global_step();
-        let u = trainer.step()?;
+
+    fn is_done(&self) -> bool {
+        self.trainer.is_done()
+    }
+
+    fn checkpoint_interval(&self) -> u64 {
+        CHECKPOINT_EVERY
+    }
+
+    fn checkpoint(&self) -> Result<Vec<(String, Vec<u8>)>> {
+        let mut files = self.trainer.checkpoint()?;
+        files.push((RUN_FILE.to_owned(), serde_json::to_vec(&*self.run)?));
+        Ok(files)
+    }
+
+    fn step(&mut self, metrics: &mut Metrics, clock: &Clock) -> Result<Option<String>> {
+        let u = self.trainer.step()?;
         let step = u.global_step;
         for (name, value) in [
             ("charts/episode_length", u.episode_length),
@@ -190,30 +183,49 @@ fn train(args: &TrainArgs) -> Result<()> {
             ("losses/imitation_weight", u.imitation_weight),
             ("values/value", u.value_mean),
             ("values/return", u.return_mean),
-            ("charts/SPS", (step - started_at) as f64 / start.elapsed().as_secs_f64()),
+            ("charts/SPS", clock.sps(step)),
         ] {
             metrics.write(step, name, value)?;
         }
-        if !cells.is_empty()
-            && (step / args.validate_every > run.last_validated / args.validate_every || trainer.is_done())
-        {
-            run.last_validated = step;
-            let flow = validate(&cells, trainer.net(), step, &mut metrics)?;
-            if run.best.is_none_or(|(b, _)| flow < b) {
-                run.best = Some((flow, step));
-                write_policy(
-                    &args.out,
-                    trainer.net(),
-                    &GoalManifest::of(&trainer, env!("CARGO_PKG_VERSION"), Some(flow)),
-                )?;
-            }
-            bar.set_message(format!("validation {flow:.1} (best {:.1})", run.best.map_or(flow, |b| b.0)));
-        }
         metrics.flush()?;
-        if step / CHECKPOINT_EVERY > before / CHECKPOINT_EVERY && !trainer.is_done() {
-            save(&args.out, &trainer, &run)?;
+        Ok(None)
+    }
+}
+
+fn train(args: &TrainArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
+    let (mut trainer, mut run) = trainer(args)?;
+    let mut metrics = Metrics::open(&args.out.join("metrics.jsonl"), MetricsFormat::Jsonl, args.resume)?;
+    let cells = if args.validate_every > 0 { validation::cells()? } else { Vec::new() };
+    if !cells.is_empty() && !args.resume {
+        // The planners' figures on the same instantiations: the lines to beat.
+        for name in ["frontier", "lure"] {
+            let v = validation::validate(&cells, Searcher::Classical(name), None)?;
+            metrics.write(0, &format!("eval/planner/{name}"), v.flow_time)?;
         }
-        bar.set_position(step.min(trainer.config().steps));
+    }
+    let bar = progress(args, trainer.config().steps);
+    let mut goal = GoalRun { trainer: &mut trainer, run: &mut run };
+    let validations = |goal: &mut GoalRun<'_>, _: u64, metrics: &mut Metrics, bar: &ProgressBar| -> Result<()> {
+        let step = goal.trainer.global_step();
+        let due = step / args.validate_every.max(1) > goal.run.last_validated / args.validate_every.max(1);
+        if cells.is_empty() || !(due || goal.trainer.is_done()) {
+            return Ok(());
+        }
+        goal.run.last_validated = step;
+        let flow = validate(&cells, goal.trainer.net(), step, metrics)?;
+        if goal.run.best.is_none_or(|(b, _)| flow < b) {
+            goal.run.best = Some((flow, step));
+            let manifest = GoalManifest::of(goal.trainer, env!("CARGO_PKG_VERSION"), Some(flow));
+            write_policy(&args.out, goal.trainer.net(), &manifest)?;
+        }
+        bar.set_message(format!("validation {flow:.1} (best {:.1})", goal.run.best.map_or(flow, |b| b.0)));
+        Ok(())
+    };
+    let stop = crate::cmd_train::stop_flag();
+    let (outcome, clock) = crate::drive::drive(&mut goal, &args.out, &mut metrics, &bar, &stop, validations)?;
+    if outcome == Outcome::Interrupted {
+        return Ok(());
     }
     bar.finish_and_clear();
     // A finished run needs no checkpoint.
@@ -228,7 +240,7 @@ fn train(args: &TrainArgs) -> Result<()> {
         Some((flow, step)) => println!(
             "trained {} steps in {:.0} s; best validation flow time {flow:.1} at step {step}, in {}",
             trainer.global_step(),
-            start.elapsed().as_secs_f64(),
+            clock.seconds(),
             args.out.display()
         ),
         None => println!("trained {} steps; wrote {}", trainer.global_step(), args.out.display()),

@@ -4,15 +4,11 @@
 //! held-out grid of `cmd_shared/grid.rs`, which `reproduce` plays too).
 
 pub(crate) mod evaluate;
-mod figures;
 pub(crate) mod grid;
-pub(crate) mod paired;
-pub(crate) mod report;
 pub(crate) mod validation;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
 
 use adversar::train::{Kickstart, PolicyManifest, SharedRecipe, SharedTrainer};
 use anyhow::{Context, Result};
@@ -20,6 +16,7 @@ use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::checkpoint;
+use crate::drive::{Clock, Driven, Outcome};
 use crate::metrics::{Metrics, MetricsFormat};
 use validation::Validator;
 
@@ -301,6 +298,60 @@ pub fn drive(
     drive_validated(trainer, out, bar, stop, resumed, Validator::new(out, validate_every, resumed)?)
 }
 
+/// The shared trainer as the one loop drives it, with the recent episodes its progress line shows.
+struct SharedRun<'a> {
+    trainer: &'a mut SharedTrainer,
+    recent: Vec<f64>,
+}
+
+impl Driven for SharedRun<'_> {
+    fn global_step(&self) -> u64 {
+        self.trainer.global_step()
+    }
+
+    fn is_done(&self) -> bool {
+        self.trainer.is_done()
+    }
+
+    fn checkpoint_interval(&self) -> u64 {
+        self.trainer.config().checkpoint_interval
+    }
+
+    fn checkpoint(&self) -> Result<Vec<(String, Vec<u8>)>> {
+        Ok(self.trainer.checkpoint()?)
+    }
+
+    fn step(&mut self, metrics: &mut Metrics, _: &Clock) -> Result<Option<String>> {
+        let report = self.trainer.step()?;
+        let step = report.global_step;
+        for (episode, searchers, adversaries) in &report.episodes {
+            metrics.write(step, "charts/episodic_return", f64::from(episode.coop_return))?;
+            metrics.write(step, "charts/adversary_return", f64::from(episode.adv_return))?;
+            metrics.write(step, "charts/episodic_length", f64::from(episode.length))?;
+            if let Some(f) = episode.flow_time {
+                metrics.write(step, "charts/flow_time", f64::from(f))?;
+            }
+            metrics.write(step, "charts/searchers", *searchers as f64)?;
+            metrics.write(step, "charts/adversaries", *adversaries as f64)?;
+            self.recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
+        }
+        if let Some((coop, adv)) = report.losses {
+            for (name, v) in coop.metrics() {
+                metrics.write(step, name, v)?;
+            }
+            for (name, v) in adv.map(|a| a.metrics()).into_iter().flatten() {
+                metrics.write(step, &name.replace("losses/", "losses/adv_"), v)?;
+            }
+        }
+        if self.recent.len() < 50 {
+            return Ok(None);
+        }
+        let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
+        self.recent.clear();
+        Ok(Some(format!("episode length {mean:.0}")))
+    }
+}
+
 /// [`drive`] with `validator`.
 fn drive_validated(
     trainer: &mut SharedTrainer,
@@ -312,57 +363,22 @@ fn drive_validated(
 ) -> Result<Option<f64>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut metrics = Metrics::open(&out.join("metrics.jsonl"), MetricsFormat::Jsonl, resumed)?;
-    let interval = trainer.config().checkpoint_interval;
-    let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
-    let start = Instant::now();
-    let mut recent: Vec<f64> = Vec::new();
-    bar.set_position(trainer.global_step());
-    while !trainer.is_done() {
-        if stop.load(Ordering::SeqCst) {
-            metrics.flush()?;
-            checkpoint::write(out, &trainer.checkpoint()?)?;
-            return Ok(None);
-        }
-        let before = trainer.global_step();
-        let report = trainer.step()?;
-        let step = report.global_step;
-        for (episode, searchers, adversaries) in &report.episodes {
-            metrics.write(step, "charts/episodic_return", f64::from(episode.coop_return))?;
-            metrics.write(step, "charts/adversary_return", f64::from(episode.adv_return))?;
-            metrics.write(step, "charts/episodic_length", f64::from(episode.length))?;
-            if let Some(f) = episode.flow_time {
-                metrics.write(step, "charts/flow_time", f64::from(f))?;
-            }
-            metrics.write(step, "charts/searchers", *searchers as f64)?;
-            metrics.write(step, "charts/adversaries", *adversaries as f64)?;
-            recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
-        }
-        if let Some((coop, adv)) = report.losses {
-            for (name, v) in coop.metrics() {
-                metrics.write(step, name, v)?;
-            }
-            for (name, v) in adv.map(|a| a.metrics()).into_iter().flatten() {
-                metrics.write(step, &name.replace("losses/", "losses/adv_"), v)?;
-            }
-        }
-        if validator.due(before, step) && !trainer.is_done() {
-            let v = validator.validate(trainer, &mut metrics)?;
+    let mut run = SharedRun { trainer, recent: Vec::new() };
+    let validations = |run: &mut SharedRun<'_>, before: u64, metrics: &mut Metrics, bar: &ProgressBar| -> Result<()> {
+        let step = run.trainer.global_step();
+        if validator.due(before, step) && !run.trainer.is_done() {
+            let v = validator.validate(run.trainer, metrics)?;
             bar.println(format!("step {step}: validation flow time {:.1}", v.flow_time));
         }
-        if recent.len() >= 50 {
-            bar.set_message(format!("episode length {:.0}", recent.iter().sum::<f64>() / recent.len() as f64));
-            recent.clear();
-        }
-        bar.set_position(step);
-        if step >= next_checkpoint && !trainer.is_done() {
-            metrics.flush()?;
-            checkpoint::write(out, &trainer.checkpoint()?)?;
-            next_checkpoint += interval;
-        }
+        Ok(())
+    };
+    let (outcome, clock) = crate::drive::drive(&mut run, out, &mut metrics, bar, stop, validations)?;
+    if outcome == Outcome::Interrupted {
+        return Ok(None);
     }
     let last = if validator.best().is_some() { Some(validator.validate(trainer, &mut metrics)?) } else { None };
     metrics.flush()?;
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = clock.seconds();
     let (weights, manifest) = trainer.export(env!("CARGO_PKG_VERSION"))?;
     match (validator.best(), last) {
         (Some((best_dir, flow, at)), Some(last)) if at != trainer.global_step() => {

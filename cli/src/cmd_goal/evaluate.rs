@@ -9,8 +9,8 @@ use adversar::goal::{GoalManifest, GoalNet};
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::judge;
 use crate::cmd_shared::grid::{Grid, GridArgs, Loaded, Results, Which};
+use adversar::experiment::held_out::judge;
 
 /// `adversar goal evaluate`.
 #[derive(Debug, Args)]

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use super::grid::{Grid, GridArgs, Loaded, Results, Which};
-use super::report;
+use adversar::experiment::held_out::report;
 
 /// `adversar shared evaluate`.
 #[derive(Debug, Args)]

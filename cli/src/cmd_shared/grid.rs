@@ -1,57 +1,19 @@
-//! The shared searcher's held-out grid, as `shared evaluate` and `reproduce` both play it: the sets
-//! (every family at each size from seeds training never drew, and the reference maps), their
-//! cells (a map, a team of 1-4 searchers, no, one or two adversaries of each opposition), and the
-//! rows each searcher leaves in a cell. Every cell's instantiations depend on the cell's seed
-//! alone, so rows played in separate processes (one per training seed, one for the planners) join
-//! into one table; every cell of a map has the map's seed, so teams and oppositions on it are
-//! compared on the same instantiations.
+//! The held-out grid's front end for `shared evaluate`, `goal evaluate` and `reproduce`: its flags,
+//! the reference maps read from their folder beside the core's generated sets
+//! (`adversar::experiment::held_out`), shared policies read from their folders, and the rows played
+//! on every core with progress.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use adversar::eval::EvalConfig;
+use adversar::Map;
+use adversar::experiment::held_out::{self, Entrant, Set};
+pub use adversar::experiment::held_out::{Cell, GridSpec, RESULTS_FORMAT, Results, Row};
 use adversar::experiment::{self, Adversary, Searcher, SharedPolicy};
 use adversar::goal::GoalNet;
-use adversar::map::{Family, GenerateConfig, generate};
 use adversar::train::PolicyManifest;
-use adversar::{Map, rng};
 use anyhow::{Context, Result, bail};
-use serde::{Deserialize, Serialize};
-
-/// Seeds of the held-out generated maps: family `f` at side `s` draws map `k` from stream
-/// `(HELD_OUT_SEED + 100 f + s, k)`. Training draws its maps from another stream of its own seed.
-const HELD_OUT_SEED: u64 = 0x5EED_7E57_0000;
-/// Start cells a held-out generated map is made with (refitted to each team).
-const GENERATED_AGENTS: usize = 6;
-/// Targets of a held-out generated map.
-const GENERATED_TARGETS: usize = 2;
-/// `results.json`'s format.
-pub const RESULTS_FORMAT: &str = "adversar-shared-results/1";
-
-/// Which sets and cells a grid holds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GridSpec {
-    /// Held-out generated maps per family and size (0: none).
-    pub maps: usize,
-    /// Map sides of the generated sets.
-    pub sizes: Vec<usize>,
-    /// Families of the generated sets, by name.
-    pub families: Vec<String>,
-    /// Team sizes (searchers).
-    pub searchers: Vec<usize>,
-    /// Instantiations (target placements) per cell.
-    pub instantiations: usize,
-    /// Steps after which an instantiation counts as unfinished.
-    pub cap: u32,
-    /// Evaluation seed.
-    pub seed: u64,
-    /// Every cell of a map plays the map's seed (always true when written by this version). A grid
-    /// recorded without it gave each cell a seed of its own; its rows cannot join new ones, so a
-    /// `reproduce` folder holding one is refused by its plan check.
-    #[serde(default)]
-    pub paired_maps: bool,
-}
 
 /// The grid's flags, which `shared evaluate` and `goal evaluate` share.
 #[derive(Debug, Clone, clap::Args)]
@@ -96,67 +58,6 @@ impl GridArgs {
     }
 }
 
-/// One cell of the grid: a map of a set, a team and an opposition.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Cell {
-    /// The set: `<family>-<side>` or `reference`.
-    pub set: String,
-    /// The map's name.
-    pub map: String,
-    /// Searchers.
-    pub searchers: usize,
-    /// Adversaries.
-    pub adversaries: usize,
-    /// What the adversaries do.
-    pub opposition: Adversary,
-    /// The cell's evaluation seed: its map's, the same for every searcher, team and opposition.
-    pub seed: u64,
-}
-
-/// One searcher's result in one cell.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Row {
-    /// Index into the cells.
-    pub cell: usize,
-    /// `shared`, `goal`, or the name of a planner of `experiment::Searcher::CLASSICAL`.
-    pub searcher: String,
-    /// The policy (training seed index) whose networks played, if any did: a goal searcher's own
-    /// index in a `goal` row.
-    pub policy: Option<usize>,
-    /// Flow time per instantiation, `None` when unfinished within the cap.
-    pub flow_times: Vec<Option<u32>>,
-    /// The oracle's bound per instantiation.
-    pub oracle: Vec<Option<u32>>,
-    /// In a cell of the learned adversary: its moves, and how many of them the shadowing adversary
-    /// would have made in the same place (over every instantiation).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adversary_moves: Option<[u64; 2]>,
-    /// Targets found per instantiation (spoofed ones are not found), and of how many; empty in
-    /// results written before they were counted.
-    #[serde(default)]
-    pub found: Vec<u32>,
-    /// See `found`.
-    #[serde(default)]
-    pub targets: u32,
-}
-
-/// `results.json`: the grid's cells and every row played in them.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Results {
-    /// Always [`RESULTS_FORMAT`].
-    pub format: String,
-    /// The policy folders, in index order, with their training seeds and steps.
-    pub policies: Vec<(String, u64, u64)>,
-    /// The cap of an instantiation.
-    pub cap: u32,
-    /// Every cell.
-    pub cells: Vec<Cell>,
-    /// Every searcher's row.
-    pub rows: Vec<Row>,
-    /// Sets that could not be evaluated, with why.
-    pub skipped: Vec<String>,
-}
-
 /// A shared policy read from its folder.
 #[derive(Debug, Clone)]
 pub struct Loaded {
@@ -187,7 +88,7 @@ pub struct Grid {
     /// What it was made from.
     pub spec: GridSpec,
     /// Each set's name and its named maps.
-    sets: Vec<(String, Vec<(String, Map)>)>,
+    sets: Vec<Set>,
     /// Every (set, map, team, opposition) cell.
     pub cells: Vec<Cell>,
     /// Sets left out, with why.
@@ -216,23 +117,7 @@ impl Grid {
     /// The grid of `spec`: its generated sets, and the reference maps in `reference` when it is
     /// named and a folder (else a line in [`Grid::skipped`] says why they are left out).
     pub fn new(spec: &GridSpec, reference: Option<&Path>) -> Result<Self> {
-        let mut sets = Vec::new();
-        let named = spec.families.iter().map(|f| Family::parse(f)).collect::<adversar::Result<Vec<_>>>()?;
-        for (f, family) in Family::ALL.into_iter().enumerate() {
-            if !named.contains(&family) || spec.maps == 0 {
-                continue;
-            }
-            for &side in &spec.sizes {
-                let cfg = GenerateConfig::square(family, side, GENERATED_AGENTS, GENERATED_TARGETS);
-                let stream = HELD_OUT_SEED + 100 * f as u64 + side as u64;
-                let maps = (0..spec.maps)
-                    .map(|k| {
-                        Ok((format!("{}_{k}", family.name()), generate(&cfg, &mut rng::stream(stream, k as u64))?))
-                    })
-                    .collect::<Result<Vec<_>>>()?;
-                sets.push((format!("{}-{side}", family.name()), maps));
-            }
-        }
+        let mut sets = held_out::generated_sets(spec)?;
         let mut skipped = Vec::new();
         match reference {
             None => skipped.push("reference set left out: not part of this grid".to_owned()),
@@ -241,7 +126,7 @@ impl Grid {
             }
             Some(dir) => sets.push(("reference".to_owned(), reference_set(dir, &mut skipped)?)),
         }
-        let cells = cells(spec, &sets);
+        let cells = held_out::cells(spec, &sets);
         Ok(Self { spec: spec.clone(), sets, cells, skipped })
     }
 
@@ -285,48 +170,21 @@ impl Grid {
                         let j = next.fetch_add(1, Ordering::SeqCst);
                         let Some(&(c, searcher, policy, goal)) = jobs.get(j) else { break };
                         let cell = &self.cells[c];
-                        let result = (|| -> Result<Row> {
-                            let map = maps[&(cell.set.as_str(), cell.map.as_str())];
-                            let name = format!("{}/{}", cell.set, cell.map);
-                            let scenario =
-                                experiment::scenario(&name, map, cell.searchers, cell.adversaries, cell.opposition)?;
-                            let cfg = EvalConfig {
-                                envs: self.spec.instantiations,
-                                cap: self.spec.cap,
-                                seed: cell.seed,
-                                record: None,
-                            };
-                            let shared = policy.map(|(_, p): (usize, &Loaded)| SharedPolicy {
-                                manifest: &p.manifest,
-                                weights: &p.weights,
-                                greedy: which.greedy,
-                            });
-                            let report = match goal {
-                                Some((_, net)) => {
-                                    experiment::play_goal(&scenario, net, which.greedy, cell.opposition, shared, &cfg)
-                                }
-                                None => experiment::play(&scenario, searcher, cell.opposition, shared, &cfg),
-                            }
-                            .with_context(|| {
+                        let map = maps[&(cell.set.as_str(), cell.map.as_str())];
+                        let shared = policy.map(|(p, l): (usize, &Loaded)| {
+                            (p, SharedPolicy { manifest: &l.manifest, weights: &l.weights, greedy: which.greedy })
+                        });
+                        let entrant = Entrant { searcher, shared, goal };
+                        let result =
+                            held_out::play_row(&self.spec, c, cell, map, entrant, which.greedy).with_context(|| {
                                 format!(
-                                    "{name}: {} searchers, {}",
+                                    "{}/{}: {} searchers, {}",
+                                    cell.set,
+                                    cell.map,
                                     cell.searchers,
                                     experiment::in_tables(cell.opposition)
                                 )
-                            })?;
-                            let adversary_moves =
-                                (cell.opposition == Adversary::Learned).then(|| report.adversary_moves());
-                            Ok(Row {
-                                cell: c,
-                                searcher: searcher.name().to_owned(),
-                                policy: goal.map(|(g, _)| g).or(policy.map(|(p, _)| p)),
-                                flow_times: report.flow_times,
-                                oracle: report.oracle,
-                                adversary_moves,
-                                found: report.found,
-                                targets: report.targets,
-                            })
-                        })();
+                            });
                         match result {
                             Ok(row) => rows.lock().expect("rows")[j] = Some(row),
                             Err(e) => {
@@ -405,60 +263,3 @@ fn reference_set(dir: &Path, skipped: &mut Vec<String>) -> Result<Vec<(String, M
 /// One row to play: its cell, its searcher, the shared policy (index and networks) it plays with
 /// and the goal searcher's networks (index and networks) when it is the goal searcher.
 type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>, Option<(usize, &'a Arc<GoalNet>)>);
-
-/// Every (set, map, team, opposition) cell, with its evaluation seed: the map's, so that two
-/// cells of a map differ only in their team and opposition. Their instantiations are the same
-/// where the start cells are (every opposition of one team size); where the team size differs, the
-/// targets are drawn from the same stream among candidates that leave out the other start cells.
-fn cells(spec: &GridSpec, sets: &[(String, Vec<(String, Map)>)]) -> Vec<Cell> {
-    let mut cells = Vec::new();
-    let mut map_index = 0;
-    for (set, maps) in sets {
-        for (name, _) in maps {
-            let seed = rng::stream_seed(spec.seed, map_index);
-            map_index += 1;
-            for &searchers in &spec.searchers {
-                let mut teams = vec![(0, Adversary::None)];
-                for adversaries in [1, 2] {
-                    teams.extend(experiment::GRID_ADVERSARIES.iter().map(|&o| (adversaries, o)));
-                }
-                for (adversaries, opposition) in teams {
-                    cells.push(Cell { set: set.clone(), map: name.clone(), searchers, adversaries, opposition, seed });
-                }
-            }
-        }
-    }
-    cells
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_cell_of_a_map_plays_the_maps_seed_and_maps_differ() {
-        let map = Map::parse("#####\n#1 A#\n#2  #\n#####\n").unwrap();
-        let two = vec![("a".to_owned(), map.clone()), ("b".to_owned(), map.clone())];
-        let sets = vec![("s".to_owned(), two), ("t".to_owned(), vec![("c".to_owned(), map)])];
-        let spec = GridSpec {
-            maps: 1,
-            sizes: vec![16],
-            families: Vec::new(),
-            searchers: vec![1, 2],
-            instantiations: 1,
-            cap: 10,
-            seed: 5,
-            paired_maps: true,
-        };
-        let cells = cells(&spec, &sets);
-        assert_eq!(cells.len(), 3 * 2 * 7, "maps x teams x (none + 2 x 3 oppositions)");
-        let seeds = |name: &str| {
-            let mut s: Vec<u64> = cells.iter().filter(|c| c.map == name).map(|c| c.seed).collect();
-            s.dedup();
-            s
-        };
-        let (a, b, c) = (seeds("a"), seeds("b"), seeds("c"));
-        assert_eq!((a.len(), b.len(), c.len()), (1, 1, 1), "one seed per map");
-        assert!(a[0] != b[0] && b[0] != c[0] && a[0] != c[0], "each map its own seed");
-    }
-}

@@ -97,7 +97,7 @@ fn bars(path: &Path, results: &Results) -> Result<()> {
 /// The shared searcher beside the planners and the oracle: mean flow time by team size (left, with
 /// the spread across seeds) and by held-out set (right), both on a log scale.
 fn shared_figure(path: &Path, shared: &super::results::Shared) -> Result<()> {
-    use crate::cmd_shared::report::SummaryRow;
+    use adversar::experiment::held_out::report::SummaryRow;
     let root = SVGBackend::new(path, (1200, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let (left, right) = root.split_horizontally(480);

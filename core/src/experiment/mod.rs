@@ -10,6 +10,7 @@
 //! - [`grid`]: one row of a grid (a team and an adversary over scenarios and seeds, with spread).
 //! - [`comms`]: the communication grid's adversaries and a scenario at a radius.
 //! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
+//! - [`held_out`]: the held-out grid, its rows, tables and verdicts.
 //! - [`validation`]: the set a shared searcher is measured on while it trains.
 
 pub mod adversary;
@@ -19,6 +20,7 @@ pub mod compare;
 pub mod fit;
 pub mod general;
 pub mod grid;
+pub mod held_out;
 pub mod validation;
 
 pub use adversary::Adversary;

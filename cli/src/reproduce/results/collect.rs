@@ -65,7 +65,7 @@ pub fn collect(plan: &Plan, wall_seconds: f64) -> Result<Results> {
                 steps: part.train.total_steps,
                 grid: part.grid.clone(),
                 skipped: table.skipped.clone(),
-                tables: crate::cmd_shared::report::tables(&table),
+                tables: adversar::experiment::held_out::report::tables(&table),
             })
         }
         None => None,

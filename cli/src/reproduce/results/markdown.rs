@@ -237,9 +237,9 @@ fn shared(s: &mut String, sh: &super::schema::Shared, seeds: usize) {
     for line in &sh.skipped {
         let _ = writeln!(s, "\n- {line}");
     }
-    crate::cmd_shared::report::render(s, "set", &sh.tables.by_set);
-    crate::cmd_shared::report::render(s, "team", &sh.tables.by_team);
-    crate::cmd_shared::report::render(s, "adversaries", &sh.tables.by_opposition);
-    crate::cmd_shared::paired::render_scaling(s, &sh.tables.scaling);
-    crate::cmd_shared::paired::render_adversaries(s, &sh.tables.adversaries);
+    adversar::experiment::held_out::report::render(s, "set", &sh.tables.by_set);
+    adversar::experiment::held_out::report::render(s, "team", &sh.tables.by_team);
+    adversar::experiment::held_out::report::render(s, "adversaries", &sh.tables.by_opposition);
+    adversar::experiment::held_out::paired::render_scaling(s, &sh.tables.scaling);
+    adversar::experiment::held_out::paired::render_adversaries(s, &sh.tables.adversaries);
 }

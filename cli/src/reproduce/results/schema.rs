@@ -60,7 +60,7 @@ pub struct Shared {
     /// Sets left out, with why.
     pub skipped: Vec<String>,
     /// The rows of the set, team and opposition tables.
-    pub tables: crate::cmd_shared::report::Tables,
+    pub tables: adversar::experiment::held_out::report::Tables,
 }
 
 fn reference() -> ObsMode {

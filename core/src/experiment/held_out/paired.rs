@@ -4,12 +4,12 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::Adversary;
-use adversar::summary::Spread;
+use crate::experiment::Adversary;
+use crate::summary::Spread;
 use serde::{Deserialize, Serialize};
 
 use super::figures::{figures, mean, sets, spread_cell};
-use super::grid::{Cell, Results};
+use super::{Cell, Results};
 
 /// The planners an adversary is judged against.
 const PLANNERS: [&str; 2] = ["frontier", "nearest"];
@@ -193,8 +193,8 @@ pub fn render_scaling(out: &mut String, rows: &[ScalingRow]) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Row;
     use super::*;
-    use crate::cmd_shared::grid::Row;
 
     fn cell(searchers: usize, adversaries: usize, opposition: Adversary) -> Cell {
         Cell { set: "rooms-16".into(), map: "rooms_0".into(), searchers, adversaries, opposition, seed: 7 }

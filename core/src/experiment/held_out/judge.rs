@@ -7,10 +7,10 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::Adversary;
-use adversar::summary::Spread;
+use crate::experiment::Adversary;
+use crate::summary::Spread;
 
-use crate::cmd_shared::grid::{Cell, Results};
+use super::{Cell, Results};
 
 /// The planners whose finishing makes an instantiation count.
 const FINISHERS: [&str; 3] = ["nearest", "frontier", "lure"];
@@ -232,7 +232,7 @@ pub fn markdown(results: &Results, seeds: usize, by: &str) -> String {
     let oppositions = [Adversary::None, Adversary::SHADOW, Adversary::Learned, Adversary::Falsifying];
     let by_opposition: Vec<Verdict> = oppositions
         .iter()
-        .map(|&o| verdict(results, seeds, adversar::experiment::in_tables(o), &|c: &Cell| c.opposition == o))
+        .map(|&o| verdict(results, seeds, crate::experiment::in_tables(o), &|c: &Cell| c.opposition == o))
         .filter(|v| v.solvable > 0)
         .collect();
     table(&mut out, "opposition", &by_opposition);
@@ -363,8 +363,8 @@ fn scaling(out: &mut String, results: &Results, seeds: usize, sets: &[String]) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::{RESULTS_FORMAT, Row};
     use super::*;
-    use crate::cmd_shared::grid::{RESULTS_FORMAT, Row};
 
     /// One cell of two instantiations with 3 targets; no planner finishes the second.
     fn results(goal_found: u32) -> Results {

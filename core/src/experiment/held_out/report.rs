@@ -5,13 +5,13 @@
 
 use std::fmt::Write as _;
 
-use adversar::experiment::{Adversary, Searcher};
-use adversar::summary::Spread;
+use crate::experiment::{Adversary, Searcher};
+use crate::summary::Spread;
 use serde::{Deserialize, Serialize};
 
 use super::figures::{Figures, figures, mean, oracle, sets, spread_cell};
-use super::grid::{Cell, Results};
 use super::paired::{self, AdversaryRow, ScalingRow};
+use super::{Cell, Results};
 
 /// A row of a table: its name and which cells it covers.
 type Group = (String, Box<dyn Fn(&Cell) -> bool>);
@@ -154,7 +154,7 @@ fn opposition_groups() -> Vec<Group> {
     for adversaries in [0usize, 1, 2] {
         for o in [Adversary::None, Adversary::SHADOW, Adversary::Learned, Adversary::Falsifying] {
             let keep = move |c: &Cell| c.adversaries == adversaries && c.opposition == o;
-            groups.push(group(format!("{adversaries} x {}", adversar::experiment::in_tables(o)), keep));
+            groups.push(group(format!("{adversaries} x {}", crate::experiment::in_tables(o)), keep));
         }
     }
     groups
@@ -206,13 +206,13 @@ pub fn body(results: &Results, by: &str) -> String {
     paired::render_adversaries(&mut out, &paired::adversary_rows(results));
     let sets = sets(results);
     for set in &sets {
-        let groups: Vec<Group> = adversar::experiment::GRID_ADVERSARIES
+        let groups: Vec<Group> = crate::experiment::GRID_ADVERSARIES
             .iter()
             .copied()
             .chain([Adversary::None])
             .map(|o| {
                 let name = set.clone();
-                group(adversar::experiment::in_tables(o), move |c: &Cell| c.set == name && c.opposition == o)
+                group(crate::experiment::in_tables(o), move |c: &Cell| c.set == name && c.opposition == o)
             })
             .collect();
         table(&mut out, results, &format!("{set} by opposition"), &groups);

@@ -2,9 +2,9 @@
 //! training seed and its instantiations finished), the oracle's bound over them, and how a table
 //! cell writes a spread: what the summary tables (`report`) and the paired ones (`paired`) share.
 
-use adversar::summary::Spread;
+use crate::summary::Spread;
 
-use super::grid::{Cell, Results};
+use super::{Cell, Results};
 
 /// One searcher's figures over a group of cells.
 pub(super) struct Figures {
