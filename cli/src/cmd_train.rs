@@ -13,6 +13,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::checkpoint;
+use crate::drive::{Clock, Driven};
 use crate::metrics::{Metrics, MetricsFormat};
 
 /// Options of `adversar train`.
@@ -159,14 +160,7 @@ pub struct Run<'a> {
     pub bar: &'a ProgressBar,
 }
 
-/// How [`drive`] ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Outcome {
-    /// Every step ran; `policy.safetensors` and `manifest.json` are written.
-    Finished,
-    /// Ctrl-C: a checkpoint is written; continue with `Trainer::resume`.
-    Interrupted,
-}
+pub use crate::drive::Outcome;
 
 /// The process-wide Ctrl-C flag (the handler is installed once, on first use).
 pub fn stop_flag() -> Arc<AtomicBool> {
@@ -181,44 +175,36 @@ pub fn stop_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-/// Trains until done or interrupted: metrics, atomic checkpoints at intervals and on Ctrl-C, policy
-/// snapshots, and at the end the policy and its manifest.
-pub fn drive(trainer: &mut Trainer, run: &Run<'_>, stop: &AtomicBool) -> Result<Outcome> {
-    let metrics_path = run.out.join(match run.metrics {
-        MetricsFormat::Jsonl => "metrics.jsonl",
-        MetricsFormat::Csv => "metrics.csv",
-    });
-    let mut metrics = Metrics::open(&metrics_path, run.metrics, run.resume)?;
-    let bar = run.bar;
-    bar.set_length(trainer.config().total_steps);
-    bar.set_style(
-        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_position(trainer.global_step());
-    let interval = trainer.config().checkpoint_interval;
-    let mut next_checkpoint = trainer.global_step().checked_div(interval).map_or(u64::MAX, |k| (k + 1) * interval);
-    let start = Instant::now();
-    let start_step = trainer.global_step();
-    let (mut last_return, mut last_flow) = (f32::NAN, None);
-    while !trainer.is_done() {
-        if stop.load(Ordering::SeqCst) {
-            metrics.flush()?;
-            checkpoint::write(run.out, &trainer.checkpoint()?)?;
-            bar.abandon_with_message("interrupted: checkpoint written; continue with --resume");
-            return Ok(Outcome::Interrupted);
-        }
-        let report = match trainer.step() {
-            Ok(r) => r,
-            Err(e) => {
-                bar.abandon();
-                return Err(e).context("training stopped; the last checkpoint is intact");
-            }
-        };
+/// The case studies' trainer as the one loop drives it, with what its progress line shows.
+struct CaseRun<'a> {
+    trainer: &'a mut Trainer,
+    last_return: f32,
+    last_flow: Option<u32>,
+}
+
+impl Driven for CaseRun<'_> {
+    fn global_step(&self) -> u64 {
+        self.trainer.global_step()
+    }
+
+    fn is_done(&self) -> bool {
+        self.trainer.is_done()
+    }
+
+    fn checkpoint_interval(&self) -> u64 {
+        self.trainer.config().checkpoint_interval
+    }
+
+    fn checkpoint(&self) -> Result<Vec<(String, Vec<u8>)>> {
+        Ok(self.trainer.checkpoint()?)
+    }
+
+    fn step(&mut self, metrics: &mut Metrics, clock: &Clock) -> Result<Option<String>> {
+        let report = self.trainer.step()?;
         let step = report.global_step;
         for ep in &report.episodes {
-            last_return = ep.coop_return;
-            last_flow = ep.flow_time;
+            self.last_return = ep.coop_return;
+            self.last_flow = ep.flow_time;
             metrics.write(step, "charts/episodic_return", f64::from(ep.coop_return))?;
             metrics.write(step, "charts/adversary_return", f64::from(ep.adv_return))?;
             metrics.write(step, "charts/episodic_length", f64::from(ep.length))?;
@@ -237,29 +223,47 @@ pub fn drive(trainer: &mut Trainer, run: &Run<'_>, stop: &AtomicBool) -> Result<
                 }
             }
             metrics.write(step, "charts/beta", f64::from(report.beta))?;
-            let sps = (step - start_step) as f64 / start.elapsed().as_secs_f64().max(1e-9);
-            metrics.write(step, "charts/SPS", sps)?;
+            metrics.write(step, "charts/SPS", clock.sps(step))?;
         }
-        bar.set_position(step);
-        bar.set_message(format!(
-            "return {last_return:.1}  flow {}  head {}",
-            last_flow.map_or("-".into(), |f| f.to_string()),
-            trainer.head()
-        ));
+        Ok(Some(format!(
+            "return {:.1}  flow {}  head {}",
+            self.last_return,
+            self.last_flow.map_or("-".into(), |f| f.to_string()),
+            self.trainer.head()
+        )))
+    }
+}
+
+/// Trains until done or interrupted: metrics, atomic checkpoints at intervals and on Ctrl-C, policy
+/// snapshots, and at the end the policy and its manifest.
+pub fn drive(trainer: &mut Trainer, run: &Run<'_>, stop: &AtomicBool) -> Result<Outcome> {
+    let metrics_path = run.out.join(match run.metrics {
+        MetricsFormat::Jsonl => "metrics.jsonl",
+        MetricsFormat::Csv => "metrics.csv",
+    });
+    let mut metrics = Metrics::open(&metrics_path, run.metrics, run.resume)?;
+    let bar = run.bar;
+    bar.set_length(trainer.config().total_steps);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut case = CaseRun { trainer, last_return: f32::NAN, last_flow: None };
+    let snapshots = |case: &mut CaseRun<'_>, _: u64, _: &mut Metrics, _: &ProgressBar| -> Result<()> {
+        let step = case.trainer.global_step();
         for &at in run.snapshots {
             let dir = snapshot_dir(run.out, at);
             if step >= at && !dir.join("manifest.json").is_file() {
                 std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-                save_policy(trainer, &dir, run.case)?;
+                save_policy(case.trainer, &dir, run.case)?;
             }
         }
-        if step >= next_checkpoint {
-            metrics.flush()?;
-            checkpoint::write(run.out, &trainer.checkpoint()?)?;
-            next_checkpoint += interval;
-        }
+        Ok(())
+    };
+    let (outcome, _) = crate::drive::drive(&mut case, run.out, &mut metrics, bar, stop, snapshots)?;
+    if outcome == Outcome::Interrupted {
+        return Ok(outcome);
     }
-    metrics.flush()?;
     checkpoint::write(run.out, &trainer.checkpoint()?)?;
     save_policy(trainer, run.out, run.case)?;
     bar.finish_with_message(format!("done: policy in {}", run.out.display()));

@@ -13,6 +13,7 @@ mod cmd_map;
 mod cmd_replay;
 mod cmd_shared;
 mod cmd_train;
+mod drive;
 mod load;
 mod metrics;
 mod policy_dir;
