@@ -143,7 +143,7 @@ pub fn run(args: &CommsArgs) -> Result<()> {
                 let scenarios: Vec<Scenario> =
                     maps.iter().map(|base| at_radius(base, radius, adversary, args.roles_known)).collect();
                 let players = |scenario: &Scenario, seed: u64| -> adversar::Result<Players> {
-                    let learned = |dir: &str, role| folders[dir].player().policy(scenario, role);
+                    let learned = |dir: &str, role| folders[dir].player()?.policy(scenario, role);
                     let coop = match team {
                         CommsTeam::Fixed(spec) => learned(spec, Role::Cooperative)?,
                         CommsTeam::Trained => learned(&dir_of(seed), Role::Cooperative)?,

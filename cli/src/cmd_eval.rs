@@ -79,7 +79,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let teams = specs
         .iter()
         .map(|&spec| match folder(spec) {
-            Some(f) => Ok(f.player()),
+            Some(f) => Ok(f.player()?),
             None if baseline::by_name(spec).is_some() => Ok(Player::Classical(spec)),
             None => Err(anyhow!(
                 "--policy: `{spec}` is neither a classical policy ({}) nor a policy folder",
@@ -92,16 +92,18 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     // cells it stands on as visited); `learned` is the first policy folder's own adversary.
     let mut scenario = scenario;
     let adversary = match folder(&args.adversary) {
-        Some(f) => f.player(),
+        Some(f) => f.player()?,
         None => {
             let choice =
                 Adversary::parse(&args.adversary).map_err(|e| anyhow!("--adversary: {e}, or a policy folder"))?;
             choice.apply(&mut scenario);
             match choice.planner() {
                 Some(name) => Player::Classical(name),
-                None => first_learned.map(OwnedPlayer::player).ok_or_else(|| {
-                    anyhow!("--adversary {}: needs a trained policy folder in --policy", args.adversary)
-                })?,
+                None => first_learned
+                    .ok_or_else(|| {
+                        anyhow!("--adversary {}: needs a trained policy folder in --policy", args.adversary)
+                    })?
+                    .player()?,
             }
         }
     };

@@ -38,6 +38,9 @@ pub enum Error {
     /// A checkpoint or weights file does not fit what it is loaded into.
     #[error("weights: {0}")]
     Weights(String),
+    /// A trained policy's files do not read (the message names the file and the place).
+    #[error("{0}")]
+    Policy(String),
     /// Training produced a non-finite loss.
     #[error("non-finite {what} at update {update} (env step {step})")]
     NonFinite {

@@ -64,9 +64,9 @@ pub fn evaluate(
         }
         trained => read(trained)?,
     };
-    let players: Vec<Player<'_>> = teams.iter().map(OwnedPlayer::player).collect();
+    let players = teams.iter().map(OwnedPlayer::player).collect::<adversar::Result<Vec<Player<'_>>>>()?;
     let cfg = EvalConfig { envs, cap, seed, record };
-    let comparison = compare(&scenario, TeamSource::AsDrawn, &players, &adversary.player(), &cfg)?;
+    let comparison = compare(&scenario, TeamSource::AsDrawn, &players, &adversary.player()?, &cfg)?;
     let json = serde_json::to_string(&comparison.reports).map_err(|e| Failure::Input(e.to_string()))?;
     Ok((json, comparison.notes))
 }

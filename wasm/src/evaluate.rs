@@ -110,9 +110,9 @@ impl Evaluation {
                 crate::sim::MAX_EPISODE_LENGTH
             )));
         }
-        let teams: Vec<Player<'_>> = self.teams.iter().map(OwnedPlayer::player).collect();
+        let teams = self.teams.iter().map(OwnedPlayer::player).collect::<adversar::Result<Vec<Player<'_>>>>()?;
         let cfg = EvalConfig { envs: envs as usize, cap, seed: u64::from(seed), record: None };
-        let comparison = compare(&self.scenario, TeamSource::AsDrawn, &teams, &self.adversary.player(), &cfg)?;
+        let comparison = compare(&self.scenario, TeamSource::AsDrawn, &teams, &self.adversary.player()?, &cfg)?;
         Ok(EvaluationResult::of(&comparison, &cfg))
     }
 }

@@ -9,7 +9,8 @@ use adversar::goal::{GoalManifest, GoalNet};
 use anyhow::{Context, Result};
 use clap::Args;
 
-use crate::cmd_shared::grid::{Grid, GridArgs, Loaded, Results, Which};
+use crate::cmd_shared::grid::{Grid, GridArgs, Results, Which, read_shared};
+use adversar::experiment::TrainedPolicy;
 use adversar::experiment::held_out::judge;
 
 /// `adversar goal evaluate`.
@@ -66,7 +67,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?
         .into_iter()
         .unzip();
-    let adversary = args.adversary.as_deref().map(Loaded::read).transpose()?;
+    let adversary = args.adversary.as_deref().map(read_shared).transpose()?;
     let spec = args.grid.spec();
     let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
     let grid = Grid::new(&spec, Some(&reference))?;
@@ -74,7 +75,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         eprintln!("{line}");
     }
     let indexed: Vec<(usize, &Arc<GoalNet>)> = nets.iter().enumerate().collect();
-    let shared: Vec<(usize, &Loaded)> = adversary.iter().map(|a| (usize::MAX, a)).collect();
+    let shared: Vec<(usize, &TrainedPolicy)> = adversary.iter().map(|a| (usize::MAX, a)).collect();
     let rows =
         grid.play(Which { policies: &shared, goals: &indexed, planners: true, greedy: args.greedy, quiet: false })?;
     // Only the goal searchers' rows carry a policy index; the learned adversary's are the planners'.

@@ -9,7 +9,8 @@ use adversar::train::{Case, Check, CheckAdversary, PolicyBytes};
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::grid::{Grid, GridArgs, Loaded, Results, Which};
+use super::grid::{Grid, GridArgs, Results, Which, read_shared};
+use adversar::experiment::TrainedPolicy;
 use adversar::experiment::held_out::report;
 
 /// `adversar shared evaluate`.
@@ -38,14 +39,14 @@ pub struct EvaluateArgs {
 
 /// Runs the evaluation and writes the results.
 pub fn run(args: &EvaluateArgs) -> Result<()> {
-    let loaded = args.policies.iter().map(|dir| Loaded::read(dir)).collect::<Result<Vec<_>>>()?;
+    let loaded = args.policies.iter().map(|dir| read_shared(dir)).collect::<Result<Vec<_>>>()?;
     let spec = args.grid.spec();
     let reference = args.reference_maps.clone().unwrap_or_else(Grid::default_reference);
     let grid = Grid::new(&spec, Some(&reference))?;
     for line in &grid.skipped {
         eprintln!("{line}");
     }
-    let indexed: Vec<(usize, &Loaded)> = loaded.iter().enumerate().collect();
+    let indexed: Vec<(usize, &TrainedPolicy)> = loaded.iter().enumerate().collect();
     let rows =
         grid.play(Which { policies: &indexed, goals: &[], planners: true, greedy: args.greedy, quiet: false })?;
     let results = grid.results(&loaded.iter().collect::<Vec<_>>(), rows);
@@ -53,7 +54,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     println!("{}\n{}", args.out.join("results.json").display(), args.out.join("RESULTS.md").display());
     if let Some(dir) = &args.ship {
         ship(dir, &results, &loaded[0])?;
-        println!("shipped {} into {}", loaded[0].dir, dir.display());
+        println!("shipped {} into {}", loaded[0].name, dir.display());
     }
     Ok(())
 }
@@ -68,8 +69,9 @@ pub fn write(out: &Path, results: &Results, by: &str) -> Result<()> {
 
 /// Writes policy 0 into `dir` with the table's overall figures for it (`results.shared_summary`,
 /// the line the page shows) and the short check `tests/tests/pretrained.rs` replays.
-pub fn ship(dir: &Path, results: &Results, policy: &Loaded) -> Result<()> {
-    let Loaded { dir: name, manifest, weights } = policy;
+pub fn ship(dir: &Path, results: &Results, policy: &TrainedPolicy) -> Result<()> {
+    let (name, weights) = (&policy.name, &policy.weights);
+    let manifest = policy.shared(false)?.manifest;
     let overall = |searcher: &str| {
         let (mut sum, mut n, mut finished) = (0.0, 0usize, 0usize);
         for row in results.rows.iter().filter(|r| r.searcher == searcher && r.policy.is_none_or(|p| p == 0)) {

@@ -10,9 +10,8 @@ use std::sync::{Arc, Mutex};
 use adversar::Map;
 use adversar::experiment::held_out::{self, Entrant, Set};
 pub use adversar::experiment::held_out::{Cell, GridSpec, RESULTS_FORMAT, Results, Row};
-use adversar::experiment::{self, Adversary, Searcher, SharedPolicy};
+use adversar::experiment::{self, Adversary, OwnedPlayer, Searcher, TrainedPolicy};
 use adversar::goal::GoalNet;
-use adversar::train::PolicyManifest;
 use anyhow::{Context, Result, bail};
 
 /// The grid's flags, which `shared evaluate` and `goal evaluate` share.
@@ -58,28 +57,15 @@ impl GridArgs {
     }
 }
 
-/// A shared policy read from its folder.
-#[derive(Debug, Clone)]
-pub struct Loaded {
-    /// The folder, as given.
-    pub dir: String,
-    /// Its manifest (with a `shared` section).
-    pub manifest: PolicyManifest,
-    /// Its safetensors bytes.
-    pub weights: Vec<u8>,
-}
-
-impl Loaded {
-    /// Reads the shared policy in `dir`; a policy without a `shared` section is refused.
-    pub fn read(dir: &Path) -> Result<Self> {
-        let manifest = crate::policy_dir::manifest(dir)?;
-        if manifest.shared.is_none() {
-            bail!("{}: not a shared policy (train one with `adversar shared train`)", dir.display());
-        }
-        let path = dir.join("policy.safetensors");
-        let weights = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        Ok(Self { dir: dir.display().to_string(), manifest, weights })
-    }
+/// The shared policy in the folder `dir`, as the core's [`TrainedPolicy`] named by the folder; a
+/// policy that is not a shared one is refused.
+pub fn read_shared(dir: &Path) -> Result<TrainedPolicy> {
+    let policy = match crate::policy_dir::read_player(&dir.display().to_string())? {
+        OwnedPlayer::Trained(t) => t,
+        OwnedPlayer::Classical(name) => bail!("{name}: not a policy folder"),
+    };
+    policy.shared(false)?;
+    Ok(policy)
 }
 
 /// The held-out sets and their cells.
@@ -100,7 +86,7 @@ pub struct Grid {
 pub struct Which<'a> {
     /// `(policy index, policy)`: its searcher in every cell, and the planners against its learned
     /// adversary in the `learned` cells.
-    pub policies: &'a [(usize, &'a Loaded)],
+    pub policies: &'a [(usize, &'a TrainedPolicy)],
     /// `(index, networks)` of goal searchers: each one's row in every cell (the `learned` cells only
     /// where a shared policy is given, whose adversary the first one plays).
     pub goals: &'a [(usize, &'a Arc<GoalNet>)],
@@ -171,12 +157,15 @@ impl Grid {
                         let Some(&(c, searcher, policy, goal)) = jobs.get(j) else { break };
                         let cell = &self.cells[c];
                         let map = maps[&(cell.set.as_str(), cell.map.as_str())];
-                        let shared = policy.map(|(p, l): (usize, &Loaded)| {
-                            (p, SharedPolicy { manifest: &l.manifest, weights: &l.weights, greedy: which.greedy })
-                        });
-                        let entrant = Entrant { searcher, shared, goal };
-                        let result =
-                            held_out::play_row(&self.spec, c, cell, map, entrant, which.greedy).with_context(|| {
+                        let shared =
+                            policy.map(|(p, t): (usize, &TrainedPolicy)| t.shared(which.greedy).map(|s| (p, s)));
+                        let result = shared
+                            .transpose()
+                            .and_then(|shared| {
+                                let entrant = Entrant { searcher, shared, goal };
+                                held_out::play_row(&self.spec, c, cell, map, entrant, which.greedy)
+                            })
+                            .with_context(|| {
                                 format!(
                                     "{}/{}: {} searchers, {}",
                                     cell.set,
@@ -231,10 +220,13 @@ impl Grid {
     }
 
     /// The table of `rows` played by `policies` (in index order).
-    pub fn results(&self, policies: &[&Loaded], rows: Vec<Row>) -> Results {
+    pub fn results(&self, policies: &[&TrainedPolicy], rows: Vec<Row>) -> Results {
         Results {
             format: RESULTS_FORMAT.into(),
-            policies: policies.iter().map(|p| (p.dir.clone(), p.manifest.seed, p.manifest.steps)).collect(),
+            policies: policies
+                .iter()
+                .map(|p| p.team_manifest().map_or((p.name.clone(), 0, 0), |m| (p.name.clone(), m.seed, m.steps)))
+                .collect(),
             cap: self.spec.cap,
             cells: self.cells.clone(),
             rows,
@@ -262,4 +254,4 @@ fn reference_set(dir: &Path, skipped: &mut Vec<String>) -> Result<Vec<(String, M
 
 /// One row to play: its cell, its searcher, the shared policy (index and networks) it plays with
 /// and the goal searcher's networks (index and networks) when it is the goal searcher.
-type Job<'a> = (usize, Searcher, Option<(usize, &'a Loaded)>, Option<(usize, &'a Arc<GoalNet>)>);
+type Job<'a> = (usize, Searcher, Option<(usize, &'a TrainedPolicy)>, Option<(usize, &'a Arc<GoalNet>)>);

@@ -59,7 +59,7 @@ pub fn export(plan: &Plan, results: &Results, dest: &Path) -> Result<Vec<String>
         let path = plan.folder.shared_grid_dir().join("results.json");
         let table: crate::cmd_shared::grid::Results =
             layout::read_json(&path).with_context(|| format!("{}: missing or unreadable", path.display()))?;
-        let policy = crate::cmd_shared::grid::Loaded::read(&plan.shared_dir(seed0))?;
+        let policy = crate::cmd_shared::grid::read_shared(&plan.shared_dir(seed0))?;
         crate::cmd_shared::evaluate::ship(&dest.join("shared"), &table, &policy)?;
         written.push("shared".into());
     }

@@ -13,7 +13,7 @@ use indicatif::ProgressBar;
 use super::layout::{self, Timing};
 use super::plan::{Plan, SharedPlan};
 use crate::checkpoint;
-use crate::cmd_shared::grid::{Grid, Loaded, Results, Row, Which};
+use crate::cmd_shared::grid::{Grid, Results, Row, Which, read_shared};
 use crate::cmd_shared::{drive, evaluate};
 
 /// The plan's shared part, which the caller has checked is there.
@@ -64,7 +64,7 @@ pub fn evaluate_seed(plan: &Plan, seed: u64) -> Result<()> {
     if layout::is_evaluated(&dir) {
         return Ok(());
     }
-    let loaded = Loaded::read(&dir)?;
+    let loaded = read_shared(&dir)?;
     let rows = grid(plan)?.play(Which {
         policies: &[(index(plan, seed), &loaded)],
         goals: &[],
@@ -96,7 +96,7 @@ pub fn collect(plan: &Plan) -> Result<Results> {
     let mut rows = read(&plan.folder.shared_planners_file())?;
     for &seed in &plan.seeds {
         let dir = plan.shared_dir(seed);
-        policies.push(Loaded::read(&dir)?);
+        policies.push(read_shared(&dir)?);
         rows.extend(read(&layout::eval_file(&dir))?);
     }
     rows.sort_by_key(|r| r.cell);

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use crate::baseline::{self, Policy};
 use crate::eval::{EvalConfig, EvalReport, evaluate};
 use crate::experiment::fit::{Fitted, TeamSource, fit_policy, fit_team};
+use crate::experiment::trained::TrainedPolicy;
 use crate::goal::{GoalNet, GoalPolicy};
 use crate::scenario::{Role, Scenario};
 use crate::train::{LearnedPolicy, PolicyManifest};
@@ -66,57 +67,39 @@ impl<'a> Player<'a> {
 }
 
 /// A side as a front end keeps it between calls (a parsed file, a handle): a classical policy's
-/// name, or a trained policy's name, manifest and weights; [`OwnedPlayer::player`] lends it to
-/// [`compare`].
+/// name, or a trained policy; [`OwnedPlayer::player`] lends it to [`compare`].
 #[derive(Debug, Clone)]
 pub enum OwnedPlayer {
     /// A classical policy by [`baseline::by_name`] name.
     Classical(String),
     /// A trained policy.
-    Learned {
-        /// The name reports and messages use (its folder).
-        name: String,
-        /// Its manifest.
-        manifest: Box<PolicyManifest>,
-        /// Its safetensors bytes.
-        weights: Vec<u8>,
-    },
-    /// A goal searcher.
-    Goal {
-        /// The name reports and messages use.
-        name: String,
-        /// Its networks.
-        net: Arc<GoalNet>,
-    },
+    Trained(TrainedPolicy),
 }
 
 impl OwnedPlayer {
     /// A trained policy from its `manifest.json` text and its weights, named `name`: a goal
-    /// searcher when the manifest is a goal policy's, else a trained team. A manifest that does
-    /// not read is refused, naming `name`'s file and the place.
+    /// searcher when the manifest is a goal policy's, else a trained team. Files that do not read
+    /// are refused, naming `name`'s file and the place.
     pub fn from_files(name: &str, manifest_json: &str, weights: Vec<u8>) -> Result<Self> {
-        if crate::goal::is_goal_manifest(manifest_json) {
-            let (_, net) =
-                crate::goal::read(manifest_json, &weights).map_err(|e| Error::Weights(format!("{name}: {e}")))?;
-            return Ok(OwnedPlayer::Goal { name: name.to_owned(), net: Arc::new(net) });
+        if weights.is_empty() {
+            return Err(Error::Policy(format!("{name}/policy.safetensors is empty")));
         }
-        let manifest: PolicyManifest = serde_json::from_str(manifest_json).map_err(|e| {
-            Error::Weights(format!("{name}/manifest.json: line {}, column {}: {e}", e.line(), e.column()))
-        })?;
-        Ok(OwnedPlayer::Learned { name: name.to_owned(), manifest: Box::new(manifest), weights })
+        Ok(OwnedPlayer::Trained(TrainedPolicy::read(name, manifest_json, weights)?))
     }
 
     /// The name reports and messages use.
     pub fn name(&self) -> &str {
-        self.player().name()
+        match self {
+            OwnedPlayer::Classical(name) => name,
+            OwnedPlayer::Trained(t) => &t.name,
+        }
     }
 
-    /// This side as [`compare`] takes it.
-    pub fn player(&self) -> Player<'_> {
+    /// This side as [`compare`] takes it; a trained policy whose weights are not loaded is refused.
+    pub fn player(&self) -> Result<Player<'_>> {
         match self {
-            OwnedPlayer::Classical(name) => Player::Classical(name),
-            OwnedPlayer::Learned { name, manifest, weights } => Player::Learned { name, manifest, weights },
-            OwnedPlayer::Goal { name, net } => Player::Goal { name, net },
+            OwnedPlayer::Classical(name) => Ok(Player::Classical(name)),
+            OwnedPlayer::Trained(t) => t.player(),
         }
     }
 }

@@ -11,6 +11,7 @@
 //! - [`comms`]: the communication grid's adversaries and a scenario at a radius.
 //! - [`any_team`]: the shared searcher's grid cells (any team on any map, every opposition).
 //! - [`held_out`]: the held-out grid, its rows, tables and verdicts.
+//! - [`trained`]: [`TrainedPolicy`], a trained policy's manifest and weights, for every front end.
 //! - [`validation`]: the set a shared searcher is measured on while it trains.
 
 pub mod adversary;
@@ -21,6 +22,7 @@ pub mod fit;
 pub mod general;
 pub mod grid;
 pub mod held_out;
+pub mod trained;
 pub mod validation;
 
 pub use adversary::Adversary;
@@ -31,3 +33,4 @@ pub use comms::{COMMS_ADVERSARIES, at_radius};
 pub use compare::{Comparison, OwnedPlayer, Player, compare};
 pub use fit::{Fitted, TeamSource, check_agents, fit_policy, fit_team};
 pub use grid::{Players, SeedRow, over_seeds};
+pub use trained::{Manifest, TrainedPolicy};
