@@ -70,7 +70,8 @@ function inspectorText(a, inspection) {
     lines.push(`action probabilities: ${probs.map((p, k) => `${ACTIONS[k]} ${pct(p)}`).join(', ')} (sum ${pct(sum)})`);
   } else if (inspection.goal) {
     const { candidates, chosen } = inspection.goal;
-    const name = (c) => (c.kind === 'frontier' ? `frontier at row ${c.cell[0]}, column ${c.cell[1]}` : c.kind);
+    const words = { planner: "lure's step", press: 'press past the agent in the way', wait: 'wait' };
+    const name = (c) => (c.kind === 'frontier' ? `frontier at row ${c.cell[0]}, column ${c.cell[1]}` : words[c.kind] ?? c.kind);
     lines.push(`goal: ${name(candidates[chosen])} (${pct(candidates[chosen].prob)})`);
     lines.push(`candidates: ${candidates.map((c) => `${name(c)} ${pct(c.prob)}`).join('; ')}`);
   } else if (a.frame.imported) {
