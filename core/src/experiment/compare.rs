@@ -7,7 +7,7 @@ use std::sync::Arc;
 use crate::baseline::{self, Policy};
 use crate::eval::{EvalConfig, EvalReport, evaluate};
 use crate::experiment::fit::{Fitted, TeamSource, fit_policy, fit_team};
-use crate::experiment::trained::TrainedPolicy;
+use crate::experiment::trained::{Manifest, TrainedPolicy};
 use crate::goal::{GoalNet, GoalPolicy};
 use crate::scenario::{Role, Scenario};
 use crate::train::{LearnedPolicy, PolicyManifest};
@@ -101,6 +101,22 @@ impl OwnedPlayer {
             OwnedPlayer::Classical(name) => Ok(Player::Classical(name)),
             OwnedPlayer::Trained(t) => t.player(),
         }
+    }
+}
+
+impl TrainedPolicy {
+    /// This policy as [`compare`] takes a side; refused while its weights are not loaded.
+    pub fn player(&self) -> Result<Player<'_>> {
+        if self.weights.is_empty() {
+            return Err(Error::Policy(format!("policy `{}`: its weights are not loaded", self.name)));
+        }
+        Ok(match &self.manifest {
+            Manifest::Team(m) => Player::Learned { name: &self.name, manifest: m, weights: &self.weights },
+            Manifest::Goal(_, Some(net)) => Player::Goal { name: &self.name, net },
+            Manifest::Goal(_, None) => {
+                return Err(Error::Policy(format!("policy `{}`: its weights are not loaded", self.name)));
+            }
+        })
     }
 }
 

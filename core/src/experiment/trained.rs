@@ -11,7 +11,6 @@ use crate::train::{POLICY_FORMAT, PolicyManifest};
 use crate::{Error, Result};
 
 use super::any_team::SharedPolicy;
-use super::compare::Player;
 
 /// What a trained policy's manifest describes.
 #[derive(Debug, Clone)]
@@ -87,20 +86,6 @@ impl TrainedPolicy {
             Manifest::Goal(_, net) => net.as_ref(),
             Manifest::Team(_) => None,
         }
-    }
-
-    /// This policy as [`super::compare`] takes a side; refused while its weights are not loaded.
-    pub fn player(&self) -> Result<Player<'_>> {
-        if self.weights.is_empty() {
-            return Err(Error::Policy(format!("policy `{}`: its weights are not loaded", self.name)));
-        }
-        Ok(match &self.manifest {
-            Manifest::Team(m) => Player::Learned { name: &self.name, manifest: m, weights: &self.weights },
-            Manifest::Goal(_, Some(net)) => Player::Goal { name: &self.name, net },
-            Manifest::Goal(_, None) => {
-                return Err(Error::Policy(format!("policy `{}`: its weights are not loaded", self.name)));
-            }
-        })
     }
 
     /// This policy as the held-out grid plays a shared policy (`greedy`: its most probable
