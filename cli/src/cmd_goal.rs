@@ -1,7 +1,7 @@
 //! `adversar goal`: the goal searcher (`core::goal`). `goal train` trains it with PPO over the
 //! shared searcher's distribution, its learning curve on the validation set in `metrics.jsonl` and
 //! `validation.svg`, the networks best there shipped and the last ones in `last/`; `goal evaluate`
-//! judges it on the held-out grid (`cmd_goal/evaluate.rs`, `cmd_goal/judge.rs`).
+//! judges it on the held-out grid (`cmd_goal/evaluate.rs`, with the core's `experiment::held_out::judge`).
 
 pub(crate) mod evaluate;
 

@@ -1,7 +1,8 @@
 //! `adversar shared`: the shared searcher, one network for any team, trained over the distribution
 //! of maps, teams, radii and falsification (`shared train`), and its table on held-out sets beside
 //! the classical planners and the oracle (`shared evaluate`, in `cmd_shared/evaluate.rs`, on the
-//! held-out grid of `cmd_shared/grid.rs`, which `reproduce` plays too).
+//! core's held-out grid, `experiment::held_out`, run on every core by `cmd_shared/grid.rs`, which
+//! `reproduce` plays too).
 
 pub(crate) mod evaluate;
 pub(crate) mod grid;
