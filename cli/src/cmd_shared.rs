@@ -326,23 +326,13 @@ impl Driven for SharedRun<'_> {
         let report = self.trainer.step()?;
         let step = report.global_step;
         for (episode, searchers, adversaries) in &report.episodes {
-            metrics.write(step, "charts/episodic_return", f64::from(episode.coop_return))?;
-            metrics.write(step, "charts/adversary_return", f64::from(episode.adv_return))?;
-            metrics.write(step, "charts/episodic_length", f64::from(episode.length))?;
-            if let Some(f) = episode.flow_time {
-                metrics.write(step, "charts/flow_time", f64::from(f))?;
-            }
+            metrics.episode(step, episode)?;
             metrics.write(step, "charts/searchers", *searchers as f64)?;
             metrics.write(step, "charts/adversaries", *adversaries as f64)?;
             self.recent.push(f64::from(episode.flow_time.unwrap_or(episode.length)));
         }
         if let Some((coop, adv)) = report.losses {
-            for (name, v) in coop.metrics() {
-                metrics.write(step, name, v)?;
-            }
-            for (name, v) in adv.map(|a| a.metrics()).into_iter().flatten() {
-                metrics.write(step, &name.replace("losses/", "losses/adv_"), v)?;
-            }
+            metrics.losses(step, &coop, adv.as_ref())?;
         }
         if self.recent.len() < 50 {
             return Ok(None);

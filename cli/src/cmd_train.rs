@@ -205,23 +205,11 @@ impl Driven for CaseRun<'_> {
         for ep in &report.episodes {
             self.last_return = ep.coop_return;
             self.last_flow = ep.flow_time;
-            metrics.write(step, "charts/episodic_return", f64::from(ep.coop_return))?;
-            metrics.write(step, "charts/adversary_return", f64::from(ep.adv_return))?;
-            metrics.write(step, "charts/episodic_length", f64::from(ep.length))?;
-            if let Some(f) = ep.flow_time {
-                metrics.write(step, "charts/flow_time", f64::from(f))?;
-            }
+            metrics.episode(step, ep)?;
             metrics.write(step, "charts/head", ep.head as f64)?;
         }
         if let Some((coop, adv)) = &report.losses {
-            for (name, v) in coop.metrics() {
-                metrics.write(step, name, v)?;
-            }
-            if let Some(adv) = adv {
-                for (name, v) in adv.metrics() {
-                    metrics.write(step, &name.replace("losses/", "losses/adv_"), v)?;
-                }
-            }
+            metrics.losses(step, coop, adv.as_ref())?;
             metrics.write(step, "charts/beta", f64::from(report.beta))?;
             metrics.write(step, "charts/SPS", clock.sps(step))?;
         }

@@ -7,6 +7,8 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+use adversar::sac::Losses;
+use adversar::train::Episode;
 use anyhow::{Context, Result};
 
 /// How metrics are written.
@@ -47,6 +49,29 @@ impl Metrics {
                 writeln!(self.out, "{}", serde_json::json!({"global_step": step, "name": name, "value": value}))?
             }
             MetricsFormat::Csv => writeln!(self.out, "{step},{name},{value}")?,
+        }
+        Ok(())
+    }
+
+    /// An episode's figures at `step`: its returns, its length and its flow time when it found
+    /// every target.
+    pub fn episode(&mut self, step: u64, episode: &Episode) -> Result<()> {
+        self.write(step, "charts/episodic_return", f64::from(episode.coop_return))?;
+        self.write(step, "charts/adversary_return", f64::from(episode.adv_return))?;
+        self.write(step, "charts/episodic_length", f64::from(episode.length))?;
+        if let Some(f) = episode.flow_time {
+            self.write(step, "charts/flow_time", f64::from(f))?;
+        }
+        Ok(())
+    }
+
+    /// An update's losses at `step`: the team's under their names, the adversary's as `losses/adv_*`.
+    pub fn losses(&mut self, step: u64, coop: &Losses, adversary: Option<&Losses>) -> Result<()> {
+        for (name, v) in coop.metrics() {
+            self.write(step, name, v)?;
+        }
+        for (name, v) in adversary.map(Losses::metrics).into_iter().flatten() {
+            self.write(step, &name.replace("losses/", "losses/adv_"), v)?;
         }
         Ok(())
     }

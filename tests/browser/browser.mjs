@@ -1,6 +1,11 @@
-// What the browser test files share: Chromium's flags for a headless run here, and a free port.
+// What the browser test files share: Chromium's flags for a headless run here, a desktop browser
+// with a profile of its own, and a free port.
 
+import { mkdtempSync } from 'node:fs';
 import { createServer } from 'node:net';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
 
 /** Headless Chromium without a sandbox, a GPU or any background traffic. */
 export const CHROMIUM_ARGS = [
@@ -18,4 +23,17 @@ export function freePort() {
       probe.close(() => resolve(port));
     });
   });
+}
+
+/** Headless Chromium ($CHROMIUM) at a desktop size with a fresh profile in a temporary folder:
+ * `{ context, profile }`, the profile for the caller to remove once the context is closed. */
+export async function desktopBrowser() {
+  const profile = mkdtempSync(join(tmpdir(), 'adversar-chromium-'));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: process.env.CHROMIUM,
+    headless: true,
+    args: CHROMIUM_ARGS,
+    viewport: { width: 1400, height: 900 },
+  });
+  return { context, profile };
 }

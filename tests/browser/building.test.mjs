@@ -10,11 +10,9 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { existsSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { existsSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
-import { chromium } from 'playwright-core';
-import { CHROMIUM_ARGS, freePort } from './browser.mjs';
+import { desktopBrowser, freePort } from './browser.mjs';
 
 const BIN = process.env.ADVERSAR_BIN;
 const ROOT = process.env.ADVERSAR_ROOT;
@@ -56,13 +54,7 @@ before(async () => {
       process.stderr.write(chunk);
     });
   }
-  profile = mkdtempSync(join(tmpdir(), 'adversar-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROMIUM,
-    headless: true,
-    args: CHROMIUM_ARGS,
-    viewport: { width: 1400, height: 900 },
-  });
+  ({ context, profile } = await desktopBrowser());
 });
 
 after(async () => {

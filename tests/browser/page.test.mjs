@@ -17,7 +17,7 @@ import { existsSync, mkdtempSync, mkdirSync, readFileSync, readdirSync, rmSync, 
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
-import { CHROMIUM_ARGS, freePort } from './browser.mjs';
+import { CHROMIUM_ARGS, desktopBrowser, freePort } from './browser.mjs';
 
 const BIN = process.env.ADVERSAR_BIN;
 const ROOT = process.env.ADVERSAR_ROOT;
@@ -55,13 +55,7 @@ before(async () => {
   mkdirSync(SHOTS, { recursive: true });
   console.log(`screenshots: ${SHOTS}`);
   baseUrl = await startServer(await freePort());
-  profile = mkdtempSync(join(tmpdir(), 'adversar-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROMIUM,
-    headless: true,
-    args: CHROMIUM_ARGS,
-    viewport: { width: 1400, height: 900 },
-  });
+  ({ context, profile } = await desktopBrowser());
 });
 
 after(async () => {
